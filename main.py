@@ -1,0 +1,26 @@
+"""Entry point of tr400-trainer.
+
+``python main.py`` with no arguments opens the desktop application (``ui``);
+``python main.py SUBCOMMAND ...`` runs the headless engine (``trainer.cli``).
+The split lives here, at the top, so that ``trainer`` never imports ``ui``.
+"""
+import sys
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv:
+        try:
+            from ui.app import run
+        except ImportError as exc:  # Qt missing or no display support
+            print(f"tr400: cannot start the desktop application: {exc}", file=sys.stderr)
+            print("tr400: run 'python main.py --help' for the headless commands", file=sys.stderr)
+            return 1
+        return run()
+    from trainer.cli import main as cli_main
+
+    return cli_main(argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,73 @@
+"""Command-line hygiene: help, bad flags and bad overrides exit 2 with one clear line."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from trainer.cli import main
+from trainer.config import apply_override, make_config
+from trainer.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "main.py", *args], cwd=ROOT, capture_output=True, text=True)
+
+
+def test_help_lists_subcommands():
+    res = run("--help")
+    assert res.returncode == 0
+    assert "demo" in res.stdout
+
+
+def test_unknown_flag_exits_2_with_a_message():
+    res = run("demo", "--no-such-flag")
+    assert res.returncode == 2
+    assert "--no-such-flag" in res.stderr
+    assert "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize("assignment,words", [
+    ("arm.nope=1", "no parameter 'nope'"),
+    ("arm.a2=abc", "bad value"),
+    ("nosection.x=1", "no parameter 'nosection'"),
+    ("arm=1", "is a section"),
+    ("arm.a2", "expected path=value"),
+    ("arm.a2=-1", "a2 must be positive"),
+])
+def test_bad_override_names_the_problem(assignment, words, capsys):
+    assert main(["demo", "--duration", "0.01", "--set", assignment]) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_override_changes_the_model():
+    cfg = make_config(["arm.a2=0.9", "sim.gravity=false", "arm.theta_min=-1,-1,-1,-1,-1"])
+    assert cfg.arm.a2 == 0.9 and cfg.sim.gravity is False and cfg.arm.theta_min == (-1.0,) * 5
+    with pytest.raises(ConfigError):
+        apply_override(cfg, "sim.dt=nan")
+
+
+def test_demo_runs_and_writes_a_report(tmp_path):
+    rep = tmp_path / "r.json"
+    res = run("demo", "--duration", "0.5", "--report", str(rep))
+    assert res.returncode == 0, res.stderr
+    data = json.loads(rep.read_text())
+    assert data["sim_time_s"] == 0.5
+
+
+@pytest.mark.slow
+def test_readme_install_and_demo_commands_work_in_a_new_venv(tmp_path):
+    # A new virtual environment (reusing the machine's wheels) running the README's first command.
+    readme = (ROOT / "README.md").read_text()
+    assert "python -m pip install -e . && python main.py demo" in readme
+    assert 'python -m pip install -e ".[test]" && python -m pytest' in readme
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    py = venv / "bin" / "python"
+    res = subprocess.run(f'"{py}" -m pip install -q -e . && "{py}" main.py demo --duration 0.5',
+                         shell=True, cwd=ROOT, capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    assert "home pose" in res.stdout

@@ -1,0 +1,27 @@
+"""Exceptions of the engine. They are caught at the edges (CLI, GUI) and turned into messages.
+
+``exit_code`` is what the CLI returns for each kind: 2 for bad input (flags, values, files),
+3 for a program that cannot be played back, 1 for a failure of the engine itself.
+"""
+
+
+class TrainerError(Exception):
+    exit_code = 1
+
+
+class ConfigError(TrainerError):
+    """A bad flag value or ``--set`` override; the message names it."""
+
+    exit_code = 2
+
+
+class MotionFileError(TrainerError):
+    """A motion file (or operator CSV) that cannot be read; the message names file, field and sample."""
+
+    exit_code = 2
+
+
+class PlaybackError(TrainerError):
+    """A program that cannot be played back (unreachable samples, singularities, infeasible timing)."""
+
+    exit_code = 3

@@ -1,0 +1,1 @@
+"""The desktop application (PySide6 + pyqtgraph). Imports ``trainer``; ``trainer`` never imports this."""
