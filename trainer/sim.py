@@ -151,7 +151,6 @@ class ArmSim:
                                      forces=[0.0] * 5, physicsClientId=c)
         self.floor_z = -PEDESTAL_HEIGHT_M
         self.time = 0.0
-        self._tau_theta = np.zeros(5)
         self.set_theta(tr400.home_theta(self.params))
 
     # ---- state ----
@@ -170,15 +169,21 @@ class ArmSim:
         return q_to_theta(q), q_to_theta(dq)
 
     # ---- actuation ----
-    def apply_torques(self, tau_theta) -> None:
-        """Joint torques on θ (N m) for the next step; spring balancing is added if on."""
-        tau = np.asarray(tau_theta, dtype=float)
+    def apply_torques(self, tau_theta, theta=None) -> None:
+        """Joint torques on θ (N m) for the next step; spring balancing is added if on.
+
+        ``theta``: the current θ if the caller has just read it (saves a PyBullet call).
+        """
+        t1, t2, t3, t4, t5 = (float(v) for v in tau_theta)
         if self.spring_balance and self.gravity:
-            theta, _ = self.read_state()
-            tau = tau + gravity_torque(theta, self.params)
-        self._tau_theta = tau
+            if theta is None:
+                theta, _ = self.read_state()
+            g = gravity_torque(theta, self.params)
+            t2 += g[1]
+            t3 += g[2]
+        # virtual work: τ_q = [τ1, τ2 + τ3, τ3, τ4, τ5] (theta_torque_to_q)
         pb.setJointMotorControlArray(self.robot, JOINT_INDICES, pb.TORQUE_CONTROL,
-                                     forces=list(theta_torque_to_q(tau)), physicsClientId=self.client)
+                                     forces=[t1, t2 + t3, t3, t4, t5], physicsClientId=self.client)
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)

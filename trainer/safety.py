@@ -1,0 +1,80 @@
+"""Safety supervision (Section 11): conditions that cause a protective stop.
+
+"Exhaustive system surveillance with automatic notification and shut-down": each check
+returns a reason (text) or None. The session calls them every control period; on the first
+reason it makes a protective stop — valves closed, robot held, reason and time reported —
+and keeps what was recorded up to then.
+
+Checks: the marker leaving the sensor's range (raised by the sensor model as
+``SensorRangeError``, turned into a reason by the session), a chamber pressure at its limit
+for too long, a joint outside its limits, a kinematic singularity (``SingularityError``),
+and a non-finite state.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class SafetyParams:
+    """Thresholds of the supervision (assumptions: the dissertation gives none)."""
+
+    pressure_limit_time: float = 1.0     # s, a chamber pressure at 0 or ps this long stops the robot (assumption)
+    pressure_margin: float = 0.002       # -, "at the limit" means within this fraction of ps (assumption)
+    joint_limit_margin: float = 0.0      # rad, stop this far inside the joint limits (assumption)
+    max_joint_speed: float = 6.0         # rad/s, faster than the hydraulics allow: a fault (assumption)
+    hold_time: float = 0.2               # s, simulated after a stop to show the robot held (assumption)
+
+
+@dataclass
+class StopEvent:
+    time_s: float
+    reason: str
+    kind: str  # "sensor-range", "pressure", "joint-limit", "singularity", "non-finite", "fault", "operator"
+
+
+class Supervisor:
+    """Keeps the little state the checks need (how long a pressure has sat at its limit)."""
+
+    def __init__(self, params: SafetyParams, theta_min, theta_max, supply_pressure: float):
+        self.p = params
+        self.lo = [float(v) + params.joint_limit_margin for v in theta_min]
+        self.hi = [float(v) - params.joint_limit_margin for v in theta_max]
+        self.ps = float(supply_pressure)
+        self._at_limit_since: float | None = None
+
+    def check(self, t: float, theta, dtheta, pressures) -> StopEvent | None:
+        """Return a StopEvent if a condition holds at time t, else None.
+
+        theta, dtheta: (5,) rad, rad/s; pressures: (5, 2) Pa or None.
+        """
+        for i in range(5):
+            th, w = float(theta[i]), float(dtheta[i])
+            if not (math.isfinite(th) and math.isfinite(w)):
+                return StopEvent(t, f"non-finite state: joint {i + 1} angle/rate is {th}/{w}", "non-finite")
+            if th < self.lo[i] or th > self.hi[i]:
+                lim = self.lo[i] if th < self.lo[i] else self.hi[i]
+                return StopEvent(t, f"joint {i + 1} at {math.degrees(th):.1f} deg passed its limit "
+                                    f"{math.degrees(lim):.1f} deg", "joint-limit")
+            if abs(w) > self.p.max_joint_speed:
+                return StopEvent(t, f"joint {i + 1} rate {w:.2f} rad/s exceeds {self.p.max_joint_speed} rad/s",
+                                 "non-finite")
+        if pressures is not None:
+            P = np.asarray(pressures, dtype=float)
+            if not np.all(np.isfinite(P)):
+                return StopEvent(t, "non-finite chamber pressure", "non-finite")
+            m = self.p.pressure_margin * self.ps
+            at_limit = bool(np.any(P[:3] >= self.ps - m)) or bool(np.any(P[:3] <= m))
+            if at_limit:
+                if self._at_limit_since is None:
+                    self._at_limit_since = t
+                elif t - self._at_limit_since >= self.p.pressure_limit_time:
+                    i, j = np.unravel_index(int(np.argmax(np.abs(P[:3] - self.ps / 2))), P[:3].shape)
+                    return StopEvent(t, f"servo {i + 1} chamber {'AB'[j]} pressure at its limit "
+                                        f"({P[i, j] / 1e5:.1f} bar) for {t - self._at_limit_since:.2f} s", "pressure")
+            else:
+                self._at_limit_since = None
+        return None

@@ -1,0 +1,346 @@
+"""The one fixed-rate session loop that serves every mode (record, playback, step experiments).
+
+Each control period (5 ms by default, ``n_sub`` physics steps of 1 ms — a non-integer
+ratio is an error):
+
+1. **reference**: the source of joint errors. In record mode (Fig. 2.3) the
+   :class:`SensorTracking` source moves the tool marker to the operator's pose C(t), takes
+   the true relative pose ᴹD of marker and housing from PyBullet, turns it into the internal
+   deviation p, the measurements y (with noise), the cheap inverse p̂, the deviation vector
+   ᴹd (3.2) and the joint errors e = J⁻¹·ᴹd (A1.24, A1.14), optionally through a
+   coordination matrix S (6.17). In playback (Fig. 2.4) a trajectory source gives
+   e = θ_ref − θ and a valve feed-forward.
+2. **supervision** (Section 11): range, pressure, joint limits, singularity, non-finite.
+3. **control**: the servo controller's positional part (A4.1) takes e; then, every physics
+   step, its inner loops (pressure, velocity feedback) give valve commands u, the hydraulic
+   servos turn u into torques, PyBullet steps.
+4. **recording** at its own rate (80 Hz): C = T·M·ᴹD with the accurate inverse (2.11), or
+   C = T·E (4.1) — sampled at the first physics step at or after each sample time.
+5. **telemetry**: one ring-buffer row per control period.
+
+The loop runs flat out (headless, :meth:`Session.run`) or paced to wall-clock time × a factor
+under a time budget (:meth:`Session.tick`, for the GUI).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robot_models import tr400
+from robot_models.errors import SensorRangeError, SingularityError
+
+from .config import Config
+from .errors import ConfigError
+from .record import Recorder
+from .safety import SafetyParams, StopEvent, Supervisor
+from .sim import ArmSim
+from .telemetry import Telemetry, cols, col
+
+
+class SensorTracking:
+    """Record-mode reference: the robot tracks the operator's marker through the sensor.
+
+    ``operator``: an :class:`trainer.operator.OperatorMotion`; ``sensor``: the measurement model
+    (``robot_models.sensor.DeviationSensor``); ``S``: optional 5×5 coordination matrix (6.17).
+    """
+
+    def __init__(self, operator, sensor, tracking_method: str, recording_method: str, S=None):
+        from robot_models import sensor as sensor_mod
+
+        self.operator = operator
+        self.sensor = sensor
+        self.tracking_method = tracking_method
+        self.recording_method = recording_method
+        self.S = None if S is None else np.asarray(S, dtype=float)
+        self._sm = sensor_mod
+        self.last_y = None
+        self.last_p = np.zeros(6)
+        self.last_d = np.zeros(6)
+        self.C = None
+
+    def marker_pose(self, t: float) -> np.ndarray:
+        return self.operator.pose(t)
+
+    def measure(self, session, t: float) -> np.ndarray:
+        """Move the marker to C(t); return the measurements y (raises SensorRangeError)."""
+        self.C = self.marker_pose(t)
+        session.sim.set_marker_pose(self.C)
+        D = session.sim.marker_deviation()
+        p = self._sm.internal_deviation(D, self.sensor.geometry)
+        self.last_p = p
+        y = self.sensor.measure(p)
+        self.last_y = y
+        return y
+
+    def error(self, session, t: float, theta: np.ndarray):
+        y = self.measure(session, t)
+        p_hat = self.sensor.invert(y, method=self.tracking_method)
+        d = self._sm.deviation_vector(p_hat, self.sensor.geometry)
+        self.last_d = d
+        e = tr400.joint_error(theta, d, session.cfg.arm)
+        if self.S is not None:
+            e = self.S @ e
+        return e, None
+
+    def measured_deviation(self, session, t: float) -> np.ndarray:
+        """ᴹD from the latest measurements through the accurate inverse (for recording)."""
+        y = self.measure(session, t)
+        p = self.sensor.invert(y, method=self.recording_method)
+        return self._sm.deviation_transform(p, self.sensor.geometry)
+
+    @property
+    def duration(self) -> float:
+        return self.operator.duration
+
+
+@dataclass
+class RunResult:
+    """What a run did: its figures (report), the recorded program, the stop (if any)."""
+
+    report: dict
+    program: object | None
+    stop: StopEvent | None
+    telemetry: Telemetry = field(repr=False, default=None)
+
+
+class Session:
+    """One run of the engine: a simulation, servos, a controller, a reference source, a recorder.
+
+    ``reference``: :class:`SensorTracking` (record) or a trajectory source (playback);
+    ``recorder``: a :class:`trainer.record.Recorder` or None; ``start_theta``: where the robot
+    starts (default: by IK so that the marker sits centred in the sensor at t = 0).
+    """
+
+    def __init__(self, cfg: Config, reference, recorder: Recorder | None = None, start_theta=None,
+                 telemetry_capacity: int = 12000, safety: SafetyParams | None = None, faults=(),
+                 true_marker=True):
+        from robot_models.hydraulics import ServoBank
+
+        from .control import ServoController
+
+        self.cfg = cfg
+        dt, Tc = cfg.sim.dt, cfg.sim.control_period
+        n_sub = Tc / dt
+        if abs(n_sub - round(n_sub)) > 1e-9 or round(n_sub) < 1:
+            raise ConfigError(f"control period {Tc} s is not a whole number of physics steps of {dt} s")
+        self.n_sub = int(round(n_sub))
+        self.dt = dt
+        self.rng = np.random.default_rng(cfg.sim.seed)
+        self.reference = reference
+        self.recorder = recorder
+        self.faults = list(faults)
+        self.sim = ArmSim(cfg.arm, dt=dt, gravity=cfg.sim.gravity, spring_balance=cfg.sim.spring_balance)
+        if start_theta is None:
+            start_theta = self.initial_theta()
+        self.theta0 = np.asarray(start_theta, dtype=float)
+        self.sim.set_theta(self.theta0)
+        self.bank = ServoBank(cfg.hydraulics)
+        self.bank.reset(self.theta0)
+        self.ctrl = ServoController.from_preset(cfg.control.preset, cfg.hydraulics, cfg.arm,
+                                                physics_dt=dt, control_period=Tc)
+        self.ctrl.reset(self.theta0)
+        self.supervisor = Supervisor(safety or SafetyParams(), cfg.arm.theta_min, cfg.arm.theta_max,
+                                     self.bank.supply_pressure)
+        self.telemetry = Telemetry(telemetry_capacity)
+        self.t = 0.0
+        self.steps = 0
+        self.stop: StopEvent | None = None
+        self.wall_time = 0.0
+        self.true_marker = true_marker
+        self._theta, self._dtheta = self.sim.read_state()
+        self._u = np.zeros(5)
+        self._e = np.zeros(5)
+        self._stats = _Stats()
+
+    # ---- set-up ----
+    def initial_theta(self) -> np.ndarray:
+        """θ with the sensor frame on the reference's first marker pose (IK, roll free)."""
+        pose0 = getattr(self.reference, "start_pose", None)
+        if pose0 is None and hasattr(self.reference, "marker_pose"):
+            pose0 = self.reference.marker_pose(0.0)
+        if pose0 is None:
+            return tr400.home_theta(self.cfg.arm)
+        return tr400.inverse_kinematics(pose0[:3, 3], pose0[:3, 2], tr400.home_theta(self.cfg.arm), self.cfg.arm)
+
+    # ---- the loop ----
+    def control_step(self) -> bool:
+        """Advance one control period. Returns False once stopped."""
+        if self.stop is not None:
+            return False
+        t, theta, dtheta = self.t, self._theta, self._dtheta
+        for f in self.faults:
+            f.before_control(self, t)
+        try:
+            e, u_ff = self.reference.error(self, t, theta)
+        except SensorRangeError as exc:
+            return self._protective_stop(StopEvent(t, f"marker left the sensor range: {exc}", "sensor-range"))
+        except SingularityError as exc:
+            return self._protective_stop(StopEvent(t, str(exc), "singularity"))
+        if not np.all(np.isfinite(e)):
+            return self._protective_stop(StopEvent(t, "non-finite joint error", "non-finite"))
+        ev = self.supervisor.check(t, theta, dtheta, self.bank.pressures)
+        if ev is None:
+            for f in self.faults:
+                ev = f.check(self, t)
+                if ev is not None:
+                    break
+        if ev is not None:
+            return self._protective_stop(ev)
+        self._e = e
+        self.ctrl.set_error(e, u_ff)
+        self._telemetry_row()
+        rec = self.recorder
+        for _ in range(self.n_sub):
+            if rec is not None and rec.due(self.t):
+                self._record_sample()
+            p_meas = self.bank.measured_pressures(self.rng)
+            u = self.ctrl.command(self._theta, self._dtheta, p_meas)
+            for f in self.faults:
+                u = f.modify_valves(self, self.t, u)
+            self._u = u
+            tau = self.bank.step(u, self._theta, self._dtheta, self.dt)
+            self.sim.apply_torques(tau, self._theta)
+            self.sim.step()
+            self.steps += 1
+            self.t = self.steps * self.dt
+            self._theta, self._dtheta = self.sim.read_state()
+        return True
+
+    def _record_sample(self) -> None:
+        ref = self.reference
+        try:
+            D = ref.measured_deviation(self, self.t) if self.recorder.mode == "hand-operated" else None
+        except SensorRangeError:
+            return  # the supervision stops the robot at the next control period
+        C_true = ref.C if (self.true_marker and getattr(ref, "C", None) is not None) else None
+        self.recorder.add(self.t, self._theta, D, C_true)
+
+    def _telemetry_row(self) -> None:
+        tel = self.telemetry
+        r = tel.row
+        r[0] = self.t
+        ref = self.reference
+        p = getattr(ref, "last_p", None)
+        if p is not None:
+            r[cols("p", 6)] = p
+            r[cols("d", 6)] = ref.last_d
+            rad = max(math.hypot(p[0], p[1]), math.hypot(p[2], p[3]))
+            r[col("radial_dev")] = rad
+            self._stats.deviation(rad, abs(p[4]))
+        r[cols("e", 5)] = self._e
+        r[cols("theta", 5)] = self._theta
+        r[cols("dtheta", 5)] = self._dtheta
+        P = self.bank.pressures
+        r[cols("pa", 5)] = P[:, 0]
+        r[cols("pb", 5)] = P[:, 1]
+        self._stats.pressure(P)
+        r[cols("u", 5)] = self._u
+        C = getattr(ref, "C", None)
+        if C is not None:
+            r[col("marker_x"):col("marker_x") + 3] = C[:3, 3]
+        S = tr400.sensor_pose(self._theta, self.cfg.arm)
+        r[col("tool_x"):col("tool_x") + 3] = S[:3, 3]
+        r[col("path_err")] = getattr(ref, "path_error", 0.0)
+        tel.commit()
+
+    def _protective_stop(self, ev: StopEvent) -> bool:
+        """Valves closed, robot held for a short while; the reason and time are kept."""
+        self.stop = ev
+        hold = int(round(self.supervisor.p.hold_time / self.dt))
+        zero = np.zeros(5)
+        for _ in range(hold):
+            tau = self.bank.step(zero, self._theta, self._dtheta, self.dt)
+            self.sim.apply_torques(tau, self._theta)
+            self.sim.step()
+            self._theta, self._dtheta = self.sim.read_state()
+        self._u = zero
+        return False
+
+    def run(self, duration: float | None = None) -> RunResult:
+        """Run flat out for ``duration`` simulated seconds (default: the reference's)."""
+        if duration is None:
+            duration = getattr(self.reference, "duration", None)
+        if duration is None or not math.isfinite(duration) or duration <= 0:
+            raise ConfigError("the run needs a positive, finite duration")
+        end_steps = int(round(duration / self.dt))
+        w0 = time.perf_counter()
+        while self.steps < end_steps and self.control_step():
+            pass
+        self.wall_time += time.perf_counter() - w0
+        return self.result()
+
+    def tick(self, wall_elapsed: float, rate: float = 1.0, budget_s: float = 0.02, end_time: float | None = None) -> float:
+        """Advance by ``rate × wall_elapsed`` simulated seconds, within ``budget_s`` of wall time.
+
+        Returns the simulated time actually advanced (less than asked if the budget ran out).
+        ``rate = math.inf`` runs as far as the budget allows.
+        """
+        w0 = time.perf_counter()
+        target = self.t + (rate * wall_elapsed if math.isfinite(rate) else math.inf)
+        if end_time is not None:
+            target = min(target, end_time)
+        t_start = self.t
+        while self.t + 0.5 * self.dt < target and self.stop is None:
+            if not self.control_step():
+                break
+            if time.perf_counter() - w0 > budget_s:
+                break
+        self.wall_time += time.perf_counter() - w0
+        return self.t - t_start
+
+    # ---- results ----
+    def result(self) -> RunResult:
+        rep = {
+            "sim_time_s": self.t,
+            "wall_time_s": self.wall_time,
+            "real_time_factor": (self.t / self.wall_time) if self.wall_time > 0 else None,
+            "stop_reason": None if self.stop is None else self.stop.reason,
+            "stop_kind": None if self.stop is None else self.stop.kind,
+            "stop_time_s": None if self.stop is None else self.stop.time_s,
+            "preset": self.cfg.control.preset,
+        }
+        rep.update(self._stats.figures())
+        program = None
+        if self.recorder is not None:
+            rep["samples"] = len(self.recorder)
+            rep.update(self.recorder.error_figures())
+            program = self.recorder.program(preset=self.cfg.control.preset,
+                                            stop_reason=rep["stop_reason"])
+        return RunResult(rep, program, self.stop, self.telemetry)
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+class _Stats:
+    """Running figures over the whole run (telemetry is bounded; these are not)."""
+
+    def __init__(self):
+        self.n = 0
+        self.sum_rad2 = 0.0
+        self.max_rad = 0.0
+        self.max_axial = 0.0
+        self.p_max = -math.inf
+        self.p_min = math.inf
+
+    def deviation(self, radial: float, axial: float) -> None:
+        self.n += 1
+        self.sum_rad2 += radial * radial
+        self.max_rad = max(self.max_rad, radial)
+        self.max_axial = max(self.max_axial, axial)
+
+    def pressure(self, P) -> None:
+        self.p_max = max(self.p_max, float(P.max()))
+        self.p_min = min(self.p_min, float(P.min()))
+
+    def figures(self) -> dict:
+        return {
+            "max_radial_deviation_m": self.max_rad if self.n else None,
+            "rms_radial_deviation_m": math.sqrt(self.sum_rad2 / self.n) if self.n else None,
+            "max_axial_deviation_m": self.max_axial if self.n else None,
+            "max_pressure_pa": self.p_max if math.isfinite(self.p_max) else None,
+            "min_pressure_pa": self.p_min if math.isfinite(self.p_min) else None,
+        }
