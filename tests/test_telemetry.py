@@ -1,0 +1,42 @@
+import numpy as np
+import pytest
+
+from trainer.telemetry import COLUMNS, Telemetry, col
+
+
+def test_ring_buffer_keeps_the_last_rows_in_order_and_stays_bounded():
+    tel = Telemetry(capacity=50)
+    for k in range(137):
+        tel.row[:] = 0
+        tel.row[col("t")] = k
+        tel.commit()
+    snap = tel.snapshot()
+    assert len(snap.data) == 50 and snap.total_rows == 137
+    assert np.array_equal(snap["t"], np.arange(87, 137))
+    assert np.array_equal(tel.snapshot(last=5)["t"], np.arange(132, 137))
+    assert tel._buf.shape == (50, len(COLUMNS))
+
+
+def test_snapshot_before_wraparound_and_when_empty():
+    tel = Telemetry(capacity=10)
+    assert len(tel.snapshot().data) == 0
+    for k in range(10):
+        tel.row[0] = k
+        tel.commit()
+    assert np.array_equal(tel.snapshot()["t"], np.arange(10))
+    assert np.array_equal(tel.snapshot(last=3)["t"], [7, 8, 9])
+
+
+def test_snapshot_is_a_copy():
+    tel = Telemetry(capacity=4)
+    tel.row[0] = 1.0
+    tel.commit()
+    snap = tel.snapshot()
+    tel.row[0] = 2.0
+    tel.commit()
+    assert snap["t"][0] == 1.0
+
+
+def test_capacity_must_be_sensible():
+    with pytest.raises(ValueError):
+        Telemetry(capacity=1)
