@@ -15,8 +15,10 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+from robot_models.hydraulics import HydraulicsParams
 from robot_models.tr400 import TR400Params
 
+from .control import ControlParams
 from .errors import ConfigError
 
 
@@ -38,6 +40,8 @@ class Config:
 
     arm: TR400Params = field(default_factory=TR400Params)
     sim: SimParams = field(default_factory=SimParams)
+    hydraulics: HydraulicsParams = field(default_factory=HydraulicsParams)  # servos (A3), robot_models.hydraulics
+    control: ControlParams = field(default_factory=ControlParams)  # servo controllers (A4.1), trainer.control
 
 
 def _parse_value(path: str, old, text: str):

@@ -1,0 +1,271 @@
+"""Servo (infimal) controllers: the experimental structure (A4.1), Table A4.1, and model presets.
+
+Per servo i (Appendix A4.1), at the positional sample time T (5 ms):
+
+    u(k) = i(k) + cp·e(k) + cd·[e(k) − e(k−1)] − ct·Δp(k),   i(k) = i(k−1) + ci·e(k)   servos 1–3
+    u(k) = cp·e(k)                                                                 servos 4–5
+
+Δp = p1 − p2 (Pa, measured). The dissertation does not print the sign convention of Δp; the
+sign is taken so that ct is the *negative* torque feedback of (8.4), u = −Gτ τ.
+Derived figures (A4.3)–(A4.7), from the same numbers the controller runs with:
+kp = cp/(T·cd + kh/ku), Ti = T·cp/ci, gτ = ct/(A·a·cos θ0), gv = T·cd, and with E = 1 cm
+v_P = E·kp, a_PI = E·kp/Ti (Section 8.3).
+
+Presets (``PRESET_NAMES``):
+
+- ``"1"``…``"6"``: Table A4.1, run literally: the whole of (A4.1) at T, held between samples,
+  on servos 1–3 (the table was tuned on servo 3; the experiments used the structure on
+  servos 1–3). Servos 4–5 use u = cp·e with cp of ``zn-p`` (the dissertation gives no wrist
+  gains). On the printed model these do *not* behave like the experiments (DESIGN.md 4.4).
+- ``zn-p``, ``zn-pi``: input scaling (8.2), u = (kh/ku)·v, with the positional loop
+  v = kp·(e + ∫e/Ti) tuned by Ziegler–Nichols (5.9), (5.19) on the model's ωx, ωφ (8.1).
+- ``fb-p``, ``fb-pi`` (default): internal torque + velocity feedback (8.4),
+  u = −gτ·τ̂ + gv·(v − θ̇), gains (8.5) from the model, run every physics step (1 ms inner
+  loop); positional loop at T tuned by Ziegler–Nichols on (8.2)'s ωx, ωφ. τ̂ = Δp·D(θ) (7.37).
+
+Integrators stop integrating while the valve is saturated in the direction the error pushes
+(conditional-integration anti-windup). Units: e rad, θ̇ rad/s, p Pa, u ∈ [−1, 1].
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from robot_models import servo_linear
+from robot_models.hydraulics import HydraulicsParams, make_servo
+from robot_models.tr400 import TR400Params
+
+from .errors import ConfigError
+
+PRESET_NAMES = ("1", "2", "3", "4", "5", "6", "zn-p", "zn-pi", "fb-p", "fb-pi")
+
+#: Table A4.1: cp [1/rad], cd [1/rad], ct [1/Pa], ci [1/rad] of the six sub-structures.
+TABLE_A41 = {
+    "1": (1.69, 0.0, 0.0, 0.0),
+    "2": (1.69, 0.0, 0.0, 34e-3),
+    "3": (22.5, 0.0, 2.0e-6, 0.0),
+    "4": (22.5, 0.0, 2.0e-6, 197e-3),
+    "5": (50.6, 144.0, 2.8e-6, 0.0),
+    "6": (50.6, 144.0, 2.8e-6, 8.43),
+}
+#: Sample time of the experiments (A4.1), s: the T in (A4.3), (A4.4), (A4.6).
+T_EXPERIMENT = 5e-3
+
+
+@dataclass
+class ControlParams:
+    """The servo-controller section of the configuration."""
+
+    preset: str = "fb-pi"        # one of PRESET_NAMES (Table A4.1 "1".."6", zn-p, zn-pi, fb-p, fb-pi)
+    inner_period: float = 1e-3   # s, period of the inner (pressure, velocity) loops of fb-* presets (DESIGN 4.5)
+    anti_windup: bool = True     # conditional integration while the valve saturates
+    E: float = 0.01              # m, sensor range E of (5.14) used for v_P, a_PI (Section 5.2)
+
+    def validate(self) -> None:
+        if self.preset not in PRESET_NAMES:
+            raise ValueError(f"unknown preset {self.preset!r} (known: {', '.join(PRESET_NAMES)})")
+        if not self.inner_period > 0:
+            raise ValueError("inner_period must be positive")
+        if not self.E > 0:
+            raise ValueError("E must be positive")
+
+
+@dataclass
+class ServoGains:
+    """One servo's controller. ``kind``: "table" (A4.1 literal), "scaled" (8.2) or "fb" (8.4)."""
+
+    kind: str
+    cp: float = 0.0      # 1/rad (table)
+    cd: float = 0.0      # 1/rad (table)
+    ct: float = 0.0      # 1/Pa (table)
+    ci: float = 0.0      # 1/rad (table)
+    kp: float = 0.0      # 1/s, positional gain (scaled, fb)
+    Ti: float = math.inf  # s, integration time (scaled, fb); inf = P
+    scale: float = 0.0   # s/rad, kh/ku: u per rad/s (scaled) (8.2)
+    g_tau: float = 0.0   # 1/(N m), torque feedback (fb) (8.4)
+    g_v: float = 0.0     # s/rad, velocity feedback (fb) (8.4)
+
+
+def _design(hyd: HydraulicsParams, arm: TR400Params, feedback: bool) -> list[tuple[float, float, float, float, float]]:
+    """Per servo (ωx, ωφ, kh/ku, gτ, gv) of the model: (8.1) or (8.2)/(8.5).
+
+    Servos 2, 3: the 6-state model (Fig. 7.3) at φ = 0. Servos 1, 4, 5 (vanes): the single-joint
+    model with the inertia of :func:`servo_linear.joint_inertias` and the same feedback
+    multipliers as servo 2 (assumption).
+    """
+    crit = servo_linear.critical_values(hyd, arm, feedback=feedback)
+    gt23, gv23 = servo_linear.feedback_gains(hyd)
+    coefs = servo_linear.servo_design_coefficients(hyd, arm)
+    out = []
+    for j, c in enumerate(coefs):
+        scale = c["kh"] / c["ku"]
+        if j in (1, 2):
+            wx, wphi = float(crit["omega_x"][j - 1]), float(crit["omega_phi"][j - 1])
+            gt, gv = (float(gt23[j - 1]), float(gv23[j - 1])) if feedback else (0.0, 0.0)
+        else:
+            if feedback:
+                gt = servo_linear.FB_TORQUE_MULT[0] * c["kt"] / c["ku"]
+                gv = servo_linear.FB_VELOCITY_MULT[0] * c["kh"] / c["ku"]
+                kt, kh = c["kt"] + c["ku"] * gt, c["kh"] + c["ku"] * gv
+                wx, wphi = servo_linear.single_joint_critical(kt, kh, c["ku"] * gv, c["J"])
+            else:
+                gt = gv = 0.0
+                wx, wphi = servo_linear.single_joint_critical(c["kt"], c["kh"], c["kh"], c["J"])
+        out.append((wx, wphi, scale, gt, gv))
+    return out
+
+
+def preset_gains(name: str, hyd: HydraulicsParams, arm: TR400Params) -> list[ServoGains]:
+    """The five servos' gains of preset ``name`` (see the module docstring)."""
+    if name not in PRESET_NAMES:
+        raise ConfigError(f"unknown controller preset {name!r} (known: {', '.join(PRESET_NAMES)})")
+    if name in TABLE_A41:
+        cp, cd, ct, ci = TABLE_A41[name]
+        wrist = preset_gains("zn-p", hyd, arm)[3:]
+        wrist = [ServoGains("table", cp=g.kp * g.scale) for g in wrist]
+        return [ServoGains("table", cp=cp, cd=cd, ct=ct, ci=ci) for _ in range(3)] + wrist
+    feedback = name.startswith("fb")
+    pi = name.endswith("pi")
+    out = []
+    for wx, wphi, scale, gt, gv in _design(hyd, arm, feedback):
+        kp, Ti = (0.45 * wx, 5.0 / wphi) if pi else (0.5 * wx, math.inf)  # (5.19), (5.9)
+        out.append(ServoGains("fb" if feedback else "scaled", kp=kp, Ti=Ti, scale=scale, g_tau=gt, g_v=gv))
+    return out
+
+
+class ServoController:
+    """The five servo controllers of one preset, stepped by the engine.
+
+    Call :meth:`set_error` every control period (positional loop) and :meth:`command` every
+    physics step. ``physics_dt``, ``control_period``: s; their ratio must be whole.
+    """
+
+    def __init__(self, gains: list[ServoGains], hydraulics_params: HydraulicsParams, name: str = "custom",
+                 physics_dt: float = 1e-3, control_period: float = 5e-3, params: ControlParams | None = None):
+        self.name = name
+        self.gains = gains
+        self.hyd = hydraulics_params
+        self.params = params or ControlParams(preset=name if name in PRESET_NAMES else "fb-pi")
+        self.dt = float(physics_dt)
+        self.T = float(control_period)
+        ratio = self.T / self.dt
+        if not (ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
+            raise ConfigError(f"control period {self.T} s is not a whole multiple of the physics step {self.dt} s")
+        inner = self.params.inner_period / self.dt
+        if not (inner >= 1 and abs(inner - round(inner)) < 1e-9):
+            raise ConfigError(f"control.inner_period {self.params.inner_period} s is not a whole multiple "
+                              f"of the physics step {self.dt} s")
+        self.n_inner = int(round(inner))
+        self._servos = [make_servo(hydraulics_params.servo_params(j)) for j in range(5)]
+        self.reset()
+
+    @classmethod
+    def from_preset(cls, name: str, hydraulics_params: HydraulicsParams | None = None,
+                    arm_params: TR400Params | None = None, physics_dt: float = 1e-3,
+                    control_period: float = 5e-3, params: ControlParams | None = None) -> "ServoController":
+        """The controller of preset ``name`` (one of :data:`PRESET_NAMES`) for these models."""
+        hyd = hydraulics_params or HydraulicsParams()
+        arm = arm_params or TR400Params()
+        return cls(preset_gains(str(name), hyd, arm), hyd, name=str(name), physics_dt=physics_dt,
+                   control_period=control_period, params=params)
+
+    # ---- state ----
+    def reset(self, theta=None) -> None:
+        """Zero the integrators and the previous errors; the valves start closed."""
+        self._e = [0.0] * 5
+        self._e_prev = [0.0] * 5
+        self._i = [0.0] * 5          # table: i(k) (valve units); scaled/fb: ∫e dt (rad s)
+        self._uff = [0.0] * 5
+        self._fresh = False
+        self._held = [0.0] * 5       # table/scaled: the command held over the period
+        self._v = [0.0] * 5          # fb: velocity reference (rad/s)
+        self._u = [0.0] * 5          # last command (before clipping)
+        self._u_fb = [0.0] * 5       # fb: inner-loop command held between inner updates
+        self._k = 0
+
+    def _saturated(self, j: int, e: float) -> bool:
+        u = self._u[j]
+        return self.params.anti_windup and ((u >= 1.0 and e > 0) or (u <= -1.0 and e < 0))
+
+    def set_error(self, e, u_ff=None) -> None:
+        """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)."""
+        ee = [float(v) for v in e]
+        self._e_prev = self._e
+        self._e = ee
+        self._uff = [0.0] * 5 if u_ff is None else [float(v) for v in u_ff]
+        T = self.T
+        for j, g in enumerate(self.gains):
+            ej = ee[j]
+            if g.kind == "table":
+                if not self._saturated(j, ej):
+                    self._i[j] += g.ci * ej
+            else:
+                if math.isfinite(g.Ti) and not self._saturated(j, ej):
+                    self._i[j] += ej * T
+                v = g.kp * (ej + (self._i[j] / g.Ti if math.isfinite(g.Ti) else 0.0))
+                self._v[j] = v
+                if g.kind == "scaled":
+                    self._held[j] = g.scale * v
+        self._fresh = True
+
+    def command(self, theta, dtheta, p_meas) -> np.ndarray:
+        """Valve commands (5,) in [−1, 1] for this physics step.
+
+        ``theta`` (5,) rad, ``dtheta`` (5,) rad/s (joint sensors), ``p_meas`` (5, 2) Pa measured
+        chamber pressures [p1, p2].
+        """
+        fresh, self._fresh = self._fresh, False
+        inner = self._k % self.n_inner == 0
+        self._k += 1
+        out = np.empty(5)
+        for j, g in enumerate(self.gains):
+            if g.kind == "table":
+                if fresh:
+                    if j < 3:
+                        dp = float(p_meas[j][0]) - float(p_meas[j][1])
+                        ej = self._e[j]
+                        self._held[j] = (self._i[j] + g.cp * ej + g.cd * (ej - self._e_prev[j]) - g.ct * dp)
+                    else:
+                        self._held[j] = g.cp * self._e[j]
+                u = self._held[j]
+            elif g.kind == "scaled":
+                u = self._held[j]
+            else:
+                if inner:
+                    tau = (float(p_meas[j][0]) - float(p_meas[j][1])) * self._servos[j].geometry(float(theta[j]))[2]
+                    self._u_fb[j] = -g.g_tau * tau + g.g_v * (self._v[j] - float(dtheta[j]))
+                u = self._u_fb[j]
+            u += self._uff[j]
+            self._u[j] = u
+            out[j] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+        return out
+
+    # ---- figures ----
+    def describe(self) -> dict:
+        """Gains and derived figures per servo: (A4.3)–(A4.7) for the table, kp/Ti/gτ/gv for the rest.
+
+        Keys: ``preset``, ``servos`` (list of 5 dicts with kind, cp, cd, ct, ci, kp [1/s],
+        Ti [s, None for P], g_tau [1/(N m)], g_v [s], v_P [m/s], a_PI [m/s², None for P]).
+        """
+        E, T = self.params.E, T_EXPERIMENT
+        servos = []
+        for j, g in enumerate(self.gains):
+            lin = self._servos[j].linearize(0.0)
+            D0 = self._servos[j].geometry(0.0)[2]  # A·a·cos θ0 with θ0 = 0 (A4.7)
+            d = {"kind": g.kind}
+            if g.kind == "table":
+                kp = g.cp / (T * g.cd + lin.kh / lin.ku)          # (A4.3)
+                Ti = T * g.cp / g.ci if g.ci > 0 else None        # (A4.4)
+                d.update(cp=g.cp, cd=g.cd, ct=g.ct, ci=g.ci, kp=kp, Ti=Ti,
+                         g_tau=g.ct / D0, g_v=T * g.cd)           # (A4.5)-(A4.7)
+            else:
+                kp = g.kp
+                Ti = g.Ti if math.isfinite(g.Ti) else None
+                d.update(kp=kp, Ti=Ti, g_tau=g.g_tau, g_v=g.g_v, scale=g.scale)
+            d["v_P"] = E * kp
+            d["a_PI"] = E * kp / Ti if Ti else None
+            servos.append(d)
+        return {"preset": self.name, "control_period_s": self.T, "inner_period_s": self.n_inner * self.dt,
+                "servos": servos}
