@@ -515,8 +515,8 @@ def parse_csv_bytes(data: bytes, source="<csv>", *, mode="hand-operated", sample
     """Parse CSV samples (header ``t,x,y,z,qx,qy,qz,qw``) into a program; only MotionFileError escapes.
 
     Quaternions within :data:`CSV_QUAT_TOL` of unit length are accepted and, if off by more
-    than :data:`QUAT_TOL`, renormalised. ``sample_rate_hz`` defaults to 1 / median Δt
-    (80 Hz for a single sample).
+    than :data:`QUAT_TOL`, renormalised. ``sample_rate_hz`` defaults to 1 / median Δt to 9
+    significant digits (80 Hz for a single sample).
     """
     try:
         return _parse_csv(data, source, mode, sample_rate_hz, base_frame, tool, sensor_mount, meta)
@@ -560,7 +560,7 @@ def _parse_csv(data, source, mode, sample_rate_hz, base_frame, tool, sensor_moun
     off = np.abs(norm - 1.0) > QUAT_TOL
     quaternion[off] /= norm[off, None]
     if sample_rate_hz is None:
-        sample_rate_hz = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 80.0
+        sample_rate_hz = float(f"{1.0 / float(np.median(np.diff(t))):.9g}") if len(t) > 1 else 80.0
     program = MotionProgram(t=t, position=position, quaternion=quaternion, mode=mode,
                             sample_rate_hz=sample_rate_hz,
                             base_frame=np.eye(4) if base_frame is None else np.asarray(base_frame, dtype=float),
