@@ -1,0 +1,83 @@
+"""Axial measurement y5(p5) (Dessen 1988, Section 9.4, (9.32)-(9.37), Table A5.4).
+
+(9.32)-(9.37) as printed: the flux Ψ(z) carried by the marker is flat between the poles
+and falls off linearly over the pole length L; M9 and M10 (length S, N windings, wound on
+the marker and centred at z = ±b/2) integrate it over windows that move with p5, so
+ε9 ∝ S/2 − p5, ε10 ∝ S/2 + p5 and y5 = (ε10 − ε9)/(ε10 + ε9) = 2·p5/S for
+|p5| ≤ (S − L)/2.
+
+That idealisation gives a slope of 0.050/mm and full saturation (y5 = 1) at 40 mm; the
+calibration (Table A5.4) shows 0.046/mm and a soft saturation towards 0.93. As Section
+9.4 says, the approximation "may be adjusted by calibration". The model here keeps the
+structure — windows of length S at ±b/2 integrating a flux profile, reduction (9.37) —
+with two calibrated changes (assumptions, fitted once by least squares to Table A5.4,
+x1 = 0, 0-46 mm; max deviation 0.002):
+
+- the profile's ramps are smooth fringing edges instead of straight ones:
+  Ψ(z)/Φ = ½[erf((z + B)/w) − erf((z − B)/w)], half-width B, fringe width w;
+- a constant leakage emf ε0 = r·ε(0) in each solenoid (the axial analogue of H0 in
+  (9.28)): y5 = (ε10 − ε9)/(ε10 + ε9 + 2·ε0).
+
+The profile's antiderivative is closed-form (∫erf), so one evaluation is 8 erf + 8 exp.
+y5 rises monotonically to a maximum of 0.933 at p5 ≈ 49 mm (beyond the ±b/2 range (4.4)).
+"""
+from __future__ import annotations
+
+import math
+
+_SQRT_PI = math.sqrt(math.pi)
+
+
+class AxialModel:
+    """y5(p5) and dy5/dp5 of the calibrated (9.32)-(9.37). All lengths in m.
+
+    ``centre``: z of the solenoid centres (b/2); ``length``: solenoid length S (A5.1);
+    ``half_width``, ``fringe``: B and w of the flux profile; ``leakage``: r = ε0/ε(0).
+    """
+
+    __slots__ = ("zc", "S", "B", "w", "r", "_e0")
+
+    def __init__(self, centre: float, length: float, half_width: float, fringe: float, leakage: float):
+        self.zc, self.S, self.B, self.w, self.r = centre, length, half_width, fringe, leakage
+        self._e0 = self._window(0.0)
+
+    def _I(self, t: float) -> float:
+        w = self.w
+        u = t / w
+        return t * math.erf(u) + w / _SQRT_PI * math.exp(-u * u)
+
+    def _F(self, z: float) -> float:
+        """∫₀ᶻ Ψ/Φ dz (m)."""
+        return 0.5 * (self._I(z + self.B) - self._I(z - self.B))
+
+    def _psi(self, z: float) -> float:
+        w = self.w
+        return 0.5 * (math.erf((z + self.B) / w) - math.erf((z - self.B) / w))
+
+    def _window(self, p5: float) -> float:
+        """Flux integral over the window centred at +zc, moved by p5 (∝ ε9, (9.34))."""
+        h = 0.5 * self.S
+        return self._F(self.zc + h + p5) - self._F(self.zc - h + p5)
+
+    def y(self, p5: float) -> float:
+        """y5 (9.37) at axial displacement p5 (m), no radial coupling."""
+        e9 = self._window(p5)
+        e10 = self._window(-p5)     # the window at −zc, by the oddness of F
+        return (e10 - e9) / (e10 + e9 + 2.0 * self.r * self._e0)
+
+    def y_dy(self, p5: float) -> tuple[float, float]:
+        """(y5, dy5/dp5 in 1/m) at p5 (m), for Newton steps on the model."""
+        h = 0.5 * self.S
+        zo, zi = self.zc + h, self.zc - h
+        F, psi = self._F, self._psi
+        e9 = F(zo + p5) - F(zi + p5)
+        e10 = F(zo - p5) - F(zi - p5)
+        d9 = psi(zo + p5) - psi(zi + p5)
+        d10 = psi(zi - p5) - psi(zo - p5)
+        num = e10 - e9
+        den = e10 + e9 + 2.0 * self.r * self._e0
+        return num / den, ((d10 - d9) * den - num * (d10 + d9)) / (den * den)
+
+    def dy(self, p5: float) -> float:
+        """dy5/dp5 (1/m)."""
+        return self.y_dy(p5)[1]

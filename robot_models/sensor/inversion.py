@@ -1,0 +1,237 @@
+"""Inverse measurement functions p̂ = Q⁻¹(y) (Dessen 1988, Section 10).
+
+All methods return p̂ = [p1…p5 (m), p6 (rad)], p6 = y6 if the roll is measured, else 0.
+The sensor's known (calibrated) properties are inverted: misalignment α (undone by a
+rotation), leakage for reduction (9.25) (:func:`radial.unleak`), the axial model and the
+radial→axial coupling (10.8). Gain errors and noise are unknown and stay in p̂.
+
+Radial, per plane (10.1)-(10.6), with K = a1² − a2²:
+  (10.1) y = 2a1·q/(K + e²)  ⇔  q = c_r·y,  c_r = (K + e²)/(2a1)            (10.2)
+  (10.4) |y|²·c_r² − 2a1·c_r + K = 0.
+  Reconstructed: (10.2)-(10.5) print a1 where (10.1) gives 2·a1 (c_r = (K + e²)/a1 would
+  make (10.4) unsolvable for |y| > 0.52, inside the range); the factor 2 is restored.
+
+Methods (cost measured on this machine for ``invert``, y of 5 values; accuracy on the
+default model without noise, over the radial range e < a1 − a2 and |p5| ≤ b/2):
+
+- ``"poly0"``, ``"poly2"``, ``"poly4"``: c_r = c0 + c2|y|² + c4|y|⁴ (10.6), least squares
+  on the position error over the disc e ≤ ``poly_fit_radius`` (area-weighted), fitted once
+  per geometry and cached. Axial: c_a(y5) (10.7), a polynomial of order ``axial_order`` in
+  y5 fitted the same way over |p5| ≤ ``axial_limit``, with the coupling (10.14).
+  ≈ 6 µs. Radial error over the fit disc of 7.5 mm: 0.47 / 0.058 / 0.0088 mm (the
+  dissertation: 0.3 / 0.04 / 0.012 mm); larger outside it. Rotational coupling ignored.
+- ``"newton"`` (``iterations``, default 2): Newton's method (10.5) on (10.4) from a fixed
+  initial value c0 chosen to minimise the worst relative error over the whole range for
+  that number of iterations; then 2 Newton steps on the axial model. ≈ 9 µs. Relative
+  radial error after 1/2/3 iterations ≈ 9·10⁻³ / 3·10⁻⁵ / 3·10⁻¹⁰ (dissertation: 10⁻³ after
+  two). Rotational coupling ignored (≈ 3 % at 0.1 rad).
+- ``"sequential"``: the scheme (10.13): p1…p4 from y1…y4 by Newton (3 iterations), then the
+  rotational coupling removed approximately as in (10.22) (γ estimated from p̂, y divided
+  by 1 ∓ γ, inverted again), then p5 from y5 and p1…p4 by (10.14), then p6. ≈ 20 µs.
+  Leaves O(γ²) and the small coupling of the misalignment: ≲ 10⁻³ relative.
+- ``"iterative"``: (10.19) on the full coupled model Q, from the sequential solution;
+  the step J⁻¹Δy is taken through the decoupled Newton inverse P (10.20, the "higher-order
+  approximation" the text suggests): p ← p + P(y) − P(Q(p)). Stops when
+  max|y − Q(p)| < 1e-12 or after ``iterations`` (default 3). ≈ 50-90 µs. Exact to ≈ 10⁻¹² m
+  on the model.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from .radial import unleak
+
+
+# ---------------------------------------------------------------------------
+# Fits (cached per geometry)
+# ---------------------------------------------------------------------------
+@lru_cache(maxsize=64)
+def radial_poly(a1: float, a2: float, radius: float, order: int) -> tuple:
+    """Coefficients (c0, c2, …) of c_r(|y|²) (10.6): least squares on the position error.
+
+    Samples e uniformly on [0, radius] weighted by √e (uniform over the disc's area) and by
+    |y| (the error that matters is Δc·|y| in metres).
+    """
+    K = a1 * a1 - a2 * a2
+    e = np.linspace(0.0, radius, 600)
+    y = 2.0 * a1 * e / (K + e * e)
+    c = (K + e * e) / (2.0 * a1)
+    A = np.vstack([y ** (2 * k) for k in range(order // 2 + 1)]).T
+    w = np.sqrt(e) * y + 1e-12
+    coef = np.linalg.lstsq(A * w[:, None], c * w, rcond=None)[0]
+    return tuple(float(v) for v in coef)
+
+
+def _newton_c(c0: float, y2: float, a1: float, K: float, n: int) -> float:
+    c = c0
+    for _ in range(n):
+        c -= (K - 2.0 * a1 * c + y2 * c * c) / (2.0 * y2 * c - 2.0 * a1)
+    return c
+
+
+@lru_cache(maxsize=64)
+def newton_start(a1: float, a2: float, iterations: int) -> float:
+    """The fixed initial value c0 of (10.5) minimising the worst relative error of c_r
+    after ``iterations`` steps over 0 ≤ e ≤ a1 − a2 (m)."""
+    K = a1 * a1 - a2 * a2
+    e = np.linspace(0.0, a1 - a2, 801)
+    y2 = (2.0 * a1 * e / (K + e * e)) ** 2
+    ctrue = (K + e * e) / (2.0 * a1)
+
+    def worst(c0):
+        c = np.full_like(y2, c0)
+        for _ in range(iterations):
+            c = c - (K - 2.0 * a1 * c + y2 * c * c) / (2.0 * y2 * c - 2.0 * a1)
+        return float(np.max(np.abs(c / ctrue - 1.0)))
+
+    res = minimize_scalar(worst, bounds=(ctrue[0], ctrue[-1]), method="bounded",
+                          options={"xatol": 1e-12})
+    return float(res.x)
+
+
+def newton_relative_error(a1: float, a2: float, iterations: int, radius: float | None = None) -> float:
+    """Worst relative error of c_r after ``iterations`` steps of (10.5) from :func:`newton_start`."""
+    K = a1 * a1 - a2 * a2
+    c0 = newton_start(a1, a2, iterations)
+    e = np.linspace(0.0, radius or (a1 - a2), 801)
+    y2 = (2.0 * a1 * e / (K + e * e)) ** 2
+    c = np.array([_newton_c(c0, v, a1, K, iterations) for v in y2])
+    return float(np.max(np.abs(c / ((K + e * e) / (2.0 * a1)) - 1.0)))
+
+
+def poly_max_error(a1: float, a2: float, radius: float, order: int, fit_radius: float | None = None) -> float:
+    """Max |p̂ − p| (m) of the order-``order`` c_r polynomial over the disc e ≤ radius (10.6)."""
+    K = a1 * a1 - a2 * a2
+    coef = radial_poly(a1, a2, fit_radius or radius, order)
+    e = np.linspace(0.0, radius, 2001)
+    y = 2.0 * a1 * e / (K + e * e)
+    c = np.polynomial.polynomial.polyval(y * y, coef)
+    return float(np.max(np.abs(c * y - e)))
+
+
+def _axial_poly(axial, limit: float, order: int) -> tuple:
+    """c_a(y5) (10.7) as a polynomial in y5²: least squares on the position error, |p5| ≤ limit."""
+    p = np.linspace(1e-6, limit, 600)
+    y = np.array([axial.y(v) for v in p])
+    c = p / y
+    A = np.vstack([y ** (2 * k) for k in range(order // 2 + 1)]).T
+    coef = np.linalg.lstsq(A * y[:, None], c * y, rcond=None)[0]
+    return tuple(float(v) for v in coef)
+
+
+def _horner(coef: tuple, x: float) -> float:
+    acc = 0.0
+    for c in reversed(coef):
+        acc = acc * x + c
+    return acc
+
+
+# ---------------------------------------------------------------------------
+class SensorInverse:
+    """The inverse measurement functions of one :class:`DeviationSensor` (fits done here, once)."""
+
+    def __init__(self, sensor):
+        self.s = sensor
+        g = sensor.geometry
+        self.a1, self.a2, self.b = g.a1, g.a2, g.b
+        self.K = g.a1 * g.a1 - g.a2 * g.a2
+        self._poly = {f"poly{o}": radial_poly(g.a1, g.a2, sensor.poly_fit_radius, o) for o in (0, 2, 4)}
+        self._ca_poly = _axial_poly(sensor.axial, max(sensor.axial_limit if math.isfinite(sensor.axial_limit)
+                                                      else 0.5 * g.b, 1e-3), sensor.axial_order)
+        # the axial model rises to a maximum (≈ 49 mm); Newton is kept inside it
+        pk = np.linspace(0.0, 0.1, 1001)
+        yk = np.array([sensor.axial.y(v) for v in pk])
+        self._p5_peak = float(pk[int(np.argmax(yk))])
+        self._c0 = {}
+
+    # ---- building blocks ----
+    def _c_newton(self, y2: float, n: int) -> float:
+        c0 = self._c0.get(n)
+        if c0 is None:
+            c0 = self._c0[n] = newton_start(self.a1, self.a2, n)
+        return _newton_c(c0, y2, self.a1, self.K, n)
+
+    def _plane(self, u: float, v: float, kind: str, n: int):
+        """(p_i, p_i+1) of one plane from its (y_i, y_i+1), decoupled from rotation."""
+        s = self.s
+        if s.reduction == "9.25":
+            u, v = unleak(u, v, s.leakage)
+        y2 = u * u + v * v
+        if kind == "newton":
+            c = self._c_newton(y2, n)
+        else:
+            c = _horner(self._poly[kind], y2)
+        q1, q2 = c * u, c * v
+        ca, sa = s._ca, s._sa
+        return ca * q1 + sa * q2, -sa * q1 + ca * q2
+
+    def _axial(self, y5: float, p1: float, p2: float, p3: float, p4: float, steps: int) -> float:
+        """p5 from y5 by (10.7) with the coupling (10.14), then ``steps`` Newton steps on the model."""
+        s = self.s
+        d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
+        yt = y5 / (1.0 + s.axial_coupling * (d1 * d1 + d2 * d2))
+        p5 = _horner(self._ca_poly, yt * yt) * yt
+        lim = self._p5_peak
+        y_dy = s.axial.y_dy
+        for _ in range(steps):
+            p5 = max(-lim, min(lim, p5))
+            f, df = y_dy(p5)
+            p5 -= (f - yt) / df
+        return max(-lim, min(lim, p5))
+
+    def _decoupled(self, y, kind: str, n: int, axial_steps: int) -> list:
+        p1, p2 = self._plane(y[0], y[1], kind, n)
+        p3, p4 = self._plane(y[2], y[3], kind, n)
+        p5 = self._axial(y[4], p1, p2, p3, p4, axial_steps)
+        p6 = y[5] if self.s.roll and len(y) > 5 else 0.0
+        return [p1, p2, p3, p4, p5, p6]
+
+    def _sequential(self, y) -> list:
+        s = self.s
+        p1, p2 = self._plane(y[0], y[1], "newton", 3)
+        p3, p4 = self._plane(y[2], y[3], "newton", 3)
+        k = s.rotational_coupling
+        if k:
+            for _ in range(2):   # (10.22): γ from the current estimate, divided out of y
+                de1, de2 = (p4 - p2) / self.b, (p1 - p3) / self.b
+                gam = k * (de1 * de1 - de2 * de2)
+                lo, hi = 1.0 - gam, 1.0 + gam
+                p1, p2 = self._plane(y[0] / lo, y[1] / hi, "newton", 3)
+                p3, p4 = self._plane(y[2] / lo, y[3] / hi, "newton", 3)
+        p5 = self._axial(y[4], p1, p2, p3, p4, 2)
+        p6 = y[5] if s.roll and len(y) > 5 else 0.0
+        return [p1, p2, p3, p4, p5, p6]
+
+    def _iterative(self, y, iterations: int) -> list:
+        p = self._sequential(y)
+        n = 5
+        P = lambda yy: self._decoupled(yy, "newton", 2, 1)   # noqa: E731 - the approximate inverse
+        Py = P(y)
+        for _ in range(iterations):
+            q = self.s.model_list(p)
+            if max(abs(q[i] - y[i]) for i in range(n)) < 1e-12:
+                break
+            Pq = P(q)
+            p = [p[i] + Py[i] - Pq[i] for i in range(6)]
+        return p
+
+    # ---- entry point ----
+    def invert(self, y, method: str, iterations: int | None = None) -> np.ndarray:
+        yl = y.tolist() if isinstance(y, np.ndarray) else [float(v) for v in y]
+        if len(yl) < 5:
+            raise ValueError(f"y needs 5 (or 6) values, got {len(yl)}")
+        if method.startswith("poly"):
+            p = self._decoupled(yl, method, 0, 0)
+        elif method == "newton":
+            p = self._decoupled(yl, "newton", iterations or 2, 1)
+        elif method == "sequential":
+            p = self._sequential(yl)
+        elif method == "iterative":
+            p = self._iterative(yl, iterations or 3)
+        else:  # parse_method has vetted the name
+            raise ValueError(f"unknown inversion method {method!r}")
+        return np.array(p)
