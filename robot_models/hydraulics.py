@@ -310,6 +310,7 @@ class ServoBank:
         self._valve_cache: dict = {}
         self._vc, self._vc_dt = None, None
         self._update = _compile_update(self.servos, self.inv_ks)
+        self._supply = float(self.params.ps)
         self._p1 = [0.0] * 5
         self._p2 = [0.0] * 5
         self._x = [0.0] * 5
@@ -343,6 +344,17 @@ class ServoBank:
             x = min(max(x, -1.0), 1.0)
             self.hold_command[j] = x
             self._x[j], self._v[j] = x, 0.0
+
+    @property
+    def supply_pressure(self) -> float:
+        """Supply pressure now, Pa (nominal: ``params.ps``)."""
+        return self._supply
+
+    def set_supply_pressure(self, ps: float) -> None:
+        """Change the supply pressure (Pa, 0 ≤ ps ≤ nominal), e.g. a pump fault; clamps stay at nominal."""
+        ps = min(max(float(ps), 0.0), float(self.params.ps))
+        self._supply = ps
+        self._update = _compile_update(self.servos, self.inv_ks, supply=ps)
 
     @property
     def pressures(self) -> np.ndarray:
@@ -443,9 +455,9 @@ _SERVO_UPDATE = """
     p1 += (m22 * b1 + m12 * b2) / det
     p2 += (m11 * b2 + m21 * b1) / det
     if p1 < 0.0: p1 = 0.0
-    elif p1 > {ps!r}: p1 = {ps!r}
+    elif p1 > {pmax!r}: p1 = {pmax!r}
     if p2 < 0.0: p2 = 0.0
-    elif p2 > {ps!r}: p2 = {ps!r}
+    elif p2 > {pmax!r}: p2 = {pmax!r}
     P1[{j}] = p1; P2[{j}] = p2
     TAU[{j}] = D * (p1 - p2)
 """
@@ -459,8 +471,12 @@ _VALVE_UPDATE = """    a11, a12, e1, a21, a22, e2 = vc[{j}]
 """
 
 
-def _compile_update(servos, inv_ks):
-    """Build ``_update(uu, th, dth, dt, P1, P2, X, V, TAU, vc)``: the five servo updates unrolled."""
+def _compile_update(servos, inv_ks, supply=None):
+    """Build ``_update(uu, th, dth, dt, P1, P2, X, V, TAU, vc)``: the five servo updates unrolled.
+
+    ``supply``: the supply pressure now (Pa; default each servo's ps); the clamps stay at the
+    nominal ps (relief valve).
+    """
     lines = ["def _update(uu, th, dth, dt, P1, P2, X, V, TAU, vc):"]
     for j, s in enumerate(servos):
         if s.kind == "cylinder":
@@ -471,7 +487,7 @@ def _compile_update(servos, inv_ks):
                         f"    D = {s.D!r}\n")
         iks = inv_ks[j]
         lines.append(_SERVO_UPDATE.format(
-            j=j, vmin=s.v_min, cs=s.c_scale, ps=s.ps, pt=s.pt, kl=s.k_leak, beta=s.beta,
+            j=j, vmin=s.v_min, cs=s.c_scale, ps=s.ps if supply is None else min(float(supply), s.ps), pmax=s.ps, pt=s.pt, kl=s.k_leak, beta=s.beta,
             geometry=geometry,
             valve=_VALVE_UPDATE.format(j=j) if s.params.valve_dynamics else "",
             elastic_angle=f" + TAU[{j}] * {iks!r}" if iks else "",

@@ -23,8 +23,9 @@ Presets (``PRESET_NAMES``):
   u = −gτ·τ̂ + gv·(v − θ̇), gains (8.5) from the model, run every physics step (1 ms inner
   loop); positional loop at T tuned by Ziegler–Nichols on (8.2)'s ωx, ωφ. τ̂ = Δp·D(θ) (7.37).
 
-Integrators stop integrating while the valve is saturated in the direction the error pushes
-(conditional-integration anti-windup). Units: e rad, θ̇ rad/s, p Pa, u ∈ [−1, 1].
+Integrators stop integrating while the valve is saturated in the direction the error pushes,
+or while the proportional part alone would saturate it (conditional integration with
+integrator separation: anti-windup for the valve saturation of steps). Units: e rad, θ̇ rad/s, p Pa, u ∈ [−1, 1].
 """
 from __future__ import annotations
 
@@ -185,9 +186,16 @@ class ServoController:
         self._u_fb = [0.0] * 5       # fb: inner-loop command held between inner updates
         self._k = 0
 
-    def _saturated(self, j: int, e: float) -> bool:
+    def _hold_integrator(self, j: int, g: ServoGains, e: float) -> bool:
+        """Anti-windup: no integration while the valve is saturated in the direction e pushes,
+        nor while the proportional part alone would saturate it (integrator separation)."""
+        if not self.params.anti_windup:
+            return False
         u = self._u[j]
-        return self.params.anti_windup and ((u >= 1.0 and e > 0) or (u <= -1.0 and e < 0))
+        if (u >= 1.0 and e > 0) or (u <= -1.0 and e < 0):
+            return True
+        p_gain = g.cp if g.kind == "table" else g.kp * (g.scale if g.kind == "scaled" else g.g_v)
+        return abs(p_gain * e) >= 1.0
 
     def set_error(self, e, u_ff=None) -> None:
         """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)."""
@@ -199,10 +207,10 @@ class ServoController:
         for j, g in enumerate(self.gains):
             ej = ee[j]
             if g.kind == "table":
-                if not self._saturated(j, ej):
+                if not self._hold_integrator(j, g, ej):
                     self._i[j] += g.ci * ej
             else:
-                if math.isfinite(g.Ti) and not self._saturated(j, ej):
+                if math.isfinite(g.Ti) and not self._hold_integrator(j, g, ej):
                     self._i[j] += ej * T
                 v = g.kp * (ej + (self._i[j] / g.Ti if math.isfinite(g.Ti) else 0.0))
                 self._v[j] = v
