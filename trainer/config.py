@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, field
 
 from robot_models.hydraulics import HydraulicsParams
+from robot_models.sensor.params import SensorParams
 from robot_models.tr400 import TR400Params
 
 from .control import ControlParams
@@ -42,6 +43,7 @@ class Config:
     sim: SimParams = field(default_factory=SimParams)
     hydraulics: HydraulicsParams = field(default_factory=HydraulicsParams)  # servos (A3), robot_models.hydraulics
     control: ControlParams = field(default_factory=ControlParams)  # servo controllers (A4.1), trainer.control
+    sensor: SensorParams = field(default_factory=SensorParams)  # deviation sensor (A5, 9, 10), robot_models.sensor
 
 
 def _parse_value(path: str, old, text: str):

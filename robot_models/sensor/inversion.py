@@ -69,7 +69,10 @@ def radial_poly(a1: float, a2: float, radius: float, order: int) -> tuple:
 def _newton_c(c0: float, y2: float, a1: float, K: float, n: int) -> float:
     c = c0
     for _ in range(n):
-        c -= (K - 2.0 * a1 * c + y2 * c * c) / (2.0 * y2 * c - 2.0 * a1)
+        den = 2.0 * y2 * c - 2.0 * a1
+        if den == 0.0:
+            return math.nan
+        c -= (K - 2.0 * a1 * c + y2 * c * c) / den
     return c
 
 
@@ -176,12 +179,16 @@ class SensorInverse:
         yt = y5 / (1.0 + s.axial_coupling * (d1 * d1 + d2 * d2))
         p5 = _horner(self._ca_poly, yt * yt) * yt
         lim = self._p5_peak
+        if yt != yt:
+            return yt
         y_dy = s.axial.y_dy
         for _ in range(steps):
             p5 = max(-lim, min(lim, p5))
             f, df = y_dy(p5)
+            if not df > 0.0:
+                break
             p5 -= (f - yt) / df
-        return max(-lim, min(lim, p5))
+        return max(-lim, min(lim, p5)) if p5 == p5 else p5
 
     def _decoupled(self, y, kind: str, n: int, axial_steps: int) -> list:
         p1, p2 = self._plane(y[0], y[1], kind, n)

@@ -6,14 +6,15 @@
    against the p axes (A5.3): q = R(α)·(p_i, p_i+1); then (9.26) for reduction (9.29)
    or (9.28) for reduction (9.25) (see :mod:`.radial`).
 2. Rotational coupling (10.9)/(10.16): y1, y3 × (1 − γ), y2, y4 × (1 + γ) with
-   γ = k·(δ1² − δ2²), δ from (3.2). Reconstructed: (10.9) prints k = 1, i.e. 1 % at
-   0.1 rad, while A5.3 reports "approximately 3 %" at δ1 = 0.1 rad and 27 % expected at
-   0.3 rad (second order), and Table A5.6 against A5.1 shows y1 −2 % on average (−3.4 %
-   at most) and y2 +0.8 % (+2.6 % at most). k is a parameter, default 3 rad⁻², so that the
-   text's 3 % comes out.
+   γ = k·(δ1² − δ2²), δ from (3.2). Reconstructed: (10.9) prints k = 1 (1 % at 0.1 rad)
+   and calls itself "an indication"; A5.3 reports "approximately 3 %" error at
+   δ1 = 0.1 rad, and Table A5.6 against A5.1 shows y1 −2.0 % on average (−3.4 % at most),
+   y2 +0.8 % (+2.6 %). k is a parameter, default 2 rad⁻²: y1, y2 change by ∓2 %, which the
+   curvature of (10.1) turns into a ≈ 3 % position error when ignored (tables.py,
+   ``rotational_coupling_error``).
 3. Axial (Section 9.4): y5 = y5(p5)·(1 + κ·d²), the calibrated (9.32)-(9.37) of
    :mod:`.axial` times the radial coupling (10.8), κ = 0.93·10⁻³ mm⁻², d² = d1² + d2² (3.2).
-   (Table A5.4's x5 = 10 mm row: 0.430 → 0.452 at x1 = 8 mm, reproduced within 0.002.)
+   (Table A5.4's x5 = 10 mm row: 0.430 → 0.452 at x1 = 8 mm, reproduced within 0.003.)
 4. Optional roll measurement y6 = p6 (a resolver, Section 3.1).
 
 ``measure(p)`` adds the range checks (4.3), (4.4), the uncalibrated gain errors and the
@@ -46,7 +47,7 @@ class DeviationSensor:
     def __init__(self, geometry: SensorGeometry | None = None, leakage: float = 0.56,
                  misalignment: float = 0.06, reduction: str = "9.29", noise_std: float = 0.0,
                  rng: np.random.Generator | None = None, *, gain_error=(0.0,) * 5,
-                 rotational_coupling: float = 3.0, axial_coupling: float = 930.0,
+                 rotational_coupling: float = 2.0, axial_coupling: float = 930.0,
                  axial_half_width: float = 0.01941, axial_fringe: float = 0.02835,
                  axial_leakage: float = 0.054, axial_limit: float | None = None, roll: bool = False,
                  poly_fit_radius: float = 0.010, axial_order: int = 6):

@@ -33,7 +33,7 @@ class SensorParams:
     reduction: str = "9.29"        # radial reduction: "9.29" (leakage-corrected, used in the experiments) or "9.25"
     noise_std: float = 5e-4        # -, std of additive noise on each y (≈ 4 µm radial, 11 µm axial) (assumption)
     gain_error: tuple = (0.0, 0.0, 0.0, 0.0, 0.0)  # -, relative gain error of y1…y5 (uncalibrated; assumption: 0)
-    rotational_coupling: float = 3.0   # rad⁻², k in y1,2 ∝ 1 ∓ k(δ1² − δ2²) (10.9) — 3 % at 0.1 rad (A5.3); see measurement.py
+    rotational_coupling: float = 2.0   # rad⁻², k in y1,2 ∝ 1 ∓ k(δ1² − δ2²) (10.9), reconstructed: ≈ 3 % position error at 0.1 rad (A5.3); see measurement.py
     axial_coupling: float = 930.0  # m⁻², 0.93·10⁻³ mm⁻² in y5 ∝ 1 + κ·d² (10.8), Fig. A5.6
     axial_half_width: float = 0.01941  # m, B of the flux profile (9.32) (assumption: fitted to Table A5.4)
     axial_fringe: float = 0.02835  # m, fringe width w of the profile's edges (assumption: fitted to Table A5.4)

@@ -32,7 +32,10 @@ def radial_leaky(q1: float, q2: float, a1: float, a2: float, leakage: float) -> 
     Valid inside the housing, e < a1 − a2 (there u/v is finite).
     """
     y1, y2 = radial_ideal(q1, q2, a1, a2)
-    w = leakage / math.sqrt(1.0 - (y1 * y1 + y2 * y2))   # λ·u/v, since g·e = |y|
+    r = 1.0 - (y1 * y1 + y2 * y2)
+    if not r > 0.0:          # at or beyond contact: no field solution
+        return math.nan, math.nan
+    w = leakage / math.sqrt(r)   # λ·u/v, since g·e = |y|
     return y1 / (1.0 + w * (1.0 - y1 * y1)), y2 / (1.0 + w * (1.0 - y2 * y2))
 
 
