@@ -30,6 +30,7 @@ import json
 import math
 import os
 import re
+import reprlib
 
 import numpy as np
 
@@ -183,9 +184,13 @@ def _fail(source, field, msg, index=None):
     raise MotionFileError(f"{source}: {where}: {msg}")
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxstring, _REPR.maxother, _REPR.maxlist = 2, 36, 36, 4
+
+
 def _describe(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    """A short repr of a (possibly huge or deeply nested) value for a message."""
+    return _REPR.repr(value)
 
 
 def _number(obj, source, field, positive=False) -> float:
