@@ -1,0 +1,44 @@
+"""``python main.py`` (no arguments): the desktop application.
+
+``run()`` makes the QApplication and the :class:`ui.main_window.MainWindow` and runs the event
+loop. An exception that escapes a slot is shown as a dialog that says what to do (never a
+traceback in the window); the traceback goes to stderr for the developer.
+"""
+from __future__ import annotations
+
+import sys
+import traceback
+
+
+def make_app(argv=None):
+    from PySide6 import QtWidgets
+
+    import pyqtgraph as pg
+
+    pg.setConfigOptions(antialias=True, foreground="k", background="w")
+    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(list(argv or sys.argv[:1]))
+    app.setApplicationName("tr400-trainer")
+    return app
+
+
+def install_excepthook(window) -> None:
+    from trainer.app_model import explain
+
+    def hook(etype, value, tb):
+        traceback.print_exception(etype, value, tb, file=sys.stderr)
+        try:
+            window.show_message(explain(value))
+        except Exception:
+            pass
+
+    sys.excepthook = hook
+
+
+def run(argv=None) -> int:
+    app = make_app(argv)
+    from .main_window import MainWindow
+
+    win = MainWindow()
+    install_excepthook(win)
+    win.show()
+    return app.exec()

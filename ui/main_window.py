@@ -1,0 +1,450 @@
+"""The main window: 3D view, cross-section, live plots, record/playback controls, program list.
+
+The window is a view of :class:`trainer.app_model.AppModel`: buttons call the model's commands;
+two timers drive it — the simulation timer calls ``model.tick(elapsed)`` (a bounded time slice,
+≤ 12 ms of wall time by default) and the render timer (30 fps) redraws from the session's
+telemetry snapshot and link poses. Errors become dialogs that say what to do (never a
+traceback); unsaved recordings are autosaved and asked about on close; journals and
+autosaves left behind are offered for recovery at start.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from robot_models import tr400
+from trainer.app_model import GAIN_FIELDS, SPEEDS, AppModel, Message, explain, preset_gain_table
+from trainer.scene import RobotScene
+
+from .cross_section import CrossSection
+from .playback_panel import PlaybackPanel
+from .plots import PlotDock
+from .record_panel import RecordPanel
+from .stall import StallMeter
+from .view3d import make_view3d
+
+RENDER_INTERVAL_MS = 33   # ≥ 30 fps
+SIM_INTERVAL_MS = 5       # simulation slices at real-time rates (0 = as often as possible at "max")
+PATH_SECONDS = 30.0       # s of marker/tool path drawn in 3D
+
+
+def _speed_label(s: float) -> str:
+    return "max" if math.isinf(s) else f"{s:g} × real time"
+
+
+class MainWindow(QtWidgets.QMainWindow):
+    def __init__(self, model: AppModel | None = None, prefer_opengl: bool = True, autosave_interval_s: float = 30.0):
+        super().__init__()
+        self.model = model or AppModel()
+        self.setWindowTitle("TR400 direct-training simulator")
+        self.shown_messages: list[Message] = []
+        self.scene = RobotScene(self.model.cfg.arm)
+        self._home = tr400.home_theta(self.model.cfg.arm)
+
+        # centre: 3D view and cross-section | plots
+        self.view3d = make_view3d(self.scene, prefer_opengl=prefer_opengl)
+        self.cross = CrossSection()
+        self.plot_dock = PlotDock()
+        self.plots = self.plot_dock.plots
+        left = QtWidgets.QSplitter(QtCore.Qt.Vertical)
+        left.addWidget(self.view3d)
+        cbox = QtWidgets.QGroupBox("Sensor cross-section (marker in the housing)")
+        QtWidgets.QVBoxLayout(cbox).addWidget(self.cross)
+        left.addWidget(cbox)
+        left.setStretchFactor(0, 4)
+        left.setStretchFactor(1, 1)
+        centre = QtWidgets.QSplitter(QtCore.Qt.Horizontal)
+        centre.addWidget(left)
+        centre.addWidget(self.plot_dock)
+        centre.setStretchFactor(0, 3)
+        centre.setStretchFactor(1, 2)
+        self.setCentralWidget(centre)
+
+        # control dock
+        self.record_panel = RecordPanel()
+        self.playback_panel = PlaybackPanel()
+        self.tabs = QtWidgets.QTabWidget()
+        self.tabs.addTab(self._scrolled(self.record_panel), "Record")
+        self.tabs.addTab(self._scrolled(self.playback_panel), "Playback")
+        progs = QtWidgets.QGroupBox("Programs")
+        pl = QtWidgets.QVBoxLayout(progs)
+        self.program_list = QtWidgets.QListWidget()
+        self.program_list.setMaximumHeight(110)
+        pl.addWidget(self.program_list)
+        pr = QtWidgets.QHBoxLayout()
+        for text, slot in (("Save…", self._save_clicked), ("Open…", self._open_clicked),
+                           ("Export CSV…", self._export_clicked)):
+            b = QtWidgets.QPushButton(text)
+            b.clicked.connect(slot)
+            pr.addWidget(b)
+        pl.addLayout(pr)
+        dock_w = QtWidgets.QWidget()
+        dl = QtWidgets.QVBoxLayout(dock_w)
+        dl.setContentsMargins(2, 2, 2, 2)
+        dl.addWidget(self.tabs, 1)
+        dl.addWidget(progs)
+        dock = QtWidgets.QDockWidget("Control", self)
+        dock.setObjectName("control")
+        dock.setFeatures(QtWidgets.QDockWidget.DockWidgetMovable | QtWidgets.QDockWidget.DockWidgetFloatable)
+        dock.setWidget(dock_w)
+        dock.setMinimumWidth(360)
+        self.addDockWidget(QtCore.Qt.LeftDockWidgetArea, dock)
+
+        # transport toolbar
+        tb = self.addToolBar("Run")
+        tb.setObjectName("run")
+        self.pause_action = tb.addAction("Pause")
+        self.pause_action.triggered.connect(self._pause_clicked)
+        self.stop_action = tb.addAction("Stop")
+        self.stop_action.triggered.connect(self._stop_clicked)
+        tb.addSeparator()
+        tb.addWidget(QtWidgets.QLabel(" speed "))
+        self.speed = QtWidgets.QComboBox()
+        for s in SPEEDS:
+            self.speed.addItem(_speed_label(s), s)
+        self.speed.setCurrentIndex(SPEEDS.index(1.0))
+        self.speed.currentIndexChanged.connect(self._speed_changed)
+        tb.addWidget(self.speed)
+        self.stall_label = QtWidgets.QLabel("")
+        tb.addSeparator()
+        tb.addWidget(self.stall_label)
+
+        # status bar
+        sb = self.statusBar()
+        self.status_time = QtWidgets.QLabel()
+        self.status_rtf = QtWidgets.QLabel()
+        self.status_mode = QtWidgets.QLabel()
+        self.status_safety = QtWidgets.QLabel()
+        for w in (self.status_time, self.status_rtf, self.status_mode):
+            w.setMinimumWidth(150)
+            sb.addWidget(w)
+        sb.addWidget(self.status_safety, 1)
+
+        # wiring
+        self.record_panel.start_requested.connect(self.start_record)
+        self.record_panel.preset_changed.connect(self._show_gains)
+        self.record_panel.target_changed.connect(self._target_changed)
+        self.playback_panel.open_requested.connect(self._open_clicked)
+        self.playback_panel.preview_requested.connect(self.preview_playback)
+        self.playback_panel.run_requested.connect(self.run_playback)
+        self._show_gains(self.record_panel.preset.currentText())
+
+        # timers
+        self._last_tick = time.perf_counter()
+        self.sim_timer = QtCore.QTimer(self)
+        self.sim_timer.setTimerType(QtCore.Qt.PreciseTimer)
+        self.sim_timer.timeout.connect(self._sim_tick)
+        self.sim_timer.start(SIM_INTERVAL_MS)
+        self.render_timer = QtCore.QTimer(self)
+        self.render_timer.timeout.connect(self.render)
+        self.render_timer.start(RENDER_INTERVAL_MS)
+        self.autosave_timer = QtCore.QTimer(self)
+        self.autosave_timer.timeout.connect(self._autosave)
+        self.autosave_timer.start(int(autosave_interval_s * 1000))
+        self.stall = StallMeter(5, self)
+        self.stall.start()
+        self.render_wall_max_s = 0.0
+        self._plan = None
+        self._plan_program = None
+        self._recovery_offered = False
+        self._closing_ok = False
+        self.resize(1600, 1000)
+        self.render()
+
+    @staticmethod
+    def _scrolled(w):
+        sa = QtWidgets.QScrollArea()
+        sa.setWidgetResizable(True)
+        sa.setFrameShape(QtWidgets.QFrame.NoFrame)
+        sa.setWidget(w)
+        return sa
+
+    # ---- messages ----
+    def show_message(self, msg: Message) -> None:
+        """A non-blocking dialog: what happened and what to do (never a traceback)."""
+        self.shown_messages.append(msg)
+        box = QtWidgets.QMessageBox(self)
+        box.setIcon({"error": QtWidgets.QMessageBox.Critical, "warning": QtWidgets.QMessageBox.Warning}
+                    .get(msg.level, QtWidgets.QMessageBox.Information))
+        box.setWindowTitle(msg.title)
+        box.setText(msg.text)
+        box.setInformativeText(msg.advice)
+        box.setAttribute(QtCore.Qt.WA_DeleteOnClose)
+        box.open()
+
+    def _guard(self, doing: str, fn, *a, **kw):
+        try:
+            return fn(*a, **kw)
+        except Exception as exc:
+            self.show_message(explain(exc, doing))
+            return None
+
+    # ---- record ----
+    def _show_gains(self, preset: str) -> None:
+        try:
+            rows = preset_gain_table(self.model.cfg, preset)
+        except Exception as exc:  # the control section may be missing in a partial engine
+            self.record_panel.gains.setToolTip(str(exc))
+            return
+        self.record_panel.gains.show_gains(rows, GAIN_FIELDS)
+
+    def start_record(self, _settings=None) -> bool:
+        def go():
+            s = self.record_panel.settings()
+            op = s["operator"]
+            if s["interactive"]:
+                from trainer.operator_interactive import InteractiveOperator
+
+                op = InteractiveOperator()
+                self.record_panel._emit_target()
+            self.model.start_record(op, mode=s["mode"], preset=s["preset"], rate_hz=s["rate_hz"],
+                                    speed=s["speed"], gains=s["gains"])
+            return True
+
+        ok = self._guard("starting the recording", go)
+        if ok:
+            self.plots.clear()
+            self.plots.set_playback(False)
+            self.view3d.set_ghost(None)
+            self._last_tick = time.perf_counter()
+        return bool(ok)
+
+    def _target_changed(self, target: dict) -> None:
+        op = self.model.operator
+        if op is not None and hasattr(op, "set_target"):
+            op.set_target(**target)
+
+    # ---- playback ----
+    def _selected_program(self):
+        i = self.playback_panel.program.currentIndex()
+        if not 0 <= i < len(self.model.programs):
+            raise ValueError("no program selected: record one or open a motion file first")
+        return self.model.programs[i].program
+
+    def preview_playback(self) -> bool:
+        def go():
+            prog = self._selected_program()
+            plan = self.model.plan_playback(prog, **self.playback_panel.plan_kwargs())
+            self._plan, self._plan_program = plan, prog
+            self._show_plan(plan)
+            return True
+
+        return bool(self._guard("planning the playback", go))
+
+    def _show_plan(self, plan) -> None:
+        from trainer.playback_view import plan_profiles, plan_summary, plan_tool_path
+
+        orig, ret = plan_profiles(plan)
+        self.playback_panel.profiles.show_profiles(orig, ret)
+        self.playback_panel.summary.setText(plan_summary(plan))
+        self.view3d.set_ghost(plan_tool_path(plan))
+
+    def run_playback(self) -> bool:
+        def go():
+            if self._plan is None or self._plan_program is not self._selected_program():
+                if not self.preview_playback():
+                    return False
+            self.model.start_playback(self._plan, preset=self.record_panel.preset.currentText())
+            return True
+
+        ok = self._guard("starting the playback", go)
+        if ok:
+            self.plots.clear()
+            self.plots.set_playback(True)
+            self._last_tick = time.perf_counter()
+        return bool(ok)
+
+    # ---- transport ----
+    def _pause_clicked(self) -> None:
+        if self.model.state == "running":
+            self.model.pause()
+        elif self.model.state == "paused":
+            self.model.resume()
+            self._last_tick = time.perf_counter()
+
+    def _stop_clicked(self) -> None:
+        self.model.stop()
+
+    def _speed_changed(self, i: int) -> None:
+        rate = self.speed.itemData(i)
+        self.model.set_rate(rate)
+        self.sim_timer.setInterval(0 if math.isinf(rate) else SIM_INTERVAL_MS)
+
+    # ---- programs ----
+    def _refresh_programs(self) -> None:
+        names = [e.name + ("" if e.saved else "  ● unsaved") for e in self.model.programs]
+        if [self.program_list.item(i).text() for i in range(self.program_list.count())] != names:
+            cur = self.program_list.currentRow()
+            self.program_list.clear()
+            self.program_list.addItems(names)
+            self.program_list.setCurrentRow(min(max(cur, len(names) - 1 if cur < 0 else cur), len(names) - 1))
+            self.playback_panel.set_programs([e.name for e in self.model.programs], len(names) - 1)
+
+    def save_program(self, index: int, path: str) -> str | None:
+        return self._guard("saving the program", self.model.save, index, path)
+
+    def open_program(self, path: str) -> int | None:
+        i = self._guard("opening the program", self.model.open, path)
+        if i is not None:
+            self._refresh_programs()
+            self.playback_panel.program.setCurrentIndex(i)
+        return i
+
+    def _save_clicked(self) -> None:
+        i = self.program_list.currentRow()
+        if i < 0:
+            self.show_message(Message("Nothing to save", "No program is selected.",
+                                      "Record a program first, then select it in the list.", "info"))
+            return
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Save program", "program.motion.json",
+                                                        "Motion files (*.motion.json)")
+        if path:
+            self.save_program(i, path)
+            self._refresh_programs()
+
+    def _open_clicked(self) -> None:
+        path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Open program", "", "Motion files (*.motion.json *.json)")
+        if path:
+            self.open_program(path)
+
+    def _export_clicked(self) -> None:
+        i = self.program_list.currentRow()
+        if i < 0:
+            return
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Export samples", "program.csv", "CSV (*.csv)")
+        if path:
+            from trainer.motion_file import export_csv
+
+            self._guard("exporting the samples", export_csv, self.model.programs[i].program, path)
+
+    def _autosave(self) -> None:
+        self._guard("autosaving", self.model.autosave)
+
+    # ---- the loop ----
+    def _sim_tick(self) -> None:
+        now = time.perf_counter()
+        elapsed, self._last_tick = now - self._last_tick, now
+        self.model.tick(elapsed)
+
+    def render(self) -> None:
+        w0 = time.perf_counter()
+        m = self.model
+        s = m.session
+        snap = m.snapshot(max(self.plots.window_s, PATH_SECONDS)) if s is not None else None
+        if s is not None:
+            links = [s.sim.link_pose(i) for i in range(self.scene.n_links)]
+            ref = s.reference
+            C = getattr(ref, "C", None) if hasattr(ref, "marker_pose") else None
+            self.view3d.update_scene(links, C)
+        else:
+            links = self.scene.link_poses_from_theta(self._home)
+            self.view3d.update_scene(links, links[5] @ np.eye(4))
+        if snap is not None and len(snap.data):
+            k = max(1, len(snap.data) // 1500)
+            tool = np.column_stack([snap["tool_x"], snap["tool_y"], snap["tool_z"]])[::k]
+            marker = np.column_stack([snap["marker_x"], snap["marker_y"], snap["marker_z"]])[::k]
+            if m.mode == "playback" or not np.any(marker):
+                marker = None
+            self.view3d.set_paths(marker, tool)
+            n_plot = int(self.plots.window_s / s.cfg.sim.control_period) + 1
+            sub = type(snap)(snap.data[-n_plot:], snap.total_rows)
+            self.plots.refresh(sub, getattr(s.bank, "supply_pressure", None), playback=m.mode == "playback")
+            self.cross.set_deviation(snap.latest[1:6])
+        st = m.status()
+        self.view3d.set_stop(st.stop_reason)
+        self.status_time.setText(f"t = {st.t:7.2f} s (simulated)")
+        rtf = st.real_time_factor
+        self.status_rtf.setText("real-time factor —" if rtf is None else f"real-time factor {rtf:5.2f}")
+        self.status_mode.setText(f"{st.mode} · {st.state}")
+        if st.safety_ok:
+            self.status_safety.setText("  SAFETY: OK  ")
+            self.status_safety.setStyleSheet("background: #2e9d3e; color: white; font-weight: bold;")
+        else:
+            self.status_safety.setText(f"  PROTECTIVE STOP: {st.stop_reason}  ")
+            self.status_safety.setStyleSheet("background: #d22; color: white; font-weight: bold;")
+        self.pause_action.setText("Resume" if st.state == "paused" else "Pause")
+        self.pause_action.setEnabled(st.state in ("running", "paused"))
+        self.stop_action.setEnabled(st.state in ("running", "paused"))
+        self._refresh_programs()
+        while m.messages:
+            self.show_message(m.messages.popleft())
+        self.stall_label.setText(f" longest UI stall {self.stall.max_stall_s * 1e3:.0f} ms ")
+        self.render_wall_max_s = max(self.render_wall_max_s, time.perf_counter() - w0)
+
+    # ---- start and close ----
+    def showEvent(self, ev):
+        super().showEvent(ev)
+        if not self._recovery_offered:
+            self._recovery_offered = True
+            QtCore.QTimer.singleShot(0, self.offer_recovery)
+
+    def ask_recover(self, paths: list[str]) -> str:
+        """Ask what to do with left-over journals/autosaves: "recover", "discard" or "later"."""
+        box = QtWidgets.QMessageBox(self)
+        box.setIcon(QtWidgets.QMessageBox.Question)
+        box.setWindowTitle("Recover recordings")
+        box.setText(f"{len(paths)} recording(s) were not saved last time (a crash or a close without saving).")
+        box.setInformativeText("Recover them into the program list? You can then save them.\n"
+                               + "\n".join(os.path.basename(p) for p in paths[:8]))
+        rec = box.addButton("Recover", QtWidgets.QMessageBox.AcceptRole)
+        dis = box.addButton("Discard", QtWidgets.QMessageBox.DestructiveRole)
+        box.addButton("Later", QtWidgets.QMessageBox.RejectRole)
+        box.exec()
+        return "recover" if box.clickedButton() is rec else ("discard" if box.clickedButton() is dis else "later")
+
+    def offer_recovery(self) -> None:
+        paths = self.model.recoverable()
+        if not paths:
+            return
+        answer = self.ask_recover(paths)
+        if answer == "recover":
+            for p in paths:
+                self._guard(f"recovering {os.path.basename(p)}", self.model.recover, p)
+            self._refresh_programs()
+        elif answer == "discard":
+            self.model.forget_recoverable(paths)
+
+    def ask_unsaved(self, n: int) -> str:
+        """Ask about unsaved recordings on close: "save", "discard" or "cancel"."""
+        r = QtWidgets.QMessageBox.question(
+            self, "Unsaved recordings",
+            f"{n} recording(s) are not saved. Save them before closing?\n"
+            "(They are autosaved too and will be offered for recovery at the next start.)",
+            QtWidgets.QMessageBox.Save | QtWidgets.QMessageBox.Discard | QtWidgets.QMessageBox.Cancel)
+        return {QtWidgets.QMessageBox.Save: "save", QtWidgets.QMessageBox.Discard: "discard"}.get(r, "cancel")
+
+    def save_all_to(self, folder: str) -> None:
+        for i, e in enumerate(list(self.model.programs)):
+            if not e.saved:
+                base = "".join(c if c.isalnum() or c in "-_." else "_" for c in e.name.split(" (")[0])
+                self.save_program(i, os.path.join(folder, base + ".motion.json"))
+
+    def closeEvent(self, ev):
+        self.model.stop()
+        unsaved = self.model.unsaved()
+        if unsaved:
+            self._guard("autosaving", self.model.autosave)
+            answer = self.ask_unsaved(len(unsaved))
+            if answer == "cancel":
+                ev.ignore()
+                return
+            if answer == "save":
+                folder = QtWidgets.QFileDialog.getExistingDirectory(self, "Save the recordings into")
+                if not folder:
+                    ev.ignore()
+                    return
+                self.save_all_to(folder)
+                if self.model.unsaved():
+                    ev.ignore()
+                    return
+            elif answer == "discard":
+                self.model.discard_unsaved()
+        for t in (self.sim_timer, self.render_timer, self.autosave_timer):
+            t.stop()
+        self.stall.stop()
+        self.model.shutdown()
+        super().closeEvent(ev)

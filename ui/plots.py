@@ -1,0 +1,169 @@
+"""Live plots of a session's telemetry (pyqtgraph): deviation, servo pressures, tracking error.
+
+Each refresh takes a :class:`trainer.telemetry.Snapshot` of the last ``window_s`` seconds
+(the session's preallocated ring buffer) and ``setData``s the curves; the x range scrolls with
+the simulated time. Curves use peak downsampling and clip-to-view, so a refresh costs about
+the same whatever the window length.
+
+- **sensor deviation** p1…p5 (mm): the radial range ±(a1 − a2) = ±12 mm as a band (4.3) and
+  the axial range ±b/2 = ±33 mm as lines (4.4);
+- **servo pressures** (bar): chamber pressures pa, pb and load pressure pa − pb of servos 1–3,
+  with the supply pressure line;
+- **tracking error** e1…e5 (deg); in playback also the tool path error (mm).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6 import QtWidgets
+
+RADIAL_RANGE_MM = 12.0   # a1 − a2 = 17 − 5 mm (A5.1, 4.3)
+AXIAL_RANGE_MM = 33.0    # b/2 = 66/2 mm (A5.1, 4.4)
+COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
+
+
+def _plot(layout, row, title, ylabel, yunits):
+    p = layout.addPlot(row=row, col=0)
+    p.setTitle(title, size="9pt")
+    p.setLabel("left", ylabel, units=None, **{"font-size": "9pt"})
+    p.setLabel("bottom", "simulated time t (s)")
+    p.showGrid(x=True, y=True, alpha=0.25)
+    p.setDownsampling(auto=True, mode="peak")
+    p.setClipToView(True)
+    p.setMouseEnabled(x=False, y=True)
+    p.enableAutoRange(x=False, y=True)
+    leg = p.addLegend(offset=(-4, 2), labelTextSize="8pt", colCount=6, verSpacing=-6, horSpacing=8)
+    leg.setBrush(pg.mkBrush(255, 255, 255, 190))
+    return p
+
+
+class LivePlots(pg.GraphicsLayoutWidget):
+    """The plot dock's content. ``refresh(snapshot, supply_pa, playback)`` draws the latest data."""
+
+    def __init__(self, window_s: float = 10.0, parent=None):
+        super().__init__(parent)
+        self.setBackground("w")
+        self.window_s = float(window_s)
+        self.points_drawn = 0
+        self.refreshes = 0
+        self.dev = _plot(self, 0, "Sensor deviation", "p (mm)", "mm")
+        band = pg.LinearRegionItem((-RADIAL_RANGE_MM, RADIAL_RANGE_MM), orientation="horizontal", movable=False,
+                                   brush=pg.mkBrush(60, 170, 60, 28), pen=pg.mkPen(60, 150, 60, 120))
+        band.setZValue(-10)
+        self.dev.addItem(band)
+        for y in (AXIAL_RANGE_MM, -AXIAL_RANGE_MM):
+            self.dev.addItem(pg.InfiniteLine(y, angle=0, pen=pg.mkPen(120, 120, 120, 160, style=pg.QtCore.Qt.DashLine)))
+        names = ["p1 (radial)", "p2 (radial)", "p3 (radial)", "p4 (radial)", "p5 (axial)"]
+        self.dev_curves = [self.dev.plot(pen=pg.mkPen(COLOURS[i], width=1.5), name=n) for i, n in enumerate(names)]
+        self.dev.setYRange(-15, 15)
+
+        self.pres = _plot(self, 1, "Servo pressures, servos 1–3", "pressure (bar)", "bar")
+        self.supply_line = pg.InfiniteLine(70.0, angle=0, pen=pg.mkPen(200, 0, 0, 150, style=pg.QtCore.Qt.DashLine),
+                                           label="supply", labelOpts={"position": 0.05, "color": (200, 0, 0)})
+        self.pres.addItem(self.supply_line)
+        self.pres_curves = []
+        for i in range(3):
+            c = COLOURS[i]
+            self.pres_curves.append((
+                self.pres.plot(pen=pg.mkPen(c, width=1.2), name=f"pa{i + 1}"),
+                self.pres.plot(pen=pg.mkPen(c, width=1.2, style=pg.QtCore.Qt.DashLine), name=f"pb{i + 1}"),
+                self.pres.plot(pen=pg.mkPen(c, width=2.2, style=pg.QtCore.Qt.DotLine), name=f"pL{i + 1}"),
+            ))
+
+        self.err = _plot(self, 2, "Tracking error", "joint error e (deg)", "deg")
+        self.err_curves = [self.err.plot(pen=pg.mkPen(COLOURS[i], width=1.5), name=f"e{i + 1}") for i in range(5)]
+
+        self.path = _plot(self, 3, "Tool path error (playback)", "path error (mm)", "mm")
+        self.path_curve = self.path.plot(pen=pg.mkPen(COLOURS[3], width=1.5), name="|programmed − executed|")
+        self.set_playback(False)
+
+    def set_playback(self, on: bool) -> None:
+        self.path.setVisible(on)
+
+    def clear(self) -> None:
+        for c in self.dev_curves + self.err_curves + [self.path_curve]:
+            c.setData([], [])
+        for trio in self.pres_curves:
+            for c in trio:
+                c.setData([], [])
+
+    def refresh(self, snap, supply_pa: float | None = None, playback: bool = False) -> None:
+        """Draw a telemetry snapshot (SI inside; mm, bar, deg on the axes)."""
+        if snap is None or len(snap.data) == 0:
+            return
+        t = snap["t"]
+        p = snap.block("p", 5) * 1e3
+        for i, c in enumerate(self.dev_curves):
+            c.setData(t, p[:, i])
+        pa = snap.block("pa", 3) * 1e-5
+        pb = snap.block("pb", 3) * 1e-5
+        for i, (ca, cb, cl) in enumerate(self.pres_curves):
+            ca.setData(t, pa[:, i])
+            cb.setData(t, pb[:, i])
+            cl.setData(t, pa[:, i] - pb[:, i])
+        e = np.degrees(snap.block("e", 5))
+        for i, c in enumerate(self.err_curves):
+            c.setData(t, e[:, i])
+        if playback:
+            self.path_curve.setData(t, snap["path_err"] * 1e3)
+        if supply_pa is not None:
+            self.supply_line.setValue(supply_pa * 1e-5)
+        t1 = float(t[-1])
+        t0 = max(0.0, t1 - self.window_s)
+        for plot in (self.dev, self.pres, self.err, self.path):
+            plot.setXRange(t0, max(t1, t0 + self.window_s), padding=0)
+        self.points_drawn += len(t)
+        self.refreshes += 1
+
+
+class VelocityProfiles(pg.GraphicsLayoutWidget):
+    """Original and retimed joint velocity profiles side by side (deg/s over s), before a playback runs."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setBackground("w")
+        self.plots = []
+        for col, title in enumerate(("Original timing", "Retimed")):
+            p = self.addPlot(row=0, col=col)
+            p.setTitle(title, size="9pt")
+            p.setLabel("left", "joint velocity (deg/s)")
+            p.setLabel("bottom", "t (s)")
+            p.showGrid(x=True, y=True, alpha=0.25)
+            if col == 0:
+                leg = p.addLegend(offset=(2, 2), labelTextSize="7pt", colCount=5, verSpacing=-8, horSpacing=4)
+                leg.setBrush(pg.mkBrush(255, 255, 255, 190))
+            self.plots.append(p)
+        self.plots[1].setYLink(self.plots[0])
+        self.setMinimumHeight(200)
+
+    def show_profiles(self, original, retimed) -> None:
+        """``original``/``retimed``: (t (n,) s, dθ (n, 5) rad/s) or None."""
+        for p, prof in zip(self.plots, (original, retimed)):
+            p.clear()
+            if prof is None:
+                continue
+            t, dq = prof
+            dq = np.degrees(np.asarray(dq))
+            for i in range(dq.shape[1]):
+                p.plot(t, dq[:, i], pen=pg.mkPen(COLOURS[i], width=1.3), name=f"θ{i + 1}")
+
+
+class PlotDock(QtWidgets.QWidget):
+    """Plots plus the scrolling-window length control."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.plots = LivePlots()
+        lay = QtWidgets.QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        row = QtWidgets.QHBoxLayout()
+        row.addWidget(QtWidgets.QLabel("window"))
+        self.window = QtWidgets.QDoubleSpinBox()
+        self.window.setRange(1.0, 60.0)
+        self.window.setValue(self.plots.window_s)
+        self.window.setSuffix(" s")
+        self.window.valueChanged.connect(lambda v: setattr(self.plots, "window_s", float(v)))
+        row.addWidget(self.window)
+        row.addStretch(1)
+        lay.addLayout(row)
+        lay.addWidget(self.plots, 1)

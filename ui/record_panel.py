@@ -1,0 +1,242 @@
+"""Record-mode controls: operator motion, configuration, controller preset and gains, speed, rate.
+
+The interactive operator is driven from :class:`OperatorPad`: drag in the pad to move the
+marker in the stroke plane (lateral, height), the mouse wheel over the pad moves it along the
+gun axis (depth), two sliders tilt it about the marker's x and y axes. The pad only sets the
+target of a :class:`trainer.operator_interactive.InteractiveOperator`; the operator smooths it.
+"""
+from __future__ import annotations
+
+import math
+
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from trainer.operator import BUILTINS
+from trainer.operator_interactive import InteractiveLimits
+
+try:
+    from trainer.control import PRESET_NAMES
+except ImportError:  # pragma: no cover - the control module is part of the engine
+    PRESET_NAMES = ("1", "2", "3", "4", "5", "6", "zn-p", "zn-pi", "fb-p", "fb-pi")
+
+INTERACTIVE = "interactive (pad)"
+FROM_FILE = "from file…"
+
+
+class OperatorPad(QtWidgets.QWidget):
+    """A 2D pad: the target (u, v) in the stroke plane; wheel = depth w. Emits ``moved(u, v, w)`` in m."""
+
+    moved = QtCore.Signal(float, float, float)
+
+    def __init__(self, limits: InteractiveLimits | None = None, parent=None):
+        super().__init__(parent)
+        self.lim = limits or InteractiveLimits()
+        self.u = self.v = self.w = 0.0
+        self.setMinimumSize(200, 140)
+        self.setCursor(QtCore.Qt.CrossCursor)
+        self.setToolTip("Drag to move the marker in the stroke plane; wheel to move it along the gun axis")
+
+    def _to_uv(self, pos: QtCore.QPointF):
+        fx = pos.x() / max(1, self.width())
+        fy = pos.y() / max(1, self.height())
+        u = (2 * fx - 1) * self.lim.u_m
+        v = (1 - 2 * fy) * self.lim.v_m
+        return max(-self.lim.u_m, min(self.lim.u_m, u)), max(-self.lim.v_m, min(self.lim.v_m, v))
+
+    def set_uv(self, u: float, v: float) -> None:
+        self.u, self.v = u, v
+        self.moved.emit(self.u, self.v, self.w)
+        self.update()
+
+    def mousePressEvent(self, ev):
+        self.set_uv(*self._to_uv(ev.position()))
+
+    def mouseMoveEvent(self, ev):
+        if ev.buttons() & QtCore.Qt.LeftButton:
+            self.set_uv(*self._to_uv(ev.position()))
+
+    def wheelEvent(self, ev):
+        self.w = max(self.lim.w_min_m, min(self.lim.w_max_m, self.w + 0.01 * ev.angleDelta().y() / 120))
+        self.moved.emit(self.u, self.v, self.w)
+        self.update()
+
+    def paintEvent(self, ev):
+        p = QtGui.QPainter(self)
+        p.setRenderHint(QtGui.QPainter.Antialiasing, True)
+        p.fillRect(self.rect(), QtGui.QColor(245, 245, 238))
+        p.setPen(QtGui.QPen(QtGui.QColor(170, 170, 160), 1, QtCore.Qt.DashLine))
+        p.drawLine(self.width() // 2, 0, self.width() // 2, self.height())
+        p.drawLine(0, self.height() // 2, self.width(), self.height() // 2)
+        x = (self.u / self.lim.u_m + 1) * 0.5 * self.width()
+        y = (1 - self.v / self.lim.v_m) * 0.5 * self.height()
+        r = 6 + 30 * (self.w - self.lim.w_min_m) / (self.lim.w_max_m - self.lim.w_min_m)
+        p.setPen(QtGui.QPen(QtGui.QColor(20, 110, 20), 2))
+        p.setBrush(QtGui.QColor(60, 170, 60, 90))
+        p.drawEllipse(QtCore.QPointF(x, y), r, r)
+        p.setPen(QtGui.QColor(80, 80, 80))
+        p.drawText(6, 14, f"u {self.u * 1e3:+.0f} mm, v {self.v * 1e3:+.0f} mm, depth {self.w * 1e3:+.0f} mm")
+        p.end()
+
+
+class GainsTable(QtWidgets.QTableWidget):
+    """The preset's gains per servo, editable; ``gains()`` returns a list of 5 dicts."""
+
+    def __init__(self, parent=None):
+        super().__init__(0, 5, parent)
+        self.setHorizontalHeaderLabels([f"servo {j + 1}" for j in range(5)])
+        self.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
+        self.verticalHeader().setDefaultSectionSize(20)
+        self.setMaximumHeight(130)
+        self._rows: list[dict] = []
+        self._names: list[str] = []
+
+    def show_gains(self, rows: list[dict], fields: dict) -> None:
+        self._rows = [dict(r) for r in rows]
+        names = []
+        for r in rows:
+            for n, unit in fields[r["kind"]]:
+                label = f"{n} ({unit})"
+                if (n, label) not in names:
+                    names.append((n, label))
+        self._names = [n for n, _ in names]
+        self.blockSignals(True)
+        self.setRowCount(len(names))
+        self.setVerticalHeaderLabels([lab for _, lab in names])
+        for j, r in enumerate(rows):
+            for i, n in enumerate(self._names):
+                if n in r:
+                    v = r[n]
+                    item = QtWidgets.QTableWidgetItem("inf" if math.isinf(v) else f"{v:.4g}")
+                else:
+                    item = QtWidgets.QTableWidgetItem("—")
+                    item.setFlags(QtCore.Qt.ItemIsEnabled)
+                self.setItem(i, j, item)
+        self.blockSignals(False)
+
+    def gains(self) -> list[dict]:
+        """The table's values (raises ValueError naming a cell that is not a number)."""
+        out = []
+        for j, r in enumerate(self._rows):
+            d = {"kind": r["kind"]}
+            for i, n in enumerate(self._names):
+                if n in r:
+                    text = self.item(i, j).text().strip()
+                    try:
+                        d[n] = float(text)
+                    except ValueError:
+                        raise ValueError(f"servo {j + 1}, {n}: {text!r} is not a number") from None
+            out.append(d)
+        return out
+
+    def edited(self) -> bool:
+        try:
+            now = self.gains()
+        except ValueError:
+            return True
+        return any(abs(a[k] - b[k]) > 1e-12 * max(1.0, abs(b[k])) if math.isfinite(b[k]) else a[k] != b[k]
+                   for a, b in zip(now, self._rows) for k in b if k != "kind")
+
+
+class RecordPanel(QtWidgets.QWidget):
+    """Emits ``start_requested`` with the settings dict; the window starts the run."""
+
+    start_requested = QtCore.Signal(dict)
+    preset_changed = QtCore.Signal(str)
+    target_changed = QtCore.Signal(dict)
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        form = self._form = QtWidgets.QFormLayout()
+        form.setFieldGrowthPolicy(QtWidgets.QFormLayout.AllNonFixedFieldsGrow)
+        self.operator = QtWidgets.QComboBox()
+        self.operator.addItems(list(BUILTINS) + [INTERACTIVE, FROM_FILE])
+        form.addRow("operator motion", self.operator)
+        self.file_row = QtWidgets.QWidget()
+        fr = QtWidgets.QHBoxLayout(self.file_row)
+        fr.setContentsMargins(0, 0, 0, 0)
+        self.file_edit = QtWidgets.QLineEdit()
+        self.file_edit.setPlaceholderText("*.motion.json or *.csv")
+        browse = QtWidgets.QPushButton("…")
+        browse.setFixedWidth(28)
+        browse.clicked.connect(self._browse)
+        fr.addWidget(self.file_edit)
+        fr.addWidget(browse)
+        form.addRow("operator file", self.file_row)
+        self.speed = QtWidgets.QDoubleSpinBox()
+        self.speed.setRange(0.1, 5.0)
+        self.speed.setSingleStep(0.1)
+        self.speed.setValue(1.0)
+        self.speed.setSuffix(" ×")
+        self.speed.setToolTip("operator speed factor (zigzag: 1 × = 0.3 m/s)")
+        form.addRow("operator speed", self.speed)
+        self.config = QtWidgets.QComboBox()
+        self.config.addItems(["hand-operated", "assisted"])
+        form.addRow("configuration", self.config)
+        self.preset = QtWidgets.QComboBox()
+        self.preset.addItems(list(PRESET_NAMES))
+        self.preset.setCurrentText("fb-pi")
+        form.addRow("controller preset", self.preset)
+        self.rate = QtWidgets.QDoubleSpinBox()
+        self.rate.setRange(1.0, 1000.0)
+        self.rate.setValue(80.0)
+        self.rate.setSuffix(" Hz")
+        form.addRow("recording rate", self.rate)
+        self.gains = GainsTable()
+        self.start = QtWidgets.QPushButton("Start recording")
+        self.start.setStyleSheet("font-weight: bold;")
+        self.start.clicked.connect(self._start)
+
+        self.pad_box = QtWidgets.QGroupBox("Interactive operator")
+        pb = QtWidgets.QVBoxLayout(self.pad_box)
+        self.pad = OperatorPad()
+        pb.addWidget(self.pad)
+        self.tilt_x = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.tilt_y = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        tl = QtWidgets.QFormLayout()
+        lim = self.pad.lim
+        for s, name in ((self.tilt_x, "tilt about x"), (self.tilt_y, "tilt about y")):
+            s.setRange(-int(math.degrees(lim.tilt_rad)), int(math.degrees(lim.tilt_rad)))
+            s.valueChanged.connect(self._emit_target)
+            tl.addRow(f"{name} (deg)", s)
+        pb.addLayout(tl)
+        self.pad.moved.connect(lambda *a: self._emit_target())
+
+        lay = QtWidgets.QVBoxLayout(self)
+        lay.addLayout(form)
+        lay.addWidget(QtWidgets.QLabel("gains (editable; applied at start)"))
+        lay.addWidget(self.gains)
+        lay.addWidget(self.start)
+        lay.addWidget(self.pad_box)
+        lay.addStretch(1)
+        self.operator.currentTextChanged.connect(self._operator_changed)
+        self.preset.currentTextChanged.connect(self.preset_changed.emit)
+        self._operator_changed(self.operator.currentText())
+
+    def _operator_changed(self, text: str) -> None:
+        self._form.setRowVisible(self.file_row, text == FROM_FILE)
+        self.pad_box.setVisible(text == INTERACTIVE)
+        self.speed.setEnabled(text != INTERACTIVE)
+
+    def _browse(self) -> None:
+        path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Operator motion file", "",
+                                                        "Motion files (*.motion.json *.json *.csv)")
+        if path:
+            self.file_edit.setText(path)
+
+    def _emit_target(self) -> None:
+        self.target_changed.emit({"u": self.pad.u, "v": self.pad.v, "w": self.pad.w,
+                                  "tilt_x": math.radians(self.tilt_x.value()),
+                                  "tilt_y": math.radians(self.tilt_y.value())})
+
+    def settings(self) -> dict:
+        op = self.operator.currentText()
+        if op == FROM_FILE:
+            op = self.file_edit.text().strip()
+            if not op:
+                raise ValueError("choose an operator file first (the … button)")
+        return {"operator": op, "interactive": op == INTERACTIVE, "speed": self.speed.value(),
+                "mode": self.config.currentText(), "preset": self.preset.currentText(),
+                "rate_hz": self.rate.value(), "gains": self.gains.gains() if self.gains.edited() else None}
+
+    def _start(self) -> None:
+        self.start_requested.emit({})

@@ -1,0 +1,297 @@
+"""The 3D view of the robot: OpenGL (pyqtgraph.opengl) or, without an OpenGL context, a software view.
+
+Both draw :class:`trainer.scene.RobotScene` — the URDF's boxes and cylinders posed from the
+simulation's link poses each frame, the tool marker, the paint panel — plus the operator's
+marker path, the robot's tool path and, in playback, the program as a ghost line. Both orbit
+with the left mouse button and zoom with the wheel. A protective stop shows as a red banner
+over the view and a red sensor housing.
+
+:func:`make_view3d` picks the OpenGL view when a context can be made, else
+:class:`SoftwareView3D` (a QPainter projection of the same triangles, painter's algorithm with
+flat shading). ``TR400_NO_OPENGL=1`` forces the software view.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from trainer.scene import GL_FROM_BASE, RobotScene, orbit_camera, project
+
+CENTRE_BASE = np.array([0.17, 0.0, 1.0])   # m, base frame: what the camera looks at
+HOUSING_STOP_RGBA = (0.9, 0.1, 0.1, 1.0)
+LIGHT = np.array([0.4, 0.3, 0.85]) / np.linalg.norm([0.4, 0.3, 0.85])  # viewer frame (z up)
+
+
+def opengl_available() -> bool:
+    """True if an OpenGL context can be made and made current on this platform."""
+    if os.environ.get("TR400_NO_OPENGL"):
+        return False
+    app = QtGui.QGuiApplication.instance()
+    if app is None or QtGui.QGuiApplication.platformName() in ("offscreen", "minimal", "vnc"):
+        return False
+    try:
+        from PySide6.QtGui import QOffscreenSurface, QOpenGLContext
+
+        import pyqtgraph.opengl  # noqa: F401  (needs PyOpenGL)
+    except ImportError:
+        return False
+    ctx = QOpenGLContext()
+    if not ctx.create():
+        return False
+    surf = QOffscreenSurface()
+    surf.create()
+    ok = ctx.makeCurrent(surf)
+    if ok:
+        ctx.doneCurrent()
+    return bool(ok)
+
+
+def make_view3d(scene: RobotScene, parent=None, prefer_opengl: bool = True):
+    if prefer_opengl and opengl_available():
+        return GLView3D(scene, parent)
+    return SoftwareView3D(scene, parent)
+
+
+class _StopBanner(QtWidgets.QLabel):
+    def __init__(self, parent):
+        super().__init__(parent)
+        self.setStyleSheet("background: rgba(200, 20, 20, 210); color: white; font-weight: bold;"
+                           "padding: 6px; border-radius: 4px;")
+        self.setWordWrap(True)
+        self.hide()
+
+    def show_reason(self, reason: str | None, width: int) -> None:
+        if reason is None:
+            self.hide()
+            return
+        self.setText(f"PROTECTIVE STOP — {reason}")
+        self.setFixedWidth(max(200, width - 20))
+        self.adjustSize()
+        self.move(10, 10)
+        self.show()
+        self.raise_()
+
+
+def _housing_indices(scene: RobotScene) -> list[int]:
+    return [i for i, v in enumerate(scene.visuals) if v.link == 5]
+
+
+class GLView3D(QtWidgets.QWidget):
+    """OpenGL view: one GLMeshItem per visual, posed with ``setTransform`` each frame."""
+
+    kind = "opengl"
+
+    def __init__(self, scene: RobotScene, parent=None):
+        super().__init__(parent)
+        import pyqtgraph.opengl as gl
+
+        self.scene = scene
+        self.gl = gl
+        self.view = gl.GLViewWidget()
+        self.view.setBackgroundColor((235, 238, 242))
+        self.view.setCameraPosition(distance=4.2, elevation=18, azimuth=-125)
+        c = GL_FROM_BASE[:3, :3] @ CENTRE_BASE
+        self.view.opts["center"] = QtGui.QVector3D(*c)
+        lay = QtWidgets.QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.view)
+        grid = gl.GLGridItem()
+        grid.setSize(6, 6)
+        grid.setSpacing(0.5, 0.5)
+        grid.setColor((150, 150, 160, 120))
+        grid.translate(1.0, 0.0, -1.0)
+        self.view.addItem(grid)
+        self.items = []
+        from trainer.scene import visual_mesh
+
+        for v in scene.visuals:
+            verts, faces = visual_mesh(v, 24)
+            md = gl.MeshData(vertexes=verts, faces=faces)
+            item = gl.GLMeshItem(meshdata=md, color=v.rgba, shader="shaded", smooth=False, glOptions="opaque")
+            self.view.addItem(item)
+            self.items.append(item)
+        self._housing = _housing_indices(scene)
+        self._stopped = False
+        self.marker_path = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=(0.1, 0.5, 0.1, 1.0), width=2,
+                                             antialias=True)
+        self.tool_path = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=(0.85, 0.2, 0.1, 1.0), width=2,
+                                           antialias=True)
+        self.ghost = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=(0.3, 0.3, 0.9, 0.6), width=3, antialias=True)
+        for it in (self.marker_path, self.tool_path, self.ghost):
+            it.setGLOptions("translucent")
+            it.hide()
+            self.view.addItem(it)
+        self.banner = _StopBanner(self)
+        self.frames = 0
+
+    def update_scene(self, link_poses, marker_pose=None) -> None:
+        """Pose every visual: ``link_poses`` base-frame 4×4 of links 0..5, marker pose or None."""
+        from pyqtgraph import Transform3D
+
+        for item, H in zip(self.items, self.scene.world_poses(link_poses, marker_pose)):
+            if H is None:
+                item.hide()
+                continue
+            item.setTransform(Transform3D(*(GL_FROM_BASE @ H).ravel()))
+            if not item.visible():
+                item.show()
+        self.frames += 1
+
+    @staticmethod
+    def _gl_points(xyz):
+        return np.asarray(xyz, dtype=float) @ GL_FROM_BASE[:3, :3].T
+
+    def set_paths(self, marker_xyz=None, tool_xyz=None) -> None:
+        """Operator's marker path and the robot's tool path, base-frame points (n, 3) m."""
+        for item, xyz in ((self.marker_path, marker_xyz), (self.tool_path, tool_xyz)):
+            if xyz is None or len(xyz) < 2:
+                item.hide()
+            else:
+                item.setData(pos=self._gl_points(xyz))
+                item.show()
+
+    def set_ghost(self, xyz=None) -> None:
+        """The program's path in playback (ghost line), base-frame points (n, 3) m, or None."""
+        if xyz is None or len(xyz) < 2:
+            self.ghost.hide()
+        else:
+            self.ghost.setData(pos=self._gl_points(xyz))
+            self.ghost.show()
+
+    def set_stop(self, reason: str | None) -> None:
+        stopped = reason is not None
+        if stopped != self._stopped:
+            for i in self._housing:
+                self.items[i].setColor(HOUSING_STOP_RGBA if stopped else self.scene.visuals[i].rgba)
+            self._stopped = stopped
+        self.banner.show_reason(reason, self.width())
+
+    def grab_image(self) -> QtGui.QImage:
+        return self.view.grabFramebuffer()
+
+
+class SoftwareView3D(QtWidgets.QWidget):
+    """Software view: the scene's triangles projected and filled with QPainter (no OpenGL)."""
+
+    kind = "software"
+
+    def __init__(self, scene: RobotScene, parent=None):
+        super().__init__(parent)
+        self.scene = scene
+        self.setMinimumSize(240, 200)
+        self.azimuth, self.elevation, self.distance = -125.0, 18.0, 4.2
+        self._poses = scene.world_poses(scene.link_poses_from_theta(np.zeros(5)), None)
+        self._paths = (None, None)
+        self._ghost = None
+        self._stop = None
+        self._drag = None
+        self.banner = _StopBanner(self)
+        self.frames = 0
+        self._housing = set(_housing_indices(scene))
+        # unposed meshes, once
+        from trainer.scene import visual_mesh
+
+        self._meshes = [visual_mesh(v, 12) for v in scene.visuals]
+        floor = []
+        for k in np.linspace(-2.0, 4.0, 13):
+            floor.append(((k, -1.0, -2.0), (k, -1.0, 4.0)))  # x lines (base frame: y is up)
+            floor.append(((-2.0, -1.0, k), (4.0, -1.0, k)))
+        self._floor = np.array(floor)
+
+    # same interface as GLView3D
+    def update_scene(self, link_poses, marker_pose=None) -> None:
+        self._poses = self.scene.world_poses(link_poses, marker_pose)
+        self.frames += 1
+        self.update()
+
+    def set_paths(self, marker_xyz=None, tool_xyz=None) -> None:
+        self._paths = (marker_xyz, tool_xyz)
+
+    def set_ghost(self, xyz=None) -> None:
+        self._ghost = xyz
+
+    def set_stop(self, reason: str | None) -> None:
+        self._stop = reason
+        self.banner.show_reason(reason, self.width())
+
+    def grab_image(self) -> QtGui.QImage:
+        return self.grab().toImage()
+
+    # camera
+    def mousePressEvent(self, ev):
+        self._drag = ev.position()
+
+    def mouseMoveEvent(self, ev):
+        if self._drag is not None:
+            d = ev.position() - self._drag
+            self._drag = ev.position()
+            self.azimuth -= 0.4 * d.x()
+            self.elevation = min(85.0, max(-10.0, self.elevation + 0.4 * d.y()))
+            self.update()
+
+    def mouseReleaseEvent(self, ev):
+        self._drag = None
+
+    def wheelEvent(self, ev):
+        self.distance = min(15.0, max(1.0, self.distance * (0.999 ** ev.angleDelta().y())))
+        self.update()
+
+    def _camera(self):
+        V = orbit_camera(self.azimuth, self.elevation, self.distance, GL_FROM_BASE[:3, :3] @ CENTRE_BASE)
+        f = 0.5 * min(self.width(), self.height()) / math.tan(math.radians(30))
+        return V, f, 0.5 * self.width(), 0.5 * self.height()
+
+    def paintEvent(self, ev):
+        p = QtGui.QPainter(self)
+        p.setRenderHint(QtGui.QPainter.Antialiasing, True)
+        p.fillRect(self.rect(), QtGui.QColor(235, 238, 242))
+        V, f, cx, cy = self._camera()
+        # floor grid
+        p.setPen(QtGui.QPen(QtGui.QColor(170, 170, 180), 1))
+        sx, sy, _ = project(self._floor.reshape(-1, 3), V, f, cx, cy)
+        for k in range(0, len(sx), 2):
+            p.drawLine(QtCore.QPointF(sx[k], sy[k]), QtCore.QPointF(sx[k + 1], sy[k + 1]))
+        tri, rgba = self._triangles()
+        if len(tri):
+            X, Y, Z = project(tri, V, f, cx, cy)
+            n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) @ GL_FROM_BASE[:3, :3].T
+            n = n / np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]
+            eye = np.linalg.inv(V)[:3, 3]
+            centroid = tri.mean(axis=1) @ GL_FROM_BASE[:3, :3].T
+            facing = np.einsum("ij,ij->i", n, eye - centroid) > 0
+            shade = 0.45 + 0.55 * np.abs(n @ LIGHT)
+            order = np.argsort(-Z.mean(axis=1))
+            p.setPen(QtCore.Qt.NoPen)
+            for k in order:
+                if not facing[k]:
+                    continue
+                c, s = rgba[k], shade[k]
+                p.setBrush(QtGui.QColor.fromRgbF(min(1.0, c[0] * s), min(1.0, c[1] * s), min(1.0, c[2] * s), 1.0))
+                p.drawPolygon(QtGui.QPolygonF([QtCore.QPointF(X[k, j], Y[k, j]) for j in range(3)]))
+        for xyz, colour, width in ((self._ghost, QtGui.QColor(70, 70, 230, 150), 3),
+                                   (self._paths[0], QtGui.QColor(25, 130, 25), 2),
+                                   (self._paths[1], QtGui.QColor(215, 50, 25), 2)):
+            if xyz is not None and len(xyz) > 1:
+                xs, ys, _ = project(np.asarray(xyz), V, f, cx, cy)
+                p.setPen(QtGui.QPen(colour, width))
+                p.drawPolyline(QtGui.QPolygonF([QtCore.QPointF(a, b) for a, b in zip(xs, ys)]))
+        p.setPen(QtGui.QColor(90, 90, 90))
+        p.drawText(8, self.height() - 8, "software view (no OpenGL) — drag to orbit, wheel to zoom")
+        p.end()
+
+    def _triangles(self):
+        """Posed triangles (k, 3, 3) m in the base frame and their colours (k, 4)."""
+        tris, cols = [], []
+        for i, (vis, H, (v, f)) in enumerate(zip(self.scene.visuals, self._poses, self._meshes)):
+            if H is None:
+                continue
+            w = v @ H[:3, :3].T + H[:3, 3]
+            tris.append(w[f])
+            rgba = HOUSING_STOP_RGBA if (self._stop is not None and i in self._housing) else vis.rgba
+            cols.append(np.repeat([rgba], len(f), axis=0))
+        if not tris:
+            return np.zeros((0, 3, 3)), np.zeros((0, 4))
+        return np.concatenate(tris), np.concatenate(cols)
