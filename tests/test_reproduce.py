@@ -1,0 +1,56 @@
+"""``reproduce``: the dissertation's figures beside this project's models."""
+import json
+import math
+
+import pytest
+
+from trainer.cli import main
+from trainer.config import make_config
+from trainer.experiments.reproduce import reproduce
+
+NAMES = ("kt kh kq ku J1 J2 J3 J12 J13 omega_x[2] omega_x[3] omega_phi[2] omega_phi[3] "
+         "v_P[2] v_P[3] a_PI[2] a_PI[3]").split()
+NAMES_FB = [f"{n}_fb" for n in NAMES[9:]]
+PRESETS = ("preset1.kp preset2.Ti preset5.kp preset5.g_tau preset5.g_v preset6.Ti "
+           "preset1.v_P preset2.a_PI preset5.v_P preset6.a_PI").split()
+#: Servo 3 of (8.1) comes out low on the printed constants (ωx −8.6 %, ωφ −3.7 %; the seed's
+#: pair is consistent with ks ≈ 615e3 N·m/rad instead of A2.2's 500e3), so their product
+#: a_PI[3] = 0.09 E ωx ωφ is 11.9 % low. Documented in README; held to 13 % here.
+KNOWN = {"a_PI[3]": 0.13}
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return {r["name"]: r for r in reproduce(make_config())}
+
+
+def test_row_names_are_the_issue_list(rows):
+    names = list(rows)
+    for n in NAMES[:9] + NAMES[9:] + NAMES_FB + PRESETS:
+        assert n in names
+    assert len(names) == len(set(names))
+
+
+def test_model_rows_agree_with_the_seed(rows):
+    for name, r in rows.items():
+        tol = KNOWN.get(name, 0.10)
+        assert abs(r["rel_diff"]) <= tol, (name, r)
+        assert r["source"] in ("model", "experiment")
+
+
+def test_rows_move_with_the_parameters(rows):
+    half = {r["name"]: r for r in reproduce(make_config(["hydraulics.beta=5e8"]))}
+    assert half["kt"]["model"] == pytest.approx(rows["kt"]["model"] / 2, rel=1e-6)
+    assert half["kh"]["model"] == pytest.approx(rows["kh"]["model"] / 2, rel=1e-6)
+    for s in ("omega_phi[2]", "omega_phi[2]_fb"):
+        assert half[s]["model"] == pytest.approx(rows[s]["model"] / math.sqrt(2), rel=0.05)
+    assert half["omega_phi[3]"]["model"] < 0.8 * rows["omega_phi[3]"]["model"]
+
+
+def test_cli_writes_the_json(tmp_path, capsys):
+    out = tmp_path / "r.json"
+    assert main(["reproduce", "--report", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert set(data["rows"][0]) == {"name", "equation", "seed", "model", "rel_diff", "source"}
+    assert "omega_x[3]_fb" in capsys.readouterr().out
+    assert main(["reproduce", "--set", "hydraulics.nothing=1"]) == 2
