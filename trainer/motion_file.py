@@ -129,7 +129,7 @@ def _parse_json(text: str, source):
     used when it parses and :func:`_orjson_agrees` finds no possible difference; anything
     else goes through the reference parser, which also words the error messages.
     """
-    if _orjson is not None:
+    if _orjson is not None and _shallow(text):
         try:
             obj = _orjson.loads(text)
             if _orjson_agrees(obj, text):
@@ -146,6 +146,23 @@ def _parse_json(text: str, source):
         raise MotionFileError(f"{source}: JSON nested too deeply") from None
     except ValueError as exc:  # e.g. an integer with more digits than Python converts
         raise MotionFileError(f"{source}: not valid JSON: {exc}") from None
+
+
+_BRACKETS = bytes(set(range(256)) - set(b'[]{}"\\'))
+MAX_DEPTH = 64  # deepest JSON nesting handed to orjson (which crashes on very deep input)
+
+
+def _shallow(text: str) -> bool:
+    """Whether ``text`` nests at most MAX_DEPTH deep and has no backslash (so quotes toggle
+    strings exactly): the condition to hand it to orjson. Vectorised over its brackets."""
+    marks = text.encode("utf-8", "surrogatepass").translate(None, _BRACKETS)
+    if b"\\" in marks:
+        return False
+    b = np.frombuffer(marks, dtype=np.uint8)
+    outside = (np.cumsum(b == ord('"')) & 1) == 0
+    step = (outside & ((b == ord("[")) | (b == ord("{")))).astype(np.int64)
+    step -= outside & ((b == ord("]")) | (b == ord("}")))
+    return len(step) == 0 or int(np.cumsum(step).max()) <= MAX_DEPTH
 
 
 _STRING_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"(\s*:)?')
@@ -581,8 +598,11 @@ def _csv_rows_fast(lines):
     anything is unusual (then the line-by-line parser decides and words the error)."""
     if _orjson is None or not lines:
         return None
+    text = "[[" + "],[".join(lines) + "]]"
+    if not _shallow(text):
+        return None
     try:
-        rows = _orjson.loads("[[" + "],[".join(lines) + "]]")
+        rows = _orjson.loads(text)
     except ValueError:
         return None
     if len(rows) != len(lines) or set(map(len, rows)) != {len(CSV_HEADER)}:
