@@ -197,8 +197,9 @@ def run_step(cfg: Config, servo: int = 3, size: float = 0.01, preset: str | None
         run.close()
 
 
-def plot_steps(results: list[StepResult], path: str, title: str | None = None) -> None:
-    """Draw normalised responses (and the stepping servo's pressure difference) to a PNG."""
+def plot_steps(results: list[StepResult], path: str, title: str | None = None, log_time: bool = False) -> None:
+    """Draw the responses (and the stepping servo's pressure difference) to a PNG; ``log_time``:
+    logarithmic time axis (to show 10 ms and 1 s responses together)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -227,9 +228,12 @@ def plot_steps(results: list[StepResult], path: str, title: str | None = None) -
     ax.set_ylabel("tool displacement along the step [mm]")
     ax.set_title(title or f"Step of the tool marker, servo {results[0].servo if results else ''} (A4.2)")
     ax.grid(True, alpha=0.4)
-    ax.legend(fontsize=8, loc="lower right", ncol=2)
+    ax.legend(fontsize=8, loc="upper left", ncol=2)
     axp.set_ylabel("p1 − p2 [bar]")
-    axp.set_xlabel("time [ms]")
+    axp.set_xlabel("time [ms]" + (" (log scale)" if log_time else ""))
+    if log_time:
+        axp.set_xscale("log")
+        axp.set_xlim(1.0, max(float(r.t[-1]) for r in results) * 1e3)
     axp.grid(True, alpha=0.4)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
