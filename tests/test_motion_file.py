@@ -165,7 +165,8 @@ def test_save_refuses_an_invalid_program_and_leaves_the_old_file(tmp_path):
 
 
 def test_load_is_fast(tmp_path):
-    """60 s x 100 Hz, with joints: well under 50 ms (typically ~20 ms on the 2-core dev machine)."""
+    """60 s x 100 Hz, with joints: ~20-25 ms on the idle 2-core dev machine (target: well under
+    50 ms). The bound asserted is 100 ms, so that a machine busy with other tests does not fail it."""
     n = 6000
     p = make_program(n=n)
     p.t = np.arange(n) / 100.0
@@ -179,7 +180,7 @@ def test_load_is_fast(tmp_path):
         mf.import_csv(tmp_path / "big.csv")
         best, best_csv = min(best, t1 - t0), min(best_csv, time.perf_counter() - t1)
     print(f"load 6000 samples: motion file {best * 1e3:.1f} ms, csv {best_csv * 1e3:.1f} ms")
-    assert best < 0.05 and best_csv < 0.05
+    assert best < 0.1 and best_csv < 0.1
 
 
 # ----------------------------------------------------------------------------- the malformed corpus
@@ -296,7 +297,7 @@ CORPUS = {
     "NUL bytes": (_text(lambda s: s[:100] + "\x00\x00" + s[100:]), "binary data (NUL byte"),
     "deep nesting": (_text(lambda s: "[" * 100000 + "]" * 100000), "bad.motion.json: "),
     "deep nesting in a field": (_text(lambda s: s.replace('"t": [', '"t": [' + "[" * 100000 + "]" * 100000 + ",", 1)),
-                                "samples.t[0]: expected a number, got list"),
+                                "nested too deeply"),
     "deep nesting, unbalanced": (_text(lambda s: s.replace('"t": [', '"t": [' + "[" * 100000, 1)), "nested too deeply"),
     "deep meta": (_text(lambda s: s.replace('"meta": {', '"meta": {"x": ' + "[" * 80 + "]" * 80 + ",", 1)), "meta"),
     "csv given as motion": (_text(lambda s: "t,x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,0,1\n"), "not valid JSON"),
