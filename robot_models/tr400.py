@@ -131,6 +131,34 @@ def invert_pose(H: np.ndarray) -> np.ndarray:
     return out
 
 
+def quat_from_matrix(R) -> list[float]:
+    """Unit quaternion (x, y, z, w), scalar last, of a 3×3 rotation (Shepperd's method).
+
+    Plain floats: this runs at every control period, where scipy's Rotation costs ~0.3 ms.
+    The sign is chosen with w >= 0.
+    """
+    r00, r01, r02 = float(R[0][0]), float(R[0][1]), float(R[0][2])
+    r10, r11, r12 = float(R[1][0]), float(R[1][1]), float(R[1][2])
+    r20, r21, r22 = float(R[2][0]), float(R[2][1]), float(R[2][2])
+    tr = r00 + r11 + r22
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [(r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, 0.25 * s]
+    elif r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        q = [0.25 * s, (r01 + r10) / s, (r02 + r20) / s, (r21 - r12) / s]
+    elif r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        q = [(r01 + r10) / s, 0.25 * s, (r12 + r21) / s, (r02 - r20) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        q = [(r02 + r20) / s, (r12 + r21) / s, 0.25 * s, (r10 - r01) / s]
+    if q[3] < 0.0:
+        q = [-v for v in q]
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return [v / n for v in q]
+
+
 def skew(w) -> np.ndarray:
     """Ω matrix of a rotation vector (A1.23)."""
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])

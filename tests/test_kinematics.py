@@ -118,3 +118,14 @@ def test_inertia_terms_come_out_of_a2_constants():
         assert J[name] == pytest.approx(seed, rel=0.03), name
     heavier = tr400.inertia_terms(tr400.TR400Params(m3_tip=12.0))
     assert heavier["J2"] > J["J2"] + 0.9 * 2 * P.a3**2
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda v: sum(x * x for x in v) > 1e-3))
+def test_quat_from_matrix_inverts_scipy(v):
+    from scipy.spatial.transform import Rotation
+
+    q = np.array(v) / np.linalg.norm(v)
+    R = Rotation.from_quat(q).as_matrix()
+    got = np.array(tr400.quat_from_matrix(R))
+    assert np.allclose(got, q, atol=1e-9) or np.allclose(got, -q, atol=1e-9)

@@ -55,8 +55,15 @@ class Recorder:
     def due(self, t: float) -> bool:
         return t >= self.next_t - 1e-9
 
-    def add(self, t: float, theta: np.ndarray, D_measured: np.ndarray | None, C_true: np.ndarray | None) -> np.ndarray:
-        """Record one sample at time t (s). ``D_measured``: ᴹD from the accurate inverse (hand-operated)."""
+    def add(self, t: float, theta: np.ndarray, D_measured: np.ndarray | None, C_true: np.ndarray | None,
+            joints: np.ndarray | None = None) -> np.ndarray:
+        """Record one sample at time t (s).
+
+        ``theta``: the angles T is computed from (rad); ``D_measured``: ᴹD from the accurate
+        inverse (hand-operated); ``C_true``: where the marker truly was, for the error figures;
+        ``joints``: the joint-sensor readings stored with the sample (default ``theta``).
+        """
+        joints = theta if joints is None else joints
         T = tr400.wrist_pose(theta, self.arm)
         if self.mode == "hand-operated":
             C = T @ self.M @ D_measured  # (2.11)
@@ -65,14 +72,13 @@ class Recorder:
         self._t.append(float(t))
         self._pos.append(C[:3, 3].copy())
         self._R.append(C[:3, :3].copy())
-        self._joints.append(np.array(theta, dtype=float))
+        self._joints.append(np.array(joints, dtype=float))
         if C_true is not None:
             self._pos_err.append(float(np.linalg.norm(C[:3, 3] - C_true[:3, 3])))
             c = float(np.dot(C[:3, 2], C_true[:3, 2]))
             self._axis_err.append(math.acos(max(-1.0, min(1.0, c))))
         if self.journal is not None:
-            q = Rotation.from_matrix(C[:3, :3]).as_quat()
-            self.journal.append(float(t), C[:3, 3], q, theta)
+            self.journal.append(float(t), C[:3, 3], tr400.quat_from_matrix(C[:3, :3]), joints)
         # next sample on the fixed grid k/rate (the loop may land up to one physics step late)
         k = math.floor(t * self.rate_hz + 1e-6) + 1
         self.next_t = k * self.period

@@ -40,6 +40,10 @@ from .sim import ArmSim
 from .telemetry import Telemetry, cols, col
 
 
+class InvalidMeasurement(Exception):
+    """The sensor's measurements cannot be trusted (lost signals, implausible values)."""
+
+
 class SensorTracking:
     """Record-mode reference: the robot tracks the operator's marker through the sensor.
 
@@ -64,20 +68,36 @@ class SensorTracking:
     def marker_pose(self, t: float) -> np.ndarray:
         return self.operator.pose(t)
 
+    def marker_at(self, session, t: float) -> np.ndarray:
+        """Where the marker truly is at t (the operator's pose, after any injected fault); kept in ``C``."""
+        C = self.marker_pose(t)
+        for f in session.faults:
+            C = f.modify_marker(session, t, C)
+        self.C = C
+        return C
+
     def measure(self, session, t: float) -> np.ndarray:
         """Move the marker to C(t); return the measurements y (raises SensorRangeError)."""
-        self.C = self.marker_pose(t)
-        session.sim.set_marker_pose(self.C)
-        D = session.sim.marker_deviation()
+        C = self.marker_at(session, t)
+        session.sim.set_marker_pose(C)
+        D = tr400.invert_pose(session.true_sensor_pose()) @ C
         p = self._sm.internal_deviation(D, self.sensor.geometry)
         self.last_p = p
         y = self.sensor.measure(p)
+        for f in session.faults:
+            y = f.modify_measurement(session, t, y)
+        if not all(math.isfinite(v) for v in y):
+            raise InvalidMeasurement("sensor signals lost (non-finite measurement)")
         self.last_y = y
         return y
 
     def error(self, session, t: float, theta: np.ndarray):
         y = self.measure(session, t)
         p_hat = self.sensor.invert(y, method=self.tracking_method)
+        lim = self.sensor.geometry.a1 - self.sensor.geometry.a2
+        if max(math.hypot(p_hat[0], p_hat[1]), math.hypot(p_hat[2], p_hat[3])) >= lim:
+            raise InvalidMeasurement("implausible measurement: the inverted deviation is outside the "
+                                     f"sensor's {lim * 1e3:.0f} mm radial range")
         d = self._sm.deviation_vector(p_hat, self.sensor.geometry)
         self.last_d = d
         e = tr400.joint_error(theta, d, session.cfg.arm)
@@ -137,11 +157,12 @@ class Session:
             start_theta = self.initial_theta()
         self.theta0 = np.asarray(start_theta, dtype=float)
         self.sim.set_theta(self.theta0)
-        self.bank = ServoBank(cfg.hydraulics)
+        self.bank = ServoBank(cfg.hydraulics, ks=cfg.arm.ks)
         self.bank.reset(self.theta0)
         self.ctrl = ServoController.from_preset(cfg.control.preset, cfg.hydraulics, cfg.arm,
                                                 physics_dt=dt, control_period=Tc)
         self.ctrl.reset(self.theta0)
+        self.supply_nominal = self.bank.supply_pressure
         self.supervisor = Supervisor(safety or SafetyParams(), cfg.arm.theta_min, cfg.arm.theta_max,
                                      self.bank.supply_pressure)
         self.telemetry = Telemetry(telemetry_capacity)
@@ -153,6 +174,7 @@ class Session:
         self._theta, self._dtheta = self.sim.read_state()
         self._u = np.zeros(5)
         self._e = np.zeros(5)
+        self._p_meas = None
         self._stats = _Stats()
 
     # ---- set-up ----
@@ -165,6 +187,39 @@ class Session:
             return tr400.home_theta(self.cfg.arm)
         return tr400.inverse_kinematics(pose0[:3, 3], pose0[:3, 2], tr400.home_theta(self.cfg.arm), self.cfg.arm)
 
+    # ---- what is true and what is measured ----
+    def true_sensor_pose(self) -> np.ndarray:
+        """Where the sensor housing truly is: the PyBullet link angles θ and link 3's tip rotation.
+
+        Link 3 bends quasi-statically under the servo-3 torque (7.29): its tip keeps the chord's
+        position (A2.11) and turns by −τ3/ks about system 3's x axis (A2.14) — the same axis as
+        joint 4, so the pose is the analytic FK with θ4 + δ. (PyBullet's links are rigid; the FK
+        equals PyBullet's link frames to 1e-7, tests/test_sim.py.)
+        """
+        th = self._theta.copy()
+        th[3] += -self.bank.link3_deflection()
+        return tr400.sensor_pose(th, self.cfg.arm)
+
+    def measured_theta(self) -> np.ndarray:
+        """What the joint-angle sensors read: the actuator (lever) angles, θ3 + τ3/ks (7.40)."""
+        return self.bank.actuator_angles(self._theta)
+
+    def recording_theta(self) -> np.ndarray:
+        """Angles for T in C = T·M·ᴹD, corrected for link 3's bending from the measured pressures.
+
+        q3 = τ3/ks with τ3 = D·(p1 − p2) from the pressure sensors (7.29); the chord angle is
+        θ3 − q3 and the tip turns by −q3 (A2.14), folded into θ4 as in :meth:`true_sensor_pose`.
+        """
+        th = self.measured_theta()
+        inv_ks = self.bank.inv_ks[2]
+        if inv_ks:
+            p = self._p_meas if self._p_meas is not None else self.bank.pressures
+            D3 = self.bank.servos[2].geometry(float(th[2]))[2]
+            q3 = D3 * (float(p[2][0]) - float(p[2][1])) * inv_ks
+            th[2] -= q3
+            th[3] -= q3
+        return th
+
     # ---- the loop ----
     def control_step(self) -> bool:
         """Advance one control period. Returns False once stopped."""
@@ -174,14 +229,19 @@ class Session:
         for f in self.faults:
             f.before_control(self, t)
         try:
-            e, u_ff = self.reference.error(self, t, theta)
+            e, u_ff = self.reference.error(self, t, self.measured_theta())
         except SensorRangeError as exc:
             return self._protective_stop(StopEvent(t, f"marker left the sensor range: {exc}", "sensor-range"))
         except SingularityError as exc:
             return self._protective_stop(StopEvent(t, str(exc), "singularity"))
+        except InvalidMeasurement as exc:
+            return self._protective_stop(StopEvent(t, str(exc), "sensor"))
         if not np.all(np.isfinite(e)):
             return self._protective_stop(StopEvent(t, "non-finite joint error", "non-finite"))
         ev = self.supervisor.check(t, theta, dtheta, self.bank.pressures)
+        if ev is None and self.bank.supply_pressure < 0.5 * self.supply_nominal:
+            ev = StopEvent(t, f"supply pressure lost ({self.bank.supply_pressure / 1e5:.1f} bar of "
+                              f"{self.supply_nominal / 1e5:.0f} bar)", "supply")
         if ev is None:
             for f in self.faults:
                 ev = f.check(self, t)
@@ -194,10 +254,13 @@ class Session:
         self._telemetry_row()
         rec = self.recorder
         for _ in range(self.n_sub):
+            p_meas = self.bank.measured_pressures(self.rng)
+            for f in self.faults:
+                p_meas = f.modify_pressures(self, self.t, p_meas)
+            self._p_meas = p_meas
             if rec is not None and rec.due(self.t):
                 self._record_sample()
-            p_meas = self.bank.measured_pressures(self.rng)
-            u = self.ctrl.command(self._theta, self._dtheta, p_meas)
+            u = self.ctrl.command(self.bank.actuator_angles(self._theta), self._dtheta, p_meas)
             for f in self.faults:
                 u = f.modify_valves(self, self.t, u)
             self._u = u
@@ -212,11 +275,16 @@ class Session:
     def _record_sample(self) -> None:
         ref = self.reference
         try:
-            D = ref.measured_deviation(self, self.t) if self.recorder.mode == "hand-operated" else None
-        except SensorRangeError:
+            if self.recorder.mode == "hand-operated":
+                D = ref.measured_deviation(self, self.t)  # also puts the marker at its pose at t
+            else:
+                D = None
+                if hasattr(ref, "marker_at"):
+                    ref.marker_at(self, self.t)
+        except (SensorRangeError, InvalidMeasurement):
             return  # the supervision stops the robot at the next control period
         C_true = ref.C if (self.true_marker and getattr(ref, "C", None) is not None) else None
-        self.recorder.add(self.t, self._theta, D, C_true)
+        self.recorder.add(self.t, self.recording_theta(), D, C_true, joints=self.measured_theta())
 
     def _telemetry_row(self) -> None:
         tel = self.telemetry
@@ -241,7 +309,7 @@ class Session:
         C = getattr(ref, "C", None)
         if C is not None:
             r[col("marker_x"):col("marker_x") + 3] = C[:3, 3]
-        S = tr400.sensor_pose(self._theta, self.cfg.arm)
+        S = self.true_sensor_pose()
         r[col("tool_x"):col("tool_x") + 3] = S[:3, 3]
         r[col("path_err")] = getattr(ref, "path_error", 0.0)
         tel.commit()

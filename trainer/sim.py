@@ -81,11 +81,9 @@ def pose_world_to_base(pos, quat_xyzw) -> np.ndarray:
 
 def pose_base_to_world(H: np.ndarray) -> tuple[list, list]:
     """PyBullet world position and quaternion (x, y, z, w) of a 4×4 base-frame pose."""
-    from scipy.spatial.transform import Rotation
-
     R = BASE_TO_WORLD @ H[:3, :3]
     pos = BASE_TO_WORLD @ H[:3, 3]
-    return list(pos), list(Rotation.from_matrix(R).as_quat())
+    return pos.tolist(), tr400.quat_from_matrix(R)
 
 
 def gravity_torque(theta, p: TR400Params) -> np.ndarray:
