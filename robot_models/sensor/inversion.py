@@ -164,6 +164,9 @@ class SensorInverse:
         if s.reduction == "9.25":
             u, v = unleak(u, v, s.leakage)
         y2 = u * u + v * v
+        if y2 > 1.0:           # beyond contact (|y| = 1 at e = a1 − a2): hold at the housing
+            f = 1.0 / math.sqrt(y2)
+            u, v, y2 = u * f, v * f, 1.0
         if kind == "newton":
             c = self._c_newton(y2, n)
         else:
@@ -213,18 +216,44 @@ class SensorInverse:
         p6 = y[5] if s.roll and len(y) > 5 else 0.0
         return [p1, p2, p3, p4, p5, p6]
 
+    def _radial(self, y, p, n: int) -> list:
+        """p1…p4 from y1…y4 by Newton (n iterations), with the rotational coupling at the
+        estimate ``p`` divided out (10.16), (10.22) (``p`` None: decoupled)."""
+        k = self.s.rotational_coupling
+        y1, y2, y3, y4 = y[0], y[1], y[2], y[3]
+        if k and p is not None:
+            de1, de2 = (p[3] - p[1]) / self.b, (p[0] - p[2]) / self.b
+            gam = k * (de1 * de1 - de2 * de2)
+            lo, hi = 1.0 - gam, 1.0 + gam
+            y1, y2, y3, y4 = y1 / lo, y2 / hi, y3 / lo, y4 / hi
+        return [*self._plane(y1, y2, "newton", n), *self._plane(y3, y4, "newton", n)]
+
     def _iterative(self, y, iterations: int) -> list:
-        p = self._sequential(y)
-        n = 5
-        P = lambda yy: self._decoupled(yy, "newton", 2, 1)   # noqa: E731 - the approximate inverse
-        Py = P(y)
+        """(10.19) on the radial part (y1…y4 depend on p1…p4 only, (10.11)), then p5, p6 (10.13)."""
+        Q = self.s.radial_list
+        p = self._radial(y, None, 2)
+        q = Q(*p)
+        res = max(abs(q[i] - y[i]) for i in range(4))
         for _ in range(iterations):
-            q = self.s.model_list(p)
-            if max(abs(q[i] - y[i]) for i in range(n)) < 1e-12:
+            if not res > 1e-12:          # converged (or NaN: nothing to improve)
                 break
-            Pq = P(q)
-            p = [p[i] + Py[i] - Pq[i] for i in range(6)]
-        return p
+            # J⁻¹·Δy (10.19) through the inverse that knows the coupling at the current p
+            Py = self._radial(y, p, 2)
+            Pq = self._radial(q, p, 2)
+            step = [Py[i] - Pq[i] for i in range(4)]
+            for _half in range(3):       # refuse steps that do not reduce the residual
+                trial = [p[i] + step[i] for i in range(4)]
+                q_t = Q(*trial)
+                res_t = max(abs(q_t[i] - y[i]) for i in range(4))
+                if res_t < res:
+                    break
+                step = [0.5 * v for v in step]
+            else:
+                break
+            p, q, res = trial, q_t, res_t
+        p5 = self._axial(y[4], p[0], p[1], p[2], p[3], 3)
+        p6 = y[5] if self.s.roll and len(y) > 5 else 0.0
+        return [*p, p5, p6]
 
     # ---- entry point ----
     def invert(self, y, method: str, iterations: int | None = None) -> np.ndarray:
@@ -238,7 +267,7 @@ class SensorInverse:
         elif method == "sequential":
             p = self._sequential(yl)
         elif method == "iterative":
-            p = self._iterative(yl, iterations or 3)
+            p = self._iterative(yl, iterations or 4)
         else:  # parse_method has vetted the name
             raise ValueError(f"unknown inversion method {method!r}")
         return np.array(p)

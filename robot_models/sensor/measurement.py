@@ -92,9 +92,8 @@ class DeviationSensor:
         return 6 if self.roll else 5
 
     # ---- Q(p) (10.10) ----
-    def model_list(self, p) -> list:
-        """Q(p) as a list of plain floats (see :meth:`model`)."""
-        p1, p2, p3, p4, p5, p6 = p if isinstance(p, list) and len(p) == 6 else _floats6(p)
+    def radial_list(self, p1: float, p2: float, p3: float, p4: float) -> list:
+        """[y1, y2, y3, y4] of Q: they depend on p1…p4 only (the partitioning of (10.11))."""
         g = self.geometry
         ca, sa = self._ca, self._sa
         q1, q2 = ca * p1 - sa * p2, sa * p1 + ca * p2
@@ -110,11 +109,17 @@ class DeviationSensor:
             gam = self.rotational_coupling * (de1 * de1 - de2 * de2)
             y1, y3 = y1 * (1.0 - gam), y3 * (1.0 - gam)
             y2, y4 = y2 * (1.0 + gam), y4 * (1.0 + gam)
+        return [y1, y2, y3, y4]
+
+    def model_list(self, p) -> list:
+        """Q(p) as a list of plain floats (see :meth:`model`)."""
+        p1, p2, p3, p4, p5, p6 = p if isinstance(p, list) and len(p) == 6 else _floats6(p)
+        y = self.radial_list(p1, p2, p3, p4)
         d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
-        y5 = self.axial.y(p5) * (1.0 + self.axial_coupling * (d1 * d1 + d2 * d2))
+        y.append(self.axial.y(p5) * (1.0 + self.axial_coupling * (d1 * d1 + d2 * d2)))
         if self.roll:
-            return [y1, y2, y3, y4, y5, p6]
-        return [y1, y2, y3, y4, y5]
+            y.append(p6)
+        return y
 
     def model(self, p) -> np.ndarray:
         """The noise-free coupled measurement function y = Q(p) (10.10), no range check.

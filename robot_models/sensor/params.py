@@ -45,7 +45,7 @@ class SensorParams:
     tracking_inverse: str = "poly2"    # inverse for the coordinating loop (cheap; Section 2.2)
     tracking_iterations: int = 2   # -, iterations if the tracking inverse is "newton"
     recording_inverse: str = "iterative"  # inverse for recording C = T·M·ᴹD (accurate; Section 2.2)
-    recording_iterations: int = 3  # -, iterations of (10.19) (or of Newton) for recording
+    recording_iterations: int = 4  # -, iterations of (10.19) (or of Newton) for recording
 
     def validate(self) -> None:
         self.geometry.validate()
