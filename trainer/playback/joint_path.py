@@ -18,7 +18,6 @@ branch change). All problems are collected and raised together *before* anything
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
