@@ -4,7 +4,7 @@ import timeit
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 
 from robot_models.sensor import DeviationSensor, SensorParams, deviation_transform, deviation_vector, internal_deviation
 from robot_models.sensor import reference_tables as ref
@@ -69,10 +69,18 @@ def test_each_method_over_the_range(reduction, e_max):
 def test_iterative_inverts_the_coupled_model(p1, p2, p3, p4, p5):
     s = _SENSOR
     p = np.array([p1, p2, p3, p4, p5, 0.0])
+    assume(math.hypot(p1 - p3, p2 - p4) <= 0.12 * 0.066)   # tilt up to 0.12 rad
     assert np.max(np.abs(s.invert(s.model(p), "iterative") - p)) < 1e-7   # 0.1 µm, 4 iterations of (10.19)
 
 
 _SENSOR = DeviationSensor()
+
+
+def test_iterative_converges_at_large_tilt_given_iterations():
+    s = _SENSOR
+    p = np.array([0.0078125, 0.0, -0.0078125, 0.0, 0.0, 0.0])    # 0.24 rad
+    errs = [np.max(np.abs(s.invert(s.model(p), "iterative", n) - p)) for n in (4, 20)]
+    assert errs[1] < 1e-10 < errs[0]   # slower there: ~x0.1 per iteration
 
 
 def test_engine_chain_recovers_the_pose():

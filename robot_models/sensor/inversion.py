@@ -11,29 +11,39 @@ Radial, per plane (10.1)-(10.6), with K = a1² − a2²:
   Reconstructed: (10.2)-(10.5) print a1 where (10.1) gives 2·a1 (c_r = (K + e²)/a1 would
   make (10.4) unsolvable for |y| > 0.52, inside the range); the factor 2 is restored.
 
-Methods (cost measured on this machine for ``invert``, y of 5 values; accuracy on the
-default model without noise, over the radial range e < a1 − a2 and |p5| ≤ b/2):
+Methods (cost of ``invert`` on an idle 2-core machine, y of 5 values; accuracy on the
+default model without noise, radial range e < a1 − a2, |p5| ≤ b/2, tilt ≤ 0.1 rad):
 
 - ``"poly0"``, ``"poly2"``, ``"poly4"``: c_r = c0 + c2|y|² + c4|y|⁴ (10.6), least squares
   on the position error over the disc e ≤ ``poly_fit_radius`` (area-weighted), fitted once
   per geometry and cached. Axial: c_a(y5) (10.7), a polynomial of order ``axial_order`` in
   y5 fitted the same way over |p5| ≤ ``axial_limit``, with the coupling (10.14).
-  ≈ 6 µs. Radial error over the fit disc of 7.5 mm: 0.47 / 0.058 / 0.0088 mm (the
-  dissertation: 0.3 / 0.04 / 0.012 mm); larger outside it. Rotational coupling ignored.
+  ≈ 5 µs. Radial error over a 7.5 mm fit disc: 0.47 / 0.058 / 0.0087 mm (the
+  dissertation: 0.3 / 0.04 / 0.012 mm); with the default 10 mm disc ≈ 0.9 / 0.22 / 0.07 mm
+  up to 10 mm, more beyond. Axial (order 6 over ±33 mm) ≲ 0.35 mm. Rotational coupling
+  ignored. The tracking inverse.
 - ``"newton"`` (``iterations``, default 2): Newton's method (10.5) on (10.4) from a fixed
   initial value c0 chosen to minimise the worst relative error over the whole range for
-  that number of iterations; then 2 Newton steps on the axial model. ≈ 9 µs. Relative
-  radial error after 1/2/3 iterations ≈ 9·10⁻³ / 3·10⁻⁵ / 3·10⁻¹⁰ (dissertation: 10⁻³ after
+  that number of iterations; then one Newton step on the axial model. ≈ 12 µs. Relative
+  radial error after 1/2/3 iterations ≈ 9·10⁻³ / 3·10⁻⁵ / 4·10⁻¹⁰ (dissertation: 10⁻³ after
   two). Rotational coupling ignored (≈ 3 % at 0.1 rad).
 - ``"sequential"``: the scheme (10.13): p1…p4 from y1…y4 by Newton (3 iterations), then the
   rotational coupling removed approximately as in (10.22) (γ estimated from p̂, y divided
-  by 1 ∓ γ, inverted again), then p5 from y5 and p1…p4 by (10.14), then p6. ≈ 20 µs.
-  Leaves O(γ²) and the small coupling of the misalignment: ≲ 10⁻³ relative.
-- ``"iterative"``: (10.19) on the full coupled model Q, from the sequential solution;
-  the step J⁻¹Δy is taken through the decoupled Newton inverse P (10.20, the "higher-order
-  approximation" the text suggests): p ← p + P(y) − P(Q(p)). Stops when
-  max|y − Q(p)| < 1e-12 or after ``iterations`` (default 3). ≈ 50-90 µs. Exact to ≈ 10⁻¹² m
-  on the model.
+  by 1 ∓ γ, inverted again, twice), then p5 from y5 and p1…p4 by (10.14) plus 2 Newton
+  steps on the axial model, then p6. ≈ 35 µs. ≲ 3 µm at 0.1 rad tilt.
+- ``"iterative"`` (``iterations``, default 4): (10.19) on the radial partition of the full
+  coupled model (y1…y4 depend on p1…p4 only, (10.11)), from the decoupled Newton solution;
+  the step J⁻¹Δy is taken through the Newton inverse with the coupling at the current
+  estimate divided out (the "higher-order approximation" of (10.20)):
+  p ← p + P_p(y) − P_p(Q(p)); steps that do not reduce max|Δy| are halved (up to 3 times)
+  or refused. Then p5 by (10.14) + 3 axial Newton steps. ≈ 100 µs. ≲ 10⁻¹⁰ m at 0.1 rad;
+  it converges linearly, ~×0.01 per iteration at 0.1 rad tilt, ~×0.1 at 0.24 rad. The
+  recording inverse.
+
+Reduction (9.25): y is first mapped back to the (9.26) values (:func:`radial.unleak`). (9.28)
+folds near the housing (off the axes y → 0 as e → a1 − a2), so this inverse is good to
+e ≈ 7.5 mm only; the experiments' (9.29), the default, is invertible over the whole range.
+Non-finite y gives NaN, never an exception.
 """
 from __future__ import annotations
 
