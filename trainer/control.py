@@ -250,6 +250,29 @@ class ServoController:
             out[j] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
         return out
 
+    def feedforward(self, theta, dtheta_ref, tau_ref=None) -> np.ndarray:
+        """Valve feed-forward (5,) for following a joint trajectory (Fig. 2.4, "dynamic modification").
+
+        The valve opening whose flow gives the reference rate, u = D(θ)·θ̇_ref/kv (A3.14),
+        (A3.21), plus what the preset's own feedback would take away at zero error: the
+        velocity feedback gv·θ̇_ref and the torque feedback gτ·τ_ref of (8.4) ("fb"), or
+        ct·Δp_ref of (A4.1) ("table"). ``theta`` rad, ``dtheta_ref`` rad/s, ``tau_ref`` N m
+        (the torque the reference motion needs, e.g. M(θ)·θ̈_ref; default 0).
+        """
+        out = np.zeros(5)
+        for j, g in enumerate(self.gains):
+            sv = self._servos[j]
+            D = sv.geometry(float(theta[j]))[2]
+            w = float(dtheta_ref[j])
+            tq = 0.0 if tau_ref is None else float(tau_ref[j])
+            u = D * w / sv.params.kv
+            if g.kind == "fb":
+                u += g.g_v * w + g.g_tau * tq
+            elif g.kind == "table" and j < 3 and D:
+                u += g.ct * tq / D
+            out[j] = u
+        return out
+
     # ---- figures ----
     def describe(self) -> dict:
         """Gains and derived figures per servo: (A4.3)–(A4.7) for the table, kp/Ti/gτ/gv for the rest.

@@ -32,7 +32,9 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
     rng = np.random.default_rng(cfg.sim.seed + 1)
     sensor = make_sensor(cfg, rng)
     ref = SensorTracking(operator, sensor, cfg.sensor.tracking_inverse,
-                         recording_method or cfg.sensor.recording_inverse, S=S)
+                         recording_method or cfg.sensor.recording_inverse, S=S,
+                         tracking_iterations=cfg.sensor.tracking_iterations,
+                         recording_iterations=cfg.sensor.recording_iterations)
     M = tr400.sensor_mount(cfg.arm)
     recorder = Recorder(mode, rate, cfg.arm, M, journal=journal)
     return Session(cfg, ref, recorder, faults=faults)

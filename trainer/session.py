@@ -51,13 +51,16 @@ class SensorTracking:
     (``robot_models.sensor.DeviationSensor``); ``S``: optional 5×5 coordination matrix (6.17).
     """
 
-    def __init__(self, operator, sensor, tracking_method: str, recording_method: str, S=None):
+    def __init__(self, operator, sensor, tracking_method: str, recording_method: str, S=None,
+                 tracking_iterations: int | None = None, recording_iterations: int | None = None):
         from robot_models import sensor as sensor_mod
 
         self.operator = operator
         self.sensor = sensor
         self.tracking_method = tracking_method
         self.recording_method = recording_method
+        self.tracking_iterations = tracking_iterations
+        self.recording_iterations = recording_iterations
         self.S = None if S is None else np.asarray(S, dtype=float)
         self._sm = sensor_mod
         self.last_y = None
@@ -93,7 +96,7 @@ class SensorTracking:
 
     def error(self, session, t: float, theta: np.ndarray):
         y = self.measure(session, t)
-        p_hat = self.sensor.invert(y, method=self.tracking_method)
+        p_hat = self.sensor.invert(y, method=self.tracking_method, iterations=self.tracking_iterations)
         lim = self.sensor.geometry.a1 - self.sensor.geometry.a2
         if max(math.hypot(p_hat[0], p_hat[1]), math.hypot(p_hat[2], p_hat[3])) >= lim:
             raise InvalidMeasurement("implausible measurement: the inverted deviation is outside the "
@@ -108,7 +111,7 @@ class SensorTracking:
     def measured_deviation(self, session, t: float) -> np.ndarray:
         """ᴹD from the latest measurements through the accurate inverse (for recording)."""
         y = self.measure(session, t)
-        p = self.sensor.invert(y, method=self.recording_method)
+        p = self.sensor.invert(y, method=self.recording_method, iterations=self.recording_iterations)
         return self._sm.deviation_transform(p, self.sensor.geometry)
 
     @property

@@ -1,0 +1,137 @@
+"""Playback execution (Fig. 2.4): the position servos follow a planned joint trajectory.
+
+The plan (``trainer.playback.plan_playback``) gives θ_ref(t); each control period this
+module's :class:`TrajectoryTracking` hands the session loop the joint errors
+e = θ_ref − θ (joint sensors) and a valve feed-forward (the "dynamic modification" block:
+the valve flow for θ̇_ref plus what the preset's inner feedback would remove, see
+:meth:`trainer.control.ServoController.feedforward`, with τ_ref = M(θ_ref)·θ̈_ref).
+
+The executed tool is recorded at the program's rate — truly where the tool was, the robot's
+T·M'·F' with link 3's bending — and compared with the desired path B·C·F_rec: the *path*
+error is the distance of each executed tool point from the desired path (timing aside), the
+axis error the angle between executed and desired tool axes at that point. The executed
+program is written in the frame of the input program (B⁻¹·…), so the two files overlay.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from robot_models import tr400
+
+from .config import Config
+from .program import MotionProgram
+from .record import Recorder
+from .session import RunResult, Session
+
+
+class TrajectoryTracking:
+    """Playback reference: θ_ref(t) from a :class:`trainer.playback.plan.PlaybackPlan`."""
+
+    def __init__(self, plan, hold_s: float = 0.3):
+        self.plan = plan
+        self.traj = plan.trajectory
+        self.duration = self.traj.duration + hold_s  # settle at the end before the verdict
+        th0 = np.asarray(self.traj.sample(0.0)[0], dtype=float)
+        self.start_theta = th0
+        self.C = None
+        self.path_error = 0.0
+        self._W_offset = plan.frames.sensor_offset  # sensor frame of tr400.sensor_pose → tool tip
+        P = plan.desired_poses
+        self._pts, self._axes = _densify(P[:, :3, 3], P[:, :3, 2])
+        self._tree = cKDTree(self._pts)
+        self._errs: list[float] = []
+        self._axis_errs: list[float] = []
+        self._track: list[float] = []
+
+    def error(self, session: Session, t: float, theta: np.ndarray):
+        # Feed back the link's chord angle, not the lever's: the lever angle θ3 + τ3/ks moves with
+        # the servo torque at once, and closing the position loop through it at 5 ms makes servo 3
+        # chatter. The same bending correction as the recording (from the measured pressures),
+        # with the tip's turn taken by joint 4 so that the *tool* follows FK(θ_ref).
+        theta = session.recording_theta()
+        th_ref, dth_ref, ddth_ref = self.traj.sample(t)
+        th_ref = np.asarray(th_ref, dtype=float)
+        tau_ref = self.plan.limits.mass_matrix(th_ref)[0] @ np.asarray(ddth_ref, dtype=float)
+        u_ff = session.ctrl.feedforward(theta, dth_ref, tau_ref)
+        self._measure_path(session, th_ref)
+        return th_ref - theta, u_ff
+
+    def _measure_path(self, session: Session, th_ref: np.ndarray) -> None:
+        """Executed tool (true pose) vs the desired path; also vs the time reference."""
+        X = session.true_sensor_pose() @ self._W_offset
+        self.C = X
+        d, i = self._tree.query(X[:3, 3])
+        self.path_error = float(d)
+        self._errs.append(float(d))
+        c = float(np.dot(X[:3, 2], self._axes[i]))
+        self._axis_errs.append(math.acos(max(-1.0, min(1.0, c))))
+        R = tr400.sensor_pose(th_ref, session.cfg.arm) @ self._W_offset
+        self._track.append(float(np.linalg.norm(R[:3, 3] - X[:3, 3])))
+
+    def figures(self) -> dict:
+        e = np.array(self._errs) if self._errs else np.zeros(1)
+        a = np.array(self._axis_errs) if self._axis_errs else np.zeros(1)
+        tr = np.array(self._track) if self._track else np.zeros(1)
+        return {"tool_path_error_rms_m": float(np.sqrt(np.mean(e**2))), "tool_path_error_max_m": float(e.max()),
+                "tool_axis_error_max_rad": float(a.max()),
+                "tool_tracking_error_rms_m": float(np.sqrt(np.mean(tr**2))),
+                "tool_tracking_error_max_m": float(tr.max())}
+
+
+def _densify(points: np.ndarray, axes: np.ndarray, step: float = 5e-4) -> tuple[np.ndarray, np.ndarray]:
+    """The desired path as points at most ``step`` m apart (linear between samples), with axes."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    reps = np.maximum(1, np.ceil(seg / step).astype(int))
+    idx = np.repeat(np.arange(len(seg)), reps)
+    frac = np.concatenate([np.arange(r) / r for r in reps]) if len(seg) else np.zeros(0)
+    pts = points[idx] + (points[idx + 1] - points[idx]) * frac[:, None] if len(seg) else points[:0]
+    ax = axes[idx] if len(seg) else axes[:0]
+    return np.vstack([pts, points[-1:]]), np.vstack([ax, axes[-1:]])
+
+
+def build_playback_session(cfg: Config, plan, rate_hz: float | None = None, faults=()) -> Session:
+    ref = TrajectoryTracking(plan)
+    rate = rate_hz or cfg.sim.record_rate_hz
+    # The executed program: the tool fixed to the robot, C = T·E with E = M'·F'·F_rec⁻¹ (4.1).
+    E = plan.frames.wrist_to_tool @ tr400.invert_pose(plan.frames.F_rec)
+    recorder = Recorder("assisted", rate, cfg.arm, tr400.sensor_mount(cfg.arm), E=E)
+    return Session(cfg, ref, recorder, start_theta=ref.start_theta, faults=faults, true_marker=False)
+
+
+def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None) -> RunResult:
+    session = build_playback_session(cfg, plan, rate_hz=rate_hz, faults=faults)
+    try:
+        res = session.run(session.reference.duration)
+    finally:
+        session.close()
+    rep = res.report
+    rep.update(session.reference.figures())
+    fig = plan.figures
+    rep.update({
+        "duration_s": plan.duration,
+        "recorded_duration_s": plan.recorded_duration_s,
+        "retime_wall_s": fig.get("retime_wall_s"),
+        "plan_wall_s": fig.get("plan_wall_s"),
+        "max_joint_velocity_ratio": fig.get("max_joint_velocity_ratio"),
+        "max_joint_acceleration_ratio": fig.get("max_joint_acceleration_ratio"),
+        "unreachable_samples": fig.get("unreachable_samples", []),
+        "smoothing_deviation_m": fig.get("smoothing_deviation_m"),
+        "timing": fig.get("timing"),
+    })
+    res.program = executed_program(res.program, plan)
+    return res
+
+
+def executed_program(rec: MotionProgram | None, plan) -> MotionProgram | None:
+    """The executed samples referred back to the input program's frame: B⁻¹·T·E."""
+    if rec is None or len(rec) == 0:
+        return rec
+    Binv = tr400.invert_pose(plan.frames.B)
+    poses = np.einsum("ij,njk->nik", Binv, rec.poses())
+    return MotionProgram.from_poses(rec.t, poses, joints=rec.joints, mode="assisted",
+                                    sample_rate_hz=rec.sample_rate_hz, base_frame=plan.frames.B,
+                                    tool=plan.frames.F_rec, sensor_mount=plan.frames.M,
+                                    meta=dict(rec.meta, executed=True))
