@@ -39,7 +39,8 @@ import numpy as np
 
 from .errors import MotionFileError
 from .motion_file import (MAX_FILE_BYTES, N_JOINTS, QUAT_TOL, _check_frame, _check_meta, _check_mode,
-                          _parse_json, _rows, save_program, validate_program)
+                          _norm_text, _parse_json, _rows, estimate_rate, save_program,
+                          validate_program)
 from .program import MotionProgram
 
 try:  # optional: faster batch encoding
@@ -278,17 +279,19 @@ def _dumps_rows(rows: list) -> str:
 def _first_invalid(arr: np.ndarray):
     """(index, problem) of the first invalid row of a (K, 8 or 13) sample block, or (K, None)."""
     bad = ~np.isfinite(arr).all(axis=1)
-    dev = np.abs(np.sqrt(np.einsum("ij,ij->i", arr[:, 4:8], arr[:, 4:8])) - 1.0)
+    with np.errstate(all="ignore"):
+        dev = np.abs(np.sqrt(np.einsum("ij,ij->i", arr[:, 4:8], arr[:, 4:8])) - 1.0)
     bad |= ~(dev <= QUAT_TOL)
     if len(arr) > 1:
-        bad[1:] |= ~(np.diff(arr[:, 0]) > 0)
+        with np.errstate(all="ignore"):
+            bad[1:] |= ~(np.diff(arr[:, 0]) > 0)
     if not bad.any():
         return len(arr), None
     k = int(np.argmax(bad))
     if not np.isfinite(arr[k]).all():
         return k, f"non-finite value in {arr[k].tolist()}"
     if not dev[k] <= QUAT_TOL:
-        return k, f"not a unit quaternion (|q| = {float(np.linalg.norm(arr[k, 4:8])):.12g}, tolerance {QUAT_TOL:g})"
+        return k, f"not a unit quaternion (|q| = {_norm_text(arr[k, 4:8])}, tolerance {QUAT_TOL:g})"
     return k, "time not increasing"
 
 
@@ -388,7 +391,7 @@ def _recover(fh, src, limit) -> MotionProgram:
     t = arr[:, 0].copy()
     rate = prog.get("sample_rate_hz")
     if rate is None:
-        rate = float(f"{1.0 / float(np.median(np.diff(t))):.9g}") if len(t) > 1 else 80.0
+        rate = estimate_rate(t)
     meta = dict(prog.get("meta") or {})
     meta["recovery"] = {"journal": src, "samples": int(len(t)), "lines_dropped": dropped,
                         "first_bad_line": bad_line, "problem": problem, "recovered_unix_s": time.time()}

@@ -81,8 +81,13 @@ def read_limited(path, what: str = "file", limit: int | None = None) -> bytes:
             raise MotionFileError(f"{path}: not a regular {what}")
         if st.st_size > limit:
             raise MotionFileError(f"{path}: {what} too large ({st.st_size} bytes; the limit is {limit} bytes)")
-        with open(path, "rb") as fh:
-            data = fh.read(limit + 1)
+        with open(path, "rb") as fh:  # read what stat said, plus whatever it grew by, up to the limit
+            chunks = [fh.read(st.st_size + 1)]
+            total = len(chunks[0])
+            while total > st.st_size and total <= limit and chunks[-1]:
+                chunks.append(fh.read(min(1 << 20, limit + 1 - total)))
+                total += len(chunks[-1])
+            data = b"".join(chunks)
     except MotionFileError:
         raise
     except OSError as exc:
@@ -165,7 +170,7 @@ def _shallow(text: str) -> bool:
     return len(step) == 0 or int(np.cumsum(step).max()) <= MAX_DEPTH
 
 
-_STRING_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"(\s*:)?')
+_STRING_TOKEN = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"(\s*:)?')  # a JSON string; group 1: it is a key
 
 
 def _orjson_agrees(obj, text) -> bool:
@@ -272,10 +277,12 @@ def _check_frame(H, source, field) -> np.ndarray:
     if np.abs(H[3] - (0.0, 0.0, 0.0, 1.0)).max() > 1e-9:
         _fail(source, field, f"bottom row must be [0, 0, 0, 1], got {H[3].tolist()}")
     R = H[:3, :3]
-    err = float(np.abs(R.T @ R - np.eye(3)).max())
-    if err > FRAME_TOL:
+    with np.errstate(all="ignore"):  # huge entries overflow to inf/nan, which fail the checks below
+        err = float(np.abs(R.T @ R - np.eye(3)).max())
+        det = float(np.linalg.det(R)) if err <= FRAME_TOL else 1.0
+    if not err <= FRAME_TOL:
         _fail(source, field, f"rotation part not orthonormal (max |RᵀR - I| = {err:.3g}, tolerance {FRAME_TOL:g})")
-    if np.linalg.det(R) < 0:
+    if not det > 0:
         _fail(source, field, "rotation part is a reflection (det < 0)")
     return H
 
@@ -327,16 +334,33 @@ def _check_samples(t, position, quaternion, joints, source, quat_tol=QUAT_TOL):
         if arr is not None:
             _check_finite(arr, source, f"samples.{name}")
     if n > 1:
-        dt = np.diff(t)
+        with np.errstate(all="ignore"):
+            dt = np.diff(t)
         if not (dt > 0).all():
             i = int(np.argmax(~(dt > 0))) + 1
             _fail(source, "samples.t", f"time not strictly increasing ({t[i - 1]!r} then {t[i]!r})", i)
-    dev = np.abs(np.sqrt(np.einsum("ij,ij->i", quaternion, quaternion)) - 1.0)
+    with np.errstate(all="ignore"):  # huge components overflow to inf: not unit
+        dev = np.abs(np.sqrt(np.einsum("ij,ij->i", quaternion, quaternion)) - 1.0)
     if not (dev <= quat_tol).all():
-        i = int(np.argmax(dev > quat_tol))
+        i = int(np.argmax(~(dev <= quat_tol)))
         _fail(source, "samples.quaternion",
-              f"not a unit quaternion (|q| = {float(np.linalg.norm(quaternion[i])):.12g}, "
+              f"not a unit quaternion (|q| = {_norm_text(quaternion[i])}, "
               f"tolerance {quat_tol:g})", i)
+
+
+def estimate_rate(t: np.ndarray) -> float:
+    """Sample rate [Hz] of sample times t [s]: 1 / median Δt to 9 significant digits; 80 Hz
+    (the default recording rate) for a single sample or a degenerate spacing."""
+    if len(t) < 2:
+        return 80.0
+    with np.errstate(all="ignore"):
+        rate = 1.0 / float(np.median(np.diff(t)))
+    return float(f"{rate:.9g}") if math.isfinite(rate) and rate > 0 else 80.0
+
+
+def _norm_text(q) -> str:
+    with np.errstate(all="ignore"):
+        return f"{float(np.sqrt(np.dot(q, q))):.12g}"
 
 
 def validate_program(program: MotionProgram, source="program") -> None:
@@ -582,7 +606,7 @@ def _parse_csv(data, source, mode, sample_rate_hz, base_frame, tool, sensor_moun
     off = np.abs(norm - 1.0) > QUAT_TOL
     quaternion[off] /= norm[off, None]
     if sample_rate_hz is None:
-        sample_rate_hz = float(f"{1.0 / float(np.median(np.diff(t))):.9g}") if len(t) > 1 else 80.0
+        sample_rate_hz = estimate_rate(t)
     program = MotionProgram(t=t, position=position, quaternion=quaternion, mode=mode,
                             sample_rate_hz=sample_rate_hz,
                             base_frame=np.eye(4) if base_frame is None else np.asarray(base_frame, dtype=float),
@@ -599,7 +623,7 @@ def _csv_rows_fast(lines):
     if _orjson is None or not lines:
         return None
     text = "[[" + "],[".join(lines) + "]]"
-    if not _shallow(text):
+    if text.count(",") != len(lines) * len(CSV_HEADER) - 1 or not _shallow(text):
         return None
     try:
         rows = _orjson.loads(text)
@@ -620,11 +644,11 @@ def _csv_rows(lines, source):
         line = line.rstrip("\r")
         if not line.strip():
             continue
-        fields = line.split(",")
         sample = len(rows)
-        if len(fields) != len(CSV_HEADER):
+        if line.count(",") != len(CSV_HEADER) - 1:  # counted before splitting: bounded memory
             raise MotionFileError(f"{source}: line {lineno} (sample {sample}): expected {len(CSV_HEADER)} "
-                                  f"values, got {len(fields)}")
+                                  f"values, got {line.count(',') + 1}")
+        fields = line.split(",")
         try:
             if "_" in line:
                 raise ValueError
@@ -650,7 +674,11 @@ def import_csv(path, **kw) -> MotionProgram:
 def load_operator_file(path) -> MotionProgram:
     """An operator motion for record mode: a motion file or a CSV, told apart by content
     (a JSON object starts with ``{``). MotionFileError on anything wrong."""
-    data = read_limited(path, "operator file")
-    if data.lstrip(b"\xef\xbb\xbf \t\r\n").startswith(b"{"):
-        return parse_program_bytes(data, str(path))
-    return parse_csv_bytes(data, str(path))
+    return parse_operator_bytes(read_limited(path, "operator file"), str(path))
+
+
+def parse_operator_bytes(data: bytes, source="<operator>") -> MotionProgram:
+    """The bytes of an operator file: a motion file if they start with ``{``, else a CSV."""
+    if bytes(data[:4096]).lstrip(b"\xef\xbb\xbf \t\r\n").startswith(b"{"):
+        return parse_program_bytes(data, source)
+    return parse_csv_bytes(data, source)
