@@ -311,6 +311,7 @@ class ServoBank:
         self._vc, self._vc_dt = None, None
         self._update = _compile_update(self.servos, self.inv_ks)
         self._supply = float(self.params.ps)
+        self._noise, self._noise_rng, self._noise_k = None, None, 0
         self._p1 = [0.0] * 5
         self._p2 = [0.0] * 5
         self._x = [0.0] * 5
@@ -359,14 +360,28 @@ class ServoBank:
     @property
     def pressures(self) -> np.ndarray:
         """True chamber pressures, (5, 2) Pa: [p1, p2] per servo."""
-        return np.array([self._p1, self._p2]).T.copy()
+        p1, p2 = self._p1, self._p2
+        return np.array([[p1[0], p2[0]], [p1[1], p2[1]], [p1[2], p2[2]], [p1[3], p2[3]], [p1[4], p2[4]]])
+
+    #: how many physics steps of sensor noise are drawn from the generator at once
+    NOISE_BLOCK = 512
 
     def measured_pressures(self, rng: np.random.Generator) -> np.ndarray:
-        """Chamber pressures as the pressure sensors read them, (5, 2) Pa, with Gaussian noise."""
+        """Chamber pressures as the pressure sensors read them, (5, 2) Pa, with Gaussian noise.
+
+        The noise is drawn from ``rng`` in blocks of :data:`NOISE_BLOCK` steps (one numpy call
+        per block instead of one per 1 ms step); the sequence is the same for the same seed.
+        """
         std = self.params.pressure_noise_std
         p = self.pressures
         if std > 0:
-            p = p + rng.normal(0.0, std, size=p.shape)
+            buf = self._noise
+            if buf is None or self._noise_rng is not rng or self._noise_k >= len(buf):
+                self._noise = buf = rng.normal(0.0, std, size=(self.NOISE_BLOCK, 5, 2))
+                self._noise_rng = rng
+                self._noise_k = 0
+            p += buf[self._noise_k]
+            self._noise_k += 1
         return p
 
     @property

@@ -184,23 +184,43 @@ def frame3_pose(theta, params: TR400Params | None = None) -> np.ndarray:
     return homogeneous(Ry @ rot_x(t3), Ry @ local)
 
 
+def _pose_floats(theta, p: TR400Params, sensor: bool) -> np.ndarray:
+    """Frame 5 (or the sensor frame) as one 4×4 array, computed with plain floats.
+
+    ``R5 = Ry(θ1)·Rx(θ3)·Rx(θ4)·Ry(θ5) = Ry(θ1)·Rx(θ3 + θ4)·Ry(θ5)`` (A1.2), (A1.8) — the two
+    x rotations merge — and ``p3`` of (A1.3); the sensor origin is p3 − B·(y axis of frame 5)
+    (A1.20). This runs several times per control period, where numpy on 3×3 arrays costs more
+    than the arithmetic.
+    """
+    t1, t2, t3, t4, t5 = (float(v) for v in theta[:5])
+    c1, s1 = math.cos(t1), math.sin(t1)
+    ca, sa = math.cos(t3 + t4), math.sin(t3 + t4)
+    c5, s5 = math.cos(t5), math.sin(t5)
+    y = p.a2 * math.cos(t2) - p.a3 * math.sin(t3)
+    z = p.a2 * math.sin(t2) + p.a3 * math.cos(t3)
+    px, py, pz = c1 * p.D + s1 * z, y, -s1 * p.D + c1 * z
+    r01, r11, r21 = s1 * sa, ca, c1 * sa
+    if sensor:
+        px, py, pz = px - p.B * r01, py - p.B * r11, pz - p.B * r21
+    return np.array([
+        [c1 * c5 - s1 * ca * s5, r01, c1 * s5 + s1 * ca * c5, px],
+        [sa * s5, r11, -sa * c5, py],
+        [-s1 * c5 - c1 * ca * s5, r21, -s1 * s5 + c1 * ca * c5, pz],
+        [0.0, 0.0, 0.0, 1.0],
+    ])
+
+
 def wrist_pose(theta, params: TR400Params | None = None) -> np.ndarray:
     """Pose T of frame 5 (the wrist) in the base frame, (A1.1)–(A1.3), (A1.7), (A1.8).
 
     ``theta``: [θ1…θ5] in rad. Returns a 4×4 pose (m).
     """
-    H3 = frame3_pose(theta, params)
-    H3[:3, :3] = H3[:3, :3] @ rot_x(float(theta[3])) @ rot_y(float(theta[4]))
-    return H3
+    return _pose_floats(theta, params or DEFAULT, sensor=False)
 
 
 def sensor_pose(theta, params: TR400Params | None = None) -> np.ndarray:
     """Pose T·M of the sensor frame in the base frame (A1.20). ``theta`` in rad, result in m."""
-    p = params or DEFAULT
-    T = wrist_pose(theta, p)
-    # T·M with R_M = I, p_M = [0, -B, 0]: only the origin moves.
-    T[:3, 3] = T[:3, 3] - p.B * T[:3, 1]
-    return T
+    return _pose_floats(theta, params or DEFAULT, sensor=True)
 
 
 def _check_singular(theta, p: TR400Params) -> tuple[float, float, float, float]:
@@ -232,29 +252,32 @@ def joint_error(theta, d_M, params: TR400Params | None = None) -> np.ndarray:
     """
     p = params or DEFAULT
     reach, c23, s23, c5 = _check_singular(theta, p)
-    d = np.asarray(d_M, dtype=float)
-    if d.shape != (6,):
-        raise ValueError(f"d_M must have 6 elements, got shape {d.shape}")
+    if len(d_M) != 6:
+        raise ValueError(f"d_M must have 6 elements, got {len(d_M)}")
+    m1, m2, m3, w1, w2, w3 = (float(v) for v in d_M)
+    if not all(math.isfinite(v) for v in (m1, m2, m3, w1, w2, w3)):
+        raise ValueError("d_M must be finite")
     # (A1.24): ᵀv = ᴹv + B̃·ᴹw, ᵀw = ᴹw, with B̃ = [[0,0,-B],[0,0,0],[B,0,0]].
-    mv, mw = d[:3], d[3:]
-    tv = np.array([mv[0] - p.B * mw[2], mv[1], mv[2] + p.B * mw[0]])
-    tw = mw
-    # (A1.10): into system 3 by ³R₅ = Rx(θ4)·Ry(θ5).
-    R35 = rot_x(float(theta[3])) @ rot_y(float(theta[4]))
-    v3 = R35 @ tv
+    tv1, tv2, tv3 = m1 - p.B * w3, m2, m3 + p.B * w1
+    # (A1.10): into system 3 by ³R₅ = Rx(θ4)·Ry(θ5) = [[c5,0,s5],[s4 s5,c4,−s4 c5],[−c4 s5,s4,c4 c5]].
+    c4, s4 = math.cos(float(theta[3])), math.sin(float(theta[3]))
+    s5 = math.sin(float(theta[4]))
+    v1 = c5 * tv1 + s5 * tv3
+    v2 = s4 * s5 * tv1 + c4 * tv2 - s4 * c5 * tv3
+    v3 = -c4 * s5 * tv1 + s4 * tv2 + c4 * c5 * tv3
     # (A1.5) with the offset D: v1 = r Δθ1; v2 = −D s3 Δθ1 − a2 s23 Δθ2 − a3 Δθ3;
     # v3 = −D c3 Δθ1 + a2 c23 Δθ2.
     s3, c3 = math.sin(float(theta[2])), math.cos(float(theta[2]))
-    dt1 = v3[0] / reach
-    dt2 = (v3[2] + p.D * c3 * dt1) / (p.a2 * c23)
-    dt3 = -(v3[1] + p.D * s3 * dt1 + p.a2 * s23 * dt2) / p.a3
-    # (A1.6): rotation of system 3 caused by Δθ1, Δθ3, then (A1.11) into frame 5.
-    w3 = np.array([dt3, c3 * dt1, -s3 * dt1])
-    w5_3 = R35.T @ w3
-    wbar = tw - w5_3  # (A1.12)
-    s5 = math.sin(float(theta[4]))
-    dt5 = wbar[1]  # (A1.13)
-    dt4 = c5 * wbar[0] + s5 * wbar[2]
+    dt1 = v1 / reach
+    dt2 = (v3 + p.D * c3 * dt1) / (p.a2 * c23)
+    dt3 = -(v2 + p.D * s3 * dt1 + p.a2 * s23 * dt2) / p.a3
+    # (A1.6): rotation of system 3 caused by Δθ1, Δθ3, then (A1.11) into frame 5 by ⁵R₃ = ³R₅ᵀ.
+    q1, q2, q3 = dt3, c3 * dt1, -s3 * dt1
+    wb1 = w1 - (c5 * q1 + s4 * s5 * q2 - c4 * s5 * q3)   # (A1.12)
+    wb2 = w2 - (c4 * q2 + s4 * q3)
+    wb3 = w3 - (s5 * q1 - s4 * c5 * q2 + c4 * c5 * q3)
+    dt5 = wb2  # (A1.13)
+    dt4 = c5 * wb1 + s5 * wb3
     return np.array([dt1, dt2, dt3, dt4, dt5])
 
 

@@ -160,6 +160,9 @@ class ServoController:
                               f"of the physics step {self.dt} s")
         self.n_inner = int(round(inner))
         self._servos = [make_servo(hydraulics_params.servo_params(j)) for j in range(5)]
+        # displacement per servo for the torque estimate τ̂ = Δp·D(θ) (7.37), without a method call
+        self._is_cyl = [sv.kind == "cylinder" for sv in self._servos]
+        self._disp = [sv.A * sv.a if cyl else sv.D for sv, cyl in zip(self._servos, self._is_cyl)]
         self.reset()
 
     @classmethod
@@ -227,28 +230,33 @@ class ServoController:
         fresh, self._fresh = self._fresh, False
         inner = self._k % self.n_inner == 0
         self._k += 1
-        out = np.empty(5)
+        out = [0.0] * 5
+        uu, held, uff, u_fb = self._u, self._held, self._uff, self._u_fb
         for j, g in enumerate(self.gains):
-            if g.kind == "table":
+            kind = g.kind
+            if kind == "fb":
+                if inner:
+                    pj = p_meas[j]
+                    ad = self._disp[j]  # D(θ) = A·a·cos θ (cylinder, A3.14) or the vane's D
+                    D = ad * math.cos(float(theta[j])) if self._is_cyl[j] else ad
+                    tau = (float(pj[0]) - float(pj[1])) * D
+                    u_fb[j] = -g.g_tau * tau + g.g_v * (self._v[j] - float(dtheta[j]))
+                u = u_fb[j]
+            elif kind == "table":
                 if fresh:
                     if j < 3:
                         dp = float(p_meas[j][0]) - float(p_meas[j][1])
                         ej = self._e[j]
-                        self._held[j] = (self._i[j] + g.cp * ej + g.cd * (ej - self._e_prev[j]) - g.ct * dp)
+                        held[j] = (self._i[j] + g.cp * ej + g.cd * (ej - self._e_prev[j]) - g.ct * dp)
                     else:
-                        self._held[j] = g.cp * self._e[j]
-                u = self._held[j]
-            elif g.kind == "scaled":
-                u = self._held[j]
-            else:
-                if inner:
-                    tau = (float(p_meas[j][0]) - float(p_meas[j][1])) * self._servos[j].geometry(float(theta[j]))[2]
-                    self._u_fb[j] = -g.g_tau * tau + g.g_v * (self._v[j] - float(dtheta[j]))
-                u = self._u_fb[j]
-            u += self._uff[j]
-            self._u[j] = u
+                        held[j] = g.cp * self._e[j]
+                u = held[j]
+            else:  # scaled
+                u = held[j]
+            u += uff[j]
+            uu[j] = u
             out[j] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
-        return out
+        return np.array(out)
 
     def feedforward(self, theta, dtheta_ref, tau_ref=None) -> np.ndarray:
         """Valve feed-forward (5,) for following a joint trajectory (Fig. 2.4, "dynamic modification").

@@ -15,6 +15,7 @@ played as an operator too (:class:`ProgramOperator`).
 """
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -92,15 +93,24 @@ class _PlanarPath(OperatorMotion):
         self.length = float(self._s[-1])
         self.speed = float(speed_mps)
         self._R = rotation
+        self._H = np.eye(4)
+        self._H[:3, :3] = rotation
+        self._s_list = self._s.tolist()
+        self._pt_list = points.tolist()
         self.duration = _motion_time(self.speed, self.length)
 
     def pose(self, t: float) -> np.ndarray:
         s = _smooth_distance(t, self.speed, self.length)
-        H = np.eye(4)
-        H[:3, :3] = self._R
-        H[0, 3] = np.interp(s, self._s, self._pts[:, 0])
-        H[1, 3] = np.interp(s, self._s, self._pts[:, 1])
-        H[2, 3] = np.interp(s, self._s, self._pts[:, 2])
+        # linear interpolation in the arc-length table (bisect on lists: this runs every control period)
+        sl = self._s_list
+        i = bisect.bisect_right(sl, s) - 1
+        i = 0 if i < 0 else (len(sl) - 2 if i > len(sl) - 2 else i)
+        f = (s - sl[i]) / (sl[i + 1] - sl[i]) if sl[i + 1] > sl[i] else 0.0
+        a, b = self._pt_list[i], self._pt_list[i + 1]
+        H = self._H.copy()
+        H[0, 3] = a[0] + f * (b[0] - a[0])
+        H[1, 3] = a[1] + f * (b[1] - a[1])
+        H[2, 3] = a[2] + f * (b[2] - a[2])
         return H
 
 

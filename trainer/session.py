@@ -256,23 +256,31 @@ class Session:
         self.ctrl.set_error(e, u_ff)
         self._telemetry_row()
         rec = self.recorder
+        bank, ctrl, sim, rng, dt, faults = self.bank, self.ctrl, self.sim, self.rng, self.dt, self.faults
+        inv_ks3 = bank.inv_ks[2]
         for _ in range(self.n_sub):
-            p_meas = self.bank.measured_pressures(self.rng)
-            for f in self.faults:
+            p_meas = bank.measured_pressures(rng)
+            for f in faults:
                 p_meas = f.modify_pressures(self, self.t, p_meas)
             self._p_meas = p_meas
-            if rec is not None and rec.due(self.t):
+            if rec is not None and self.t >= rec.next_t - 1e-9:
                 self._record_sample()
-            u = self.ctrl.command(self.bank.actuator_angles(self._theta), self._dtheta, p_meas)
-            for f in self.faults:
+            theta, dtheta = self._theta, self._dtheta
+            if inv_ks3:  # the joint sensors read the lever angle θ3 + τ3/ks (7.40)
+                theta_meas = theta.copy()
+                theta_meas[2] += bank.link3_deflection()
+            else:
+                theta_meas = theta
+            u = ctrl.command(theta_meas, dtheta, p_meas)
+            for f in faults:
                 u = f.modify_valves(self, self.t, u)
             self._u = u
-            tau = self.bank.step(u, self._theta, self._dtheta, self.dt)
-            self.sim.apply_torques(tau, self._theta)
-            self.sim.step()
+            tau = bank.step(u, theta, dtheta, dt)
+            sim.apply_torques(tau, theta)
+            sim.step()
             self.steps += 1
-            self.t = self.steps * self.dt
-            self._theta, self._dtheta = self.sim.read_state()
+            self.t = self.steps * dt
+            self._theta, self._dtheta = sim.read_state()
         return True
 
     def _record_sample(self) -> None:

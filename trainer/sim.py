@@ -147,6 +147,8 @@ class ArmSim:
         # Disable the default velocity motors so that only our torques act.
         pb.setJointMotorControlArray(self.robot, JOINT_INDICES, pb.VELOCITY_CONTROL,
                                      forces=[0.0] * 5, physicsClientId=c)
+        g = gravity_torque([0.0, math.pi / 2, 0.0, 0.0, 0.0], self.params)
+        self._g2, self._g3 = -float(g[1]), -float(gravity_torque(np.zeros(5), self.params)[2])
         self.floor_z = -PEDESTAL_HEIGHT_M
         self.time = 0.0
         self.set_theta(tr400.home_theta(self.params))
@@ -161,10 +163,10 @@ class ArmSim:
 
     def read_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(θ, dθ/dt) in rad and rad/s."""
-        states = pb.getJointStates(self.robot, JOINT_INDICES, physicsClientId=self.client)
-        q = [s[0] for s in states]
-        dq = [s[1] for s in states]
-        return q_to_theta(q), q_to_theta(dq)
+        (q1, w1, *_), (q2, w2, *_), (q3, w3, *_), (q4, w4, *_), (q5, w5, *_) = pb.getJointStates(
+            self.robot, JOINT_INDICES, physicsClientId=self.client)
+        # q_to_theta, inlined: this runs every physics step
+        return np.array([q1, q2, q2 + q3, q4, q5]), np.array([w1, w2, w2 + w3, w4, w5])
 
     # ---- actuation ----
     def apply_torques(self, tau_theta, theta=None) -> None:
@@ -176,9 +178,9 @@ class ArmSim:
         if self.spring_balance and self.gravity:
             if theta is None:
                 theta, _ = self.read_state()
-            g = gravity_torque(theta, self.params)
-            t2 += g[1]
-            t3 += g[2]
+            # gravity_torque, with its constants precomputed (every physics step)
+            t2 -= self._g2 * math.sin(float(theta[1]))
+            t3 -= self._g3 * math.cos(float(theta[2]))
         # virtual work: τ_q = [τ1, τ2 + τ3, τ3, τ4, τ5] (theta_torque_to_q)
         pb.setJointMotorControlArray(self.robot, JOINT_INDICES, pb.TORQUE_CONTROL,
                                      forces=[t1, t2 + t3, t3, t4, t5], physicsClientId=self.client)
