@@ -394,3 +394,45 @@ def test_malformed_csv_named_error_and_file_untouched(tmp_path, name):
         assert str(path) in msg and words in msg, msg
         assert "internal error" not in msg
     assert path.read_bytes() == data
+
+
+# ----------------------------------------------------------------------------- without the accelerator
+
+@pytest.mark.parametrize("name", ["duplicated key", "NaN literal", "truncated", "t text value", "deep nesting in a field",
+                                  "quaternion not unit", "invalid utf-8", "t huge integer", "position string"])
+def test_same_errors_without_orjson(monkeypatch, name):
+    """orjson only accelerates: the reference parser gives the same verdicts and messages."""
+    data = _case_bytes(CORPUS[name][0])
+    with pytest.raises(MotionFileError) as fast:
+        mf.parse_program_bytes(data, "f")
+    monkeypatch.setattr(mf, "_orjson", None)
+    with pytest.raises(MotionFileError) as slow:
+        mf.parse_program_bytes(data, "f")
+    assert CORPUS[name][1] in str(slow.value)
+    assert str(fast.value) == str(slow.value)
+
+
+def test_round_trips_without_orjson(monkeypatch, tmp_path):
+    import trainer.journal as journal
+
+    monkeypatch.setattr(mf, "_orjson", None)
+    monkeypatch.setattr(journal, "_orjson", None)
+    p = make_program()
+    mf.save_program(p, tmp_path / "a.motion.json")
+    assert_same(p, mf.load_program(tmp_path / "a.motion.json"))
+    mf.export_csv(p, tmp_path / "a.csv")
+    assert bits_equal(mf.import_csv(tmp_path / "a.csv").position, p.position)
+    w = journal.JournalWriter(tmp_path / "b.motion.json", {})
+    for k in range(len(p)):
+        w.append(p.t[k], p.position[k], p.quaternion[k], p.joints[k])
+    w.close(final=False)
+    r = journal.recover_journal(w.path)
+    assert bits_equal(r.position, p.position) and bits_equal(r.joints, p.joints)
+
+
+def test_meta_big_integers_kept_exact():
+    """orjson would turn integers beyond 64 bits into floats; such documents take the reference path."""
+    p = make_program(n=3)
+    p.meta = {"id": 2**70 + 1, "neg": -(2**64) - 3}
+    q = mf.parse_program_bytes(mf.dumps_program(p).encode())
+    assert q.meta == p.meta and type(q.meta["id"]) is int
