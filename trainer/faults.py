@@ -12,11 +12,11 @@ fault is a stated, tested degradation). Kinds:
                                measurement implausible (outside the sensor's range)
 ``marker-jump@T``              the marker jumps by ``size`` (m, default 25 mm) sideways:
                                detected as leaving the sensor range
-``valve-stuck@T:servo=N``      servo N's valve spool sticks where it is: detected when the
-                               marker leaves the range (the robot can no longer follow)
+``valve-stuck@T:servo=N``      servo N's valve spool sticks where it is: detected by the
+                               spool-position supervision (spool vs command)
 ``pressure-sensor-bias@T:servo=N,bias=PA``  servo N's chamber-A pressure reads ``bias`` Pa
-                               high: an implausible reading (outside [0, ps]) is detected;
-                               a plausible one degrades the pressure feedback
+                               high: an implausible reading (outside [0, ps] ± 5 %) is
+                               detected; a plausible one degrades the pressure feedback
 ``supply-loss@T``              the supply pressure falls to zero over ``for`` s (default 0.05):
                                detected by the supply-pressure supervision
 =============================  ==============================================================

@@ -27,6 +27,9 @@ class SafetyParams:
     joint_limit_margin: float = 0.0      # rad, stop this far inside the joint limits (assumption)
     max_joint_speed: float = 6.0         # rad/s, faster than the hydraulics allow: a fault (assumption)
     hold_time: float = 0.2               # s, simulated after a stop to show the robot held (assumption)
+    valve_mismatch: float = 0.2          # -, spool position vs command beyond this is a valve fault (assumption)
+    valve_mismatch_time: float = 0.02    # s, ... for this long (assumption)
+    pressure_plausible_margin: float = 0.05  # -, a pressure reading outside [−m·ps, (1+m)·ps] is a sensor fault (assumption)
 
 
 @dataclass
@@ -45,6 +48,33 @@ class Supervisor:
         self.hi = [float(v) - params.joint_limit_margin for v in theta_max]
         self.ps = float(supply_pressure)
         self._at_limit_since: float | None = None
+        self._valve_since: float | None = None
+
+    def check_devices(self, t: float, u_cmd, u_spool, p_meas) -> StopEvent | None:
+        """Valves and pressure sensors: the spool (its position feedback) must follow the command,
+        and a pressure reading must be physically possible (between tank and supply, with margin)."""
+        worst, j = 0.0, -1
+        for i in range(5):
+            d = abs(float(u_cmd[i]) - float(u_spool[i]))
+            if d > worst:
+                worst, j = d, i
+        if worst > self.p.valve_mismatch:
+            if self._valve_since is None:
+                self._valve_since = t
+            elif t - self._valve_since >= self.p.valve_mismatch_time:
+                return StopEvent(t, f"servo {j + 1} valve does not follow its command (spool {float(u_spool[j]):+.2f}, "
+                                    f"command {float(u_cmd[j]):+.2f} for {t - self._valve_since:.3f} s)", "valve")
+        else:
+            self._valve_since = None
+        if p_meas is not None:
+            m = self.p.pressure_plausible_margin * self.ps
+            for i in range(3):
+                for k in range(2):
+                    v = float(p_meas[i][k])
+                    if not (-m <= v <= self.ps + m):
+                        return StopEvent(t, f"servo {i + 1} chamber {'AB'[k]} pressure sensor reads {v / 1e5:.1f} bar, "
+                                            f"outside 0..{self.ps / 1e5:.0f} bar: sensor fault", "pressure-sensor")
+        return None
 
     def check(self, t: float, theta, dtheta, pressures) -> StopEvent | None:
         """Return a StopEvent if a condition holds at time t, else None.

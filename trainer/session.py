@@ -176,6 +176,7 @@ class Session:
         self.true_marker = true_marker
         self._theta, self._dtheta = self.sim.read_state()
         self._u = np.zeros(5)
+        self._u_cmd = self._u  # the controller's command; _u is what the spools do (faults may differ)
         self._e = np.zeros(5)
         self._p_meas = None
         self._stats = _Stats()
@@ -242,6 +243,8 @@ class Session:
         if not np.all(np.isfinite(e)):
             return self._protective_stop(StopEvent(t, "non-finite joint error", "non-finite"))
         ev = self.supervisor.check(t, theta, dtheta, self.bank.pressures)
+        if ev is None:
+            ev = self.supervisor.check_devices(t, self._u_cmd, self._u, self._p_meas)
         if ev is None and self.bank.supply_pressure < 0.5 * self.supply_nominal:
             ev = StopEvent(t, f"supply pressure lost ({self.bank.supply_pressure / 1e5:.1f} bar of "
                               f"{self.supply_nominal / 1e5:.0f} bar)", "supply")
@@ -272,6 +275,7 @@ class Session:
             else:
                 theta_meas = theta
             u = ctrl.command(theta_meas, dtheta, p_meas)
+            self._u_cmd = u
             for f in faults:
                 u = f.modify_valves(self, self.t, u)
             self._u = u

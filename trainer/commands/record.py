@@ -17,6 +17,9 @@ def register(sub) -> None:
     p.add_argument("--mode", default="hand-operated", choices=["hand-operated", "assisted"],
                    help="hand-operated tool (C = T·M·ᴹD) or assisted tool operation (C = T·E)")
     p.add_argument("--rate", type=float, default=None, help="recording rate in Hz (default 80)")
+    p.add_argument("--fault", action="append", default=[], metavar="KIND@T[:k=v,...]",
+                   help="inject a fault at T s: sensor-dropout, sensor-noise-burst, marker-jump, "
+                        "valve-stuck (servo=N), pressure-sensor-bias (servo=N,bias=PA), supply-loss; repeatable")
     p.add_argument("--out", default=None, metavar="FILE", help="write the program here (*.motion.json)")
     add_common(p)
     p.set_defaults(func=run)
@@ -36,6 +39,9 @@ def run(args) -> int:
         raise ConfigError(f"--duration must be positive, got {args.duration}")
     if args.out is not None and os.path.isdir(args.out):
         raise ConfigError(f"--out {args.out}: is a folder, name a file")
+    from ..faults import parse_fault
+
+    faults = [parse_fault(f) for f in args.fault]
     operator = make_operator(args.operator, args.speed)
     journal = None
     if args.out:
@@ -45,7 +51,8 @@ def run(args) -> int:
                                                   "preset": cfg.control.preset})
     report = {}
     try:
-        res = record_run(cfg, operator, duration=args.duration, mode=args.mode, rate_hz=args.rate, journal=journal)
+        res = record_run(cfg, operator, duration=args.duration, mode=args.mode, rate_hz=args.rate, journal=journal,
+                         faults=faults)
         report = res.report
         if args.out:
             journal.commit(res.program)
