@@ -52,10 +52,10 @@ def test_override_changes_the_model():
 
 def test_demo_runs_and_writes_a_report(tmp_path):
     rep = tmp_path / "r.json"
-    res = run("demo", "--duration", "0.5", "--report", str(rep))
+    res = run("demo", "--duration", "0.5", "--out", str(tmp_path / "d.motion.json"), "--report", str(rep))
     assert res.returncode == 0, res.stderr
     data = json.loads(rep.read_text())
-    assert data["sim_time_s"] == 0.5
+    assert data["record"]["samples"] == 40 and "playback" in data
 
 
 @pytest.mark.slow
@@ -67,7 +67,7 @@ def test_readme_install_and_demo_commands_work_in_a_new_venv(tmp_path):
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
     py = venv / "bin" / "python"
-    res = subprocess.run(f'"{py}" -m pip install -q -e . && "{py}" main.py demo --duration 0.5',
+    res = subprocess.run(f'"{py}" -m pip install -q -e . && "{py}" main.py demo --duration 0.5 --out "{tmp_path}/d.motion.json"',
                          shell=True, cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     assert "home pose" in res.stdout
