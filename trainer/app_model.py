@@ -131,6 +131,8 @@ class AppModel:
         self._rtf = collections.deque()
         self._count = 0
         self.max_tick_wall_s = 0.0
+        self._executor = None
+        self._pending = None
 
     # ---- settings ----
     def set_rate(self, rate: float) -> None:
@@ -154,8 +156,13 @@ class AppModel:
 
     # ---- starting runs ----
     def start_record(self, operator, mode: str = "hand-operated", preset: str | None = None,
-                     rate_hz: float | None = None, speed: float = 1.0, overrides=(), gains=None) -> None:
-        """Start recording. ``operator``: a built-in name, a file path or an OperatorMotion."""
+                     rate_hz: float | None = None, speed: float = 1.0, overrides=(), gains=None,
+                     background: bool = False) -> None:
+        """Start recording. ``operator``: a built-in name, a file path or an OperatorMotion.
+
+        ``background``: build the session (PyBullet world, controller design: ~0.5 s) in a worker
+        thread; the state is ``"starting"`` until :meth:`tick` picks it up.
+        """
         from .operator import OperatorMotion, make_operator
         from .recording_run import build_record_session
 
@@ -163,36 +170,82 @@ class AppModel:
         op = operator if isinstance(operator, OperatorMotion) else make_operator(str(operator), speed)
         cfg = self.run_config(preset, overrides)
         rate = cfg.sim.record_rate_hz if rate_hz is None else float(rate_hz)
-        journal = self._open_journal({"mode": mode, "sample_rate_hz": rate,
-                                      "sensor_mount": _sensor_mount(cfg).tolist(),
-                                      "operator": getattr(op, "name", "motion")})
-        try:
-            session = build_record_session(cfg, op, mode=mode, rate_hz=rate_hz, journal=journal)
-        except BaseException:
-            self._close_journal(remove=True)
-            raise
-        if gains:
-            apply_gains(session, gains)
+
+        def build():
+            journal = self._open_journal({"mode": mode, "sample_rate_hz": rate,
+                                          "sensor_mount": _sensor_mount(cfg).tolist(),
+                                          "operator": getattr(op, "name", "motion")})
+            try:
+                session = build_record_session(cfg, op, mode=mode, rate_hz=rate_hz, journal=journal)
+                if gains:
+                    apply_gains(session, gains)
+            except BaseException:
+                self._close_journal(remove=True)
+                raise
+            return session, "record", op.duration
+
         self.operator = op
-        self._begin(session, "record", op.duration)
+        self._start(build, background)
+
+    def _start(self, build, background: bool) -> None:
+        if not background:
+            self._begin(*build())
+            return
+        self.state = "starting"
+        self._pending = self._worker().submit(build)
+
+    def _worker(self):
+        import concurrent.futures
+
+        if self._executor is None:
+            self._executor = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="engine")
+        return self._executor
+
+    def _poll_pending(self) -> None:
+        fut = self._pending
+        if fut is None or not fut.done():
+            return
+        self._pending = None
+        try:
+            session, mode, duration = fut.result()
+        except Exception as exc:
+            self.state = "idle"
+            self.messages.append(explain(exc, "starting the run"))
+            return
+        self._begin(session, mode, duration)
 
     def plan_playback(self, program, **kw):
         """A playback plan for ``program`` (``trainer.playback.plan_playback`` keywords)."""
         from .playback import plan_playback
 
+        kw.setdefault("arm", self.cfg.arm)
+        if hasattr(self.cfg, "hydraulics"):
+            kw.setdefault("hydraulics", self.cfg.hydraulics)
         return plan_playback(program, **kw)
 
-    def start_playback(self, plan, preset: str | None = None, overrides=()) -> None:
+    def request_plan(self, program, **kw):
+        """Plan in the worker thread (planning takes seconds); returns a ``concurrent.futures.Future``.
+
+        The window polls it; the UI thread never waits for toppra.
+        """
+        return self._worker().submit(self.plan_playback, program, **kw)
+
+    def start_playback(self, plan, preset: str | None = None, overrides=(), background: bool = False) -> None:
         from .playback_run import build_playback_session
 
         self._end_session()
         cfg = self.run_config(preset, overrides)
-        session = build_playback_session(cfg, plan)
+
+        def build():
+            session = build_playback_session(cfg, plan)
+            dur = getattr(session.reference, "duration", None)
+            if dur is None:
+                dur = getattr(plan, "duration", None)
+            return session, "playback", dur
+
         self.plan = plan
-        dur = getattr(session.reference, "duration", None)
-        if dur is None:
-            dur = getattr(getattr(plan, "trajectory", None), "duration", None)
-        self._begin(session, "playback", dur)
+        self.operator = None
+        self._start(build, background)
 
     def _begin(self, session, mode: str, duration) -> None:
         self.session = session
@@ -220,6 +273,9 @@ class AppModel:
     # ---- the runtime ----
     def tick(self, wall_elapsed: float) -> float:
         """Advance the running session by ``rate × wall_elapsed`` within the budget; simulated s advanced."""
+        if self.state == "starting":
+            self._poll_pending()
+            return 0.0
         if self.state != "running" or self.session is None:
             return 0.0
         s = self.session
@@ -298,6 +354,14 @@ class AppModel:
             self._close_journal(remove=True)
 
     def _end_session(self) -> None:
+        if self._pending is not None:  # a start still building: wait for it, then drop it
+            fut, self._pending = self._pending, None
+            try:
+                session = fut.result()[0]
+                self.session = session
+                self.state = "running"
+            except Exception:
+                self.state = "idle"
         if self.state in ("running", "paused"):
             self._finish()
         if self.session is not None:
@@ -310,6 +374,9 @@ class AppModel:
     def shutdown(self) -> None:
         """Finish any run (keeping its recording, autosaved) and release the simulation."""
         self._end_session()
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, cancel_futures=True)
+            self._executor = None
 
     # ---- programs and files ----
     def unsaved(self) -> list[ProgramEntry]:

@@ -15,7 +15,7 @@ def make_app(argv=None):
 
     import pyqtgraph as pg
 
-    pg.setConfigOptions(antialias=True, foreground="k", background="w")
+    pg.setConfigOptions(antialias=False, foreground="k", background="w")
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(list(argv or sys.argv[:1]))
     app.setApplicationName("tr400-trainer")
     return app

@@ -29,7 +29,7 @@ from .view3d import make_view3d
 
 RENDER_INTERVAL_MS = 33   # ≥ 30 fps
 SIM_INTERVAL_MS = 5       # simulation slices at real-time rates (0 = as often as possible at "max")
-PATH_SECONDS = 30.0       # s of marker/tool path drawn in 3D
+PATH_SECONDS = 10.0       # s of marker/tool path drawn in 3D
 
 
 def _speed_label(s: float) -> str:
@@ -42,6 +42,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.model = model or AppModel()
         self.setWindowTitle("TR400 direct-training simulator")
         self.shown_messages: list[Message] = []
+        self._gain_cache: dict = {}
         self.scene = RobotScene(self.model.cfg.arm)
         self._home = tr400.home_theta(self.model.cfg.arm)
 
@@ -55,8 +56,11 @@ class MainWindow(QtWidgets.QMainWindow):
         cbox = QtWidgets.QGroupBox("Sensor cross-section (marker in the housing)")
         QtWidgets.QVBoxLayout(cbox).addWidget(self.cross)
         left.addWidget(cbox)
+        self.view3d.setMinimumSize(420, 360)
+        cbox.setMaximumHeight(230)
         left.setStretchFactor(0, 4)
         left.setStretchFactor(1, 1)
+        left.setSizes([720, 200])
         centre = QtWidgets.QSplitter(QtCore.Qt.Horizontal)
         centre.addWidget(left)
         centre.addWidget(self.plot_dock)
@@ -149,7 +153,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.stall.start()
         self.render_wall_max_s = 0.0
         self._plan = None
-        self._plan_program = None
+        self._plan_key = None
+        self._plan_future = None
+        self._run_after_plan = False
+        self._ghost = None
         self._recovery_offered = False
         self._closing_ok = False
         self.resize(1600, 1000)
@@ -186,7 +193,9 @@ class MainWindow(QtWidgets.QMainWindow):
     # ---- record ----
     def _show_gains(self, preset: str) -> None:
         try:
-            rows = preset_gain_table(self.model.cfg, preset)
+            if preset not in self._gain_cache:
+                self._gain_cache[preset] = preset_gain_table(self.model.cfg, preset)
+            rows = self._gain_cache[preset]
         except Exception as exc:  # the control section may be missing in a partial engine
             self.record_panel.gains.setToolTip(str(exc))
             return
@@ -202,7 +211,7 @@ class MainWindow(QtWidgets.QMainWindow):
                 op = InteractiveOperator()
                 self.record_panel._emit_target()
             self.model.start_record(op, mode=s["mode"], preset=s["preset"], rate_hz=s["rate_hz"],
-                                    speed=s["speed"], gains=s["gains"])
+                                    speed=s["speed"], gains=s["gains"], background=True)
             return True
 
         ok = self._guard("starting the recording", go)
@@ -225,15 +234,38 @@ class MainWindow(QtWidgets.QMainWindow):
             raise ValueError("no program selected: record one or open a motion file first")
         return self.model.programs[i].program
 
-    def preview_playback(self) -> bool:
+    def preview_playback(self, run_after: bool = False) -> bool:
+        """Plan the selected program with the panel's settings (in the background); show it when done."""
         def go():
             prog = self._selected_program()
-            plan = self.model.plan_playback(prog, **self.playback_panel.plan_kwargs())
-            self._plan, self._plan_program = plan, prog
-            self._show_plan(plan)
+            kw = self.playback_panel.plan_kwargs()
+            self._plan = None
+            self._plan_key = (id(prog), repr(kw))
+            self._plan_future = self.model.request_plan(prog, **kw)
+            self._run_after_plan = run_after
+            self.playback_panel.summary.setText("planning…")
+            self.playback_panel.preview.setEnabled(False)
             return True
 
         return bool(self._guard("planning the playback", go))
+
+    def _poll_plan(self) -> None:
+        fut = self._plan_future
+        if fut is None or not fut.done():
+            return
+        self._plan_future = None
+        self.playback_panel.preview.setEnabled(True)
+        try:
+            plan = fut.result()
+        except Exception as exc:
+            self.playback_panel.summary.setText("the program cannot be played with these settings")
+            self.show_message(explain(exc, "planning the playback"))
+            return
+        self._plan = plan
+        self._guard("showing the plan", self._show_plan, plan)
+        if self._run_after_plan:
+            self._run_after_plan = False
+            self._start_plan()
 
     def _show_plan(self, plan) -> None:
         from trainer.playback_view import plan_profiles, plan_summary, plan_tool_path
@@ -241,22 +273,32 @@ class MainWindow(QtWidgets.QMainWindow):
         orig, ret = plan_profiles(plan)
         self.playback_panel.profiles.show_profiles(orig, ret)
         self.playback_panel.summary.setText(plan_summary(plan))
-        self.view3d.set_ghost(plan_tool_path(plan))
+        self._ghost = plan_tool_path(plan)
+        self.view3d.set_ghost(self._ghost)
+
+    def _current_plan_key(self):
+        try:
+            prog = self._selected_program()
+        except ValueError:
+            return None
+        return (id(prog), repr(self.playback_panel.plan_kwargs()))
 
     def run_playback(self) -> bool:
-        def go():
-            if self._plan is None or self._plan_program is not self._selected_program():
-                if not self.preview_playback():
-                    return False
-            self.model.start_playback(self._plan, preset=self.record_panel.preset.currentText())
-            return True
+        """Run the previewed plan; plan first (then run) if the settings changed since the preview."""
+        if self._plan is not None and self._plan_key == self._current_plan_key():
+            return self._start_plan()
+        return self.preview_playback(run_after=True)
 
-        ok = self._guard("starting the playback", go)
-        if ok:
+    def _start_plan(self) -> bool:
+        self._guard("starting the playback", self.model.start_playback, self._plan,
+                    preset=self.record_panel.preset.currentText(), background=True)
+        if self.model.state in ("starting", "running"):
             self.plots.clear()
             self.plots.set_playback(True)
+            self.view3d.set_ghost(self._ghost)
             self._last_tick = time.perf_counter()
-        return bool(ok)
+            return True
+        return False
 
     # ---- transport ----
     def _pause_clicked(self) -> None:
@@ -344,7 +386,7 @@ class MainWindow(QtWidgets.QMainWindow):
             links = self.scene.link_poses_from_theta(self._home)
             self.view3d.update_scene(links, links[5] @ np.eye(4))
         if snap is not None and len(snap.data):
-            k = max(1, len(snap.data) // 1500)
+            k = max(1, len(snap.data) // 500)
             tool = np.column_stack([snap["tool_x"], snap["tool_y"], snap["tool_z"]])[::k]
             marker = np.column_stack([snap["marker_x"], snap["marker_y"], snap["marker_z"]])[::k]
             if m.mode == "playback" or not np.any(marker):
@@ -368,12 +410,17 @@ class MainWindow(QtWidgets.QMainWindow):
             self.status_safety.setStyleSheet("background: #d22; color: white; font-weight: bold;")
         self.pause_action.setText("Resume" if st.state == "paused" else "Pause")
         self.pause_action.setEnabled(st.state in ("running", "paused"))
+        self.record_panel.start.setEnabled(st.state != "starting")
         self.stop_action.setEnabled(st.state in ("running", "paused"))
         self._refresh_programs()
+        self._poll_plan()
         while m.messages:
             self.show_message(m.messages.popleft())
         self.stall_label.setText(f" longest UI stall {self.stall.max_stall_s * 1e3:.0f} ms ")
-        self.render_wall_max_s = max(self.render_wall_max_s, time.perf_counter() - w0)
+        dt = time.perf_counter() - w0
+        self.render_wall_max_s = max(self.render_wall_max_s, dt)
+        # adaptive frame rate: drawing takes at most ~40 % of the time, the simulation the rest
+        self.render_timer.setInterval(int(max(RENDER_INTERVAL_MS, min(200.0, 2500.0 * dt))))
 
     # ---- start and close ----
     def showEvent(self, ev):

@@ -13,7 +13,10 @@ from PySide6 import QtCore, QtWidgets
 
 from .plots import VelocityProfiles
 
-TIMING_MODES = ("time-optimal", "recorded")
+try:
+    from trainer.playback.retime import TIMINGS as TIMING_MODES
+except ImportError:  # pragma: no cover
+    TIMING_MODES = ("optimal", "recorded", "scaled")
 
 
 def _spin(lo, hi, step, suffix, decimals=1):

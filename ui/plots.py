@@ -1,9 +1,10 @@
 """Live plots of a session's telemetry (pyqtgraph): deviation, servo pressures, tracking error.
 
 Each refresh takes a :class:`trainer.telemetry.Snapshot` of the last ``window_s`` seconds
-(the session's preallocated ring buffer) and ``setData``s the curves; the x range scrolls with
-the simulated time. Curves use peak downsampling and clip-to-view, so a refresh costs about
-the same whatever the window length.
+(the session's preallocated ring buffer), peak-decimates it to about two points per pixel
+column (``trainer.decimate``) and ``setData``s the curves; the x range scrolls with the
+simulated time. Curves also use pyqtgraph's peak downsampling and clip-to-view, so a refresh
+costs about the same whatever the window length.
 
 - **sensor deviation** p1…p5 (mm): the radial range ±(a1 − a2) = ±12 mm as a band (4.3) and
   the axial range ±b/2 = ±33 mm as lines (4.4);
@@ -16,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 import pyqtgraph as pg
 from PySide6 import QtWidgets
+
+from trainer.decimate import peak_decimate
 
 RADIAL_RANGE_MM = 12.0   # a1 − a2 = 17 − 5 mm (A5.1, 4.3)
 AXIAL_RANGE_MM = 33.0    # b/2 = 66/2 mm (A5.1, 4.4)
@@ -91,21 +94,23 @@ class LivePlots(pg.GraphicsLayoutWidget):
         """Draw a telemetry snapshot (SI inside; mm, bar, deg on the axes)."""
         if snap is None or len(snap.data) == 0:
             return
-        t = snap["t"]
-        p = snap.block("p", 5) * 1e3
+        t_all = snap["t"]
+        bins = max(100, int(self.width() * 0.8) // 2)
+        t, p = peak_decimate(t_all, snap.block("p", 5) * 1e3, bins)
         for i, c in enumerate(self.dev_curves):
             c.setData(t, p[:, i])
-        pa = snap.block("pa", 3) * 1e-5
-        pb = snap.block("pb", 3) * 1e-5
+        pa, pb = snap.block("pa", 3) * 1e-5, snap.block("pb", 3) * 1e-5
+        t, P = peak_decimate(t_all, np.hstack([pa, pb, pa - pb]), bins)
         for i, (ca, cb, cl) in enumerate(self.pres_curves):
-            ca.setData(t, pa[:, i])
-            cb.setData(t, pb[:, i])
-            cl.setData(t, pa[:, i] - pb[:, i])
-        e = np.degrees(snap.block("e", 5))
+            ca.setData(t, P[:, i])
+            cb.setData(t, P[:, 3 + i])
+            cl.setData(t, P[:, 6 + i])
+        t, e = peak_decimate(t_all, np.degrees(snap.block("e", 5)), bins)
         for i, c in enumerate(self.err_curves):
             c.setData(t, e[:, i])
         if playback:
-            self.path_curve.setData(t, snap["path_err"] * 1e3)
+            self.path_curve.setData(*peak_decimate(t_all, snap["path_err"] * 1e3, bins))
+        t = t_all
         if supply_pa is not None:
             self.supply_line.setValue(supply_pa * 1e-5)
         t1 = float(t[-1])

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 
 import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
@@ -79,25 +80,87 @@ def _housing_indices(scene: RobotScene) -> list[int]:
     return [i for i, v in enumerate(scene.visuals) if v.link == 5]
 
 
+_LIT = None
+
+
+def _lit_shader():
+    """A head-light shader: faces towards the camera are bright (pyqtgraph's 'shaded' is lit from behind)."""
+    global _LIT
+    if _LIT is None:
+        from pyqtgraph.opengl.shaders import FragmentShader, ShaderProgram, VertexShader
+
+        _LIT = ShaderProgram("tr400-lit", [
+            VertexShader("""
+                uniform mat4 u_mvp;
+                uniform mat3 u_normal;
+                attribute vec4 a_position;
+                attribute vec3 a_normal;
+                attribute vec4 a_color;
+                varying vec4 v_color;
+                varying vec3 v_normal;
+                void main() {
+                    v_normal = normalize(u_normal * a_normal);
+                    v_color = a_color;
+                    gl_Position = u_mvp * a_position;
+                }
+            """),
+            FragmentShader("""
+                #ifdef GL_ES
+                precision mediump float;
+                #endif
+                varying vec4 v_color;
+                varying vec3 v_normal;
+                void main() {
+                    float p = abs(dot(normalize(v_normal), normalize(vec3(0.35, 0.55, 1.0))));
+                    vec3 rgb = v_color.rgb * (0.35 + 0.7 * p);
+                    gl_FragColor = vec4(min(rgb, vec3(1.0)), v_color.a);
+                }
+            """),
+        ])
+    return _LIT
+
+
+def _gl_window_class():
+    """pyqtgraph's GL view on a QOpenGLWindow (a native child window in a container).
+
+    A QOpenGLWidget makes Qt compose the *whole* top-level window through OpenGL; with a
+    software OpenGL (Mesa llvmpipe) that costs ~40 ms per repaint of any widget. In a window
+    container the rest of the window stays raster and only the 3D view uses OpenGL.
+    """
+    from PySide6.QtOpenGL import QOpenGLWindow
+    from pyqtgraph.opengl.GLViewWidget import GLViewMixin
+
+    class GLViewWindow(GLViewMixin, QOpenGLWindow):
+        def devicePixelRatioF(self):
+            return float(self.devicePixelRatio())
+
+    return GLViewWindow
+
+
 class GLView3D(QtWidgets.QWidget):
     """OpenGL view: one GLMeshItem per visual, posed with ``setTransform`` each frame."""
 
     kind = "opengl"
 
-    def __init__(self, scene: RobotScene, parent=None):
+    def __init__(self, scene: RobotScene, parent=None, native_window: bool = True):
         super().__init__(parent)
         import pyqtgraph.opengl as gl
 
         self.scene = scene
         self.gl = gl
-        self.view = gl.GLViewWidget()
+        if native_window:
+            self.view = _gl_window_class()()
+            self.container = QtWidgets.QWidget.createWindowContainer(self.view, self)
+        else:
+            self.view = gl.GLViewWidget()
+            self.container = self.view
         self.view.setBackgroundColor((235, 238, 242))
         self.view.setCameraPosition(distance=4.2, elevation=18, azimuth=-125)
         c = GL_FROM_BASE[:3, :3] @ CENTRE_BASE
         self.view.opts["center"] = QtGui.QVector3D(*c)
         lay = QtWidgets.QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
-        lay.addWidget(self.view)
+        lay.addWidget(self.container)
         grid = gl.GLGridItem()
         grid.setSize(6, 6)
         grid.setSpacing(0.5, 0.5)
@@ -110,7 +173,7 @@ class GLView3D(QtWidgets.QWidget):
         for v in scene.visuals:
             verts, faces = visual_mesh(v, 24)
             md = gl.MeshData(vertexes=verts, faces=faces)
-            item = gl.GLMeshItem(meshdata=md, color=v.rgba, shader="shaded", smooth=False, glOptions="opaque")
+            item = gl.GLMeshItem(meshdata=md, color=v.rgba, shader=_lit_shader(), smooth=False, glOptions="opaque")
             self.view.addItem(item)
             self.items.append(item)
         self._housing = _housing_indices(scene)
@@ -190,11 +253,13 @@ class SoftwareView3D(QtWidgets.QWidget):
         self._drag = None
         self.banner = _StopBanner(self)
         self.frames = 0
+        self.min_frame_s = 1.0 / 15
+        self._last_paint = 0.0
         self._housing = set(_housing_indices(scene))
         # unposed meshes, once
         from trainer.scene import visual_mesh
 
-        self._meshes = [visual_mesh(v, 12) for v in scene.visuals]
+        self._meshes = [visual_mesh(v, 10) for v in scene.visuals]
         floor = []
         for k in np.linspace(-2.0, 4.0, 13):
             floor.append(((k, -1.0, -2.0), (k, -1.0, 4.0)))  # x lines (base frame: y is up)
@@ -205,7 +270,10 @@ class SoftwareView3D(QtWidgets.QWidget):
     def update_scene(self, link_poses, marker_pose=None) -> None:
         self._poses = self.scene.world_poses(link_poses, marker_pose)
         self.frames += 1
-        self.update()
+        now = time.perf_counter()
+        if now - self._last_paint >= self.min_frame_s:  # software drawing is slow: at most ~15 fps
+            self._last_paint = now
+            self.update()
 
     def set_paths(self, marker_xyz=None, tool_xyz=None) -> None:
         self._paths = (marker_xyz, tool_xyz)
@@ -263,14 +331,17 @@ class SoftwareView3D(QtWidgets.QWidget):
             centroid = tri.mean(axis=1) @ GL_FROM_BASE[:3, :3].T
             facing = np.einsum("ij,ij->i", n, eye - centroid) > 0
             shade = 0.45 + 0.55 * np.abs(n @ LIGHT)
-            order = np.argsort(-Z.mean(axis=1))
+            keep = np.nonzero(facing)[0]
+            order = keep[np.argsort(-Z[keep].mean(axis=1))]
+            rgb = (np.clip(rgba[:, :3] * shade[:, None], 0.0, 1.0) * 255).astype(int)
             p.setPen(QtCore.Qt.NoPen)
-            for k in order:
-                if not facing[k]:
-                    continue
-                c, s = rgba[k], shade[k]
-                p.setBrush(QtGui.QColor.fromRgbF(min(1.0, c[0] * s), min(1.0, c[1] * s), min(1.0, c[2] * s), 1.0))
-                p.drawPolygon(QtGui.QPolygonF([QtCore.QPointF(X[k, j], Y[k, j]) for j in range(3)]))
+            QPointF, QColor = QtCore.QPointF, QtGui.QColor
+            Xl, Yl, rgbl = X.tolist(), Y.tolist(), rgb.tolist()
+            for k in order.tolist():
+                c = rgbl[k]
+                p.setBrush(QColor(c[0], c[1], c[2]))
+                x, y = Xl[k], Yl[k]
+                p.drawPolygon([QPointF(x[0], y[0]), QPointF(x[1], y[1]), QPointF(x[2], y[2])])
         for xyz, colour, width in ((self._ghost, QtGui.QColor(70, 70, 230, 150), 3),
                                    (self._paths[0], QtGui.QColor(25, 130, 25), 2),
                                    (self._paths[1], QtGui.QColor(215, 50, 25), 2)):

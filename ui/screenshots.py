@@ -1,0 +1,168 @@
+"""Screenshots of the running window, record mode and playback mode (for the README).
+
+    python -m ui.screenshots [--out docs]
+
+Runs the real application: records the zigzag for a few simulated seconds (at maximum speed),
+grabs the window (``docs/screenshot_record.png``), then previews and runs a playback of the
+recording with a frame change and grabs it again (``docs/screenshot_playback.png``).
+Without a display it starts ``Xvfb`` on a free display number and reruns itself there, so
+the 3D view uses OpenGL (Mesa). Prints the longest event-loop stall it measured.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def free_display(start: int = 91) -> int:
+    for n in range(start, start + 60):
+        if not os.path.exists(f"/tmp/.X11-unix/X{n}") and not os.path.exists(f"/tmp/.X{n}-lock"):
+            return n
+    raise RuntimeError("no free X display number")
+
+
+def start_xvfb(size: str = "1600x1000x24"):
+    """Start Xvfb on a free display; returns (process, ":N"). Raises FileNotFoundError without Xvfb."""
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        raise FileNotFoundError("Xvfb is not installed (apt-get install xvfb)")
+    n = free_display()
+    proc = subprocess.Popen([exe, f":{n}", "-screen", "0", size, "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    for _ in range(100):
+        if os.path.exists(f"/tmp/.X11-unix/X{n}"):
+            break
+        if proc.poll() is not None:
+            raise RuntimeError(f"Xvfb exited with code {proc.returncode}")
+        time.sleep(0.05)
+    return proc, f":{n}"
+
+
+def _pump(app, seconds: float) -> None:
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        app.processEvents()
+        time.sleep(0.002)
+
+
+def _run_until(app, win, sim_t: float, timeout_s: float = 60.0) -> None:
+    end = time.perf_counter() + timeout_s
+    while time.perf_counter() < end:
+        app.processEvents()
+        m = win.model
+        if m.state != "running" or (m.session is not None and m.session.t >= sim_t):
+            break
+        time.sleep(0.001)
+
+
+def grab_window(app, win):
+    """The window as the screen shows it (X server framebuffer under Xvfb), else ``QWidget.grab``.
+
+    ``QWidget.grab`` of a window holding an OpenGL widget can come out blank for the raster
+    widgets under some drivers; the screen's copy is what a person sees.
+    """
+    from PySide6 import QtGui
+
+    if QtGui.QGuiApplication.platformName() == "xcb":
+        win.raise_()
+        win.activateWindow()
+        app.processEvents()
+        pix = app.primaryScreen().grabWindow(int(win.winId()))
+        if not pix.isNull() and pix.width() >= win.width() - 2:
+            return pix
+    return win.grab()
+
+
+def _wait_for(app, cond, timeout_s: float = 60.0) -> bool:
+    end = time.perf_counter() + timeout_s
+    while time.perf_counter() < end:
+        app.processEvents()
+        if cond():
+            return True
+        time.sleep(0.002)
+    return False
+
+
+def take(out_dir: str, record_s: float = 6.0) -> dict:
+    """Take both screenshots into ``out_dir``; returns figures (paths, view kind, stall)."""
+    from .app import make_app
+
+    app = make_app()
+    from trainer.app_model import AppModel
+
+    from .main_window import MainWindow
+
+    tmp = tempfile.mkdtemp(prefix="tr400-shots-")
+    win = MainWindow(AppModel(autosave_dir=os.path.join(tmp, "autosave")))
+    win.resize(1600, 1000)
+    win.show()
+    _pump(app, 1.0)
+    win.stall.reset()  # the first frames compile shaders and load the arm: not counted
+    win.speed.setCurrentIndex(win.speed.count() - 1)  # max
+    win.record_panel.operator.setCurrentText("zigzag")
+    win.start_record()
+    _run_until(app, win, record_s)
+    win.speed.setCurrentIndex(3)  # back to real time for the last frames
+    _pump(app, 0.3)
+    win.render()
+    _pump(app, 0.2)
+    os.makedirs(out_dir, exist_ok=True)
+    rec = os.path.join(out_dir, "screenshot_record.png")
+    grab_window(app, win).save(rec)
+    out = {"record": rec, "view": win.view3d.kind}
+    win.model.stop()
+    _pump(app, 0.2)
+    path = os.path.join(tmp, "zigzag.motion.json")
+    win.save_program(0, path)
+    win.open_program(path)
+    win.tabs.setCurrentIndex(1)
+    pp = win.playback_panel
+    pp.frame.set_values([0.0, -100.0, 0.0, 0.0, 10.0, 0.0])
+    win.speed.setCurrentIndex(win.speed.count() - 1)
+    if win.run_playback() and _wait_for(app, lambda: win.model.mode == "playback" or bool(
+            [m for m in win.shown_messages if "playback" in m.text])):
+        _run_until(app, win, 5.0)
+        win.speed.setCurrentIndex(3)
+        _pump(app, 0.3)
+        win.render()
+        _pump(app, 0.2)
+        pb = os.path.join(out_dir, "screenshot_playback.png")
+        grab_window(app, win).save(pb)
+        out["playback"] = pb
+    out["messages"] = [f"{m.title}: {m.text}" for m in win.shown_messages]
+    out["max_stall_ms"] = win.stall.max_stall_s * 1e3
+    win.model.discard_unsaved()
+    win.close()
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default="docs")
+    ap.add_argument("--record-seconds", type=float, default=6.0)
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if not a.child and not os.environ.get("DISPLAY"):
+        proc, disp = start_xvfb()
+        try:
+            env = dict(os.environ, DISPLAY=disp, QT_QPA_PLATFORM="xcb")
+            return subprocess.call([sys.executable, "-m", "ui.screenshots", "--child", "--out", a.out,
+                                    "--record-seconds", str(a.record_seconds)], env=env)
+        finally:
+            proc.terminate()
+            proc.wait(5)
+    os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
+    res = take(a.out, a.record_seconds)
+    for k, v in res.items():
+        print(f"{k}: {v}")
+    return 0 if "record" in res else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
