@@ -79,6 +79,9 @@ def _record(cfg, spec: dict, want_program: bool):
     op = make_operator(r.get("operator", "zigzag"), float(r.get("speed", 1.0)))
     res = record_run(cfg, op, duration=spec.get("duration"), mode=r.get("mode", "hand-operated"),
                      rate_hz=r.get("rate_hz"), faults=[parse_fault(f) for f in spec.get("faults", [])])
+    inner = getattr(op, "inner", op)
+    if getattr(inner, "speed", None) is not None:  # path speed of the built-in strokes, m/s
+        res.report["operator_speed_mps"] = float(inner.speed) * float(getattr(op, "factor", 1.0))
     text = dumps_program(res.program) if want_program and res.program is not None and len(res.program) else None
     return res.report, text, res
 

@@ -213,7 +213,7 @@ def table_rows(result: SuiteResult) -> list[list[str]]:
             verdict = "-" if c.passed is None else ("pass" if c.passed else "FAIL")
             if o.status == "error":
                 continue
-            rows.append([o.scenario.name, c.metric, c.expected, _cell(c.got), verdict, c.change])
+            rows.append([o.scenario.name, c.metric, c.expected, _cell(c.got), verdict, _cell(c.change)])
     return rows
 
 
