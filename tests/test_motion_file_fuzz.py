@@ -84,12 +84,14 @@ def mutate(data: bytes, seed: int) -> bytes:
 
 
 # ----------------------------------------------------------------------------- hypothesis (10 500 examples)
-# Hypothesis costs ~2 ms per example on the 2-core machine, so the bulk tests draw one seed
-# each and derive the hostile input from it; two tests draw structured values directly.
+# Hypothesis costs ~2 ms per example on the 2-core machine (it saves and reseeds the random
+# generators around each), so the bulk tests draw one seed each and derive the hostile input
+# from it; two tests draw structured values directly. The whole file: ~30 s of CPU.
 
 seeds = st.integers(0, 2**64 - 1)
 
 
+@pytest.mark.slow  # the bulk of the 10 500 examples; runs in CI
 @settings(max_examples=1500, **FUZZ)
 @given(seeds)
 def test_fuzz_random_bytes(seed):
@@ -99,12 +101,14 @@ def test_fuzz_random_bytes(seed):
     assert check_csv(data) is None
 
 
+@pytest.mark.slow  # the bulk of the 10 500 examples; runs in CI
 @settings(max_examples=3000, **FUZZ)
 @given(seeds)
 def test_fuzz_mutated_motion_file(seed):
     check_json(mutate(VALID_JSON, seed))
 
 
+@pytest.mark.slow  # the bulk of the 10 500 examples; runs in CI
 @settings(max_examples=2500, **FUZZ)
 @given(seeds)
 def test_fuzz_mutated_csv(seed):
@@ -134,6 +138,7 @@ POOL = [None, True, False, 0, -1, 1, 2**53 + 1, 2**70, -(10**30), 10**400, 0.0, 
         list(range(10)), [0.0, 0.0], [1.0] * 5]
 
 
+@pytest.mark.slow  # the bulk of the 10 500 examples; runs in CI
 @settings(max_examples=2500, **FUZZ)
 @given(seeds)
 def test_fuzz_mistyped_values(seed):
