@@ -537,6 +537,7 @@ def save_program(program: MotionProgram, path) -> None:
     ok = all(_same(getattr(back, k), getattr(program, k))
              for k in ("t", "position", "quaternion", "joints", *_FRAMES))
     ok = ok and back.mode == program.mode and back.sample_rate_hz == float(program.sample_rate_hz)
+    ok = ok and back.meta == json.loads(json.dumps(program.meta, allow_nan=False, default=_jsonable))
     if not ok:
         raise MotionFileError(f"{path}: saved file does not read back as the program (verification failed)")
 
