@@ -166,7 +166,8 @@ def test_save_refuses_an_invalid_program_and_leaves_the_old_file(tmp_path):
 
 def test_load_is_fast(tmp_path):
     """60 s x 100 Hz, with joints: ~20-25 ms on the idle 2-core dev machine (target: well under
-    50 ms). The bound asserted is 100 ms, so that a machine busy with other tests does not fail it."""
+    50 ms). Measured as process CPU time, so that a machine busy with other tests does not
+    fail it; the bound is 80 ms."""
     n = 6000
     p = make_program(n=n)
     p.t = np.arange(n) / 100.0
@@ -174,13 +175,13 @@ def test_load_is_fast(tmp_path):
     mf.export_csv(p, tmp_path / "big.csv")
     best, best_csv = math.inf, math.inf
     for _ in range(5):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         mf.load_program(tmp_path / "big.motion.json")
-        t1 = time.perf_counter()
+        t1 = time.process_time()
         mf.import_csv(tmp_path / "big.csv")
-        best, best_csv = min(best, t1 - t0), min(best_csv, time.perf_counter() - t1)
-    print(f"load 6000 samples: motion file {best * 1e3:.1f} ms, csv {best_csv * 1e3:.1f} ms")
-    assert best < 0.1 and best_csv < 0.1
+        best, best_csv = min(best, t1 - t0), min(best_csv, time.process_time() - t1)
+    print(f"load 6000 samples (CPU time): motion file {best * 1e3:.1f} ms, csv {best_csv * 1e3:.1f} ms")
+    assert best < 0.08 and best_csv < 0.08
 
 
 # ----------------------------------------------------------------------------- the malformed corpus
