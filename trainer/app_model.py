@@ -132,6 +132,7 @@ class AppModel:
         self._count = 0
         self.max_tick_wall_s = 0.0
         self._executor = None
+        self._planner = None
         self._pending = None
 
     # ---- settings ----
@@ -224,11 +225,21 @@ class AppModel:
         return plan_playback(program, **kw)
 
     def request_plan(self, program, **kw):
-        """Plan in the worker thread (planning takes seconds); returns a ``concurrent.futures.Future``.
+        """Plan in a worker *process* (planning takes seconds, and toppra's solver holds the GIL,
+        so a thread would stall the UI); returns a ``concurrent.futures.Future`` of the plan.
 
         The window polls it; the UI thread never waits for toppra.
         """
-        return self._worker().submit(self.plan_playback, program, **kw)
+        import concurrent.futures
+        import multiprocessing
+
+        if self._planner is None:
+            self._planner = concurrent.futures.ProcessPoolExecutor(
+                max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        kw.setdefault("arm", self.cfg.arm)
+        if hasattr(self.cfg, "hydraulics"):
+            kw.setdefault("hydraulics", self.cfg.hydraulics)
+        return self._planner.submit(_plan, program, kw)
 
     def start_playback(self, plan, preset: str | None = None, overrides=(), background: bool = False) -> None:
         from .playback_run import build_playback_session
@@ -374,9 +385,11 @@ class AppModel:
     def shutdown(self) -> None:
         """Finish any run (keeping its recording, autosaved) and release the simulation."""
         self._end_session()
-        if self._executor is not None:
-            self._executor.shutdown(wait=False, cancel_futures=True)
-            self._executor = None
+        for name in ("_executor", "_planner"):
+            ex = getattr(self, name)
+            if ex is not None:
+                ex.shutdown(wait=False, cancel_futures=True)
+                setattr(self, name, None)
 
     # ---- programs and files ----
     def unsaved(self) -> list[ProgramEntry]:
@@ -494,6 +507,13 @@ class AppModel:
         for p in paths:
             if os.path.exists(p):
                 os.remove(p)
+
+
+def _plan(program, kw):
+    """Worker-process entry of :meth:`AppModel.request_plan`."""
+    from .playback import plan_playback
+
+    return plan_playback(program, **kw)
 
 
 def _sensor_mount(cfg: Config):

@@ -1,0 +1,170 @@
+"""The desktop application's Qt-free parts: scene geometry, decimation, interactive operator, app model."""
+import math
+import os
+
+import numpy as np
+import pytest
+
+from robot_models import tr400
+from trainer.app_model import AppModel, apply_gains, explain
+from trainer.decimate import peak_decimate
+from trainer.errors import ConfigError, MotionFileError, PlaybackError
+from trainer.operator_interactive import InteractiveLimits, InteractiveOperator
+from trainer.scene import GL_FROM_BASE, RobotScene, box_mesh, cylinder_mesh, triangles
+
+
+def test_scene_chain_matches_pybullet_link_poses():
+    from trainer.sim import ArmSim
+
+    scene = RobotScene()
+    theta = tr400.home_theta() + np.array([0.3, -0.1, 0.2, 0.4, -0.3])
+    with ArmSim() as sim:
+        sim.set_theta(theta)
+        mine = scene.link_poses_from_theta(theta)
+        for i in range(scene.n_links):
+            assert np.allclose(mine[i], sim.link_pose(i), atol=1e-6)
+
+
+def test_scene_has_every_urdf_visual_and_the_panel():
+    from robot_models.urdf import robot_urdf
+
+    scene = RobotScene()
+    assert len(scene.robot_visuals) == robot_urdf().count("<visual>")
+    assert [v.link for v in scene.robot_visuals if v.link == 5]  # the housing staves
+    tri, rgba = triangles(scene, scene.world_poses(scene.link_poses_from_theta(tr400.home_theta()), np.eye(4)))
+    assert tri.shape[1:] == (3, 3) and len(rgba) == len(tri)
+    # panel at z ≈ 1.95 m in the base frame, and GL_FROM_BASE puts base y (up) on view z
+    assert abs(scene.panel.origin[2, 3] - 1.955) < 1e-9
+    assert np.allclose(GL_FROM_BASE[:3, :3] @ [0, 1, 0], [0, 0, 1])
+
+
+@pytest.mark.parametrize("mesh", [box_mesh((0.1, 0.2, 0.3)), cylinder_mesh(0.05, 0.4, 12)])
+def test_meshes_are_closed_and_wound_outwards(mesh):
+    v, f = mesh
+    t = v[f]
+    n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    assert np.all(np.einsum("ij,ij->i", n, t.mean(axis=1)) > 0)
+    # closed: every edge is shared by exactly two faces
+    edges = {}
+    for a, b, c in f:
+        for e in ((a, b), (b, c), (c, a)):
+            k = tuple(sorted(e))
+            edges[k] = edges.get(k, 0) + 1
+    assert set(edges.values()) == {2}
+
+
+def test_peak_decimate_keeps_every_extreme(rng):
+    t = np.arange(10000) * 1e-3
+    y = rng.normal(size=(10000, 3))
+    y[4321, 1] = 50.0   # a spike must survive
+    td, yd = peak_decimate(t, y, 200)
+    assert len(td) <= 2 * 200 + 50
+    assert yd[:, 1].max() == 50.0
+    assert np.allclose(yd.min(axis=0), y.min(axis=0)) and np.allclose(yd.max(axis=0), y.max(axis=0))
+    assert np.all(np.diff(td) >= 0)
+    short_t, short_y = peak_decimate(t[:100], y[:100], 200)
+    assert short_t is not None and len(short_t) == 100
+
+
+def test_interactive_operator_is_rate_limited_and_converges():
+    lim = InteractiveLimits()
+    op = InteractiveOperator(lim)
+    p0 = op.pose(0.0)[:3, 3].copy()
+    op.set_target(u=0.5, v=-0.3, tilt_x=0.3)
+    dt = 0.005
+    prev, vmax, t = p0, 0.0, 0.0
+    for _ in range(2000):
+        t += dt
+        p = op.pose(t)[:3, 3]
+        vmax = max(vmax, np.linalg.norm(p - prev) / dt)
+        prev = p.copy()
+    assert vmax <= lim.speed_mps * 1.001
+    assert np.allclose(op.pose(t), op.target_pose(), atol=1e-4)
+    op.set_target(u=99.0)  # clamped to the limits
+    assert op.target[0] == lim.u_m
+    assert np.allclose(op.pose(t), op.pose(t - 1.0))  # time going back: the pose holds
+
+
+def test_explain_never_shows_a_traceback_and_says_what_to_do():
+    for exc in (MotionFileError("x.json: samples.t[3]: not increasing"), PlaybackError("sample 4 unreachable"),
+                ConfigError("bad"), OSError("disk full"), ImportError("no module"), ZeroDivisionError()):
+        m = explain(exc, "doing it")
+        assert "Traceback" not in m.text and m.advice and m.title
+        assert "doing it" in m.text
+
+
+@pytest.fixture
+def model(tmp_path):
+    m = AppModel(autosave_dir=str(tmp_path / "autosave"))
+    yield m
+    m.shutdown()
+
+
+def _run(model, sim_s):
+    while model.state in ("running", "starting") and (model.session is None or model.session.t < sim_s):
+        model.tick(0.02)
+
+
+def test_record_tick_budget_autosave_save_and_state_machine(model, tmp_path):
+    from trainer.motion_file import load_program
+
+    model.set_rate(math.inf)
+    model.start_record("zigzag", background=True)
+    assert model.state == "starting"
+    _run(model, 1.0)
+    assert model.state == "running" and model.session.t >= 1.0
+    journals = [p for p in os.listdir(model.autosave_dir) if p.endswith(".journal")]
+    assert len(journals) == 1  # crash safety while recording
+    model.pause()
+    t = model.session.t
+    assert model.tick(0.05) == 0.0 and model.session.t == t
+    model.resume()
+    model.stop()
+    assert model.state == "finished"
+    assert len(model.programs) == 1 and not model.programs[0].saved
+    e = model.programs[0]
+    assert os.path.exists(e.autosave_path)
+    assert not [p for p in os.listdir(model.autosave_dir) if p.endswith(".journal")]
+    assert len(load_program(e.autosave_path)) == len(e.program) > 70  # 80 Hz × ≥ 1 s
+    path = model.save(0, tmp_path / "mine")
+    assert path.endswith(".motion.json") and e.saved and e.autosave_path is None
+    assert len(load_program(path)) == len(e.program)
+    assert model.recoverable() == []
+
+
+def test_tick_respects_the_rate(model):
+    model.start_record("hold")
+    model.set_rate(0.5)
+    adv = sum(model.tick(0.01) for _ in range(20))
+    assert adv == pytest.approx(0.1, abs=0.006)  # 0.5 × 0.2 s of wall time
+    with pytest.raises(ConfigError):
+        model.set_rate(0.0)
+
+
+def test_a_left_over_journal_is_recovered(model, tmp_path):
+    model.set_rate(math.inf)
+    model.start_record("zigzag")
+    _run(model, 0.6)
+    model.session.recorder.journal.flush()
+    # a crash: the process dies with the journal open; a new model finds it
+    other = AppModel(autosave_dir=model.autosave_dir)
+    found = other.recoverable()
+    assert len(found) == 1 and found[0].endswith(".journal")
+    i = other.recover(found[0])
+    assert len(other.programs[i].program) >= 40 and not other.programs[i].saved
+    assert other.recoverable() == []
+    other.shutdown()
+
+
+def test_edited_gains_reach_the_controller_and_bad_ones_are_refused(model):
+    from trainer.app_model import preset_gain_table
+
+    rows = preset_gain_table(model.cfg, "fb-pi")
+    assert len(rows) == 5 and rows[0]["kind"] == "fb"
+    rows[1]["kp"] = 12.5
+    model.start_record("hold", gains=rows)
+    assert model.session.ctrl.gains[1].kp == 12.5
+    with pytest.raises(ConfigError, match="servo 1"):
+        apply_gains(model.session, {0: {"kp": -1.0}})
+    with pytest.raises(ConfigError, match="does not apply"):
+        apply_gains(model.session, {0: {"cp": 1.0}})

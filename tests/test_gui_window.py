@@ -1,0 +1,113 @@
+"""The desktop window, offscreen (software 3D view): plots, cross-section, record → save → reopen → playback."""
+import math
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pytestqt")
+
+from trainer.app_model import AppModel  # noqa: E402
+from trainer.telemetry import Telemetry, col, cols  # noqa: E402
+
+pytestmark = pytest.mark.gui
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    from ui.app import make_app
+    from ui.main_window import MainWindow
+
+    make_app()
+    w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")))
+    qtbot.addWidget(w)
+    w.ask_unsaved = lambda n: "discard"  # the close prompt of the test's own window
+    w.show()
+    yield w
+    w.model.discard_unsaved()
+    w.close()
+
+
+def test_plots_and_cross_section_draw_a_real_telemetry(window):
+    tel = Telemetry(400)
+    for k in range(300):
+        r = tel.row
+        r[:] = 0.0
+        r[0] = k * 5e-3
+        r[cols("p", 5)] = [0.011 * math.sin(k / 20), 0.002, -0.004, 0.001, 0.02]
+        r[cols("pa", 5)] = 4e6
+        r[cols("pb", 5)] = 3e6
+        r[cols("e", 5)] = 1e-3
+        r[col("path_err")] = 1e-3
+        tel.commit()
+    snap = tel.snapshot()
+    window.plots.refresh(snap, supply_pa=7e6, playback=True)
+    x, y = window.plots.dev_curves[0].getData()
+    assert len(x) > 0 and np.nanmax(y) == pytest.approx(11.0, rel=0.01)  # mm
+    _, yp = window.plots.pres_curves[0][2].getData()
+    assert np.allclose(yp, 10.0)  # load pressure pa − pb in bar
+    assert window.plots.supply_line.value() == pytest.approx(70.0)
+    assert window.plots.dev.getAxis("left").labelText == "p (mm)"
+    window.cross.set_deviation(snap.latest[1:6])
+    assert window.cross.p_mm[0] == pytest.approx(snap.latest[1] * 1e3)
+    img = window.cross.grab().toImage()
+    assert img.width() > 100
+
+
+def test_record_save_reopen_and_play_back_with_a_frame_change(window, qtbot, tmp_path):
+    from trainer.motion_file import load_program
+
+    assert window.view3d.kind == "software"  # offscreen: no OpenGL context
+    window.speed.setCurrentIndex(window.speed.count() - 1)  # max
+    window.record_panel.operator.setCurrentText("zigzag")
+    window.stall.reset()
+    assert window.start_record()
+    qtbot.waitUntil(lambda: window.model.session is not None and window.model.session.t >= 2.0, timeout=90000)
+    window.stop_action.trigger()
+    assert window.model.state == "finished"
+    qtbot.wait(80)
+    assert window.plots.refreshes > 0 and len(window.plots.dev_curves[0].getData()[0]) > 0
+    assert window.program_list.count() == 1 and "unsaved" in window.program_list.item(0).text()
+    path = window.save_program(0, str(tmp_path / "zz.motion.json"))
+    prog = load_program(path)
+    assert len(prog) >= 160 and prog.duration >= 1.9  # 80 Hz × 2 s
+    i = window.open_program(path)
+    assert window.playback_panel.program.currentIndex() == i
+    window.tabs.setCurrentIndex(1)
+    window.playback_panel.frame.set_values([0.0, -50.0, 0.0, 0.0, 5.0, 0.0])
+    assert window.playback_panel.plan_kwargs()["frame"] is not None
+    assert window.run_playback()
+    qtbot.waitUntil(lambda: window.model.mode == "playback" and window.model.state == "finished"
+                    or bool(window.shown_messages), timeout=90000)
+    assert not window.shown_messages, [m.text for m in window.shown_messages]
+    window.render()
+    _, dq = window.playback_panel.profiles.plots[1].listDataItems()[0].getData()
+    assert len(dq) > 10  # retimed velocity profile shown
+    x, err = window.plots.path_curve.getData()
+    assert len(x) > 10 and np.all(np.isfinite(err))  # the tool path error received data (mm)
+    rep = window.model.last_result.report
+    assert rep["stop_reason"] is None
+    print(f"longest event-loop stall {window.stall.max_stall_s * 1e3:.0f} ms; "
+          f"longest tick {window.model.max_tick_wall_s * 1e3:.0f} ms; render {window.render_wall_max_s * 1e3:.0f} ms")
+
+
+def test_bad_file_gives_a_dialog_not_a_traceback(window, tmp_path):
+    bad = tmp_path / "bad.motion.json"
+    bad.write_text('{"format": "tr400-motion", "version": 1}')
+    assert window.open_program(str(bad)) is None
+    m = window.shown_messages[-1]
+    assert m.title == "Cannot read the motion file" and "Traceback" not in m.text and m.advice
+
+
+def test_close_with_unsaved_recording_asks_and_autosaves(window, qtbot):
+    window.model.set_rate(math.inf)
+    window.start_record()
+    qtbot.waitUntil(lambda: window.model.session is not None and window.model.session.t > 0.3, timeout=20000)
+    asked = []
+    window.ask_unsaved = lambda n: asked.append(n) or "cancel"
+    window.close()
+    assert asked == [1] and window.isVisible()  # cancelled: still open
+    assert window.model.recoverable() == [] and window.model.programs[0].autosave_path  # autosaved
+    window.ask_unsaved = lambda n: "discard"
+    window.close()
+    assert not window.isVisible()
