@@ -19,6 +19,7 @@ from robot_models.hydraulics import HydraulicsParams
 from robot_models.sensor.params import SensorParams
 from robot_models.tr400 import TR400Params
 
+from .analysis.params import AnalysisParams
 from .control import ControlParams
 from .errors import ConfigError
 
@@ -44,6 +45,7 @@ class Config:
     hydraulics: HydraulicsParams = field(default_factory=HydraulicsParams)  # servos (A3), robot_models.hydraulics
     control: ControlParams = field(default_factory=ControlParams)  # servo controllers (A4.1), trainer.control
     sensor: SensorParams = field(default_factory=SensorParams)  # deviation sensor (A5, 9, 10), robot_models.sensor
+    analysis: AnalysisParams = field(default_factory=AnalysisParams)  # control-analysis figures, trainer.analysis
 
 
 def _parse_value(path: str, old, text: str):
