@@ -114,6 +114,7 @@ class Helper:
         self.proc = subprocess.Popen([sys.executable, "-c", HELPER], cwd=ROOT, env=env, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True, bufsize=1)
         self.lines = queue.Queue()
+        self.live = set()
         self.reader = threading.Thread(target=self._read, daemon=True)
         self.reader.start()
         assert self.expect(timeout=30) == "ready"
@@ -130,17 +131,28 @@ class Helper:
         self.proc.stdin.flush()
         word, pid = self.expect().split()
         assert word == "pid"
+        self.live.add(int(pid))
         return int(pid)
 
     def kill(self, pid) -> int:
         os.kill(pid, signal.SIGKILL)
         word, p, status = self.expect().split()
         assert word == "exit" and int(p) == pid
+        self.live.discard(pid)
         return int(status)
 
     def close(self):
+        for pid in self.live:  # a test that failed before its kill: end the child it started
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
         self.proc.stdin.close()
-        self.proc.wait(timeout=10)
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
         self.reader.join(timeout=10)
         self.proc.stdout.close()
 
