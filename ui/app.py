@@ -16,6 +16,10 @@ def make_app(argv=None):
     import pyqtgraph as pg
 
     pg.setConfigOptions(antialias=False, foreground="k", background="w")
+    from PySide6 import QtCore
+
+    # the OpenGL view is a native child window; keep its siblings (the plots) ordinary widgets
+    QtCore.QCoreApplication.setAttribute(QtCore.Qt.AA_DontCreateNativeWidgetSiblings, True)
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(list(argv or sys.argv[:1]))
     app.setApplicationName("tr400-trainer")
     return app

@@ -56,7 +56,7 @@ def _run_until(app, win, sim_t: float, timeout_s: float = 60.0) -> None:
     while time.perf_counter() < end:
         app.processEvents()
         m = win.model
-        if m.state != "running" or (m.session is not None and m.session.t >= sim_t):
+        if m.state not in ("running", "starting") or (m.session is not None and m.session.t >= sim_t):
             break
         time.sleep(0.001)
 
