@@ -32,11 +32,17 @@ from ..errors import ConfigError
 DASK_ALLOWED_FAILURES = 1
 
 
+#: What a worker needs to run any scenario; imported before workers fork, so they start warm.
+ENGINE_MODULES = ("trainer.regress.runner", "trainer.recording_run", "trainer.playback_run", "trainer.playback",
+                  "trainer.experiments.step", "trainer.motion_file", "trainer.faults")
+
+
 def _preload() -> None:
     """Import the engine in the parent before forking, so workers start warm."""
-    from . import runner  # noqa: F401
-    from .. import experiments, playback, playback_run, recording_run  # noqa: F401
-    from ..experiments import step  # noqa: F401
+    import importlib
+
+    for m in ENGINE_MODULES:
+        importlib.import_module(m)
 
 
 class ProcessBackend:
@@ -86,7 +92,13 @@ class DaskBackend:
             raise ConfigError(f"--scheduler needs dask distributed: pip install 'dask[distributed]' ({exc})") from None
         try:
             if self.scheduler == "local":
-                self._cfg = dask.config.set({"distributed.scheduler.allowed-failures": DASK_ALLOWED_FAILURES})
+                # Workers fork from a forkserver that has imported the engine once (fast start and
+                # restart after a worker died); one task at a time per single-threaded worker, so a
+                # dying worker takes down (and makes suspicious) only the task that killed it.
+                multiprocessing.get_context("forkserver").set_forkserver_preload(list(ENGINE_MODULES))
+                self._cfg = dask.config.set({"distributed.scheduler.allowed-failures": DASK_ALLOWED_FAILURES,
+                                             "distributed.scheduler.worker-saturation": 1.0,
+                                             "distributed.worker.multiprocessing-method": "forkserver"})
                 self._cfg.__enter__()
                 self.cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
                                             dashboard_address=None, silence_logs=50)
@@ -167,10 +179,17 @@ def run_all(fn, payloads: list, backend, on_done=None) -> list[dict]:
             except Exception as exc:  # noqa: BLE001
                 finish(i, _failed(exc, 1))
     finally:
-        ex.shutdown(wait=True, cancel_futures=True)
+        _shutdown(ex)
     if interrupted:
         _retry_isolated(fn, payloads, sorted(interrupted), backend, finish)
     return answers
+
+
+def _shutdown(ex) -> None:
+    try:
+        ex.shutdown(wait=True, cancel_futures=True)
+    except TypeError:  # dask's ClientExecutor has no cancel_futures
+        ex.shutdown(wait=True)
 
 
 def _retry_isolated(fn, payloads, idx: list[int], backend, finish) -> None:
