@@ -360,8 +360,16 @@ class ServoBank:
     @property
     def pressures(self) -> np.ndarray:
         """True chamber pressures, (5, 2) Pa: [p1, p2] per servo."""
+        return np.array(self.pressure_list())
+
+    def pressure_list(self) -> list:
+        """True chamber pressures as 5 lists [p1, p2] of floats (Pa): :attr:`pressures` without numpy."""
         p1, p2 = self._p1, self._p2
-        return np.array([[p1[0], p2[0]], [p1[1], p2[1]], [p1[2], p2[2]], [p1[3], p2[3]], [p1[4], p2[4]]])
+        return [[p1[0], p2[0]], [p1[1], p2[1]], [p1[2], p2[2]], [p1[3], p2[3]], [p1[4], p2[4]]]
+
+    def chamber_pressures(self) -> tuple[list, list]:
+        """True chamber pressures as two lists of 5 floats (Pa): ([p1 per servo], [p2 per servo])."""
+        return self._p1[:], self._p2[:]
 
     #: how many physics steps of sensor noise are drawn from the generator at once
     NOISE_BLOCK = 512
@@ -372,17 +380,24 @@ class ServoBank:
         The noise is drawn from ``rng`` in blocks of :data:`NOISE_BLOCK` steps (one numpy call
         per block instead of one per 1 ms step); the sequence is the same for the same seed.
         """
-        std = self.params.pressure_noise_std
-        p = self.pressures
-        if std > 0:
+        return np.array(self.measured_pressure_list(rng))
+
+    def measured_pressure_list(self, rng: np.random.Generator) -> list:
+        """:meth:`measured_pressures` as 5 lists [p1, p2] of floats (Pa): the engine's per-step read."""
+        p1, p2 = self._p1, self._p2
+        if self.params.pressure_noise_std > 0:
             buf = self._noise
-            if buf is None or self._noise_rng is not rng or self._noise_k >= len(buf):
-                self._noise = buf = rng.normal(0.0, std, size=(self.NOISE_BLOCK, 5, 2))
+            k = self._noise_k
+            if buf is None or self._noise_rng is not rng or k >= len(buf):
+                std = self.params.pressure_noise_std
+                self._noise = buf = rng.normal(0.0, std, size=(self.NOISE_BLOCK, 5, 2)).tolist()
                 self._noise_rng = rng
-                self._noise_k = 0
-            p += buf[self._noise_k]
-            self._noise_k += 1
-        return p
+                k = 0
+            self._noise_k = k + 1
+            (a0, b0), (a1, b1), (a2, b2), (a3, b3), (a4, b4) = buf[k]
+            return [[p1[0] + a0, p2[0] + b0], [p1[1] + a1, p2[1] + b1], [p1[2] + a2, p2[2] + b2],
+                    [p1[3] + a3, p2[3] + b3], [p1[4] + a4, p2[4] + b4]]
+        return [[p1[0], p2[0]], [p1[1], p2[1]], [p1[2], p2[2]], [p1[3], p2[3]], [p1[4], p2[4]]]
 
     @property
     def torques(self) -> np.ndarray:
@@ -420,15 +435,19 @@ class ServoBank:
         (see :data:`_SERVO_UPDATE` for the equations; the five updates are unrolled with the
         servos' constants inlined, which is what makes the step take a few µs).
         """
-        try:
-            uu, th, dth = u.tolist(), theta.tolist(), dtheta.tolist()
-        except AttributeError:
-            uu, th, dth = [float(v) for v in u], [float(v) for v in theta], [float(v) for v in dtheta]
+        return np.array(self.step_list(u, theta, dtheta, dt))
+
+    def step_list(self, u, theta, dtheta, dt: float) -> list:
+        """:meth:`step` returning τ as a list of 5 floats (N m); lists in are used as they are."""
+        uu = u if type(u) is list else [float(v) for v in u]
+        th = theta if type(theta) is list else [float(v) for v in theta]
+        dth = dtheta if type(dtheta) is list else [float(v) for v in dtheta]
         if dt != self._vc_dt:
             self._vc = [self._valve(j, dt) for j in range(5)]
             self._vc_dt = dt
-        self._update(uu, th, dth, dt, self._p1, self._p2, self._x, self._v, self._tau, self._vc)
-        return np.array(self._tau)
+        tau = self._tau
+        self._update(uu, th, dth, dt, self._p1, self._p2, self._x, self._v, tau, self._vc)
+        return tau[:]
 
 
 #: One servo's linearised-implicit update, the body of :meth:`ServoBank.step` (Python source,

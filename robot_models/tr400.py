@@ -192,6 +192,14 @@ def _pose_floats(theta, p: TR400Params, sensor: bool) -> np.ndarray:
     (A1.20). This runs several times per control period, where numpy on 3×3 arrays costs more
     than the arithmetic.
     """
+    r0, r1, r2 = pose_rows(theta, p, sensor)
+    return np.array([r0, r1, r2, [0.0, 0.0, 0.0, 1.0]])
+
+
+def pose_rows(theta, p: TR400Params | None = None, sensor: bool = False) -> tuple[list, list, list]:
+    """The top three rows of :func:`wrist_pose` (or :func:`sensor_pose` if ``sensor``) as lists of
+    4 plain floats, [R | p] (m): the same numbers without building an array, for per-period code."""
+    p = p or DEFAULT
     t1, t2, t3, t4, t5 = (float(v) for v in theta[:5])
     c1, s1 = math.cos(t1), math.sin(t1)
     ca, sa = math.cos(t3 + t4), math.sin(t3 + t4)
@@ -202,12 +210,24 @@ def _pose_floats(theta, p: TR400Params, sensor: bool) -> np.ndarray:
     r01, r11, r21 = s1 * sa, ca, c1 * sa
     if sensor:
         px, py, pz = px - p.B * r01, py - p.B * r11, pz - p.B * r21
-    return np.array([
-        [c1 * c5 - s1 * ca * s5, r01, c1 * s5 + s1 * ca * c5, px],
-        [sa * s5, r11, -sa * c5, py],
-        [-s1 * c5 - c1 * ca * s5, r21, -s1 * s5 + c1 * ca * c5, pz],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    return ([c1 * c5 - s1 * ca * s5, r01, c1 * s5 + s1 * ca * c5, px],
+            [sa * s5, r11, -sa * c5, py],
+            [-s1 * c5 - c1 * ca * s5, r21, -s1 * s5 + c1 * ca * c5, pz])
+
+
+def relative_pose_rows(A, B) -> tuple[list, list, list]:
+    """Top three rows of A⁻¹·B (2.5) for poses given as three rows [R | p] of plain floats
+    (lists, or the first three rows of 4×4 arrays): the relative pose without numpy, e.g. ᴹD of
+    marker and sensor (2.11) every control period."""
+    (a00, a01, a02, ax), (a10, a11, a12, ay), (a20, a21, a22, az) = A[0], A[1], A[2]
+    (b00, b01, b02, bx), (b10, b11, b12, by), (b20, b21, b22, bz) = B[0], B[1], B[2]
+    dx, dy, dz = bx - ax, by - ay, bz - az
+    return ([a00 * b00 + a10 * b10 + a20 * b20, a00 * b01 + a10 * b11 + a20 * b21,
+             a00 * b02 + a10 * b12 + a20 * b22, a00 * dx + a10 * dy + a20 * dz],
+            [a01 * b00 + a11 * b10 + a21 * b20, a01 * b01 + a11 * b11 + a21 * b21,
+             a01 * b02 + a11 * b12 + a21 * b22, a01 * dx + a11 * dy + a21 * dz],
+            [a02 * b00 + a12 * b10 + a22 * b20, a02 * b01 + a12 * b11 + a22 * b21,
+             a02 * b02 + a12 * b12 + a22 * b22, a02 * dx + a12 * dy + a22 * dz])
 
 
 def wrist_pose(theta, params: TR400Params | None = None) -> np.ndarray:
@@ -250,6 +270,11 @@ def joint_error(theta, d_M, params: TR400Params | None = None) -> np.ndarray:
     ``theta``: [θ1…θ5] rad; ``d_M``: [d1, d2, d3 (m), δ1, δ2, δ3 (rad)] in the sensor frame.
     Returns e, 5 values in rad. Raises :class:`SingularityError` near a singularity.
     """
+    return np.array(joint_error_list(theta, d_M, params))
+
+
+def joint_error_list(theta, d_M, params: TR400Params | None = None) -> list:
+    """:func:`joint_error` as a list of 5 plain floats (rad): the engine's per-period call."""
     p = params or DEFAULT
     reach, c23, s23, c5 = _check_singular(theta, p)
     if len(d_M) != 6:
@@ -278,7 +303,7 @@ def joint_error(theta, d_M, params: TR400Params | None = None) -> np.ndarray:
     wb3 = w3 - (s5 * q1 - s4 * c5 * q2 + c4 * c5 * q3)
     dt5 = wb2  # (A1.13)
     dt4 = c5 * wb1 + s5 * wb3
-    return np.array([dt1, dt2, dt3, dt4, dt5])
+    return [dt1, dt2, dt3, dt4, dt5]
 
 
 def sensor_jacobian(theta, params: TR400Params | None = None) -> np.ndarray:

@@ -188,6 +188,20 @@ class ServoController:
         self._u = [0.0] * 5          # last command (before clipping)
         self._u_fb = [0.0] * 5       # fb: inner-loop command held between inner updates
         self._k = 0
+        self._plan()
+
+    def _plan(self) -> None:
+        """Per-step constants of :meth:`command_list` from the current gains (rebuilt every
+        :meth:`set_error`, so gains replaced between periods take effect at the next one).
+
+        ``_fb_servos``: (j, gτ, gv, A·a or D, is cylinder) of the "fb" servos (8.4);
+        ``_table_servos``: (j, cp, cd, ct, ci, uses Δp) of the "table" servos (A4.1);
+        ``_is_fb``: per servo, whether its command is the inner loop's.
+        """
+        self._fb_servos = [(j, g.g_tau, g.g_v, self._disp[j], self._is_cyl[j])
+                           for j, g in enumerate(self.gains) if g.kind == "fb"]
+        self._table_servos = [(j, g.cp, g.cd, g.ct, j < 3) for j, g in enumerate(self.gains) if g.kind == "table"]
+        self._is_fb = [g.kind == "fb" for g in self.gains]
 
     def _hold_integrator(self, j: int, g: ServoGains, e: float) -> bool:
         """Anti-windup: no integration while the valve is saturated in the direction e pushes,
@@ -220,6 +234,7 @@ class ServoController:
                 if g.kind == "scaled":
                     self._held[j] = g.scale * v
         self._fresh = True
+        self._plan()
 
     def command(self, theta, dtheta, p_meas) -> np.ndarray:
         """Valve commands (5,) in [−1, 1] for this physics step.
@@ -227,36 +242,46 @@ class ServoController:
         ``theta`` (5,) rad, ``dtheta`` (5,) rad/s (joint sensors), ``p_meas`` (5, 2) Pa measured
         chamber pressures [p1, p2].
         """
-        fresh, self._fresh = self._fresh, False
-        inner = self._k % self.n_inner == 0
-        self._k += 1
+        return np.array(self.command_list([float(v) for v in theta], [float(v) for v in dtheta],
+                                          [[float(pj[0]), float(pj[1])] for pj in p_meas]))
+
+    def command_list(self, theta: list, dtheta: list, p_meas) -> list:
+        """:meth:`command` on plain floats: ``theta``, ``dtheta`` lists of 5 floats, ``p_meas``
+        5 pairs [p1, p2] (Pa); returns a list of 5 floats. The engine's per-step call.
+
+        "fb" (8.4): u = −gτ·τ̂ + gv·(v − θ̇) with τ̂ = Δp·D(θ) (7.37), D = A·a·cos θ (A3.14) or the
+        vane's D, every ``n_inner`` steps; "table" (A4.1) and "scaled" (8.2): the command
+        computed at the positional sample, held. Then + feed-forward, clipped to [−1, 1].
+        """
+        k = self._k
+        self._k = k + 1
+        u_fb = self._u_fb
+        if k % self.n_inner == 0:
+            v = self._v
+            cos = math.cos
+            for j, g_tau, g_v, ad, cyl in self._fb_servos:
+                pj = p_meas[j]
+                D = ad * cos(theta[j]) if cyl else ad
+                tau = (pj[0] - pj[1]) * D
+                u_fb[j] = -g_tau * tau + g_v * (v[j] - dtheta[j])
+        held = self._held
+        if self._fresh:
+            self._fresh = False
+            e, e_prev, integ = self._e, self._e_prev, self._i
+            for j, cp, cd, ct, uses_dp in self._table_servos:
+                if uses_dp:
+                    dp = p_meas[j][0] - p_meas[j][1]
+                    ej = e[j]
+                    held[j] = (integ[j] + cp * ej + cd * (ej - e_prev[j]) - ct * dp)
+                else:
+                    held[j] = cp * e[j]
+        uu, uff, is_fb = self._u, self._uff, self._is_fb
         out = [0.0] * 5
-        uu, held, uff, u_fb = self._u, self._held, self._uff, self._u_fb
-        for j, g in enumerate(self.gains):
-            kind = g.kind
-            if kind == "fb":
-                if inner:
-                    pj = p_meas[j]
-                    ad = self._disp[j]  # D(θ) = A·a·cos θ (cylinder, A3.14) or the vane's D
-                    D = ad * math.cos(float(theta[j])) if self._is_cyl[j] else ad
-                    tau = (float(pj[0]) - float(pj[1])) * D
-                    u_fb[j] = -g.g_tau * tau + g.g_v * (self._v[j] - float(dtheta[j]))
-                u = u_fb[j]
-            elif kind == "table":
-                if fresh:
-                    if j < 3:
-                        dp = float(p_meas[j][0]) - float(p_meas[j][1])
-                        ej = self._e[j]
-                        held[j] = (self._i[j] + g.cp * ej + g.cd * (ej - self._e_prev[j]) - g.ct * dp)
-                    else:
-                        held[j] = g.cp * self._e[j]
-                u = held[j]
-            else:  # scaled
-                u = held[j]
-            u += uff[j]
+        for j in range(5):
+            u = (u_fb[j] if is_fb[j] else held[j]) + uff[j]
             uu[j] = u
             out[j] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
-        return np.array(out)
+        return out
 
     def feedforward(self, theta, dtheta_ref, tau_ref=None) -> np.ndarray:
         """Valve feed-forward (5,) for following a joint trajectory (Fig. 2.4, "dynamic modification").

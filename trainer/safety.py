@@ -93,18 +93,25 @@ class Supervisor:
                 return StopEvent(t, f"joint {i + 1} rate {w:.2f} rad/s exceeds {self.p.max_joint_speed} rad/s",
                                  "non-finite")
         if pressures is not None:
-            P = np.asarray(pressures, dtype=float)
-            if not np.all(np.isfinite(P)):
-                return StopEvent(t, "non-finite chamber pressure", "non-finite")
+            # plain floats: 10 numbers every control period, where numpy calls cost more than the checks
+            P = pressures.tolist() if isinstance(pressures, np.ndarray) else [[float(v) for v in r] for r in pressures]
+            isfinite = math.isfinite
+            for pa, pb in P:
+                if not (isfinite(pa) and isfinite(pb)):
+                    return StopEvent(t, "non-finite chamber pressure", "non-finite")
             m = self.p.pressure_margin * self.ps
-            at_limit = bool(np.any(P[:3] >= self.ps - m)) or bool(np.any(P[:3] <= m))
+            hi = self.ps - m
+            at_limit = any(v >= hi or v <= m for r in P[:3] for v in r)
             if at_limit:
                 if self._at_limit_since is None:
                     self._at_limit_since = t
                 elif t - self._at_limit_since >= self.p.pressure_limit_time:
-                    i, j = np.unravel_index(int(np.argmax(np.abs(P[:3] - self.ps / 2))), P[:3].shape)
+                    # the first servo/chamber furthest from ps/2 (as numpy's argmax picks it)
+                    half = self.ps / 2
+                    i, j = max(((i, j) for i in range(3) for j in range(2)),
+                               key=lambda ij: (abs(P[ij[0]][ij[1]] - half), -2 * ij[0] - ij[1]))
                     return StopEvent(t, f"servo {i + 1} chamber {'AB'[j]} pressure at its limit "
-                                        f"({P[i, j] / 1e5:.1f} bar) for {t - self._at_limit_since:.2f} s", "pressure")
+                                        f"({P[i][j] / 1e5:.1f} bar) for {t - self._at_limit_since:.2f} s", "pressure")
             else:
                 self._at_limit_since = None
         return None

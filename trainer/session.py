@@ -37,7 +37,19 @@ from .errors import ConfigError
 from .record import Recorder
 from .safety import SafetyParams, StopEvent, Supervisor
 from .sim import ArmSim
-from .telemetry import Telemetry, cols, col
+from .telemetry import COLUMNS, Telemetry, col, cols
+
+# The telemetry row is written in COLUMNS order (Session._telemetry_row); these are the
+# slots it may carry over from the previous row.
+_P_SLICE = slice(col("p1"), col("d6") + 1)
+_RAD_COL = col("radial_dev")
+_MARKER_SLICE = slice(col("marker_x"), col("marker_x") + 3)
+assert COLUMNS[1:13] == [f"p{i}" for i in range(1, 7)] + [f"d{i}" for i in range(1, 7)]
+assert COLUMNS[13:] == (["e1", "e2", "e3", "e4", "e5"] + [f"theta{i}" for i in range(1, 6)]
+                        + [f"dtheta{i}" for i in range(1, 6)] + [f"pa{i}" for i in range(1, 6)]
+                        + [f"pb{i}" for i in range(1, 6)] + [f"u{i}" for i in range(1, 6)]
+                        + ["marker_x", "marker_y", "marker_z", "tool_x", "tool_y", "tool_z", "path_err",
+                           "radial_dev"])
 
 
 class InvalidMeasurement(Exception):
@@ -79,39 +91,50 @@ class SensorTracking:
         self.C = C
         return C
 
-    def measure(self, session, t: float) -> np.ndarray:
-        """Move the marker to C(t); return the measurements y (raises SensorRangeError)."""
+    def measure(self, session, t: float) -> list:
+        """Move the marker to C(t); return the measurements y (raises SensorRangeError).
+
+        The chain runs on plain floats (lists): ᴹD = (T·M)⁻¹·C (2.11) from the rows of the two
+        poses, p (3.5)-(3.15), y = Q(p) + noise; the fault hooks see y as an array, as before.
+        ``last_p`` (true p) and ``last_y`` are lists of floats.
+        """
         C = self.marker_at(session, t)
-        session.sim.set_marker_pose(C)
-        D = tr400.invert_pose(session.true_sensor_pose()) @ C
-        p = self._sm.internal_deviation(D, self.sensor.geometry)
+        C_rows = C.tolist()
+        session.sim.set_marker_pose(C_rows)
+        D = tr400.relative_pose_rows(session.true_sensor_rows(), C_rows)
+        p = self._sm.internal_deviation_rows(D, self.sensor.geometry)
         self.last_p = p
-        y = self.sensor.measure(p)
-        for f in session.faults:
-            y = f.modify_measurement(session, t, y)
-        if not all(math.isfinite(v) for v in y):
+        y = self.sensor.measure_list(p)
+        if session.faults:
+            y = np.array(y)
+            for f in session.faults:
+                y = f.modify_measurement(session, t, y)
+            y = [float(v) for v in y]
+        if not all(map(math.isfinite, y)):
             raise InvalidMeasurement("sensor signals lost (non-finite measurement)")
         self.last_y = y
         return y
 
     def error(self, session, t: float, theta: np.ndarray):
+        """Joint errors e (5 floats, rad) from the measurements at t, through the tracking inverse;
+        ``last_d`` (the deviation vector ᴹd (3.2)) is a list of floats."""
         y = self.measure(session, t)
-        p_hat = self.sensor.invert(y, method=self.tracking_method, iterations=self.tracking_iterations)
+        p_hat = self.sensor.invert_list(y, method=self.tracking_method, iterations=self.tracking_iterations)
         lim = self.sensor.geometry.a1 - self.sensor.geometry.a2
         if max(math.hypot(p_hat[0], p_hat[1]), math.hypot(p_hat[2], p_hat[3])) >= lim:
             raise InvalidMeasurement("implausible measurement: the inverted deviation is outside the "
                                      f"sensor's {lim * 1e3:.0f} mm radial range")
-        d = self._sm.deviation_vector(p_hat, self.sensor.geometry)
+        d = self._sm.deviation_vector_list(p_hat, self.sensor.geometry)
         self.last_d = d
-        e = tr400.joint_error(theta, d, session.cfg.arm)
+        e = tr400.joint_error_list(theta, d, session.cfg.arm)
         if self.S is not None:
-            e = self.S @ e
+            e = self.S @ np.array(e)
         return e, None
 
     def measured_deviation(self, session, t: float) -> np.ndarray:
         """ᴹD from the latest measurements through the accurate inverse (for recording)."""
         y = self.measure(session, t)
-        p = self.sensor.invert(y, method=self.recording_method, iterations=self.recording_iterations)
+        p = self.sensor.invert_list(y, method=self.recording_method, iterations=self.recording_iterations)
         return self._sm.deviation_transform(p, self.sensor.geometry)
 
     @property
@@ -174,8 +197,9 @@ class Session:
         self.stop: StopEvent | None = None
         self.wall_time = 0.0
         self.true_marker = true_marker
-        self._theta, self._dtheta = self.sim.read_state()
-        self._u = np.zeros(5)
+        self._th, self._dth = self.sim.read_state_lists()  # lists of floats (rad, rad/s)
+        self._sensor_rows = None  # cache of true_sensor_rows() for this physics state
+        self._u = [0.0] * 5
         self._u_cmd = self._u  # the controller's command; _u is what the spools do (faults may differ)
         self._e = np.zeros(5)
         self._p_meas = None
@@ -191,6 +215,17 @@ class Session:
             return tr400.home_theta(self.cfg.arm)
         return tr400.inverse_kinematics(pose0[:3, 3], pose0[:3, 2], tr400.home_theta(self.cfg.arm), self.cfg.arm)
 
+    # ---- the state (kept as lists of floats, the form the loop passes on) ----
+    @property
+    def _theta(self) -> np.ndarray:
+        """θ (5,) rad, now, as read from PyBullet."""
+        return np.array(self._th)
+
+    @property
+    def _dtheta(self) -> np.ndarray:
+        """dθ/dt (5,) rad/s, now."""
+        return np.array(self._dth)
+
     # ---- what is true and what is measured ----
     def true_sensor_pose(self) -> np.ndarray:
         """Where the sensor housing truly is: the PyBullet link angles θ and link 3's tip rotation.
@@ -200,13 +235,22 @@ class Session:
         joint 4, so the pose is the analytic FK with θ4 + δ. (PyBullet's links are rigid; the FK
         equals PyBullet's link frames to 1e-7, tests/test_sim.py.)
         """
-        th = self._theta.copy()
-        th[3] += -self.bank.link3_deflection()
-        return tr400.sensor_pose(th, self.cfg.arm)
+        r0, r1, r2 = self.true_sensor_rows()
+        return np.array([r0, r1, r2, [0.0, 0.0, 0.0, 1.0]])
+
+    def true_sensor_rows(self) -> tuple[list, list, list]:
+        """:meth:`true_sensor_pose` as three rows [R | p] of floats, computed once per physics
+        state (the record chain, the telemetry and playback all ask for it each period)."""
+        rows = self._sensor_rows
+        if rows is None:
+            th = list(self._th)
+            th[3] += -self.bank.link3_deflection()
+            rows = self._sensor_rows = tr400.pose_rows(th, self.cfg.arm, sensor=True)
+        return rows
 
     def measured_theta(self) -> np.ndarray:
         """What the joint-angle sensors read: the actuator (lever) angles, θ3 + τ3/ks (7.40)."""
-        return self.bank.actuator_angles(self._theta)
+        return self.bank.actuator_angles(self._th)
 
     def recording_theta(self) -> np.ndarray:
         """Angles for T in C = T·M·ᴹD, corrected for link 3's bending from the measured pressures.
@@ -229,7 +273,7 @@ class Session:
         """Advance one control period. Returns False once stopped."""
         if self.stop is not None:
             return False
-        t, theta, dtheta = self.t, self._theta, self._dtheta
+        t, theta, dtheta = self.t, self._th, self._dth
         for f in self.faults:
             f.before_control(self, t)
         try:
@@ -240,9 +284,9 @@ class Session:
             return self._protective_stop(StopEvent(t, str(exc), "singularity"))
         except InvalidMeasurement as exc:
             return self._protective_stop(StopEvent(t, str(exc), "sensor"))
-        if not np.all(np.isfinite(e)):
+        if not all(map(math.isfinite, e)):
             return self._protective_stop(StopEvent(t, "non-finite joint error", "non-finite"))
-        ev = self.supervisor.check(t, theta, dtheta, self.bank.pressures)
+        ev = self.supervisor.check(t, theta, dtheta, self.bank.pressure_list())
         if ev is None:
             ev = self.supervisor.check_devices(t, self._u_cmd, self._u, self._p_meas)
         if ev is None and self.bank.supply_pressure < 0.5 * self.supply_nominal:
@@ -258,33 +302,43 @@ class Session:
         self._e = e
         self.ctrl.set_error(e, u_ff)
         self._telemetry_row()
+        # The physics steps. State, pressures, commands and torques pass between the models as
+        # lists of floats (numpy only at the fault hooks, which see arrays as before): per 1 ms
+        # step this loop is the models' arithmetic plus the three PyBullet calls.
         rec = self.recorder
         bank, ctrl, sim, rng, dt, faults = self.bank, self.ctrl, self.sim, self.rng, self.dt, self.faults
         inv_ks3 = bank.inv_ks[2]
+        read_p, command, bank_step = bank.measured_pressure_list, ctrl.command_list, bank.step_list
+        apply_torques, pb_step, read_state = sim.apply_torques, sim.step, sim.read_state_lists
         for _ in range(self.n_sub):
-            p_meas = bank.measured_pressures(rng)
-            for f in faults:
-                p_meas = f.modify_pressures(self, self.t, p_meas)
+            p_meas = read_p(rng)
+            if faults:
+                p_meas = np.array(p_meas)
+                for f in faults:
+                    p_meas = f.modify_pressures(self, self.t, p_meas)
             self._p_meas = p_meas
             if rec is not None and self.t >= rec.next_t - 1e-9:
                 self._record_sample()
-            theta, dtheta = self._theta, self._dtheta
+            theta, dtheta = self._th, self._dth
             if inv_ks3:  # the joint sensors read the lever angle θ3 + τ3/ks (7.40)
-                theta_meas = theta.copy()
+                theta_meas = theta[:]
                 theta_meas[2] += bank.link3_deflection()
             else:
                 theta_meas = theta
-            u = ctrl.command(theta_meas, dtheta, p_meas)
+            u = command(theta_meas, dtheta, p_meas)
             self._u_cmd = u
-            for f in faults:
-                u = f.modify_valves(self, self.t, u)
+            if faults:
+                u = np.array(u)
+                for f in faults:
+                    u = f.modify_valves(self, self.t, u)
             self._u = u
-            tau = bank.step(u, theta, dtheta, dt)
-            sim.apply_torques(tau, theta)
-            sim.step()
+            tau = bank_step(u, theta, dtheta, dt)
+            apply_torques(tau, theta)
+            pb_step()
             self.steps += 1
             self.t = self.steps * dt
-            self._theta, self._dtheta = sim.read_state()
+            self._th, self._dth = read_state()
+            self._sensor_rows = None
         return True
 
     def _record_sample(self) -> None:
@@ -302,31 +356,26 @@ class Session:
         self.recorder.add(self.t, self.recording_theta(), D, C_true, joints=self.measured_theta())
 
     def _telemetry_row(self) -> None:
+        """One telemetry row (the layout of ``telemetry.COLUMNS``), built as one list of floats
+        and written with one assignment. Values a reference does not provide (no sensor in
+        playback, no marker yet) keep the previous row's."""
         tel = self.telemetry
         r = tel.row
-        r[0] = self.t
         ref = self.reference
         p = getattr(ref, "last_p", None)
         if p is not None:
-            r[cols("p", 6)] = p
-            r[cols("d", 6)] = ref.last_d
             rad = max(math.hypot(p[0], p[1]), math.hypot(p[2], p[3]))
-            r[col("radial_dev")] = rad
             self._stats.deviation(rad, abs(p[4]))
-        r[cols("e", 5)] = self._e
-        r[cols("theta", 5)] = self._theta
-        r[cols("dtheta", 5)] = self._dtheta
-        P = self.bank.pressures
-        r[cols("pa", 5)] = P[:, 0]
-        r[cols("pb", 5)] = P[:, 1]
-        self._stats.pressure(P)
-        r[cols("u", 5)] = self._u
+            pd = [*p, *ref.last_d]
+        else:
+            pd, rad = r[_P_SLICE].tolist(), r[_RAD_COL]
         C = getattr(ref, "C", None)
-        if C is not None:
-            r[col("marker_x"):col("marker_x") + 3] = C[:3, 3]
-        S = self.true_sensor_pose()
-        r[col("tool_x"):col("tool_x") + 3] = S[:3, 3]
-        r[col("path_err")] = getattr(ref, "path_error", 0.0)
+        marker = [C[0, 3], C[1, 3], C[2, 3]] if C is not None else r[_MARKER_SLICE].tolist()
+        P1, P2 = self.bank.chamber_pressures()
+        self._stats.pressure_lists(P1, P2)
+        S0, S1, S2 = self.true_sensor_rows()
+        r[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P1, *P2, *self._u, *marker,
+                S0[3], S1[3], S2[3], getattr(ref, "path_error", 0.0), rad]
         tel.commit()
 
     def _protective_stop(self, ev: StopEvent) -> bool:
@@ -335,10 +384,11 @@ class Session:
         hold = int(round(self.supervisor.p.hold_time / self.dt))
         zero = np.zeros(5)
         for _ in range(hold):
-            tau = self.bank.step(zero, self._theta, self._dtheta, self.dt)
-            self.sim.apply_torques(tau, self._theta)
+            tau = self.bank.step(zero, self._th, self._dth, self.dt)
+            self.sim.apply_torques(tau, self._th)
             self.sim.step()
-            self._theta, self._dtheta = self.sim.read_state()
+            self._th, self._dth = self.sim.read_state_lists()
+            self._sensor_rows = None
         self._u = zero
         return False
 
@@ -418,6 +468,11 @@ class _Stats:
     def pressure(self, P) -> None:
         self.p_max = max(self.p_max, float(P.max()))
         self.p_min = min(self.p_min, float(P.min()))
+
+    def pressure_lists(self, P1: list, P2: list) -> None:
+        """:meth:`pressure` for the chamber pressures as two lists of floats (Pa)."""
+        self.p_max = max(self.p_max, max(P1), max(P2))
+        self.p_min = min(self.p_min, min(P1), min(P2))
 
     def figures(self) -> dict:
         return {

@@ -163,10 +163,18 @@ class ArmSim:
 
     def read_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(θ, dθ/dt) in rad and rad/s."""
+        th, dth = self.read_state_lists()
+        return np.array(th), np.array(dth)
+
+    def read_state_lists(self) -> tuple[list, list]:
+        """(θ, dθ/dt) as two lists of 5 floats (rad, rad/s): the engine's per-step read.
+
+        The same numbers as :meth:`read_state` without the two numpy allocations.
+        """
         (q1, w1, *_), (q2, w2, *_), (q3, w3, *_), (q4, w4, *_), (q5, w5, *_) = pb.getJointStates(
             self.robot, JOINT_INDICES, physicsClientId=self.client)
         # q_to_theta, inlined: this runs every physics step
-        return np.array([q1, q2, q2 + q3, q4, q5]), np.array([w1, w2, w2 + w3, w4, w5])
+        return [q1, q2, q2 + q3, q4, q5], [w1, w2, w2 + w3, w4, w5]
 
     # ---- actuation ----
     def apply_torques(self, tau_theta, theta=None) -> None:
@@ -174,10 +182,13 @@ class ArmSim:
 
         ``theta``: the current θ if the caller has just read it (saves a PyBullet call).
         """
-        t1, t2, t3, t4, t5 = (float(v) for v in tau_theta)
+        if type(tau_theta) is list:  # the engine's fast path: plain floats already
+            t1, t2, t3, t4, t5 = tau_theta
+        else:
+            t1, t2, t3, t4, t5 = (float(v) for v in tau_theta)
         if self.spring_balance and self.gravity:
             if theta is None:
-                theta, _ = self.read_state()
+                theta, _ = self.read_state_lists()
             # gravity_torque, with its constants precomputed (every physics step)
             t2 -= self._g2 * math.sin(float(theta[1]))
             t3 -= self._g3 * math.cos(float(theta[2]))
@@ -204,10 +215,14 @@ class ArmSim:
         return self.link_pose(LINK_SENSOR)
 
     def set_marker_pose(self, C: np.ndarray) -> None:
-        """Drive the tool-marker body to the base-frame pose C (4×4)."""
+        """Drive the tool-marker body to the base-frame pose C (4×4, or its top three rows as lists)."""
         if self.marker is None:
             raise RuntimeError("this simulation has no marker body")
-        pos, quat = pose_base_to_world(C)
+        # pose_base_to_world on plain floats: BASE_TO_WORLD only permutes the rows
+        # (world x, y, z = base z, x, y), so the numbers are the same
+        r0, r1, r2 = (C.tolist() if isinstance(C, np.ndarray) else C)[:3]
+        pos = [float(r2[3]), float(r0[3]), float(r1[3])]
+        quat = tr400.quat_from_matrix((r2, r0, r1))
         pb.resetBasePositionAndOrientation(self.marker, pos, quat, physicsClientId=self.client)
 
     def marker_pose(self) -> np.ndarray:

@@ -14,9 +14,11 @@ The engine's chain every control period::
     p_hat = sensor.invert(y, method); d = deviation_vector(p_hat)
 """
 from .geometry import SensorGeometry
-from .kinematics import J_pM, deviation_transform, deviation_vector, internal_deviation
+from .kinematics import (J_pM, deviation_transform, deviation_vector, deviation_vector_list, internal_deviation,
+                         internal_deviation_rows)
 from .measurement import DeviationSensor
 from .params import METHODS, SensorParams
 
-__all__ = ["SensorGeometry", "J_pM", "deviation_transform", "deviation_vector", "internal_deviation",
+__all__ = ["SensorGeometry", "J_pM", "deviation_transform", "deviation_vector", "deviation_vector_list",
+           "internal_deviation", "internal_deviation_rows",
            "DeviationSensor", "SensorParams", "METHODS"]

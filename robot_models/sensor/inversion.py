@@ -267,6 +267,10 @@ class SensorInverse:
 
     # ---- entry point ----
     def invert(self, y, method: str, iterations: int | None = None) -> np.ndarray:
+        return np.array(self.invert_list(y, method, iterations))
+
+    def invert_list(self, y, method: str, iterations: int | None = None) -> list:
+        """p̂ as a list of 6 floats (see :meth:`DeviationSensor.invert`)."""
         yl = y.tolist() if isinstance(y, np.ndarray) else [float(v) for v in y]
         if len(yl) < 5:
             raise ValueError(f"y needs 5 (or 6) values, got {len(yl)}")
@@ -280,4 +284,4 @@ class SensorInverse:
             p = self._iterative(yl, iterations or 4)
         else:  # parse_method has vetted the name
             raise ValueError(f"unknown inversion method {method!r}")
-        return np.array(p)
+        return p

@@ -77,10 +77,16 @@ def internal_deviation(D, geometry: SensorGeometry | None = None) -> np.ndarray:
     Raises :class:`SensorRangeError` if the marker axis does not point along +z of M
     (tilted by 90° or more: no crossing of the measurement planes exists).
     """
-    b = (geometry or _DEFAULT).b
     rows = D.tolist() if isinstance(D, np.ndarray) else [list(map(float, r)) for r in D]
     if len(rows) < 3 or any(len(r) != 4 for r in rows[:3]):
         raise ValueError("D must be a 4x4 homogeneous matrix")
+    return np.array(internal_deviation_rows(rows, geometry))
+
+
+def internal_deviation_rows(rows, geometry: SensorGeometry | None = None) -> list:
+    """:func:`internal_deviation` from the top three rows of ᴹD as lists of 4 floats; returns a
+    list of 6 floats (the engine's per-period call, no numpy)."""
+    b = (geometry or _DEFAULT).b
     (m00, m01, m02, tx), (m10, m11, m12, ty), (m20, m21, m22, tz) = rows[0], rows[1], rows[2]
     if not m22 > 1e-9:
         raise SensorRangeError(
@@ -101,8 +107,7 @@ def internal_deviation(D, geometry: SensorGeometry | None = None) -> np.ndarray:
     r11 = de2 * de2 * h + c
     cos6 = r00 * m00 + r01 * m10 - de2 * c * m20
     sin6 = r01 * m00 + r11 * m10 + de1 * c * m20
-    return np.array([d1 + de2 * hb, d2 - de1 * hb, d1 - de2 * hb, d2 + de1 * hb, p5,
-                     math.atan2(sin6, cos6)])
+    return [d1 + de2 * hb, d2 - de1 * hb, d1 - de2 * hb, d2 + de1 * hb, p5, math.atan2(sin6, cos6)]
 
 
 def deviation_vector(p, geometry: SensorGeometry | None = None) -> np.ndarray:
@@ -111,9 +116,14 @@ def deviation_vector(p, geometry: SensorGeometry | None = None) -> np.ndarray:
     Exact for the translation of the axis point at z = 0 and for the axis slopes
     (δ1, δ2 as tangents); equals the first-order expansion (2.6), (2.7) of ᴹD.
     """
+    return np.array(deviation_vector_list(_floats6(p), geometry))
+
+
+def deviation_vector_list(p: list, geometry: SensorGeometry | None = None) -> list:
+    """:func:`deviation_vector` for p as a list of 6 floats; returns a list of 6 floats."""
     b = (geometry or _DEFAULT).b
-    p1, p2, p3, p4, p5, p6 = _floats6(p)
-    return np.array([0.5 * (p1 + p3), 0.5 * (p2 + p4), p5, (p4 - p2) / b, (p1 - p3) / b, p6])
+    p1, p2, p3, p4, p5, p6 = p
+    return [0.5 * (p1 + p3), 0.5 * (p2 + p4), p5, (p4 - p2) / b, (p1 - p3) / b, p6]
 
 
 def J_pM(geometry: SensorGeometry | None = None) -> np.ndarray:

@@ -74,6 +74,8 @@ class DeviationSensor:
         self._ca, self._sa = math.cos(self.misalignment), math.sin(self.misalignment)
         self._gains = any(v != 0.0 for v in self.gain_error)
         self._inverse = None
+        self._noise, self._noise_src, self._noise_k = None, None, 0
+        self._parsed: dict = {}
 
     @classmethod
     def from_params(cls, params: SensorParams | None = None, rng: np.random.Generator | None = None):
@@ -154,15 +156,30 @@ class DeviationSensor:
 
         Range check (4.3), (4.4) → Q(p) → gain errors → additive noise (std ``noise_std``).
         """
-        pl = _floats6(p)
+        return np.array(self.measure_list(p))
+
+    #: how many measurements' noise is drawn from ``rng`` at once (the same sequence as one
+    #: draw per measurement, as long as nothing else draws from this generator)
+    NOISE_BLOCK = 256
+
+    def measure_list(self, p) -> list:
+        """:meth:`measure` returning a list of floats: the engine's per-period call."""
+        pl = p if type(p) is list and len(p) == 6 else _floats6(p)
         self.check_range(pl)
         y = self.model_list(pl)
         if self._gains:
             y = [v * (1.0 + gi) for v, gi in zip(y, self.gain_error)]
-        out = np.array(y)
         if self.noise_std > 0.0:
-            out += self.rng.normal(0.0, self.noise_std, out.shape[0])
-        return out
+            n = len(y)
+            buf = self._noise
+            if buf is None or self._noise_k >= len(buf) or self._noise_src is not self.rng or len(buf[0]) != n:
+                self._noise = buf = self.rng.normal(0.0, self.noise_std, (self.NOISE_BLOCK, n)).tolist()
+                self._noise_src = self.rng
+                self._noise_k = 0
+            w = buf[self._noise_k]
+            self._noise_k += 1
+            y = [v + w[i] for i, v in enumerate(y)]
+        return y
 
     # ---- inversion (see inversion.py) ----
     def invert(self, y, method: str = "newton", iterations: int | None = None) -> np.ndarray:
@@ -176,6 +193,17 @@ class DeviationSensor:
             self._inverse = SensorInverse(self)
         name, n = parse_method(method, iterations)
         return self._inverse.invert(y, name, n)
+
+    def invert_list(self, y, method: str = "newton", iterations: int | None = None) -> list:
+        """:meth:`invert` returning a list of 6 floats (the engine's per-period call)."""
+        key = (method, iterations)
+        parsed = self._parsed.get(key)
+        if parsed is None:
+            if self._inverse is None:
+                from .inversion import SensorInverse
+                self._inverse = SensorInverse(self)
+            parsed = self._parsed[key] = parse_method(method, iterations)
+        return self._inverse.invert_list(y, *parsed)
 
 
 def _raise(message: str, plane, value: float, limit: float):
