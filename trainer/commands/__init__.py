@@ -29,3 +29,34 @@ def config_from_args(args):
 def maybe_report(args, report: dict) -> None:
     if getattr(args, "report", None):
         write_json(args.report, report)
+
+
+class reporting:
+    """``with reporting(args) as report:`` — the ``--report`` file is written however the block ends.
+
+    The block fills the dict; on an exception the report also gets ``"error"`` (the message)
+    and ``"ok": false``, and the exception goes on to the CLI edge, which prints it.
+    """
+
+    def __init__(self, args):
+        self.args = args
+        self.report: dict = {}
+
+    def __enter__(self) -> dict:
+        return self.report
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc is not None:
+            self.report["ok"] = False
+            self.report["error"] = str(exc) or exc_type.__name__
+        else:
+            self.report.setdefault("ok", self.report.get("stop_reason") is None)
+        try:
+            maybe_report(self.args, self.report)
+        except OSError as werr:
+            if exc is None:
+                raise
+            import sys
+
+            print(f"tr400: could not write --report {self.args.report}: {werr}", file=sys.stderr)
+        return False

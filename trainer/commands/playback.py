@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from . import add_common, config_from_args, maybe_report
+from . import add_common, config_from_args, reporting
 
 
 def register(sub) -> None:
@@ -48,6 +48,12 @@ def _tool(text):
 
 
 def run(args) -> int:
+    with reporting(args) as report:
+        report["program"] = args.program
+        return _run(args, report)
+
+
+def _run(args, report: dict) -> int:
     from ..config import apply_override
     from ..faults import parse_fault
     from ..motion_file import load_program, save_program
@@ -61,23 +67,19 @@ def run(args) -> int:
     B = frame_from_flag(args.frame) if args.frame is not None else None
     F = _tool(args.tool) if args.tool is not None else None
     program = load_program(args.program)
-    report = {"program": args.program}
     try:
         plan = plan_playback(program, frame=B, tool=F, timing=args.timing, velocity_scale=args.velocity_scale,
                              time_factor=args.time_factor, arm=cfg.arm, hydraulics=cfg.hydraulics)
-        res = playback_run(cfg, plan, faults=faults)
-        report.update(res.report)
-        if args.out and res.program is not None:
-            save_program(res.program, args.out)
-            report["out"] = args.out
     except Exception as exc:
-        report["error"] = str(exc)
         unreachable = getattr(exc, "samples", None)
         if unreachable is not None:
             report["unreachable_samples"] = [int(i) for i in unreachable]
         raise
-    finally:
-        maybe_report(args, report)
+    res = playback_run(cfg, plan, faults=faults)
+    report.update(res.report)
+    if args.out and res.program is not None:
+        save_program(res.program, args.out)
+        report["out"] = args.out
     _print(report)
     return 0 if report.get("stop_reason") is None else 4
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from . import add_common, config_from_args, maybe_report
+from . import add_common, config_from_args, reporting
 
 
 def register(sub) -> None:
@@ -26,7 +26,13 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    with reporting(args) as report:
+        return _run(args, report)
+
+
+def _run(args, report: dict) -> int:
     from ..errors import ConfigError
+    from ..faults import parse_fault
     from ..operator import make_operator
     from ..recording_run import record_run
 
@@ -39,30 +45,30 @@ def run(args) -> int:
         raise ConfigError(f"--duration must be positive, got {args.duration}")
     if args.out is not None and os.path.isdir(args.out):
         raise ConfigError(f"--out {args.out}: is a folder, name a file")
-    from ..faults import parse_fault
-
     faults = [parse_fault(f) for f in args.fault]
     operator = make_operator(args.operator, args.speed)
     journal = None
     if args.out:
         from ..journal import JournalWriter
 
-        journal = JournalWriter(args.out, header={"mode": args.mode, "operator": args.operator,
-                                                  "preset": cfg.control.preset})
-    report = {}
+        from robot_models.tr400 import sensor_mount
+
+        rate = args.rate if args.rate is not None else cfg.sim.record_rate_hz
+        journal = JournalWriter(args.out, header={
+            "mode": args.mode, "sample_rate_hz": rate, "sensor_mount": sensor_mount(cfg.arm).tolist(),
+            "operator": args.operator, "preset": cfg.control.preset})
     try:
         res = record_run(cfg, operator, duration=args.duration, mode=args.mode, rate_hz=args.rate, journal=journal,
                          faults=faults)
-        report = res.report
+        report.update(res.report)
         if args.out:
             journal.commit(res.program)
             report["out"] = args.out
     except BaseException:
         if journal is not None:
             journal.close(final=False)  # keep the journal: `recover` rebuilds the program from it
+            report["journal"] = str(journal.path) if hasattr(journal, "path") else args.out + ".journal"
         raise
-    finally:
-        maybe_report(args, report) if report else None
     _print(report)
     return 0 if report.get("stop_reason") is None else 4
 
