@@ -33,8 +33,8 @@ import numpy as np
 
 from ..config import Config
 from . import coordination as co
-from .servo import (AnalysisError, ServoPair, cancel_pairs, critical, frequency_grid, is_stable, loop_gains, magnitude,
-                    siso_error_transfer, tracking_limits)
+from .servo import (AnalysisError, ServoPair, critical, frequency_grid, is_stable, loop_gains, magnitude,
+                    siso_error_transfer, siso_poles, tracking_limits)
 
 FIGURES = ("5.3", "5.4", "6.3", "6.4", "6.5", "8.1", "8.2", "8.3", "8.4")
 #: The preset each figure draws unless told otherwise (8.x: the dissertation's structure).
@@ -118,7 +118,7 @@ def _fig_5_4(figure: str, cfg: Config, preset: str) -> dict:
         curves.append({
             "label": label + (f" = preset {preset}" if is_own and "own" not in label else ""),
             "kp_per_s": kp, "Ti_s": Ti if pi else None, "type": "PI" if pi else "P",
-            "mag_db": _db(magnitude(N, w)), "stable": is_stable(_siso_poles(N)),
+            "mag_db": _db(magnitude(N, w)), "stable": is_stable(siso_poles(N)),
             "low_slope_db_per_dec": lim["low_slope_db_per_dec"],
             "v_P_mps": None if pi else lim["v_P"], "a_PI_mps2": lim["a_PI"] if pi else None,
             # the formulas (5.17), (5.21) from ωx, ωφ, α
@@ -131,13 +131,6 @@ def _fig_5_4(figure: str, cfg: Config, preset: str) -> dict:
         "omega_rad_s": w.tolist(), "curves": curves,
         "omega_x_per_s": crit.omega_x, "omega_phi_rad_s": crit.omega_phi, "alpha": crit.alpha,
     }
-
-
-def _siso_poles(sys) -> np.ndarray:
-    """Poles of a SISO system without the modes it cancels (the other servo's, seen through H[i, i])."""
-    import control
-
-    return cancel_pairs(np.asarray(control.poles(sys)), np.asarray(control.zeros(sys)))[0]
 
 
 # ---------------------------------------------------------------- Section 6.3

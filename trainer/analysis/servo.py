@@ -230,6 +230,13 @@ def cancel_pairs(poles, zeros, rtol: float = 1e-5) -> tuple[np.ndarray, np.ndarr
     return np.asarray(left, dtype=complex), np.asarray(kept, dtype=complex)
 
 
+def siso_poles(sys) -> np.ndarray:
+    """Poles of a SISO system without the modes it cancels (e.g. the other servo's, seen through H[i, i])."""
+    import control
+
+    return cancel_pairs(np.asarray(control.poles(sys)), np.asarray(control.zeros(sys)))[0]
+
+
 def static_gain(D):
     """A state-space system with no states and feed-through ``D`` (nout, nin)."""
     import control
@@ -280,7 +287,7 @@ def critical(h, w_min: float = 0.1, w_max: float = 1e5) -> Critical:
     """(ωx, ωφ) of the SISO loop h(s): python-control's gain margin at the lowest −180° crossing."""
     import control
 
-    w = np.logspace(math.log10(w_min), math.log10(w_max), 4000)
+    w = np.logspace(math.log10(w_min), math.log10(w_max), 1500)
     gm, _pm, _sm, wpc, _wgc, _wms = control.stability_margins(control.frd(h, w), returnall=True)
     gm, wpc = np.atleast_1d(gm), np.atleast_1d(wpc)
     ok = np.isfinite(gm) & np.isfinite(wpc) & (gm > 0) & (wpc > 0)
@@ -327,4 +334,4 @@ def magnitude(sys, w) -> np.ndarray:
 
 
 __all__ = ["PRESET_NAMES", "AnalysisError", "LoopGains", "loop_gains", "ServoPair", "Critical", "critical",
-           "siso_error_transfer", "tracking_limits", "is_stable", "cancel_pairs", "static_gain", "frequency_grid", "magnitude"]
+           "siso_error_transfer", "tracking_limits", "is_stable", "cancel_pairs", "siso_poles", "static_gain", "frequency_grid", "magnitude"]

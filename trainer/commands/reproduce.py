@@ -11,6 +11,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from ..analysis import reproduce_rows  # noqa: F401  (registers the Section 6.3 rows)
     from ..experiments.reproduce import reproduce
 
     cfg = config_from_args(args)
