@@ -17,9 +17,23 @@ def main(argv=None) -> int:
             print("tr400: run 'python main.py --help' for the headless commands", file=sys.stderr)
             return 1
         return run()
+    if argv[0] == "regress" and "--gui-offscreen" in argv:
+        _register_regress_gui()
     from trainer.cli import main as cli_main
 
     return cli_main(argv)
+
+
+def _register_regress_gui() -> None:
+    """``regress --gui-offscreen``: hand the engine the application's runner (ui/regress_gui.py)."""
+    from trainer.regress import hooks
+
+    def gui_runner(*args, **kw):
+        from ui.regress_gui import run
+
+        return run(*args, **kw)
+
+    hooks.register_gui_runner(gui_runner)
 
 
 if __name__ == "__main__":

@@ -201,3 +201,30 @@ def test_playback_of_a_recording_in_a_new_frame(tmp_path, capsys):
     assert rc == 0, capsys.readouterr().out
     assert (out_dir / "rec.motion.json").exists() and (out_dir / "pb.report.json").exists()
     shutil.rmtree(out_dir)
+
+
+@pytest.mark.gui
+def test_gui_offscreen_saves_window_and_plots(tmp_path, capsys, monkeypatch):
+    """``python main.py regress --gui-offscreen``: main.py hands the engine ui/regress_gui.py."""
+    import main
+    from trainer.regress import hooks
+
+    monkeypatch.setattr(hooks, "_GUI_RUNNER", None)  # restored afterwards
+
+    suite = _write_suite(tmp_path / "s", [
+        {"name": "rec", "mode": "record", "duration": 0.4, "record": {"operator": "zigzag"},
+         "expect": ["stop_reason == null"]}, _step("st")])
+    out = tmp_path / "out"
+    assert main.main(["regress", str(suite), "-j", "1", "--gui-offscreen", "--out-dir", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "gui rec: finished" in text and "equal to the headless run" in text and "gui st: skipped" in text
+    assert (out / "rec.window.png").stat().st_size > 10_000 and (out / "rec.plots.png").stat().st_size > 5_000
+
+
+def test_gui_offscreen_without_the_application_is_a_clear_error(tmp_path, capsys, monkeypatch):
+    from trainer.regress import hooks
+
+    monkeypatch.setattr(hooks, "_GUI_RUNNER", None)
+    suite = _write_suite(tmp_path / "s", [_step("st")])
+    assert cli(["regress", str(suite), "--gui-offscreen", "--out-dir", str(tmp_path / "o")]) == 2
+    assert "needs the desktop application" in capsys.readouterr().err

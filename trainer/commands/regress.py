@@ -87,7 +87,8 @@ def run(args) -> int:
                 save_program(parse_program_bytes(text.encode("utf-8"), o.scenario.name),
                              os.path.join(args.out_dir, f"{o.scenario.name}.motion.json"))
     if args.gui_offscreen:
-        pngs = hooks.gui_runner()(scenarios, args.out_dir, overrides=args.overrides, seed=args.seed)
+        pngs = hooks.gui_runner()(scenarios, args.out_dir, overrides=args.overrides, seed=args.seed,
+                                  reports={o.scenario.name: o.answer.get("report", {}) for o in result.outcomes})
         print(f"gui-offscreen: {len(pngs)} PNG file(s) in {args.out_dir}")
     if args.junit:
         write_junit(args.junit, result)
