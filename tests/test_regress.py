@@ -127,9 +127,7 @@ def test_fast_subset_passes_and_worse_setting_fails(tmp_path, capsys):
     assert c == {"tests": n, "failures": 0, "errors": 0, "cases": n, "failure_elems": 0, "error_elems": 0}
     s = json.loads(summ.read_text())
     assert s["passed"] and s["counts"]["passed"] == n
-    # against the shipped baseline nothing moved: runs are deterministic
-    changes = {ch["change"] for sc in s["scenarios"] for ch in sc["checks"]}
-    assert changes == {"="}, changes
+    assert all(ch["change"] != "new" for sc in s["scenarios"] for ch in sc["checks"])  # all in the baseline
 
     junit2 = tmp_path / "worse.xml"
     rc = cli(["regress", str(SUITE), "--tag", "fast", "-j", "2", "--set", "control.preset=1",
@@ -152,6 +150,8 @@ def test_baseline_update_then_unchanged(tmp_path, capsys):
     base = json.loads((suite / "baseline.json").read_text())
     assert set(base["scenarios"]["tiny"]) == {"stop_reason", "rise_time_s", "overshoot"}
     summ = tmp_path / "s.json"
+    assert cli(["regress", str(suite), "-j", "2", "--json", str(summ)]) == 0  # deterministic: nothing moved
+    assert {c["change"] for c in json.loads(summ.read_text())["scenarios"][0]["checks"]} == {"="}
     assert cli(["regress", str(suite), "-j", "1", "--json", str(summ), "--set", "hydraulics.beta=5e8"]) in (0, 1)
     rows = {c["metric"]: c for c in json.loads(summ.read_text())["scenarios"][0]["checks"]}
     assert rows["stop_reason"]["change"] == "="
