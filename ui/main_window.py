@@ -20,6 +20,7 @@ from robot_models import tr400
 from trainer.app_model import GAIN_FIELDS, SPEEDS, AppModel, Message, explain, preset_gain_table
 from trainer.scene import RobotScene
 
+from .analysis_tab import AnalysisTab
 from .cross_section import CrossSection
 from .playback_panel import PlaybackPanel
 from .plots import PlotDock
@@ -74,6 +75,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.tabs = QtWidgets.QTabWidget()
         self.tabs.addTab(self._scrolled(self.record_panel), "Record")
         self.tabs.addTab(self._scrolled(self.playback_panel), "Playback")
+        self.analysis_tab = AnalysisTab(self.model.cfg)
+        self.tabs.addTab(self._scrolled(self.analysis_tab), "Analysis")
         progs = QtWidgets.QGroupBox("Programs")
         pl = QtWidgets.QVBoxLayout(progs)
         self.program_list = QtWidgets.QListWidget()

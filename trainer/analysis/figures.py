@@ -22,7 +22,8 @@ so a ``--set`` or a preset change moves it.
 - **8.1–8.4** Poles and zeros of h11 = q1/q10, h22 = q2/q20 of the Fig. 7.3 model at the two
   configurations ``analysis.q_first``, ``q_second``: 8.1 ``zn-p`` (input scaling (8.2), P),
   8.2 ``zn-pi``, 8.3 ``fb-p`` (internal feedback (8.4), (8.5)), 8.4 ``fb-pi`` — or any preset
-  given. The closed-loop poles are traced for positional gains from 0 to ``analysis.gain_sweep``
+  given. ``analysis.kp_scale`` multiplies the preset's positional gains (5.3, 5.4, 8.x).
+  The closed-loop poles are traced for positional gains from 0 to ``analysis.gain_sweep``
   × the preset's (2 × = kp = ωx for the P presets, the dissertation's "kp = ωx" plot).
 """
 from __future__ import annotations
@@ -71,8 +72,13 @@ def compute(figure: str, cfg: Config, preset: str | None = None) -> dict:
 
 
 # ---------------------------------------------------------------- Section 5.2
+def _gains(cfg: Config, preset: str):
+    """The preset's continuous-equivalent gains, positional gains × ``analysis.kp_scale``."""
+    return loop_gains(preset, cfg.hydraulics, cfg.arm).scaled(cfg.analysis.kp_scale)
+
+
 def _servo_h(cfg: Config, preset: str):
-    gains = loop_gains(preset, cfg.hydraulics, cfg.arm)
+    gains = _gains(cfg, preset)
     sp = ServoPair(gains, cfg.hydraulics, cfg.arm, q=cfg.analysis.q_first)
     s = cfg.analysis.servo
     h = sp.h(s)
@@ -82,6 +88,7 @@ def _servo_h(cfg: Config, preset: str):
 
 def _params_5(cfg: Config, gains, sp) -> dict:
     return {"servo": cfg.analysis.servo, "q_rad": list(sp.q), "E_m": cfg.control.E, "gains": gains.as_dict(),
+            "kp_scale": cfg.analysis.kp_scale,
             "beta_pa": cfg.hydraulics.beta, "link3_elastic": cfg.hydraulics.link3_elastic}
 
 
@@ -198,7 +205,7 @@ def _fig_6_5(figure: str, cfg: Config, preset: str) -> dict:
 
 # ---------------------------------------------------------------- Section 8
 def _fig_8(figure: str, cfg: Config, preset: str) -> dict:
-    gains = loop_gains(preset, cfg.hydraulics, cfg.arm)
+    gains = _gains(cfg, preset)
     sweep = np.linspace(0.0, cfg.analysis.gain_sweep, 41)
     configs = []
     for q in (cfg.analysis.q_first, cfg.analysis.q_second):
@@ -220,6 +227,27 @@ def _fig_8(figure: str, cfg: Config, preset: str) -> dict:
                      f"{KIND_TEXT[gains.kind]}",
             "preset": preset, "structure": KIND_TEXT[gains.kind], "type": "PI" if pi else "P",
             "parameters": {"gains": gains.as_dict(), "gain_sweep": cfg.analysis.gain_sweep,
+                           "kp_scale": cfg.analysis.kp_scale,
                            "beta_pa": cfg.hydraulics.beta, "link3_elastic": cfg.hydraulics.link3_elastic},
             "sweep": sweep.tolist(), "configurations": configs,
             "stable": all(c["stable"] for c in configs)}
+
+
+def verdict(report: dict) -> tuple[bool, str]:
+    """(stable, one line in words) for a report: what the figure says about stability."""
+    f = report["figure"]
+    if f == "5.3":
+        kp, wx = report["kp_preset_per_s"], report["omega_x_per_s"]
+        ok = kp < wx
+        return ok, (f"{'stable' if ok else 'unstable'} by (5.7): kp = {kp:.3g} 1/s "
+                    f"{'<' if ok else '≥'} ωx = {wx:.3g} 1/s")
+    if f == "5.4":
+        bad = [c["label"] for c in report["curves"] if not c["stable"]]
+        return not bad, "all loops stable" if not bad else "unstable: " + "; ".join(bad)
+    if f.startswith("6"):
+        key = "curves" if f == "6.5" else "S"
+        parts = [f"{e['name']} {'stable' if e['stable'] else 'UNSTABLE'}" for e in report[key]]
+        return all(e["stable"] for e in report[key]), ", ".join(parts)
+    parts = [f"q = [{c['q_rad'][0]:g}, {c['q_rad'][1]:g}]: {'stable' if c['stable'] else 'UNSTABLE'} "
+             f"(max Re p = {c['max_real_part_per_s']:.3g} 1/s)" for c in report["configurations"]]
+    return report["stable"], "; ".join(parts)

@@ -15,6 +15,7 @@ class AnalysisParams:
     servo: int = 3                       # -, servo (2 or 3) of the 1-DOF figures 5.3, 5.4 (Fig. 7.3 model)
     q_first: tuple = (0.0, 0.0)          # rad, first configuration [q1, q2] of Figs. 8.1–8.4 (Sec. 8.1)
     q_second: tuple = (0.6, 0.0)         # rad, second configuration of Figs. 8.1–8.4 (Sec. 8.1)
+    kp_scale: float = 1.0                # -, multiplies the preset's positional gains kp (Figs. 5.3, 5.4, 8.x)
     gain_sweep: float = 2.0              # -, Figs. 8.x trace the poles for kp from 0 to this × the preset's kp
     w_min: float = 0.1                   # rad/s, lowest frequency of the frequency plots
     w_max: float = 1e4                   # rad/s, highest frequency of the frequency plots
@@ -39,7 +40,7 @@ class AnalysisParams:
                 raise ValueError(f"{name} must be four numbers, the 2×2 matrix row by row")
         if self.a4 < 0:
             raise ValueError("a4 must not be negative")
-        for name in ("gain_sweep", "w_min", "omega0", "a3", "b", "k", "E1", "E2"):
+        for name in ("kp_scale", "gain_sweep", "w_min", "omega0", "a3", "b", "k", "E1", "E2"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive")
         if not self.w_max > self.w_min:

@@ -26,22 +26,35 @@ def save(report: dict, path: str, dpi: int = 110) -> str:
     return path
 
 
-def draw(report: dict, fig) -> None:
-    """Draw ``report`` (one figure's numbers) onto the matplotlib figure ``fig`` (cleared first)."""
+def draw(report: dict, fig, compact: bool = False) -> None:
+    """Draw ``report`` (one figure's numbers) onto the matplotlib figure ``fig`` (cleared first).
+
+    ``compact``: a narrow figure (the GUI's side panel): panels stacked, legends below them.
+    """
+    import textwrap
+    import warnings
+
     fig.clear()
     f = report["figure"]
-    {"5.3": _draw_5_3, "5.4": _draw_5_4, "6.3": _draw_6_3, "6.4": _draw_6_4, "6.5": _draw_6_5}.get(f, _draw_8)(report, fig)
-    fig.suptitle(report["title"], fontsize=12)
+    fn = {"5.3": _draw_5_3, "5.4": _draw_5_4, "6.3": _draw_6_3, "6.4": _draw_6_4, "6.5": _draw_6_5}.get(f, _draw_8)
+    with warnings.catch_warnings():
+        # a very small canvas makes constrained layout give up, with a warning; the drawing stays valid
+        warnings.filterwarnings("ignore", message="constrained_layout not applied", category=UserWarning)
+        fn(report, fig, compact)
+    title = textwrap.fill(report["title"], 48) if compact else report["title"]
+    fig.suptitle(title, fontsize=10 if compact else 12)
 
 
 def _preset_line(r: dict) -> str:
     g = r["parameters"]["gains"]
     kp = ", ".join(f"{v:.3g}" for v in g["kp_per_s"])
     ti = "P" if g["Ti_s"][0] is None else "Ti = [" + ", ".join(f"{1e3 * t:.3g}" for t in g["Ti_s"]) + "] ms"
-    return f"preset {r['preset']} — {r['structure']}\nkp = [{kp}] 1/s (servos 2, 3), {ti}"
+    sc = r["parameters"].get("kp_scale", 1.0)
+    scale = "" if sc == 1.0 else f" (preset's × {sc:g})"
+    return f"preset {r['preset']} — {r['structure']}\nkp = [{kp}] 1/s{scale} (servos 2, 3), {ti}"
 
 
-def _draw_5_3(r: dict, fig) -> None:
+def _draw_5_3(r: dict, fig, compact: bool = False) -> None:
     w = np.asarray(r["omega_rad_s"])
     ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     wx, wphi, alpha = r["omega_x_per_s"], r["omega_phi_rad_s"], r["alpha"]
@@ -56,8 +69,7 @@ def _draw_5_3(r: dict, fig) -> None:
     ax1.plot([wphi], [r["kp_critical_level_db"]], "o", color="tab:red",
              label=f"ωφ = {wphi:.1f} rad/s (−180°), α = ωx/ωφ = {alpha:.3f} (5.8)")
     ax1.set_ylabel("|h(jω)|  [dB re 1 s]")
-    ax1.legend(loc="lower left", fontsize=8, title=_preset_line(r) + f", servo {r['parameters']['servo']}",
-               title_fontsize=8)
+    _side_legend(ax1, fig, compact, _preset_line(r) + f", servo {r['parameters']['servo']}", loc="lower left")
     ax2.semilogx(w, r["h_phase_deg"], color="k", lw=2)
     ax2.axhline(-180, color="tab:red", ls="--", lw=1)
     ax2.set_ylabel("arg h(jω)  [deg]")
@@ -66,7 +78,7 @@ def _draw_5_3(r: dict, fig) -> None:
     ax2.set_ylim(lo, 0)
 
 
-def _draw_5_4(r: dict, fig) -> None:
+def _draw_5_4(r: dict, fig, compact: bool = False) -> None:
     w = np.asarray(r["omega_rad_s"])
     ax = fig.subplots()
     colors = ["tab:blue", "tab:orange", "tab:green"]
@@ -92,10 +104,10 @@ def _draw_5_4(r: dict, fig) -> None:
     ax.set_ylabel("|N(jω)| = |e/q0|  [dB]")
     ax.grid(True, which="both", alpha=0.3)
     p = r["parameters"]
-    ax.legend(loc="lower right", fontsize=8, title_fontsize=8,
-              title=(f"servo {p['servo']}, {r['structure']} (preset {r['preset']}); E = {100 * p['E_m']:.3g} cm\n"
-                     f"ωx = {r['omega_x_per_s']:.1f} 1/s, ωφ = {r['omega_phi_rad_s']:.1f} rad/s, "
-                     f"α = {r['alpha']:.3f}; lower is better; |q0| < E/|N|"))
+    _side_legend(ax, fig, compact, loc="lower right",
+                 title=(f"servo {p['servo']}, {r['structure']} (preset {r['preset']}); E = {100 * p['E_m']:.3g} cm\n"
+                        f"ωx = {r['omega_x_per_s']:.1f} 1/s, ωφ = {r['omega_phi_rad_s']:.1f} rad/s, "
+                        f"α = {r['alpha']:.3f}; lower is better; |q0| < E/|N|"))
 
 
 def _s_legend(e: dict) -> str:
@@ -104,7 +116,18 @@ def _s_legend(e: dict) -> str:
             f"\n(c0 = {e['c0']:.3g}, c1 = {e['c1']:.3g} (6.36))")
 
 
-def _draw_6_3(r: dict, fig) -> None:
+def _side_legend(ax, fig, compact: bool, title: str, loc: str | None = None) -> None:
+    """Legend of ``ax``: below the figure when compact, else at ``loc`` (None: right of the axes)."""
+    if compact:
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", fontsize=6.5, title=title,
+                   title_fontsize=6.5)
+    elif loc is None:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title_fontsize=8, title=title)
+    else:
+        ax.legend(loc=loc, fontsize=8, title_fontsize=8, title=title)
+
+
+def _draw_6_3(r: dict, fig, compact: bool = False) -> None:
     from matplotlib.ticker import MaxNLocator
 
     ax = fig.subplots()
@@ -131,11 +154,11 @@ def _draw_6_3(r: dict, fig) -> None:
     ax.set_ylabel("Im h(jω)  [s]")
     ax.grid(True, alpha=0.3)
     ax.xaxis.set_major_locator(MaxNLocator(6))
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title_fontsize=8,
-              title=f"ω0 = {r['parameters']['omega0_rad_s']:g} rad/s, 2Z = I\nstable if every −ϱ_i lies left of the curve")
+    _side_legend(ax, fig, compact, f"ω0 = {r['parameters']['omega0_rad_s']:g} rad/s, 2Z = I\n"
+                 "stable if every −ϱ_i lies left of the curve")
 
 
-def _draw_6_4(r: dict, fig) -> None:
+def _draw_6_4(r: dict, fig, compact: bool = False) -> None:
     ax = fig.subplots()
     w0 = r["parameters"]["omega0_rad_s"]
     ax.fill(r["region_re"], r["region_im"], color="tab:green", alpha=0.15,
@@ -158,11 +181,10 @@ def _draw_6_4(r: dict, fig) -> None:
     ax.set_xlabel("Re  [1/s]")
     ax.set_ylabel("Im  [1/s]")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title_fontsize=8,
-              title=f"ω0 = {w0:g} rad/s (6.31)\nstable if every −σ_i lies in the shaded region")
+    _side_legend(ax, fig, compact, f"ω0 = {w0:g} rad/s (6.31)\nstable if every −σ_i lies in the shaded region")
 
 
-def _draw_6_5(r: dict, fig) -> None:
+def _draw_6_5(r: dict, fig, compact: bool = False) -> None:
     w = np.asarray(r["omega_rad_s"])
     axes = fig.subplots(2, 2, sharex=True)
     names = [["e1/y10", "e1/y20"], ["e2/y10", "e2/y20"]]
@@ -217,14 +239,14 @@ def _view(points: np.ndarray) -> tuple[float, float, float, float, np.ndarray]:
 def _limit_word(c: dict) -> str:
     m = c["max_real_part_max_per_s"]
     scale = max(abs(a) + abs(b) for a, b in c["poles_max"]) or 1.0
-    if abs(m) <= 1e-4 * scale:
+    if abs(m) <= 1e-6 * scale:
         return "on the stability limit"
     return "stable" if m < 0 else "unstable"
 
 
-def _draw_8(r: dict, fig) -> None:
+def _draw_8(r: dict, fig, compact: bool = False) -> None:
     cfgs = r["configurations"]
-    axes = np.atleast_1d(fig.subplots(1, len(cfgs)))
+    axes = np.atleast_1d(fig.subplots(len(cfgs), 1) if compact else fig.subplots(1, len(cfgs)))
     sweep = r["sweep"]
     for ax, c in zip(axes, cfgs):
         pts = [np.asarray(c[k]) for k in ("poles_open", "poles", "poles_max")]
@@ -233,7 +255,7 @@ def _draw_8(r: dict, fig) -> None:
         xmin, xmax, ymax, cut, off = _view(allp)
         loc = np.vstack([np.asarray(p) for p in c["locus"]])
         ax.plot(loc[:, 0], loc[:, 1], ".", color="0.7", ms=2.5,
-                label=f"closed-loop poles as kp grows from 0 to {sweep[-1]:g} × the preset's (the arrows of Fig. 8.x)")
+                label=f"closed-loop poles, kp from 0 to {sweep[-1]:g} × the preset's")
         po = np.asarray(c["poles_open"])
         ax.plot(po[:, 0], po[:, 1], "s", color="k", mfc="none", ms=6, label="kp = 0 (positional loops open)")
         pm = np.asarray(c["poles_max"])
@@ -262,7 +284,8 @@ def _draw_8(r: dict, fig) -> None:
         if off.size:
             uniq = list(dict.fromkeys(f"{a:.3g}{b:+.3g}j".replace("+0j", "") for a, b in off))
             note += "\noff scale: " + ", ".join(uniq[:4])
-        ax.text(0.02, 0.02, note, transform=ax.transAxes, color=col, fontsize=9, fontweight="bold", va="bottom",
+        ax.text(0.02, 0.02, note, transform=ax.transAxes, color=col, fontsize=7 if compact else 9, fontweight="bold",
+                va="bottom",
                 bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": col})
     handles, labels = {}, []
     for ax in axes:
@@ -270,5 +293,6 @@ def _draw_8(r: dict, fig) -> None:
             if lb not in handles:
                 handles[lb] = hd
                 labels.append(lb)
-    fig.legend([handles[lb] for lb in labels], labels, loc="outside lower center", ncol=3, fontsize=8,
-               title=_preset_line(r).replace("\n", "; "), title_fontsize=8)
+    fig.legend([handles[lb] for lb in labels], labels, loc="outside lower center", ncol=1 if compact else 3,
+               fontsize=6.5 if compact else 8, title=_preset_line(r) if compact else _preset_line(r).replace("\n", "; "),
+               title_fontsize=6.5 if compact else 8)
