@@ -41,6 +41,12 @@ def main(argv=None) -> int:
               + ("" if res.failed == 0 else f"  ({res.failed} failed)"), flush=True)
     same = len(set(tables.values())) == 1
     print(f"result tables identical across backends: {same}")
+    if not same:  # show the rows that differ (first backend vs each other)
+        ref_label, ref = next(iter(tables.items()))
+        for label, tab in tables.items():
+            for a, b in zip(ref.splitlines(), tab.splitlines()):
+                if a != b:
+                    print(f"  {ref_label}: {a}\n  {label}: {b}")
     return 0 if same else 1
 
 
