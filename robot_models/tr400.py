@@ -215,6 +215,19 @@ def pose_rows(theta, p: TR400Params | None = None, sensor: bool = False) -> tupl
             [-s1 * c5 - c1 * ca * s5, r21, -s1 * s5 + c1 * ca * c5, pz])
 
 
+def compose_rows(A, B) -> tuple[list, list, list]:
+    """Top three rows of A·B for poses given as three rows [R | p] of plain floats (lists, or the
+    first three rows of 4×4 arrays): pose composition (2.1) without numpy."""
+    (a00, a01, a02, ax), (a10, a11, a12, ay), (a20, a21, a22, az) = A[0], A[1], A[2]
+    (b00, b01, b02, bx), (b10, b11, b12, by), (b20, b21, b22, bz) = B[0], B[1], B[2]
+    return ([a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21,
+             a00 * b02 + a01 * b12 + a02 * b22, a00 * bx + a01 * by + a02 * bz + ax],
+            [a10 * b00 + a11 * b10 + a12 * b20, a10 * b01 + a11 * b11 + a12 * b21,
+             a10 * b02 + a11 * b12 + a12 * b22, a10 * bx + a11 * by + a12 * bz + ay],
+            [a20 * b00 + a21 * b10 + a22 * b20, a20 * b01 + a21 * b11 + a22 * b21,
+             a20 * b02 + a21 * b12 + a22 * b22, a20 * bx + a21 * by + a22 * bz + az])
+
+
 def relative_pose_rows(A, B) -> tuple[list, list, list]:
     """Top three rows of A⁻¹·B (2.5) for poses given as three rows [R | p] of plain floats
     (lists, or the first three rows of 4×4 arrays): the relative pose without numpy, e.g. ᴹD of

@@ -24,11 +24,56 @@ from robot_models import tr400
 from .program import MotionProgram
 
 
+#: samples per storage block of the recorder (see :class:`_SampleStore`)
+BLOCK_SAMPLES = 4096
+
+
+class _SampleStore:
+    """The recorded samples, compactly: 13 float64 per sample (t, position, quaternion, joints).
+
+    Samples go into a block of rows ``[t, x, y, z, R (9, row-major), θ1…θ5]``; a full block is
+    turned into ``[t, x, y, z, qx, qy, qz, qw, θ1…θ5]`` with scipy's ``Rotation`` (the same
+    numbers as converting all rotations at the end) and kept. 104 bytes per sample: one hour
+    at 80 Hz is 30 MB, where lists of small arrays took about five times that.
+    """
+
+    RAW = 18    # t, p (3), R (9), joints (5)
+
+    def __init__(self, block: int = BLOCK_SAMPLES):
+        self.block = int(block)
+        self._done: list[np.ndarray] = []
+        self._raw = np.empty((self.block, self.RAW))
+        self._k = 0
+        self.n = 0
+
+    def append(self, row: list) -> None:
+        self._raw[self._k] = row
+        self._k += 1
+        self.n += 1
+        if self._k == self.block:
+            self._done.append(self._compact(self._raw))
+            self._k = 0
+
+    @staticmethod
+    def _compact(raw: np.ndarray) -> np.ndarray:
+        out = np.empty((len(raw), 13))
+        out[:, :4] = raw[:, :4]
+        if len(raw):
+            out[:, 4:8] = Rotation.from_matrix(raw[:, 4:13].reshape(-1, 3, 3)).as_quat()
+        out[:, 8:] = raw[:, 13:]
+        return out
+
+    def array(self) -> np.ndarray:
+        """(n, 13): t, position (3), quaternion (4, x y z w), joints (5)."""
+        return np.concatenate(self._done + [self._compact(self._raw[:self._k])])
+
+
 class Recorder:
     """Collects program samples; ``due(t)`` says when the next one is.
 
     mode: "hand-operated" or "assisted"; rate_hz: sample rate; M: sensor mount (4×4, frame 5);
     E: tool description for assisted mode (4×4, frame 5; default M, the tool where the sensor is).
+    Memory: 104 bytes per sample (:class:`_SampleStore`); the error figures are running sums.
     """
 
     def __init__(self, mode: str, rate_hz: float, arm: tr400.TR400Params, M: np.ndarray,
@@ -43,14 +88,15 @@ class Recorder:
         self.arm = arm
         self.M = np.asarray(M, dtype=float)
         self.E = self.M.copy() if E is None else np.asarray(E, dtype=float)
+        self._M_rows = self.M[:3].tolist()
+        self._E_rows = self.E[:3].tolist()
         self.journal = journal
         self.next_t = 0.0
-        self._t: list[float] = []
-        self._pos: list[np.ndarray] = []
-        self._R: list[np.ndarray] = []
-        self._joints: list[np.ndarray] = []
-        self._pos_err: list[float] = []
-        self._axis_err: list[float] = []
+        self._store = _SampleStore()
+        self._n_err = 0            # samples with a true marker pose
+        self._sum_pos_err2 = 0.0   # m², Σ |C − C_true|²
+        self._max_pos_err = 0.0    # m
+        self._sum_axis_err2 = 0.0  # rad², Σ angle(z_C, z_true)²
 
     def due(self, t: float) -> bool:
         return t >= self.next_t - 1e-9
@@ -62,47 +108,53 @@ class Recorder:
         ``theta``: the angles T is computed from (rad); ``D_measured``: ᴹD from the accurate
         inverse (hand-operated); ``C_true``: where the marker truly was, for the error figures;
         ``joints``: the joint-sensor readings stored with the sample (default ``theta``).
+        Returns C (4×4). The poses are composed on plain floats (three rows [R | p]).
         """
         joints = theta if joints is None else joints
-        T = tr400.wrist_pose(theta, self.arm)
+        T = tr400.pose_rows(theta, self.arm)
         if self.mode == "hand-operated":
-            C = T @ self.M @ D_measured  # (2.11)
+            D = D_measured.tolist() if isinstance(D_measured, np.ndarray) else D_measured
+            C = tr400.compose_rows(tr400.compose_rows(T, self._M_rows), D)  # (2.11)
         else:
-            C = T @ self.E  # (4.1)
-        self._t.append(float(t))
-        self._pos.append(C[:3, 3].copy())
-        self._R.append(C[:3, :3].copy())
-        self._joints.append(np.array(joints, dtype=float))
+            C = tr400.compose_rows(T, self._E_rows)  # (4.1)
+        (c00, c01, c02, cx), (c10, c11, c12, cy), (c20, c21, c22, cz) = C
+        jl = [float(v) for v in joints]
+        t = float(t)
+        self._store.append([t, cx, cy, cz, c00, c01, c02, c10, c11, c12, c20, c21, c22, *jl])
         if C_true is not None:
-            self._pos_err.append(float(np.linalg.norm(C[:3, 3] - C_true[:3, 3])))
-            c = float(np.dot(C[:3, 2], C_true[:3, 2]))
-            self._axis_err.append(math.acos(max(-1.0, min(1.0, c))))
+            (_, _, a02, ax), (_, _, a12, ay), (_, _, a22, az) = C_true[:3].tolist()
+            dx, dy, dz = cx - ax, cy - ay, cz - az
+            e2 = dx * dx + dy * dy + dz * dz
+            self._n_err += 1
+            self._sum_pos_err2 += e2
+            self._max_pos_err = max(self._max_pos_err, math.sqrt(e2))
+            c = c02 * a02 + c12 * a12 + c22 * a22
+            a = math.acos(max(-1.0, min(1.0, c)))
+            self._sum_axis_err2 += a * a
         if self.journal is not None:
-            self.journal.append(float(t), C[:3, 3], tr400.quat_from_matrix(C[:3, :3]), joints)
+            self.journal.append(t, [cx, cy, cz], tr400.quat_from_matrix(C), jl)
         # next sample on the fixed grid k/rate (the loop may land up to one physics step late)
         k = math.floor(t * self.rate_hz + 1e-6) + 1
         self.next_t = k * self.period
-        return C
+        return np.array([*C, [0.0, 0.0, 0.0, 1.0]])
 
     def __len__(self) -> int:
-        return len(self._t)
+        return self._store.n
 
     def program(self, **meta) -> MotionProgram:
-        n = len(self._t)
-        q = Rotation.from_matrix(np.array(self._R)).as_quat() if n else np.zeros((0, 4))
+        a = self._store.array()
         return MotionProgram(
-            t=np.array(self._t), position=np.array(self._pos).reshape(n, 3), quaternion=q.reshape(n, 4),
-            joints=np.array(self._joints).reshape(n, 5), mode=self.mode, sample_rate_hz=self.rate_hz,
+            t=a[:, 0].copy(), position=a[:, 1:4].copy(), quaternion=a[:, 4:8].copy(),
+            joints=a[:, 8:13].copy(), mode=self.mode, sample_rate_hz=self.rate_hz,
             base_frame=np.eye(4), tool=np.eye(4) if self.mode == "hand-operated" else self.E,
             sensor_mount=self.M, meta=dict(meta))
 
     def error_figures(self) -> dict:
         """Recorded vs true marker path: position RMS/max (m), axis RMS (rad)."""
-        if not self._pos_err:
+        n = self._n_err
+        if not n:
             return {"recording_position_error_rms_m": None, "recording_position_error_max_m": None,
                     "recording_axis_error_rms_rad": None}
-        e = np.array(self._pos_err)
-        a = np.array(self._axis_err)
-        return {"recording_position_error_rms_m": float(np.sqrt(np.mean(e**2))),
-                "recording_position_error_max_m": float(e.max()),
-                "recording_axis_error_rms_rad": float(np.sqrt(np.mean(a**2)))}
+        return {"recording_position_error_rms_m": math.sqrt(self._sum_pos_err2 / n),
+                "recording_position_error_max_m": self._max_pos_err,
+                "recording_axis_error_rms_rad": math.sqrt(self._sum_axis_err2 / n)}

@@ -47,8 +47,12 @@ class AxialModel:
         return t * math.erf(u) + w / _SQRT_PI * math.exp(-u * u)
 
     def _F(self, z: float) -> float:
-        """∫₀ᶻ Ψ/Φ dz (m)."""
-        return 0.5 * (self._I(z + self.B) - self._I(z - self.B))
+        """∫₀ᶻ Ψ/Φ dz (m): 0.5·(I(z + B) − I(z − B)), :meth:`_I` written out (it runs 8× per y5)."""
+        w, B = self.w, self.B
+        k = w / _SQRT_PI
+        a, b = z + B, z - B
+        ua, ub = a / w, b / w
+        return 0.5 * ((a * math.erf(ua) + k * math.exp(-ua * ua)) - (b * math.erf(ub) + k * math.exp(-ub * ub)))
 
     def _psi(self, z: float) -> float:
         w = self.w
@@ -61,19 +65,34 @@ class AxialModel:
 
     def y(self, p5: float) -> float:
         """y5 (9.37) at axial displacement p5 (m), no radial coupling."""
-        e9 = self._window(p5)
-        e10 = self._window(-p5)     # the window at −zc, by the oddness of F
+        h = 0.5 * self.S
+        zo, zi = self.zc + h, self.zc - h
+        F = self._F
+        e9 = F(zo + p5) - F(zi + p5)     # :meth:`_window` at p5
+        e10 = F(zo - p5) - F(zi - p5)    # the window at −zc, by the oddness of F
         return (e10 - e9) / (e10 + e9 + 2.0 * self.r * self._e0)
+
+    def _F_psi(self, z: float) -> tuple[float, float]:
+        """(:meth:`_F`, :meth:`_psi`) at z: the same numbers, one erf per edge shared by both."""
+        w, B = self.w, self.B
+        k = w / _SQRT_PI
+        a, b = z + B, z - B
+        ua, ub = a / w, b / w
+        ea, eb = math.erf(ua), math.erf(ub)
+        return (0.5 * ((a * ea + k * math.exp(-ua * ua)) - (b * eb + k * math.exp(-ub * ub))),
+                0.5 * (ea - eb))
 
     def y_dy(self, p5: float) -> tuple[float, float]:
         """(y5, dy5/dp5 in 1/m) at p5 (m), for Newton steps on the model."""
         h = 0.5 * self.S
         zo, zi = self.zc + h, self.zc - h
-        F, psi = self._F, self._psi
-        e9 = F(zo + p5) - F(zi + p5)
-        e10 = F(zo - p5) - F(zi - p5)
-        d9 = psi(zo + p5) - psi(zi + p5)
-        d10 = psi(zi - p5) - psi(zo - p5)
+        Fp = self._F_psi
+        (Fa, pa), (Fb, pb) = Fp(zo + p5), Fp(zi + p5)
+        (Fc, pc), (Fd, pd) = Fp(zo - p5), Fp(zi - p5)
+        e9 = Fa - Fb
+        e10 = Fc - Fd
+        d9 = pa - pb
+        d10 = pd - pc
         num = e10 - e9
         den = e10 + e9 + 2.0 * self.r * self._e0
         return num / den, ((d10 - d9) * den - num * (d10 + d9)) / (den * den)

@@ -177,8 +177,17 @@ class SensorInverse:
         if y2 > 1.0:           # beyond contact (|y| = 1 at e = a1 − a2): hold at the housing
             f = 1.0 / math.sqrt(y2)
             u, v, y2 = u * f, v * f, 1.0
-        if kind == "newton":
-            c = self._c_newton(y2, n)
+        if kind == "newton":  # _c_newton, written out (this runs several times per recorded sample)
+            c = self._c0.get(n)
+            if c is None:
+                c = self._c0[n] = newton_start(self.a1, self.a2, n)
+            a1, K = self.a1, self.K
+            for _ in range(n):
+                den = 2.0 * y2 * c - 2.0 * a1
+                if den == 0.0:
+                    c = math.nan
+                    break
+                c -= (K - 2.0 * a1 * c + y2 * c * c) / den
         else:
             c = _horner(self._poly[kind], y2)
         q1, q2 = c * u, c * v
