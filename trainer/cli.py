@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 
@@ -55,3 +56,9 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f"tr400 {args.command}: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return 2
+    except Exception as exc:  # a bug: say so in one line; TR400_DEBUG=1 shows the traceback
+        if os.environ.get("TR400_DEBUG"):
+            raise
+        print(f"tr400 {args.command}: internal error: {type(exc).__name__}: {exc} "
+              "(please report it; TR400_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 1
