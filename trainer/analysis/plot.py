@@ -88,11 +88,11 @@ def _draw_5_4(r: dict, fig, compact: bool = False) -> None:
         if c["type"] == "P":
             perf = f"v_P = {c['v_P_mps']:.3g} m/s"
             asym = 20 * np.log10(w / kp)
-            atext = f"s/kp (+20 dB/dec)"
+            atext = "s/kp (+20 dB/dec)"
         else:
             perf = f"a_PI = {c['a_PI_mps2']:.3g} m/s²"
             asym = 20 * np.log10(w**2 * Ti / kp)
-            atext = f"s²Ti/kp (+40 dB/dec)"
+            atext = "s²Ti/kp (+40 dB/dec)"
         ti = "" if Ti is None else f", Ti = {1e3 * Ti:.3g} ms"
         st = "" if c["stable"] else " — UNSTABLE"
         ax.semilogx(w, c["mag_db"], color=col, lw=2, label=f"{c['label']}: kp = {kp:.3g} 1/s{ti}; {perf}{st}")
