@@ -179,14 +179,34 @@ class Figure8(_PlanarPath):
                          _panel_rotation())
 
 
-class Line(_PlanarPath):
+class Line(OperatorMotion):
+    """Straight lateral strokes of ``length`` m, back and forth; each pass starts and ends at rest.
+
+    A painter reverses at the end of a stroke by stopping, so every pass has its own smooth
+    speed profile (:func:`_smooth_distance`) — a reversal at full speed would be a step in
+    velocity that no hand makes.
+    """
+
     name = "line"
 
     def __init__(self, speed_mps: float = 0.3, length: float = 0.6, passes: int = 2):
-        u = np.concatenate([np.linspace(0, length, 600, endpoint=False) if k % 2 == 0
-                            else np.linspace(length, 0, 600, endpoint=False) for k in range(passes)]
-                           + [[0.0 if passes % 2 == 0 else length]])
-        super().__init__(_in_plane(u - length / 2, np.zeros_like(u)), speed_mps, _panel_rotation())
+        if not speed_mps > 0:
+            raise ConfigError(f"operator speed must be positive, got {speed_mps}")
+        self.speed, self.length, self.passes = float(speed_mps), float(length), int(passes)
+        self._pass_time = _motion_time(self.speed, self.length)
+        self.duration = self.passes * self._pass_time
+        self._H = np.eye(4)
+        self._H[:3, :3] = _panel_rotation()
+        self._x = self._H[:3, 0].copy()
+        self._start = PANEL_CENTRE - 0.5 * self.length * self._x
+
+    def pose(self, t: float) -> np.ndarray:
+        k = min(int(max(t, 0.0) // self._pass_time), self.passes - 1)
+        s = _smooth_distance(t - k * self._pass_time, self.speed, self.length)
+        u = s if k % 2 == 0 else self.length - s
+        H = self._H.copy()
+        H[:3, 3] = self._start + u * self._x
+        return H
 
 
 class Step(OperatorMotion):
