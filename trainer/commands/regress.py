@@ -48,6 +48,8 @@ def run(args) -> int:
     from ..regress.scenario import discover, select
     from ..regress.suite import format_table, load_baseline, run_suite, summary, update_baseline, write_junit
 
+    from ..regress.runner import build_config
+
     suites = args.suites or [str(DEFAULT_SUITE)]
     scenarios = select(discover(suites), tags=args.tag, names=args.only)
     unknown = set(args.only) - {s.name for s in scenarios}
@@ -55,6 +57,11 @@ def run(args) -> int:
         raise ConfigError(f"--only: no scenario named {', '.join(sorted(unknown))}")
     if not scenarios:
         raise ConfigError("no scenario matches --tag/--only")
+    for sc in scenarios:  # a bad --set fails here, once, not in every run
+        try:
+            build_config(sc.spec, args.overrides, args.seed)
+        except ConfigError as exc:
+            raise ConfigError(f"{exc} (in scenario {sc.name})") from None
     if args.gui_offscreen and not args.out_dir:
         raise ConfigError("--gui-offscreen needs --out-dir DIR for the PNG files")
     if args.gui_offscreen and hooks.gui_runner() is None:
