@@ -168,3 +168,39 @@ def test_edited_gains_reach_the_controller_and_bad_ones_are_refused(model):
         apply_gains(model.session, {0: {"kp": -1.0}})
     with pytest.raises(ConfigError, match="does not apply"):
         apply_gains(model.session, {0: {"cp": 1.0}})
+
+
+def test_the_journal_is_written_and_fsynced_off_the_ui_thread(model, monkeypatch):
+    """The session runs on the UI thread; the journal's flush + fsync must not."""
+    import threading
+
+    from trainer import journal as journal_mod
+
+    ui = threading.get_ident()
+    fsync_threads = []
+    real_fsync = os.fsync
+
+    def spy(fd):
+        fsync_threads.append(threading.get_ident())
+        return real_fsync(fd)
+
+    model.set_rate(math.inf)
+    model.start_record("zigzag")
+    j = model.session.recorder.journal
+    j.writer.flush_interval_s = 0.0  # every append is past the deadline: the writer flushes each time
+    monkeypatch.setattr(journal_mod.os, "fsync", spy)
+    _run(model, 0.3)
+    j.flush()
+    monkeypatch.undo()
+    assert fsync_threads and ui not in fsync_threads[:-1]  # the explicit flush above is the only one here
+    assert j.samples >= 0.3 * 80 - 1
+    model.stop()
+    assert len(model.programs) == 1 and len(model.programs[0].program) == j.samples
+
+
+def test_the_first_step_runs_in_the_worker(model):
+    """Starting in the background also runs the run's first (slow, lazily initialising) step there."""
+    model.start_record("hold", background=True)
+    model._pending.result(timeout=60)
+    model.tick(0.0)
+    assert model.state == "running" and model.session.t > 0

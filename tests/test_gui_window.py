@@ -54,6 +54,26 @@ def test_plots_and_cross_section_draw_a_real_telemetry(window):
     assert img.width() > 100
 
 
+def _ink(widget) -> int:
+    """Pixels (sampled every 4th row and column) clearly darker than the white background."""
+    img = widget.grab().toImage()
+    return sum(1 for x in range(0, img.width(), 4) for y in range(0, img.height(), 4)
+               if img.pixelColor(x, y).lightness() < 200)
+
+
+def test_plots_stay_drawn_when_a_run_starts(window, qtbot):
+    """Starting a run empties the curves but keeps the plots (axes, labels) on screen."""
+    before = _ink(window.plots)
+    assert before > 300
+    window.model.set_rate(math.inf)
+    assert window.start_record()
+    qtbot.waitUntil(lambda: window.model.session is not None and window.model.session.t > 0.2, timeout=30000)
+    window.render()
+    assert window.plots.dev in window.plots.ci.items and window.plots.err in window.plots.ci.items
+    assert _ink(window.plots) > 0.8 * before
+    window.model.stop()
+
+
 def test_record_save_reopen_and_play_back_with_a_frame_change(window, qtbot, tmp_path):
     from trainer.motion_file import load_program
 

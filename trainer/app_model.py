@@ -193,7 +193,7 @@ class AppModel:
             self._begin(*build())
             return
         self.state = "starting"
-        self._pending = self._worker().submit(build)
+        self._pending = self._worker().submit(_warmed, build)
 
     def _worker(self):
         import concurrent.futures
@@ -224,9 +224,12 @@ class AppModel:
             kw.setdefault("hydraulics", self.cfg.hydraulics)
         return plan_playback(program, **kw)
 
-    def request_plan(self, program, **kw):
+    def request_plan(self, program, with_view: bool = False, **kw):
         """Plan in a worker *process* (planning takes seconds, and toppra's solver holds the GIL,
-        so a thread would stall the UI); returns a ``concurrent.futures.Future`` of the plan.
+        so a thread would stall the UI); returns a ``concurrent.futures.Future`` of the plan,
+        or with ``with_view`` of ``(plan, PlanView)`` — what the window shows of it, computed
+        in the worker too (the ghost line's forward kinematics per sample took ~1 s of the UI
+        thread on a loaded machine).
 
         The window polls it; the UI thread never waits for toppra.
         """
@@ -239,7 +242,7 @@ class AppModel:
         kw.setdefault("arm", self.cfg.arm)
         if hasattr(self.cfg, "hydraulics"):
             kw.setdefault("hydraulics", self.cfg.hydraulics)
-        return self._planner.submit(_plan, program, kw)
+        return self._planner.submit(_plan_with_view if with_view else _plan, program, kw)
 
     def start_playback(self, plan, preset: str | None = None, overrides=(), background: bool = False) -> None:
         from .playback_run import build_playback_session
@@ -457,7 +460,7 @@ class AppModel:
             return None
         os.makedirs(self.autosave_dir, exist_ok=True)
         self._journal_target = self._new_autosave_path()
-        self._journal = JournalWriter(self._journal_target, header)
+        self._journal = _JournalOffThread(JournalWriter(self._journal_target, header))
         return self._journal
 
     def _close_journal(self, remove: bool) -> None:
@@ -509,11 +512,126 @@ class AppModel:
                 os.remove(p)
 
 
+class _JournalOffThread:
+    """A :class:`trainer.journal.JournalWriter` fed from its own thread.
+
+    The session runs on the UI thread (in :meth:`AppModel.tick` slices) and the writer's
+    ``append`` flushes and fsyncs the journal there when its deadline has passed (~20 ms, more
+    on a busy disk: a stall of the window). Here ``append`` only queues the sample; a thread
+    hands it to the writer, so the flush and the fsync happen off the UI thread. Samples wait
+    in the queue for microseconds, so the writer's crash guarantee is unchanged. A sample the
+    writer refused raises its MotionFileError at the next ``append`` (or at ``flush``/``commit``/
+    ``close``), as the writer itself does for write errors.
+    """
+
+    def __init__(self, writer):
+        import queue
+        import threading
+
+        self.writer = writer
+        self.path = writer.path
+        self.target = writer.target
+        self._q = queue.SimpleQueue()
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name=f"journal feed {writer.path.name}", daemon=True)
+        self._thread.start()
+
+    @property
+    def samples(self) -> int:
+        return self.writer.samples
+
+    def append(self, t, position, quaternion, joints=None) -> None:
+        if self._error is not None:
+            raise self._error
+        self._q.put((t, list(position), list(quaternion), None if joints is None else list(joints)))
+
+    def _run(self) -> None:
+        while True:
+            item = self._q.get()
+            if item is None:
+                return
+            if hasattr(item, "set"):  # a barrier: everything before it is with the writer
+                item.set()
+                continue
+            if self._error is None:
+                try:
+                    self.writer.append(*item)
+                except Exception as exc:  # kept for the appending side
+                    self._error = exc
+
+    def _drain(self) -> None:
+        if self._thread.is_alive():
+            self._q.put(None)
+            self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+    def flush(self) -> None:
+        """Hand every queued sample to the writer, then flush and fsync it."""
+        import threading
+
+        if self._thread.is_alive():
+            done = threading.Event()
+            self._q.put(done)
+            done.wait()
+        if self._error is not None:
+            raise self._error
+        self.writer.flush()
+
+    def commit(self, program) -> None:
+        self._drain()
+        self.writer.commit(program)
+
+    def close(self, final: bool = True) -> None:
+        try:
+            self._drain()
+        finally:
+            self.writer.close(final=final)
+
+
+def _warmed(build):
+    """Build a session in the worker thread and run its first control step there too.
+
+    The first step builds what the engine makes lazily (the valve discretisation's matrix
+    exponentials, the sensor inverter's tables: ~0.2 s); on the UI thread it would freeze the
+    window for that long. It is the run's own first step (nothing is skipped or repeated).
+    """
+    session, mode, duration = build()
+    if session.stop is None and (duration is None or session.t < duration):
+        session.control_step()
+    return session, mode, duration
+
+
 def _plan(program, kw):
     """Worker-process entry of :meth:`AppModel.request_plan`."""
     from .playback import plan_playback
 
     return plan_playback(program, **kw)
+
+
+@dataclass
+class PlanView:
+    """What the playback panel and the 3D view show of a plan (``trainer.playback_view``):
+    ``original``/``retimed`` joint velocity profiles (t (n,) s, dθ/dt (n, 5) rad/s), the ghost
+    line ``tool_path`` (n, 3) m in the base frame, and the one-line ``summary``."""
+
+    original: tuple
+    retimed: tuple
+    tool_path: object
+    summary: str
+
+
+def plan_view(plan) -> PlanView:
+    from .playback_view import plan_profiles, plan_summary, plan_tool_path
+
+    orig, ret = plan_profiles(plan)
+    return PlanView(orig, ret, plan_tool_path(plan), plan_summary(plan))
+
+
+def _plan_with_view(program, kw):
+    """Worker-process entry of :meth:`AppModel.request_plan` with ``with_view``."""
+    plan = _plan(program, kw)
+    return plan, plan_view(plan)
 
 
 def _sensor_mount(cfg: Config):

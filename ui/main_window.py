@@ -219,7 +219,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
         ok = self._guard("starting the recording", go)
         if ok:
-            self.plots.clear()
+            self.plots.clear_data()
             self.plots.set_playback(False)
             self.view3d.set_ghost(None)
             self._last_tick = time.perf_counter()
@@ -244,7 +244,7 @@ class MainWindow(QtWidgets.QMainWindow):
             kw = self.playback_panel.plan_kwargs()
             self._plan = None
             self._plan_key = (id(prog), repr(kw))
-            self._plan_future = self.model.request_plan(prog, **kw)
+            self._plan_future = self.model.request_plan(prog, with_view=True, **kw)
             self._run_after_plan = run_after
             self.playback_panel.summary.setText("planning…")
             self.playback_panel.preview.setEnabled(False)
@@ -259,24 +259,22 @@ class MainWindow(QtWidgets.QMainWindow):
         self._plan_future = None
         self.playback_panel.preview.setEnabled(True)
         try:
-            plan = fut.result()
+            plan, view = fut.result()
         except Exception as exc:
             self.playback_panel.summary.setText("the program cannot be played with these settings")
             self.show_message(explain(exc, "planning the playback"))
             return
         self._plan = plan
-        self._guard("showing the plan", self._show_plan, plan)
+        self._guard("showing the plan", self._show_plan, view)
         if self._run_after_plan:
             self._run_after_plan = False
             self._start_plan()
 
-    def _show_plan(self, plan) -> None:
-        from trainer.playback_view import plan_profiles, plan_summary, plan_tool_path
-
-        orig, ret = plan_profiles(plan)
-        self.playback_panel.profiles.show_profiles(orig, ret)
-        self.playback_panel.summary.setText(plan_summary(plan))
-        self._ghost = plan_tool_path(plan)
+    def _show_plan(self, view) -> None:
+        """Show a :class:`trainer.app_model.PlanView` (computed with the plan, off the UI thread)."""
+        self.playback_panel.profiles.show_profiles(view.original, view.retimed)
+        self.playback_panel.summary.setText(view.summary)
+        self._ghost = view.tool_path
         self.view3d.set_ghost(self._ghost)
 
     def _current_plan_key(self):
@@ -296,7 +294,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._guard("starting the playback", self.model.start_playback, self._plan,
                     preset=self.record_panel.preset.currentText(), background=True)
         if self.model.state in ("starting", "running"):
-            self.plots.clear()
+            self.plots.clear_data()
             self.plots.set_playback(True)
             self.view3d.set_ghost(self._ghost)
             self._last_tick = time.perf_counter()
@@ -422,8 +420,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.stall_label.setText(f" longest UI stall {self.stall.max_stall_s * 1e3:.0f} ms ")
         dt = time.perf_counter() - w0
         self.render_wall_max_s = max(self.render_wall_max_s, dt)
-        # adaptive frame rate: drawing takes at most ~40 % of the time, the simulation the rest
-        self.render_timer.setInterval(int(max(RENDER_INTERVAL_MS, min(200.0, 2500.0 * dt))))
+        # adaptive frame rate: drawing (this update plus the plots' last paint) takes at most
+        # ~40 % of the time, the simulation the rest
+        cost = dt + self.plots.last_paint_s
+        self.render_timer.setInterval(int(max(RENDER_INTERVAL_MS, min(200.0, 2500.0 * cost))))
 
     # ---- start and close ----
     def showEvent(self, ev):

@@ -1,10 +1,12 @@
 """Live plots of a session's telemetry (pyqtgraph): deviation, servo pressures, tracking error.
 
 Each refresh takes a :class:`trainer.telemetry.Snapshot` of the last ``window_s`` seconds
-(the session's preallocated ring buffer), peak-decimates it to about two points per pixel
+(the session's preallocated ring buffer), peak-decimates it to about one point per pixel
 column (``trainer.decimate``) and ``setData``s the curves; the x range scrolls with the
 simulated time. Curves also use pyqtgraph's peak downsampling and clip-to-view, so a refresh
-costs about the same whatever the window length.
+costs about the same whatever the window length. Live curves are drawn with 1-pixel
+(cosmetic, solid) pens: wide or dashed pens over noisy signals cost Qt's raster engine 3–4×
+the paint time (~95 ms instead of ~25 ms for the dock), which would stall the event loop.
 
 - **sensor deviation** p1…p5 (mm): the radial range ±(a1 − a2) = ±12 mm as a band (4.3) and
   the axial range ±b/2 = ±33 mm as lines (4.4);
@@ -13,6 +15,8 @@ costs about the same whatever the window length.
 - **tracking error** e1…e5 (deg); in playback also the tool path error (mm).
 """
 from __future__ import annotations
+
+import time
 
 import numpy as np
 import pyqtgraph as pg
@@ -25,17 +29,38 @@ AXIAL_RANGE_MM = 33.0    # b/2 = 66/2 mm (A5.1, 4.4)
 COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
 
 
+def _pen(rgb, width: float = 1.0):
+    """A cosmetic solid pen (cheap to draw, see the module docstring)."""
+    pen = pg.mkPen(rgb, width=width)
+    pen.setCosmetic(True)
+    return pen
+
+
+def _shade(rgb, f: float):
+    """``rgb`` mixed with white (f > 0) or black (f < 0) by |f|."""
+    return tuple(int(round(c + (255 - c) * f)) if f > 0 else int(round(c * (1 + f))) for c in rgb)
+
+
+def _label_axes(p, ylabel: str, xlabel: str) -> None:
+    """Axis labels with their units in the text; no automatic SI prefix (it would append "(x0.001)")."""
+    p.setLabel("left", ylabel, **{"font-size": "9pt"})
+    p.setLabel("bottom", xlabel, **{"font-size": "9pt"})
+    for name in ("left", "bottom"):
+        ax = p.getAxis(name)
+        ax.enableAutoSIPrefix(False)
+    p.getAxis("left").setWidth(58)
+
+
 def _plot(layout, row, title, ylabel, yunits):
     p = layout.addPlot(row=row, col=0)
     p.setTitle(title, size="9pt")
-    p.setLabel("left", ylabel, units=None, **{"font-size": "9pt"})
-    p.setLabel("bottom", "simulated time t (s)")
+    _label_axes(p, ylabel, "simulated time t (s)")
     p.showGrid(x=True, y=True, alpha=0.25)
     p.setDownsampling(auto=True, mode="peak")
     p.setClipToView(True)
     p.setMouseEnabled(x=False, y=True)
     p.enableAutoRange(x=False, y=True)
-    leg = p.addLegend(offset=(-4, 2), labelTextSize="8pt", colCount=6, verSpacing=-6, horSpacing=8)
+    leg = p.addLegend(offset=(-4, 2), labelTextSize="8pt", colCount=5, verSpacing=-6, horSpacing=6)
     leg.setBrush(pg.mkBrush(255, 255, 255, 190))
     return p
 
@@ -49,6 +74,9 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self.window_s = float(window_s)
         self.points_drawn = 0
         self.refreshes = 0
+        self.paints = 0
+        self.last_paint_s = 0.0
+        self.max_paint_s = 0.0
         self.dev = _plot(self, 0, "Sensor deviation", "p (mm)", "mm")
         band = pg.LinearRegionItem((-RADIAL_RANGE_MM, RADIAL_RANGE_MM), orientation="horizontal", movable=False,
                                    brush=pg.mkBrush(60, 170, 60, 28), pen=pg.mkPen(60, 150, 60, 120))
@@ -56,8 +84,8 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self.dev.addItem(band)
         for y in (AXIAL_RANGE_MM, -AXIAL_RANGE_MM):
             self.dev.addItem(pg.InfiniteLine(y, angle=0, pen=pg.mkPen(120, 120, 120, 160, style=pg.QtCore.Qt.DashLine)))
-        names = ["p1 (radial)", "p2 (radial)", "p3 (radial)", "p4 (radial)", "p5 (axial)"]
-        self.dev_curves = [self.dev.plot(pen=pg.mkPen(COLOURS[i], width=1.5), name=n) for i, n in enumerate(names)]
+        names = ["p1", "p2", "p3", "p4 (radial)", "p5 (axial)"]
+        self.dev_curves = [self.dev.plot(pen=_pen(COLOURS[i]), name=n) for i, n in enumerate(names)]
         self.dev.setYRange(-15, 15)
 
         self.pres = _plot(self, 1, "Servo pressures, servos 1–3", "pressure (bar)", "bar")
@@ -67,23 +95,35 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self.pres_curves = []
         for i in range(3):
             c = COLOURS[i]
-            self.pres_curves.append((
-                self.pres.plot(pen=pg.mkPen(c, width=1.2), name=f"pa{i + 1}"),
-                self.pres.plot(pen=pg.mkPen(c, width=1.2, style=pg.QtCore.Qt.DashLine), name=f"pb{i + 1}"),
-                self.pres.plot(pen=pg.mkPen(c, width=2.2, style=pg.QtCore.Qt.DotLine), name=f"pL{i + 1}"),
+            self.pres_curves.append((  # chamber a: the servo's colour; b: lighter; load pa − pb: darker
+                self.pres.plot(pen=_pen(c), name=f"pa{i + 1}"),
+                self.pres.plot(pen=_pen(_shade(c, 0.55)), name=f"pb{i + 1}"),
+                self.pres.plot(pen=_pen(_shade(c, -0.45)), name=f"pL{i + 1}"),
             ))
 
         self.err = _plot(self, 2, "Tracking error", "joint error e (deg)", "deg")
-        self.err_curves = [self.err.plot(pen=pg.mkPen(COLOURS[i], width=1.5), name=f"e{i + 1}") for i in range(5)]
+        self.err_curves = [self.err.plot(pen=_pen(COLOURS[i]), name=f"e{i + 1}") for i in range(5)]
 
         self.path = _plot(self, 3, "Tool path error (playback)", "path error (mm)", "mm")
-        self.path_curve = self.path.plot(pen=pg.mkPen(COLOURS[3], width=1.5), name="|programmed − executed|")
+        self.path_curve = self.path.plot(pen=_pen(COLOURS[3]), name="|programmed − executed|")
         self.set_playback(False)
+
+    def paintEvent(self, ev):
+        """Paint, and keep the time it took (``last_paint_s``) and a count (``paints``): the
+        window's adaptive frame rate and ``benchmarks.gui`` use them."""
+        w0 = time.perf_counter()
+        super().paintEvent(ev)
+        self.last_paint_s = time.perf_counter() - w0
+        self.max_paint_s = max(self.max_paint_s, self.last_paint_s)
+        self.paints += 1
 
     def set_playback(self, on: bool) -> None:
         self.path.setVisible(on)
 
-    def clear(self) -> None:
+    def clear_data(self) -> None:
+        """Empty every curve (a new run). Not ``clear``: GraphicsLayoutWidget binds ``self.clear`` to
+        its layout's ``clear`` in ``__init__`` (an instance attribute that shadows any method of that
+        name), which would remove the plots themselves and leave a blank white dock."""
         for c in self.dev_curves + self.err_curves + [self.path_curve]:
             c.setData([], [])
         for trio in self.pres_curves:
@@ -95,7 +135,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
         if snap is None or len(snap.data) == 0:
             return
         t_all = snap["t"]
-        bins = max(100, int(self.width() * 0.8) // 2)
+        bins = max(100, int(self.width() * 0.8) // 2)  # 2 points per bin: about one per pixel column
         t, p = peak_decimate(t_all, snap.block("p", 5) * 1e3, bins)
         for i, c in enumerate(self.dev_curves):
             c.setData(t, p[:, i])
@@ -122,7 +162,11 @@ class LivePlots(pg.GraphicsLayoutWidget):
 
 
 class VelocityProfiles(pg.GraphicsLayoutWidget):
-    """Original and retimed joint velocity profiles side by side (deg/s over s), before a playback runs."""
+    """Original and retimed joint velocity profiles side by side (deg/s over s), before a playback runs.
+
+    Both plots share one y range (the larger of the two profiles), so the retiming's speed-up
+    reads at a glance; each has its own time axis (the retimed program is shorter or longer).
+    """
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -131,18 +175,17 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
         for col, title in enumerate(("Original timing", "Retimed")):
             p = self.addPlot(row=0, col=col)
             p.setTitle(title, size="9pt")
-            p.setLabel("left", "joint velocity (deg/s)")
-            p.setLabel("bottom", "t (s)")
+            _label_axes(p, "joint velocity (deg/s)", "t (s)")
             p.showGrid(x=True, y=True, alpha=0.25)
-            if col == 0:
-                leg = p.addLegend(offset=(2, 2), labelTextSize="7pt", colCount=5, verSpacing=-8, horSpacing=4)
-                leg.setBrush(pg.mkBrush(255, 255, 255, 190))
+            p.setMouseEnabled(x=False, y=False)
+            leg = p.addLegend(offset=(-2, 2), labelTextSize="7pt", colCount=5, verSpacing=-8, horSpacing=4)
+            leg.setBrush(pg.mkBrush(255, 255, 255, 190))
             self.plots.append(p)
-        self.plots[1].setYLink(self.plots[0])
-        self.setMinimumHeight(200)
+        self.setMinimumHeight(240)
 
     def show_profiles(self, original, retimed) -> None:
         """``original``/``retimed``: (t (n,) s, dθ (n, 5) rad/s) or None."""
+        lo, hi = 0.0, 0.0
         for p, prof in zip(self.plots, (original, retimed)):
             p.clear()
             if prof is None:
@@ -150,7 +193,13 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
             t, dq = prof
             dq = np.degrees(np.asarray(dq))
             for i in range(dq.shape[1]):
-                p.plot(t, dq[:, i], pen=pg.mkPen(COLOURS[i], width=1.3), name=f"θ{i + 1}")
+                p.plot(t, dq[:, i], pen=_pen(COLOURS[i]), name=f"θ{i + 1}")
+            if np.isfinite(dq).any():
+                lo, hi = min(lo, float(np.nanmin(dq))), max(hi, float(np.nanmax(dq)))
+            p.enableAutoRange(x=True, y=False)
+        pad = 0.08 * max(hi - lo, 1e-6)
+        for p in self.plots:
+            p.setYRange(lo - pad, hi + 2.5 * pad, padding=0)  # headroom for the legend
 
 
 class PlotDock(QtWidgets.QWidget):

@@ -2,9 +2,10 @@
 
     python -m ui.screenshots [--out docs]
 
-Runs the real application: records the zigzag for a few simulated seconds (at maximum speed),
-grabs the window (``docs/screenshot_record.png``), then previews and runs a playback of the
-recording with a frame change and grabs it again (``docs/screenshot_playback.png``).
+Runs the real application: records the zigzag (at maximum speed), grabs the window mid-zigzag
+(``docs/screenshot_record.png``), lets the recording run to the zigzag's end, then previews
+(original and retimed joint velocity profiles) and runs a playback of the recording with a
+frame change and grabs it mid-playback (``docs/screenshot_playback.png``).
 Without a display it starts ``Xvfb`` on a free display number and reruns itself there, so
 the 3D view uses OpenGL (Mesa). Prints the longest event-loop stall it measured.
 """
@@ -89,8 +90,24 @@ def _wait_for(app, cond, timeout_s: float = 60.0) -> bool:
     return False
 
 
-def take(out_dir: str, record_s: float = 6.0) -> dict:
-    """Take both screenshots into ``out_dir``; returns figures (paths, view kind, stall)."""
+def _settle_and_grab(app, win, path: str) -> None:
+    """A few frames at real time (so the status bar shows a real-time factor), then the window."""
+    win.speed.setCurrentIndex(3)  # 1 × real time
+    win._speed_changed(3)
+    _pump(app, 0.4)
+    win.render()
+    _pump(app, 0.3)
+    grab_window(app, win).save(path)
+
+
+def take(out_dir: str, record_s: float = 9.0, playback_fraction: float = 0.55) -> dict:
+    """Take both screenshots into ``out_dir``; returns figures (paths, view kind, stall, run facts).
+
+    Record: the zigzag at maximum speed, grabbed mid-run at ``record_s`` simulated seconds;
+    the recording then runs to the end of the zigzag (it is not stopped early). Playback: that
+    recording, previewed (original and retimed velocity profiles) and run in a changed frame,
+    grabbed at ``playback_fraction`` of the playback with the program's ghost line in 3D.
+    """
     from .app import make_app
 
     app = make_app()
@@ -104,39 +121,52 @@ def take(out_dir: str, record_s: float = 6.0) -> dict:
     win.show()
     _pump(app, 1.0)
     win.stall.reset()  # the first frames compile shaders and load the arm: not counted
-    win.speed.setCurrentIndex(win.speed.count() - 1)  # max
+    from .stall import StallSampler
+
+    sampler = StallSampler(win.stall).start() if os.environ.get("TR400_PROFILE_STALLS") else None
+    top = win.speed.count() - 1
+    win.speed.setCurrentIndex(top)  # max
     win.record_panel.operator.setCurrentText("zigzag")
+    phases = {"record": time.perf_counter()}
     win.start_record()
     _run_until(app, win, record_s)
-    win.speed.setCurrentIndex(3)  # back to real time for the last frames
-    _pump(app, 0.3)
-    win.render()
-    _pump(app, 0.2)
     os.makedirs(out_dir, exist_ok=True)
     rec = os.path.join(out_dir, "screenshot_record.png")
-    grab_window(app, win).save(rec)
-    out = {"record": rec, "view": win.view3d.kind}
-    win.model.stop()
-    _pump(app, 0.2)
+    _settle_and_grab(app, win, rec)
+    out = {"record": rec, "view": win.view3d.kind, "record_grab_t_s": round(win.model.session.t, 2)}
+    win.speed.setCurrentIndex(top)
+    _wait_for(app, lambda: win.model.state not in ("running", "starting"), timeout_s=180.0)
+    res = win.model.last_result
+    out["recording"] = {"state": win.model.state, "sim_time_s": round(win.model.session.t, 2),
+                        "operator_duration_s": round(win.model.duration or math.nan, 2),
+                        "stop_reason": None if res is None else res.report.get("stop_reason")}
     path = os.path.join(tmp, "zigzag.motion.json")
+    phases["save+preview"] = time.perf_counter()
     win.save_program(0, path)
-    win.open_program(path)
+    win._refresh_programs()
     win.tabs.setCurrentIndex(1)
     pp = win.playback_panel
+    pp.program.setCurrentIndex(0)
     pp.frame.set_values([0.0, -100.0, 0.0, 0.0, 10.0, 0.0])
-    win.speed.setCurrentIndex(win.speed.count() - 1)
-    if win.run_playback() and _wait_for(app, lambda: win.model.mode == "playback" or bool(
-            [m for m in win.shown_messages if "playback" in m.text])):
-        _run_until(app, win, 5.0)
-        win.speed.setCurrentIndex(3)
-        _pump(app, 0.3)
-        win.render()
-        _pump(app, 0.2)
-        pb = os.path.join(out_dir, "screenshot_playback.png")
-        grab_window(app, win).save(pb)
-        out["playback"] = pb
+    win.speed.setCurrentIndex(top)
+    if win.preview_playback() and _wait_for(app, lambda: win._plan is not None or bool(win.shown_messages), 120.0) \
+            and win._plan is not None:
+        dur = float(getattr(win._plan, "duration", 1.0))
+        phases["playback"] = time.perf_counter()
+        if win.run_playback() and _wait_for(app, lambda: win.model.mode == "playback" or bool(win.shown_messages)):
+            _run_until(app, win, playback_fraction * dur)
+            pb = os.path.join(out_dir, "screenshot_playback.png")
+            _settle_and_grab(app, win, pb)
+            out["playback"] = pb
+            out["playback_grab_t_s"] = round(win.model.session.t, 2)
+            out["plan_duration_s"] = round(dur, 2)
     out["messages"] = [f"{m.title}: {m.text}" for m in win.shown_messages]
-    out["max_stall_ms"] = win.stall.max_stall_s * 1e3
+    out["max_stall_ms"] = round(win.stall.max_stall_s * 1e3, 1)
+    if sampler is not None:
+        sampler.stop()
+        out["phases"] = {k: round(v, 2) for k, v in phases.items()}
+        out["stall_stacks"] = "\n" + sampler.report(6, 3)
+    win.model.stop()
     win.model.discard_unsaved()
     win.close()
     return out
@@ -145,7 +175,7 @@ def take(out_dir: str, record_s: float = 6.0) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="docs")
-    ap.add_argument("--record-seconds", type=float, default=6.0)
+    ap.add_argument("--record-seconds", type=float, default=9.0, help="simulated s of the record screenshot")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if not a.child and not os.environ.get("DISPLAY"):
