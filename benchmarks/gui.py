@@ -1,115 +1,169 @@
-"""GUI responsiveness while the engine runs (issue 8): plot frame rate and event-loop stalls.
+"""Desktop-application benchmark: plot refresh rate and event-loop stalls while the engine runs.
 
-The real window (``ui.main_window.MainWindow``, offscreen Qt platform unless ``--platform``
-says otherwise, software 3D view there) records a looping circle — so the run lasts as long as
-the measurement — with all live plots showing a ``--window`` s (10 s) window. For each engine
-speed (1× real time, then maximum) it waits until the plots' window is full of data, resets
-the counters, and runs the event loop for ``--seconds`` of wall time. Reported:
+    python -m benchmarks.gui [--seconds 8] [--offscreen] [--json FILE] [--profile]
 
-- plot frames per second: paints of the live plots (their ``paintEvent``) and telemetry
-  refreshes (new data drawn) per wall second — target ≥ 30 at 1×;
-- the longest event-loop stall: the largest gap of a 5 ms timer beyond its interval
-  (``ui.stall.StallMeter``) — target ≤ 50 ms, also at maximum speed;
-- the longest simulation slice and render call, and the real-time factor reached.
+Opens the real window (:class:`ui.main_window.MainWindow`), records the zigzag with every live
+plot showing a 10 s window, once at 1 × real time and once at maximum speed, and measures per
+phase (after a 1 s warm-up that is not counted):
 
-    python -m benchmarks.gui [--seconds 10] [--window 10] [--json FILE]
+- **plot frames/s**: paints of the plot dock per wall second (what a person sees refresh);
+- **longest stall**: the longest gap of a 5 ms timer beyond its interval (``ui.stall``), and
+  the 99th percentile of the gaps — how long the window did not respond;
+- the simulation's real-time factor, the process's CPU share, and the load average
+  (``os.getloadavg``) — on a shared machine other processes' load stretches every figure.
+
+Without a display it starts ``Xvfb`` and reruns itself there (the 3D view then uses OpenGL,
+Mesa); ``--offscreen`` uses Qt's offscreen platform instead (software 3D view). ``--profile``
+also prints where the UI thread was during the longest stalls (``ui.stall.StallSampler``).
 """
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
+import subprocess
+import sys
 import tempfile
 import time
 
+import numpy as np
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.gui", description=__doc__.split("\n")[0])
-    ap.add_argument("--seconds", type=float, default=10.0, help="wall seconds measured per speed")
-    ap.add_argument("--window", type=float, default=10.0, help="plot window, s of simulated time")
-    ap.add_argument("--platform", default="offscreen", help="Qt platform (offscreen, xcb under Xvfb, ...)")
-    ap.add_argument("--json", default=None, metavar="FILE")
-    args = ap.parse_args(argv)
-    os.environ.setdefault("QT_QPA_PLATFORM", args.platform)
 
-    from PySide6 import QtCore, QtWidgets
+def _phase(app, win, speed_index: int, seconds: float, warmup_s: float = 1.0) -> dict:
+    """Record the zigzag at one speed; the figures of ``seconds`` of wall time after the warm-up."""
+    from PySide6 import QtCore
 
-    from trainer.app_model import SPEEDS, AppModel
-    from trainer.operator import OperatorMotion, make_operator
+    from ui.screenshots import _pump, _wait_for
+
+    win.model.stop()
+    win.model.discard_unsaved()
+    win.speed.setCurrentIndex(speed_index)
+    win.record_panel.operator.setCurrentText("zigzag")
+    win.plots.window_s = 10.0
+    win.start_record()
+    _wait_for(app, lambda: win.model.state == "running", 120.0)
+    _pump(app, warmup_s)
+    gaps, last = [], [None]
+
+    def beat():
+        now = time.perf_counter()
+        if last[0] is not None:
+            gaps.append(now - last[0])
+        last[0] = now
+
+    timer = QtCore.QTimer()
+    timer.setTimerType(QtCore.Qt.PreciseTimer)
+    timer.setInterval(5)
+    timer.timeout.connect(beat)
+    win.stall.reset()
+    paints0, refresh0 = win.plots.paints, win.plots.refreshes
+    s0 = win.model.session.t
+    c0, w0 = time.process_time(), time.perf_counter()
+    load0 = os.getloadavg()[0]
+    timer.start()
+    _pump(app, seconds)
+    timer.stop()
+    wall = time.perf_counter() - w0
+    g = np.asarray(gaps) * 1e3
+    out = {
+        "speed": win.speed.currentText(),
+        "wall_s": round(wall, 2),
+        "sim_s": round(win.model.session.t - s0, 2),
+        "real_time_factor": round((win.model.session.t - s0) / wall, 2),
+        "plot_frames_per_s": round((win.plots.paints - paints0) / wall, 1),
+        "plot_refreshes_per_s": round((win.plots.refreshes - refresh0) / wall, 1),
+        "longest_stall_ms": round(win.stall.max_stall_s * 1e3, 1),
+        "gap_p50_ms": round(float(np.median(g)), 1) if len(g) else None,
+        "gap_p99_ms": round(float(np.percentile(g, 99)), 1) if len(g) else None,
+        "gaps_over_100_ms": int((g > 105).sum()),
+        "longest_plot_paint_ms": round(win.plots.max_paint_s * 1e3, 1),
+        "cpu_share": round((time.process_time() - c0) / wall, 2),
+        "load_average_1min": round((load0 + os.getloadavg()[0]) / 2, 2),
+        "state_at_end": win.model.state,
+    }
+    return out
+
+
+def run(seconds: float = 8.0, profile: bool = False) -> dict:
     from ui.app import make_app
-    from ui.main_window import MainWindow
-
-    class LoopedCircle(OperatorMotion):
-        """The circle, over and over (it starts and ends at rest at the same point)."""
-
-        name = "circle (looped)"
-        duration = math.inf
-
-        def __init__(self):
-            self.base = make_operator("circle")
-            self._T = float(self.base.duration)
-
-        def pose(self, t):
-            return self.base.pose(t % self._T)
 
     app = make_app()
-    results = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        w = MainWindow(AppModel(autosave_dir=tmp))
-        w.ask_unsaved = lambda n: "discard"
-        w.show()
-        w.plot_dock.window.setValue(args.window)
-        w.plots.window_s = float(args.window)
+    from trainer.app_model import AppModel
+    from ui.main_window import MainWindow
+    from ui.screenshots import _pump
+    from ui.stall import StallSampler
 
-        def spin(seconds: float, until=None) -> None:
-            end = time.perf_counter() + seconds
-            while time.perf_counter() < end:
-                app.processEvents(QtCore.QEventLoop.AllEvents, 20)
-                if until is not None and until():
-                    return
+    tmp = tempfile.mkdtemp(prefix="tr400-bench-gui-")
+    win = MainWindow(AppModel(autosave_dir=os.path.join(tmp, "autosave")))
+    win.resize(1600, 1000)
+    win.show()
+    _pump(app, 1.0)
+    from PySide6 import QtGui
 
-        w.model.start_record(LoopedCircle(), background=True)
-        w.plots.clear_data()
-        w.plots.set_playback(False)
-        spin(60.0, until=lambda: w.model.state == "running")
-        for label, rate in (("1x", 1.0), ("max", math.inf)):
-            w.speed.setCurrentIndex(SPEEDS.index(rate))
-            s = w.model.session
-            # the plots' window full of data (at 1x this takes --window s of wall time)
-            t_full = s.t + args.window if rate == 1.0 else s.t
-            spin(args.window * 3 + 30.0, until=lambda: w.model.session.t >= t_full)
-            s = w.model.session
-            p0, r0, sim0 = w.plots.paints, w.plots.refreshes, s.t
-            w.stall.reset()
-            w.model.max_tick_wall_s = 0.0
-            w.render_wall_max_s = 0.0
-            w.plots.max_paint_s = 0.0
-            c0 = time.perf_counter()
-            spin(args.seconds)
-            wall = time.perf_counter() - c0
-            if w.model.session is None or w.model.session.stop is not None:
-                raise RuntimeError(f"the recording stopped during the measurement: {w.model.status().stop_reason}")
-            res = {"paints_per_s": (w.plots.paints - p0) / wall, "refreshes_per_s": (w.plots.refreshes - r0) / wall,
-                   "max_stall_ms": w.stall.max_stall_s * 1e3, "max_tick_ms": w.model.max_tick_wall_s * 1e3,
-                   "max_render_ms": w.render_wall_max_s * 1e3, "max_plot_paint_ms": w.plots.max_paint_s * 1e3,
-                   "real_time_factor": (w.model.session.t - sim0) / wall, "wall_s": wall,
-                   "view3d": w.view3d.kind}
-            results[label] = res
-            print(f"{label:>3s}: {res['paints_per_s']:5.1f} plot frames/s ({res['refreshes_per_s']:5.1f} data refreshes/s), "
-                  f"longest stall {res['max_stall_ms']:5.1f} ms, longest sim slice {res['max_tick_ms']:5.1f} ms, "
-                  f"longest render {res['max_render_ms']:5.1f} ms (plot paint {res['max_plot_paint_ms']:5.1f} ms), "
-                  f"real-time factor {res['real_time_factor']:5.2f}; 3D view: {res['view3d']}", flush=True)
-        w.model.stop()
-        w.model.discard_unsaved()
-        w.close()
-        QtWidgets.QApplication.processEvents()
-    print(f"targets: >= 30 plot frames/s at 1x, no stall > 50 ms; load average {os.getloadavg()[0]:.1f}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(results, fh, indent=2)
+    res = {"platform": QtGui.QGuiApplication.platformName(), "view3d": win.view3d.kind,
+           "window_s": 10.0, "cpus": os.cpu_count(), "phases": []}
+    for idx in (3, win.speed.count() - 1):  # 1 × real time, max
+        sampler = StallSampler(win.stall).start() if profile else None
+        ph = _phase(app, win, idx, seconds)
+        if sampler is not None:
+            sampler.stop()
+            ph["stalls"] = sampler.report(3, 3)
+        res["phases"].append(ph)
+    win.model.stop()
+    win.model.discard_unsaved()
+    win.close()
+    return res
+
+
+def _print(res: dict) -> None:
+    print(f"GUI benchmark: platform {res['platform']}, 3D view {res['view3d']}, plots over a "
+          f"{res['window_s']:g} s window, {res['cpus']} CPUs")
+    for ph in res["phases"]:
+        print(f"  engine at {ph['speed']:>14s}: plots {ph['plot_frames_per_s']:5.1f} frames/s "
+              f"({ph['plot_refreshes_per_s']:.1f} data refreshes/s), longest stall {ph['longest_stall_ms']:6.1f} ms "
+              f"(gaps p50 {ph['gap_p50_ms']} / p99 {ph['gap_p99_ms']} ms, {ph['gaps_over_100_ms']} over 100 ms), "
+              f"longest plot paint {ph['longest_plot_paint_ms']} ms, real-time factor {ph['real_time_factor']}, "
+              f"CPU {100 * ph['cpu_share']:.0f} %, load average {ph['load_average_1min']}")
+        if "stalls" in ph:
+            print("    " + ph["stalls"].replace("\n", "\n    "))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=8.0, help="wall seconds measured per speed")
+    ap.add_argument("--offscreen", action="store_true", help="Qt offscreen platform (no X server, software 3D)")
+    ap.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+    ap.add_argument("--profile", action="store_true", help="print where the UI thread was in the longest stalls")
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.offscreen:
+        os.environ["QT_QPA_PLATFORM"] = "offscreen"
+    elif not a.child and not os.environ.get("DISPLAY"):
+        from ui.screenshots import start_xvfb
+
+        try:
+            proc, disp = start_xvfb()
+        except FileNotFoundError as exc:
+            print(f"benchmarks.gui: {exc}; or run with --offscreen", file=sys.stderr)
+            return 2
+        try:
+            env = dict(os.environ, DISPLAY=disp, QT_QPA_PLATFORM="xcb")
+            args = [sys.executable, "-m", "benchmarks.gui", "--child", "--seconds", str(a.seconds)]
+            args += (["--json", a.json] if a.json else []) + (["--profile"] if a.profile else [])
+            return subprocess.call(args, env=env)
+        finally:
+            proc.terminate()
+            proc.wait(5)
+    else:
+        os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
+    res = run(a.seconds, a.profile)
+    _print(res)
+    if a.json:
+        from trainer.atomic import write_json
+
+        write_json(a.json, res)
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(main())

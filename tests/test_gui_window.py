@@ -131,3 +131,50 @@ def test_close_with_unsaved_recording_asks_and_autosaves(window, qtbot):
     window.ask_unsaved = lambda n: "discard"
     window.close()
     assert not window.isVisible()
+
+
+def test_interactive_operator_driven_by_dragging_the_pad(window, qtbot):
+    """Record with the interactive operator: a mouse drag on the 2D pad moves the marker, the robot follows."""
+    from PySide6 import QtCore
+
+    from trainer.operator_interactive import InteractiveOperator
+    from ui.record_panel import INTERACTIVE
+
+    rp = window.record_panel
+    rp.operator.setCurrentText(INTERACTIVE)
+    assert rp.pad_box.isVisibleTo(window)
+    window.model.set_rate(math.inf)
+    assert window.start_record()
+    qtbot.waitUntil(lambda: window.model.state == "running", timeout=30000)
+    op = window.model.operator
+    assert isinstance(op, InteractiveOperator)
+    start = op.pose(window.model.session.t)[:3, 3].copy()
+    snap0 = window.model.snapshot(0.1)
+    tool0 = np.array([snap0.latest[col(c)] for c in ("tool_x", "tool_y", "tool_z")])
+
+    pad = rp.pad
+    pad.resize(max(pad.width(), 240), max(pad.height(), 160))
+    w, h = pad.width() // 4 * 4, pad.height() // 4 * 4  # multiples of 4: exact quarter points
+
+    # press at the centre, drag in steps to 3/4 width (right) and 1/4 height (up), release
+    qtbot.mousePress(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(w // 2, h // 2))
+    for k in range(1, 11):
+        qtbot.mouseMove(pad, QtCore.QPoint(w // 2 + k * w // 40, h // 2 - k * h // 40))
+        qtbot.wait(5)
+    qtbot.mouseRelease(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(w // 2 + w // 4, h // 2 - h // 4))
+    u, v = op.target[:2]
+    assert u == pytest.approx(0.5 * op.lim.u_m, rel=0.05) and v == pytest.approx(0.5 * op.lim.v_m, rel=0.05)
+    t_drag = window.model.session.t
+    qtbot.waitUntil(lambda: window.model.session.t > t_drag + 2.5, timeout=60000)
+    assert window.model.state == "running", [m.text for m in window.shown_messages]
+    goal = op.target_pose()[:3, 3]
+    now = op.pose(window.model.session.t)[:3, 3]
+    assert np.linalg.norm(now - start) > 0.2  # the marker moved (0.5 · 0.55 m right, 0.5 · 0.4 m up)
+    assert np.linalg.norm(now - goal) < 0.01  # … and reached the dragged-to target
+    snap = window.model.snapshot(0.1)
+    tool = np.array([snap.latest[col(c)] for c in ("tool_x", "tool_y", "tool_z")])
+    marker = np.array([snap.latest[col(c)] for c in ("marker_x", "marker_y", "marker_z")])
+    assert np.linalg.norm(tool - tool0) > 0.2  # the robot followed the marker …
+    assert np.linalg.norm(tool - marker) < 0.012  # … within the sensor's radial range (12 mm)
+    window.stop_action.trigger()
+    assert window.model.state == "finished" and len(window.model.programs) == 1

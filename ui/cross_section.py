@@ -80,7 +80,7 @@ class CrossSection(QtWidgets.QWidget):
             qp.drawEllipse(QtCore.QPointF(mx, my), A2_MM * k, A2_MM * k)
             qp.setPen(QtGui.QColor(40, 40, 40))
             qp.drawText(QtCore.QRectF(cx - cell / 2, cy + 0.5 * cell + 1, cell, 14), QtCore.Qt.AlignCenter,
-                        f"{rad:5.1f} mm of 12")
+                        f"{rad:.2f} mm of 12" if rad < 10 else f"{rad:.1f} mm of 12")
         # axial bar
         bx = w - bar_w + 4
         top, bot = 18, h - 20
@@ -97,5 +97,5 @@ class CrossSection(QtWidgets.QWidget):
         qp.setBrush(col)
         qp.drawRect(QtCore.QRectF(bx + 1, min(mid, y), 12, abs(y - mid)))
         qp.setPen(QtGui.QColor(40, 40, 40))
-        qp.drawText(QtCore.QRectF(bx - 30, bot + 2, bar_w + 26, 14), QtCore.Qt.AlignCenter, f"{self.p_mm[4]:+.1f} mm")
+        qp.drawText(QtCore.QRectF(bx - 30, bot + 2, bar_w + 26, 14), QtCore.Qt.AlignCenter, f"{self.p_mm[4]:+.2f} mm")
         qp.end()

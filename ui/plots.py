@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6 import QtWidgets
+from PySide6 import QtCore, QtWidgets
 
 from trainer.decimate import peak_decimate
 
@@ -51,7 +51,7 @@ def _label_axes(p, ylabel: str, xlabel: str) -> None:
     p.getAxis("left").setWidth(58)
 
 
-def _plot(layout, row, title, ylabel, yunits):
+def _plot(layout, row, title, ylabel, yunits, legend_cols: int = 5):
     p = layout.addPlot(row=row, col=0)
     p.setTitle(title, size="9pt")
     _label_axes(p, ylabel, "simulated time t (s)")
@@ -60,7 +60,7 @@ def _plot(layout, row, title, ylabel, yunits):
     p.setClipToView(True)
     p.setMouseEnabled(x=False, y=True)
     p.enableAutoRange(x=False, y=True)
-    leg = p.addLegend(offset=(-4, 2), labelTextSize="8pt", colCount=5, verSpacing=-6, horSpacing=6)
+    leg = p.addLegend(offset=(-4, 2), labelTextSize="8pt", colCount=legend_cols, verSpacing=-6, horSpacing=6)
     leg.setBrush(pg.mkBrush(255, 255, 255, 190))
     return p
 
@@ -71,6 +71,9 @@ class LivePlots(pg.GraphicsLayoutWidget):
     def __init__(self, window_s: float = 10.0, parent=None):
         super().__init__(parent)
         self.setBackground("w")
+        # every refresh changes every plot: repaint the whole view (the minimal mode left stale
+        # pieces of the range band behind the legend)
+        self.setViewportUpdateMode(QtWidgets.QGraphicsView.FullViewportUpdate)
         self.window_s = float(window_s)
         self.points_drawn = 0
         self.refreshes = 0
@@ -86,11 +89,11 @@ class LivePlots(pg.GraphicsLayoutWidget):
             self.dev.addItem(pg.InfiniteLine(y, angle=0, pen=pg.mkPen(120, 120, 120, 160, style=pg.QtCore.Qt.DashLine)))
         names = ["p1", "p2", "p3", "p4 (radial)", "p5 (axial)"]
         self.dev_curves = [self.dev.plot(pen=_pen(COLOURS[i]), name=n) for i, n in enumerate(names)]
-        self.dev.setYRange(-15, 15)
+        self.dev.setYRange(-15, 19, padding=0)  # headroom above the +12 mm band for the legend
 
-        self.pres = _plot(self, 1, "Servo pressures, servos 1–3", "pressure (bar)", "bar")
+        self.pres = _plot(self, 1, "Servo pressures, servos 1–3", "pressure (bar)", "bar", legend_cols=3)
         self.supply_line = pg.InfiniteLine(70.0, angle=0, pen=pg.mkPen(200, 0, 0, 150, style=pg.QtCore.Qt.DashLine),
-                                           label="supply", labelOpts={"position": 0.05, "color": (200, 0, 0)})
+                                           label="supply", labelOpts={"position": 0.04, "color": (200, 0, 0), "anchors": [(0, 0), (0, 0)]})
         self.pres.addItem(self.supply_line)
         self.pres_curves = []
         for i in range(3):
@@ -178,10 +181,15 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
             _label_axes(p, "joint velocity (deg/s)", "t (s)")
             p.showGrid(x=True, y=True, alpha=0.25)
             p.setMouseEnabled(x=False, y=False)
-            leg = p.addLegend(offset=(-2, 2), labelTextSize="7pt", colCount=5, verSpacing=-8, horSpacing=4)
+            leg = p.addLegend(offset=(-2, 2), labelTextSize="7pt", colCount=3, verSpacing=-8, horSpacing=2)
             leg.setBrush(pg.mkBrush(255, 255, 255, 190))
             self.plots.append(p)
         self.setMinimumHeight(240)
+
+    def sizeHint(self):
+        """Small preferred height: the panel's scroll area sizes its word-wrapped content by the
+        preferred heights; this lets the profiles fill what is left instead of scrolling."""
+        return QtCore.QSize(400, 250)
 
     def show_profiles(self, original, retimed) -> None:
         """``original``/``retimed``: (t (n,) s, dθ (n, 5) rad/s) or None."""

@@ -21,7 +21,9 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from trainer.scene import GL_FROM_BASE, RobotScene, orbit_camera, project
 
-CENTRE_BASE = np.array([0.17, 0.0, 1.0])   # m, base frame: what the camera looks at
+CENTRE_BASE = np.array([0.17, 0.15, 1.1])  # m, base frame: what the camera looks at
+CAMERA = (-140.0, 22.0, 3.4)               # azimuth (deg), elevation (deg), distance (m): the robot and
+                                           # the paint panel's face (the zigzag on it) both in view
 HOUSING_STOP_RGBA = (0.9, 0.1, 0.1, 1.0)
 LIGHT = np.array([0.4, 0.3, 0.85]) / np.linalg.norm([0.4, 0.3, 0.85])  # viewer frame (z up)
 
@@ -155,7 +157,8 @@ class GLView3D(QtWidgets.QWidget):
             self.view = gl.GLViewWidget()
             self.container = self.view
         self.view.setBackgroundColor((235, 238, 242))
-        self.view.setCameraPosition(distance=4.2, elevation=18, azimuth=-125)
+        az, el, dist = CAMERA
+        self.view.setCameraPosition(distance=dist, elevation=el, azimuth=az)
         c = GL_FROM_BASE[:3, :3] @ CENTRE_BASE
         self.view.opts["center"] = QtGui.QVector3D(*c)
         lay = QtWidgets.QVBoxLayout(self)
@@ -245,7 +248,7 @@ class SoftwareView3D(QtWidgets.QWidget):
         super().__init__(parent)
         self.scene = scene
         self.setMinimumSize(240, 200)
-        self.azimuth, self.elevation, self.distance = -125.0, 18.0, 4.2
+        self.azimuth, self.elevation, self.distance = CAMERA
         self._poses = scene.world_poses(scene.link_poses_from_theta(np.zeros(5)), None)
         self._paths = (None, None)
         self._ghost = None
