@@ -123,6 +123,8 @@ def test_record_tick_budget_autosave_save_and_state_machine(model, tmp_path):
     assert model.state == "finished"
     assert len(model.programs) == 1 and not model.programs[0].saved
     e = model.programs[0]
+    assert e.committing is not None  # Stop does not save on the UI thread: the journal's commit runs in the worker
+    e.settle()
     assert os.path.exists(e.autosave_path)
     assert not [p for p in os.listdir(model.autosave_dir) if p.endswith(".journal")]
     assert len(load_program(e.autosave_path)) == len(e.program) > 70  # 80 Hz × ≥ 1 s

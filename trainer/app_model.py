@@ -42,6 +42,13 @@ class ProgramEntry:
     saved: bool = False
     autosave_path: str | None = None
     report: dict = field(default_factory=dict)
+    committing: object = field(default=None, repr=False)  # Future of the journal's commit (autosave)
+
+    def settle(self) -> None:
+        """Wait for the journal's commit of this recording (the autosave), if one is running."""
+        fut, self.committing = self.committing, None
+        if fut is not None:
+            fut.result()
 
 
 @dataclass
@@ -357,8 +364,9 @@ class AppModel:
             try:
                 if self._journal is not None:  # the journal's target is the autosave: commit = save + delete journal
                     entry.autosave_path = self._journal_target
-                    self._journal.commit(res.program)
-                    self._journal = self._journal_target = None
+                    journal, self._journal, self._journal_target = self._journal, None, None
+                    # save + verify + fsync take ~0.1 s per 15 s recorded: in the worker, not on the UI thread
+                    entry.committing = self._worker().submit(self._commit, journal, res.program)
                 else:
                     self._autosave_entry(entry)
             except Exception as exc:
@@ -366,6 +374,21 @@ class AppModel:
                 self.messages.append(explain(exc, "autosaving the recording"))
         else:
             self._close_journal(remove=True)
+
+    def _commit(self, journal, program) -> None:
+        """Worker: save the recording to the journal's target (the autosave), delete the journal."""
+        try:
+            journal.commit(program)
+        except Exception as exc:  # the journal is kept for recovery
+            try:
+                journal.close(final=False)
+            except Exception:
+                pass
+            self.messages.append(explain(exc, "autosaving the recording"))
+
+    def _settle_all(self) -> None:
+        for e in self.programs:
+            e.settle()
 
     def _end_session(self) -> None:
         if self._pending is not None:  # a start still building: wait for it, then drop it
@@ -388,6 +411,7 @@ class AppModel:
     def shutdown(self) -> None:
         """Finish any run (keeping its recording, autosaved) and release the simulation."""
         self._end_session()
+        self._settle_all()
         for name in ("_executor", "_planner"):
             ex = getattr(self, name)
             if ex is not None:
@@ -405,6 +429,7 @@ class AppModel:
         if not path.endswith(".json"):
             path += ".motion.json"
         e = self.programs[index]
+        e.settle()
         save_program(e.program, path)
         e.path, e.saved = path, True
         e.name = Path(path).name
@@ -421,6 +446,7 @@ class AppModel:
     def discard_unsaved(self) -> None:
         """The person chose not to keep the unsaved recordings: drop them and their autosaves."""
         for e in self.unsaved():
+            e.settle()
             self._remove_autosave(e)
         self.programs = [e for e in self.programs if e.saved]
 
@@ -431,6 +457,9 @@ class AppModel:
     def _autosave_entry(self, e: ProgramEntry) -> str:
         from .motion_file import save_program
 
+        e.settle()
+        if e.autosave_path is not None and os.path.exists(e.autosave_path):
+            return e.autosave_path  # a program does not change once recorded: written once is enough
         if e.autosave_path is None:
             os.makedirs(self.autosave_dir, exist_ok=True)
             e.autosave_path = self._new_autosave_path()
@@ -483,6 +512,7 @@ class AppModel:
             return []
         live = {self._journal_target, None if self._journal_target is None else self._journal_target + ".journal"}
         live |= {e.autosave_path for e in self.programs}
+        live |= {e.autosave_path + ".journal" for e in self.programs if e.committing is not None and e.autosave_path}
         found = [str(p) for p in list(d.glob("*.journal")) + list(d.glob("autosave-*.motion.json"))]
         return sorted(p for p in found if p not in live)
 
