@@ -171,7 +171,30 @@ class TwoLinkServoModel:
 
 def critical_values(hyd: HydraulicsParams | None = None, arm: TR400Params | None = None,
                     feedback: bool = False, phi: float = 0.0) -> dict:
-    """ωx, ωφ (servos 2, 3) and the performance figures v_P, a_PI (5.17), (5.21), E = 1 cm."""
+    """ωx, ωφ (servos 2, 3) and the performance figures v_P, a_PI (5.17), (5.21), E = 1 cm.
+
+    Servo 3 of (8.1) (71.3, 83.8 here vs the printed 78, 87) is an inconsistency in the
+    dissertation's own numbers, not a deviation from its model. At φ = 0, M(0) is diagonal
+    (7.16), so the two servos decouple. How the other loop is set (open, at 0.5 ωx or ωx,
+    under ZN-PI, or both gains raised together) then changes nothing, and (7.25) equals (7.28).
+    Servo 3 is b/(s(J2 s² + J2 kt' s + kh')), which gives ωx = kt'·kh'/b and ωφ² = kh'/J2. With
+    (8.2), kt' = kst, so ωx = kst; with (8.4)/(8.5), ωx_fb = 4.6·1.05·kst and ωφ_fb = √21·ωφ.
+    These ratios hold whatever β, kλ, ks or J2 are. Servo 2 passes this test: printed
+    400/121 = 3.31 (model 3.30), 421/127 = 3.31 (√11 = 3.32). Servo 3 does not: printed
+    345/78 = 4.42 (model 4.83), 384/87 = 4.41 (4.58). The printed 8.2 pair needs kst = 71.4,
+    which is what A2.2/A3.3 give (71.3), but the printed 8.1 pair needs kst = 78. So no
+    parameter value fits both pairs (ks ≈ 615e3 fits 8.1 but puts 8.2's a_PI[3] at +13 %).
+    Other hypotheses, tried numerically and rejected:
+    - φ = 0.6 (Fig. 8.1's second configuration) moves servo 2 by 8–12 % and the 8.2 rows
+      by 15–38 %.
+    - The full 8-state model (7.19)/(7.20) with (7.32) gives (71.1, 83.7), and its 8.2 pair
+      drops by 6 %.
+    - Measuring θ3 = q2 + τ2/ks, instead of q2 per (7.49), leaves ωφ alone and raises ωx
+      to 121. kr (7.48) only reaches the orientational servos.
+    - A servo-3 workpoint θ0 = 0.4 gives ωx = 78, but ωφ stays at 84 and the 8.2 rows rise by up to 16 %.
+    The (8.1) servo-3 rows are therefore left at their model values (−8.6 %, −3.7 %,
+    a_PI −11.9 %).
+    """
     m = TwoLinkServoModel(hyd, arm, phi=phi, feedback=feedback)
     wx, wphi = zip(*(m.critical(i) for i in (0, 1)))
     wx, wphi = np.array(wx), np.array(wphi)
