@@ -6,7 +6,8 @@ Opens the real window (:class:`ui.main_window.MainWindow`), records the zigzag w
 plot showing a 10 s window, once at 1 × real time and once at maximum speed, and measures per
 phase (after a 1 s warm-up that is not counted):
 
-- **plot frames/s**: paints of the plot dock per wall second (what a person sees refresh);
+- **plot refresh rate**: refreshes of the plot dock with new data per wall second (what a
+  person sees move), and its paints per second (a paint without new data shows nothing new);
 - **longest stall**: the longest gap of a 5 ms timer beyond its interval (``ui.stall``), and
   the 99th percentile of the gaps — how long the window did not respond;
 - the simulation's real-time factor, the process's CPU share, and the load average
@@ -119,8 +120,8 @@ def _print(res: dict) -> None:
     print(f"GUI benchmark: platform {res['platform']}, 3D view {res['view3d']}, plots over a "
           f"{res['window_s']:g} s window, {res['cpus']} CPUs")
     for ph in res["phases"]:
-        print(f"  engine at {ph['speed']:>14s}: plots {ph['plot_frames_per_s']:5.1f} frames/s "
-              f"({ph['plot_refreshes_per_s']:.1f} data refreshes/s), longest stall {ph['longest_stall_ms']:6.1f} ms "
+        print(f"  engine at {ph['speed']:>14s}: plots refreshed with new data {ph['plot_refreshes_per_s']:5.1f} /s "
+              f"({ph['plot_frames_per_s']:.1f} paints/s), longest stall {ph['longest_stall_ms']:6.1f} ms "
               f"(gaps p50 {ph['gap_p50_ms']} / p99 {ph['gap_p99_ms']} ms, {ph['gaps_over_100_ms']} over 100 ms), "
               f"longest plot paint {ph['longest_plot_paint_ms']} ms, real-time factor {ph['real_time_factor']}, "
               f"CPU {100 * ph['cpu_share']:.0f} %, load average {ph['load_average_1min']}")

@@ -219,6 +219,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
         ok = self._guard("starting the recording", go)
         if ok:
+            self.stall.reset()  # the toolbar shows the longest stall of the current run
             self.plots.clear_data()
             self.plots.set_playback(False)
             self.view3d.set_ghost(None)
@@ -294,6 +295,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._guard("starting the playback", self.model.start_playback, self._plan,
                     preset=self.record_panel.preset.currentText(), background=True)
         if self.model.state in ("starting", "running"):
+            self.stall.reset()
             self.plots.clear_data()
             self.plots.set_playback(True)
             self.view3d.set_ghost(self._ghost)
@@ -417,7 +419,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._poll_plan()
         while m.messages:
             self.show_message(m.messages.popleft())
-        self.stall_label.setText(f" longest UI stall {self.stall.max_stall_s * 1e3:.0f} ms ")
+        self.stall_label.setText(f" longest UI stall this run {self.stall.max_stall_s * 1e3:.0f} ms ")
         dt = time.perf_counter() - w0
         self.render_wall_max_s = max(self.render_wall_max_s, dt)
         # adaptive frame rate: drawing (this update plus the plots' last paint) takes at most

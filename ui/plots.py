@@ -90,6 +90,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
         names = ["p1", "p2", "p3", "p4 (radial)", "p5 (axial)"]
         self.dev_curves = [self.dev.plot(pen=_pen(COLOURS[i]), name=n) for i, n in enumerate(names)]
         self.dev.setYRange(-15, 19, padding=0)  # headroom above the +12 mm band for the legend
+        self.dev.legend.setBrush(pg.mkBrush(None))  # the band shows through (curves here stay small)
 
         self.pres = _plot(self, 1, "Servo pressures, servos 1–3", "pressure (bar)", "bar", legend_cols=3)
         self.supply_line = pg.InfiniteLine(70.0, angle=0, pen=pg.mkPen(200, 0, 0, 150, style=pg.QtCore.Qt.DashLine),
@@ -175,6 +176,7 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
         super().__init__(parent)
         self.setBackground("w")
         self.plots = []
+        self.curves = []  # per plot, the five joints' curves
         for col, title in enumerate(("Original timing", "Retimed")):
             p = self.addPlot(row=0, col=col)
             p.setTitle(title, size="9pt")
@@ -183,7 +185,9 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
             p.setMouseEnabled(x=False, y=False)
             leg = p.addLegend(offset=(-2, 2), labelTextSize="7pt", colCount=3, verSpacing=-8, horSpacing=2)
             leg.setBrush(pg.mkBrush(255, 255, 255, 190))
+            p.disableAutoRange()
             self.plots.append(p)
+            self.curves.append([p.plot(pen=_pen(COLOURS[i]), name=f"θ{i + 1}") for i in range(5)])
         self.setMinimumHeight(240)
 
     def sizeHint(self):
@@ -192,19 +196,26 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
         return QtCore.QSize(400, 250)
 
     def show_profiles(self, original, retimed) -> None:
-        """``original``/``retimed``: (t (n,) s, dθ (n, 5) rad/s) or None."""
+        """``original``/``retimed``: (t (n,) s, dθ (n, 5) rad/s) or None.
+
+        The curves are made once and then only ``setData``-ed (peak-decimated to ≤ 800
+        points), with the ranges set here: re-making them with their legend and auto-ranging
+        cost ~50 ms of CPU on the UI thread.
+        """
         lo, hi = 0.0, 0.0
-        for p, prof in zip(self.plots, (original, retimed)):
-            p.clear()
+        for p, curves, prof in zip(self.plots, self.curves, (original, retimed)):
             if prof is None:
+                for c in curves:
+                    c.setData([], [])
                 continue
-            t, dq = prof
-            dq = np.degrees(np.asarray(dq))
-            for i in range(dq.shape[1]):
-                p.plot(t, dq[:, i], pen=_pen(COLOURS[i]), name=f"θ{i + 1}")
+            t, dq = np.asarray(prof[0], dtype=float), np.degrees(np.asarray(prof[1], dtype=float))
+            t, dq = peak_decimate(t, dq, 400)
+            for i, c in enumerate(curves):
+                c.setData(t, dq[:, i]) if i < dq.shape[1] else c.setData([], [])
+            if len(t) > 1:
+                p.setXRange(float(t[0]), float(t[-1]), padding=0.02)
             if np.isfinite(dq).any():
                 lo, hi = min(lo, float(np.nanmin(dq))), max(hi, float(np.nanmax(dq)))
-            p.enableAutoRange(x=True, y=False)
         pad = 0.08 * max(hi - lo, 1e-6)
         for p in self.plots:
             p.setYRange(lo - pad, hi + 2.5 * pad, padding=0)  # headroom for the legend

@@ -7,7 +7,8 @@ Runs the real application: records the zigzag (at maximum speed), grabs the wind
 (original and retimed joint velocity profiles) and runs a playback of the recording with a
 frame change and grabs it mid-playback (``docs/screenshot_playback.png``).
 Without a display it starts ``Xvfb`` on a free display number and reruns itself there, so
-the 3D view uses OpenGL (Mesa). Prints the longest event-loop stall it measured.
+the 3D view uses OpenGL (Mesa). Prints the longest event-loop stall of each run
+(``TR400_PROFILE_STALLS=1``: and where the UI thread was in the longest ones).
 """
 from __future__ import annotations
 
@@ -133,7 +134,8 @@ def take(out_dir: str, record_s: float = 9.0, playback_fraction: float = 0.55) -
     os.makedirs(out_dir, exist_ok=True)
     rec = os.path.join(out_dir, "screenshot_record.png")
     _settle_and_grab(app, win, rec)
-    out = {"record": rec, "view": win.view3d.kind, "record_grab_t_s": round(win.model.session.t, 2)}
+    out = {"record": rec, "view": win.view3d.kind, "record_grab_t_s": round(win.model.session.t, 2),
+           "record_run_max_stall_ms": round(win.stall.max_stall_s * 1e3, 1)}
     win.speed.setCurrentIndex(top)
     _wait_for(app, lambda: win.model.state not in ("running", "starting"), timeout_s=180.0)
     res = win.model.last_result
@@ -159,9 +161,9 @@ def take(out_dir: str, record_s: float = 9.0, playback_fraction: float = 0.55) -
             _settle_and_grab(app, win, pb)
             out["playback"] = pb
             out["playback_grab_t_s"] = round(win.model.session.t, 2)
+            out["playback_run_max_stall_ms"] = round(win.stall.max_stall_s * 1e3, 1)
             out["plan_duration_s"] = round(dur, 2)
     out["messages"] = [f"{m.title}: {m.text}" for m in win.shown_messages]
-    out["max_stall_ms"] = round(win.stall.max_stall_s * 1e3, 1)
     if sampler is not None:
         sampler.stop()
         out["phases"] = {k: round(v, 2) for k, v in phases.items()}
