@@ -58,11 +58,30 @@ def _plot(layout, row, title, ylabel, yunits, legend_cols: int = 5):
     p.showGrid(x=True, y=True, alpha=0.25)
     p.setDownsampling(auto=True, mode="peak")
     p.setClipToView(True)
-    p.setMouseEnabled(x=False, y=True)
-    p.enableAutoRange(x=False, y=True)
+    p.setMouseEnabled(x=False, y=False)
+    p.disableAutoRange()  # ranges are set by refresh (see _fit_y)
     leg = p.addLegend(offset=(-4, 2), labelTextSize="8pt", colCount=legend_cols, verSpacing=-6, horSpacing=6)
     leg.setBrush(pg.mkBrush(255, 255, 255, 190))
     return p
+
+
+def _fit_y(plot, y, include=(), floor=None, pad: float = 0.06) -> None:
+    """Set the y range to the data (and the values ``include``), with a margin.
+
+    Done here rather than by pyqtgraph's auto-range: that runs while painting and changes the
+    range there, which makes every refresh paint the dock twice.
+    """
+    y = np.asarray(y, dtype=float)
+    fin = y[np.isfinite(y)]
+    vals = list(include) + ([float(fin.min()), float(fin.max())] if fin.size else [])
+    if not vals:
+        return
+    lo, hi = min(vals), max(vals)
+    span = max(hi - lo, 1e-9)
+    lo, hi = lo - pad * span, hi + pad * span
+    if floor is not None:
+        lo = max(lo, floor - pad * span)
+    plot.setYRange(lo, hi, padding=0)
 
 
 class LivePlots(pg.GraphicsLayoutWidget):
@@ -153,10 +172,14 @@ class LivePlots(pg.GraphicsLayoutWidget):
         for i, c in enumerate(self.err_curves):
             c.setData(t, e[:, i])
         if playback:
-            self.path_curve.setData(*peak_decimate(t_all, snap["path_err"] * 1e3, bins))
+            tp, ep = peak_decimate(t_all, snap["path_err"] * 1e3, bins)
+            self.path_curve.setData(tp, ep)
+            _fit_y(self.path, ep, floor=0.0)
         t = t_all
         if supply_pa is not None:
             self.supply_line.setValue(supply_pa * 1e-5)
+        _fit_y(self.pres, P, include=(self.supply_line.value(), 0.0))
+        _fit_y(self.err, e)
         t1 = float(t[-1])
         t0 = max(0.0, t1 - self.window_s)
         for plot in (self.dev, self.pres, self.err, self.path):
