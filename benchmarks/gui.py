@@ -20,6 +20,7 @@ also prints where the UI thread was during the longest stalls (``ui.stall.StallS
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import subprocess
@@ -61,9 +62,20 @@ def _phase(app, win, speed_index: int, seconds: float, warmup_s: float = 1.0) ->
     s0 = win.model.session.t
     c0, w0 = time.process_time(), time.perf_counter()
     load0 = os.getloadavg()[0]
+    gc_ms, gc_t0 = [0.0, 0], [0.0]
+
+    def on_gc(phase, info):
+        if phase == "start":
+            gc_t0[0] = time.perf_counter()
+        else:
+            gc_ms[0] = max(gc_ms[0], (time.perf_counter() - gc_t0[0]) * 1e3)
+            gc_ms[1] += info["generation"] == 2
+
+    gc.callbacks.append(on_gc)
     timer.start()
     _pump(app, seconds)
     timer.stop()
+    gc.callbacks.remove(on_gc)
     wall = time.perf_counter() - w0
     g = np.asarray(gaps) * 1e3
     out = {
@@ -78,6 +90,8 @@ def _phase(app, win, speed_index: int, seconds: float, warmup_s: float = 1.0) ->
         "gap_p99_ms": round(float(np.percentile(g, 99)), 1) if len(g) else None,
         "gaps_over_100_ms": int((g > 105).sum()),
         "longest_plot_paint_ms": round(win.plots.max_paint_s * 1e3, 1),
+        "longest_gc_pause_ms": round(gc_ms[0], 1),
+        "full_collections": gc_ms[1],
         "cpu_share": round((time.process_time() - c0) / wall, 2),
         "load_average_1min": round((load0 + os.getloadavg()[0]) / 2, 2),
         "state_at_end": win.model.state,
@@ -123,7 +137,8 @@ def _print(res: dict) -> None:
         print(f"  engine at {ph['speed']:>14s}: plots refreshed with new data {ph['plot_refreshes_per_s']:5.1f} /s "
               f"({ph['plot_frames_per_s']:.1f} paints/s), longest stall {ph['longest_stall_ms']:6.1f} ms "
               f"(gaps p50 {ph['gap_p50_ms']} / p99 {ph['gap_p99_ms']} ms, {ph['gaps_over_100_ms']} over 100 ms), "
-              f"longest plot paint {ph['longest_plot_paint_ms']} ms, real-time factor {ph['real_time_factor']}, "
+              f"longest plot paint {ph['longest_plot_paint_ms']} ms, longest GC pause {ph['longest_gc_pause_ms']} ms "
+              f"({ph['full_collections']} full), real-time factor {ph['real_time_factor']}, "
               f"CPU {100 * ph['cpu_share']:.0f} %, load average {ph['load_average_1min']}")
         if "stalls" in ph:
             print("    " + ph["stalls"].replace("\n", "\n    "))

@@ -9,6 +9,7 @@ autosaves left behind are offered for recovery at start.
 """
 from __future__ import annotations
 
+import gc
 import math
 import os
 import time
@@ -164,6 +165,11 @@ class MainWindow(QtWidgets.QMainWindow):
         self._closing_ok = False
         self.resize(1600, 1000)
         self.render()
+        # what exists now (modules, Qt wrappers, the scene) lives as long as the window: keep it
+        # out of the garbage collector's full passes, which otherwise pause the UI thread
+        # (~80 ms at maximum speed, where the engine's allocations trigger them every few seconds)
+        gc.collect()
+        gc.freeze()
 
     @staticmethod
     def _scrolled(w):
