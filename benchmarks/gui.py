@@ -2,7 +2,8 @@
 
     python -m benchmarks.gui [--seconds 8] [--offscreen] [--json FILE] [--profile]
 
-Opens the real window (:class:`ui.main_window.MainWindow`), records the zigzag with every live
+Opens the real window (:class:`ui.main_window.MainWindow`), records a slow zigzag (operator speed
+0.2 ×, so the run outlasts the measurement even at maximum speed) with every live
 plot showing a 10 s window, once at 1 × real time and once at maximum speed, and measures per
 phase (after a 1 s warm-up that is not counted):
 
@@ -31,20 +32,30 @@ import time
 import numpy as np
 
 
+def _exec_for(seconds: float) -> None:
+    """Run a real event loop for ``seconds`` (as ``app.exec()`` does: no polling, no sleeps)."""
+    from PySide6 import QtCore
+
+    loop = QtCore.QEventLoop()
+    QtCore.QTimer.singleShot(int(seconds * 1000), loop.quit)
+    loop.exec()
+
+
 def _phase(app, win, speed_index: int, seconds: float, warmup_s: float = 1.0) -> dict:
     """Record the zigzag at one speed; the figures of ``seconds`` of wall time after the warm-up."""
     from PySide6 import QtCore
 
-    from ui.screenshots import _pump, _wait_for
+    from ui.screenshots import _wait_for
 
     win.model.stop()
     win.model.discard_unsaved()
     win.speed.setCurrentIndex(speed_index)
     win.record_panel.operator.setCurrentText("zigzag")
+    win.record_panel.speed.setValue(0.2)  # a slow zigzag (~2 min simulated): the run outlasts the phase at max
     win.plots.window_s = 10.0
     win.start_record()
     _wait_for(app, lambda: win.model.state == "running", 120.0)
-    _pump(app, warmup_s)
+    _exec_for(warmup_s)
     gaps, last = [], [None]
 
     def beat():
@@ -73,7 +84,7 @@ def _phase(app, win, speed_index: int, seconds: float, warmup_s: float = 1.0) ->
 
     gc.callbacks.append(on_gc)
     timer.start()
-    _pump(app, seconds)
+    _exec_for(seconds)
     timer.stop()
     gc.callbacks.remove(on_gc)
     wall = time.perf_counter() - w0
@@ -139,7 +150,7 @@ def _print(res: dict) -> None:
               f"(gaps p50 {ph['gap_p50_ms']} / p99 {ph['gap_p99_ms']} ms, {ph['gaps_over_100_ms']} over 100 ms), "
               f"longest plot paint {ph['longest_plot_paint_ms']} ms, longest GC pause {ph['longest_gc_pause_ms']} ms "
               f"({ph['full_collections']} full), real-time factor {ph['real_time_factor']}, "
-              f"CPU {100 * ph['cpu_share']:.0f} %, load average {ph['load_average_1min']}")
+              f"CPU {100 * ph['cpu_share']:.0f} %, load average {ph['load_average_1min']}, run {ph['state_at_end']} at the end")
         if "stalls" in ph:
             print("    " + ph["stalls"].replace("\n", "\n    "))
 

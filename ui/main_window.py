@@ -1,9 +1,11 @@
 """The main window: 3D view, cross-section, live plots, record/playback controls, program list.
 
 The window is a view of :class:`trainer.app_model.AppModel`: buttons call the model's commands;
-two timers drive it — the simulation timer calls ``model.tick(elapsed)`` (a bounded time slice,
-≤ 12 ms of wall time by default) and the render timer (30 fps) redraws from the session's
-telemetry snapshot and link poses. Errors become dialogs that say what to do (never a
+three timers drive it — the simulation timer calls ``model.tick(elapsed)`` (a bounded time slice,
+≤ 12 ms of wall time by default), the render timer (30 fps) redraws the 3D view, the
+cross-section and the status bar from the session's telemetry snapshot and link poses, and the
+plot timer refreshes one group of plots per firing, in turn (so no single event paints the whole
+dock). Both drawing timers slow down when drawing is costly. Errors become dialogs that say what to do (never a
 traceback); unsaved recordings are autosaved and asked about on close; journals and
 autosaves left behind are offered for recovery at start.
 """
@@ -29,8 +31,10 @@ from .record_panel import RecordPanel
 from .stall import StallMeter
 from .view3d import make_view3d
 
-RENDER_INTERVAL_MS = 33   # ≥ 30 fps
-SIM_INTERVAL_MS = 5       # simulation slices at real-time rates (0 = as often as possible at "max")
+RENDER_INTERVAL_MS = 33   # ≥ 30 fps: the 3D view, cross-section and status bar
+PLOT_INTERVAL_MS = 11     # one of the three plot groups per firing: each plot ≥ 30 fps
+SIM_INTERVAL_MS = 5       # ms between simulation slices at real-time rates
+MAX_SIM_INTERVAL_MS = 1   # … and at "max": not 0 — a zero timer is an idle source, starved while paints are pending
 PATH_SECONDS = 10.0       # s of marker/tool path drawn in 3D
 
 
@@ -150,6 +154,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.render_timer = QtCore.QTimer(self)
         self.render_timer.timeout.connect(self.render)
         self.render_timer.start(RENDER_INTERVAL_MS)
+        self.plot_timer = QtCore.QTimer(self)
+        self.plot_timer.timeout.connect(self.refresh_plots)
+        self.plot_timer.start(PLOT_INTERVAL_MS)
         self.autosave_timer = QtCore.QTimer(self)
         self.autosave_timer.timeout.connect(self._autosave)
         self.autosave_timer.start(int(autosave_interval_s * 1000))
@@ -164,6 +171,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self._recovery_offered = False
         self._closing_ok = False
         self.resize(1600, 1000)
+        self._drawn_key = None
+        self._part = -1
+        self._part_keys = [None] * self.plots.PARTS
         self.render()
         # what exists now (modules, Qt wrappers, the scene) lives as long as the window: keep it
         # out of the garbage collector's full passes, which otherwise pause the UI thread
@@ -323,7 +333,7 @@ class MainWindow(QtWidgets.QMainWindow):
     def _speed_changed(self, i: int) -> None:
         rate = self.speed.itemData(i)
         self.model.set_rate(rate)
-        self.sim_timer.setInterval(0 if math.isinf(rate) else SIM_INTERVAL_MS)
+        self.sim_timer.setInterval(MAX_SIM_INTERVAL_MS if math.isinf(rate) else SIM_INTERVAL_MS)
 
     # ---- programs ----
     def _refresh_programs(self) -> None:
@@ -381,11 +391,59 @@ class MainWindow(QtWidgets.QMainWindow):
         elapsed, self._last_tick = now - self._last_tick, now
         self.model.tick(elapsed)
 
-    def render(self) -> None:
+    def render(self, force: bool = False) -> None:
+        """Redraw from the model: the 3D scene, its paths and the cross-section when the
+        simulation advanced (or ``force``); the status bar, messages and the plan poll every
+        time. The plots are refreshed by their own timer (:meth:`refresh_plots`), except after a
+        run (then here, all of them)."""
         w0 = time.perf_counter()
         m = self.model
         s = m.session
-        snap = m.snapshot(max(self.plots.window_s, PATH_SECONDS)) if s is not None else None
+        key = (id(s), None if s is None else s.telemetry.total_rows, m.mode)
+        if key != self._drawn_key or force:
+            self._drawn_key = key
+            self._draw_scene()
+        if m.state != "running":
+            self.refresh_plots()
+        self._draw_status()
+        dt = time.perf_counter() - w0
+        self.render_wall_max_s = max(self.render_wall_max_s, dt)
+        # adaptive frame rate: drawing takes at most ~40 % of the time, the simulation the rest
+        self.render_timer.setInterval(int(max(RENDER_INTERVAL_MS, min(200.0, 2500.0 * dt))))
+
+    def refresh_plots(self) -> None:
+        """The plot timer: while a run goes on, refresh the next group of plots whose data is
+        stale (one group per call, in turn: each paint redraws a third of the dock, so no
+        single event holds the UI thread for a whole dock's paint); otherwise all stale groups."""
+        w0 = time.perf_counter()
+        m = self.model
+        s = m.session
+        if s is None:
+            return
+        key = (id(s), s.telemetry.total_rows, self.plots.window_s, m.mode, self.plots.width(), self.plots.height())
+        n = self.plots.PARTS
+        stale = [i for i in range(n) if self._part_keys[i] != key]
+        if not stale:
+            return
+        snap = m.snapshot(self.plots.window_s)
+        if snap is None or not len(snap.data):
+            return
+        supply = getattr(s.bank, "supply_pressure", None)
+        playback = m.mode == "playback"
+        if m.state == "running":
+            i = min(stale, key=lambda j: (j - self._part - 1) % n)  # the next stale group after the last one
+            self.plots.refresh(snap, supply, playback=playback, part=i)
+            self._part, self._part_keys[i] = i, key
+        else:
+            self.plots.refresh(snap, supply, playback=playback)
+            self._part, self._part_keys = n - 1, [key] * n
+        cost = time.perf_counter() - w0 + self.plots.last_paint_s
+        self.plot_timer.setInterval(int(max(PLOT_INTERVAL_MS, min(200.0, 2500.0 * cost))))
+
+    def _draw_scene(self) -> None:
+        m = self.model
+        s = m.session
+        snap = m.snapshot(PATH_SECONDS) if s is not None else None
         if s is not None:
             links = [s.sim.link_pose(i) for i in range(self.scene.n_links)]
             ref = s.reference
@@ -401,10 +459,10 @@ class MainWindow(QtWidgets.QMainWindow):
             if m.mode == "playback" or not np.any(marker):
                 marker = None
             self.view3d.set_paths(marker, tool)
-            n_plot = int(self.plots.window_s / s.cfg.sim.control_period) + 1
-            sub = type(snap)(snap.data[-n_plot:], snap.total_rows)
-            self.plots.refresh(sub, getattr(s.bank, "supply_pressure", None), playback=m.mode == "playback")
             self.cross.set_deviation(snap.latest[1:6])
+
+    def _draw_status(self) -> None:
+        m = self.model
         st = m.status()
         self.view3d.set_stop(st.stop_reason)
         self.status_time.setText(f"t = {st.t:7.2f} s (simulated)")
@@ -412,11 +470,12 @@ class MainWindow(QtWidgets.QMainWindow):
         self.status_rtf.setText("real-time factor —" if rtf is None else f"real-time factor {rtf:5.2f}")
         self.status_mode.setText(f"{st.mode} · {st.state}")
         if st.safety_ok:
-            self.status_safety.setText("  SAFETY: OK  ")
-            self.status_safety.setStyleSheet("background: #2e9d3e; color: white; font-weight: bold;")
+            text, style = "  SAFETY: OK  ", "background: #2e9d3e; color: white; font-weight: bold;"
         else:
-            self.status_safety.setText(f"  PROTECTIVE STOP: {st.stop_reason}  ")
-            self.status_safety.setStyleSheet("background: #d22; color: white; font-weight: bold;")
+            text, style = f"  PROTECTIVE STOP: {st.stop_reason}  ", "background: #d22; color: white; font-weight: bold;"
+        self.status_safety.setText(text)
+        if self.status_safety.styleSheet() != style:  # re-styling every frame re-polishes the status bar
+            self.status_safety.setStyleSheet(style)
         self.pause_action.setText("Resume" if st.state == "paused" else "Pause")
         self.pause_action.setEnabled(st.state in ("running", "paused"))
         self.record_panel.start.setEnabled(st.state != "starting")
@@ -426,12 +485,6 @@ class MainWindow(QtWidgets.QMainWindow):
         while m.messages:
             self.show_message(m.messages.popleft())
         self.stall_label.setText(f" longest UI stall this run {self.stall.max_stall_s * 1e3:.0f} ms ")
-        dt = time.perf_counter() - w0
-        self.render_wall_max_s = max(self.render_wall_max_s, dt)
-        # adaptive frame rate: drawing (this update plus the plots' last paint) takes at most
-        # ~40 % of the time, the simulation the rest
-        cost = dt + self.plots.last_paint_s
-        self.render_timer.setInterval(int(max(RENDER_INTERVAL_MS, min(200.0, 2500.0 * cost))))
 
     # ---- start and close ----
     def showEvent(self, ev):
@@ -501,7 +554,7 @@ class MainWindow(QtWidgets.QMainWindow):
                     return
             elif answer == "discard":
                 self.model.discard_unsaved()
-        for t in (self.sim_timer, self.render_timer, self.autosave_timer):
+        for t in (self.sim_timer, self.render_timer, self.plot_timer, self.autosave_timer):
             t.stop()
         self.stall.stop()
         self.model.shutdown()

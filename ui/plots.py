@@ -2,10 +2,10 @@
 
 Each refresh takes a :class:`trainer.telemetry.Snapshot` of the last ``window_s`` seconds
 (the session's preallocated ring buffer), peak-decimates it to about one point per pixel
-column (``trainer.decimate``) and ``setData``s the curves; the x range scrolls with the
-simulated time. Curves also use pyqtgraph's peak downsampling and clip-to-view, so a refresh
-costs about the same whatever the window length. Live curves are drawn with 1-pixel
-(cosmetic, solid) pens: wide or dashed pens over noisy signals cost Qt's raster engine 3–4×
+column (``trainer.decimate``) and ``setData``s the curves, which scroll past a fixed axis: x
+is the time before the newest sample (−window … 0 s), so the axes stay put and are not
+re-rendered every frame (that halves a refresh's cost). A refresh costs about the same
+whatever the window length. Live curves are drawn with 1-pixel (cosmetic, solid) pens: wide or dashed pens over noisy signals cost Qt's raster engine 3–4×
 the paint time (~95 ms instead of ~25 ms for the dock), which would stall the event loop.
 
 - **sensor deviation** p1…p5 (mm): the radial range ±(a1 − a2) = ±12 mm as a band (4.3) and
@@ -54,10 +54,8 @@ def _label_axes(p, ylabel: str, xlabel: str) -> None:
 def _plot(layout, row, title, ylabel, yunits, legend_cols: int = 5):
     p = layout.addPlot(row=row, col=0)
     p.setTitle(title, size="9pt")
-    _label_axes(p, ylabel, "simulated time t (s)")
+    _label_axes(p, ylabel, "time before now, t − t_now (s)")
     p.showGrid(x=True, y=True, alpha=0.25)
-    p.setDownsampling(auto=True, mode="peak")
-    p.setClipToView(True)
     p.setMouseEnabled(x=False, y=False)
     p.disableAutoRange()  # ranges are set by refresh (see _fit_y)
     leg = p.addLegend(offset=(-4, 2), labelTextSize="8pt", colCount=legend_cols, verSpacing=-6, horSpacing=6)
@@ -90,13 +88,11 @@ class LivePlots(pg.GraphicsLayoutWidget):
     def __init__(self, window_s: float = 10.0, parent=None):
         super().__init__(parent)
         self.setBackground("w")
-        # every refresh changes every plot: repaint the whole view (the minimal mode left stale
-        # pieces of the range band behind the legend)
-        self.setViewportUpdateMode(QtWidgets.QGraphicsView.FullViewportUpdate)
         self.window_s = float(window_s)
         self.points_drawn = 0
         self.refreshes = 0
         self.paints = 0
+        self.t_now = 0.0  # s, simulated time of the newest sample drawn (x = 0)
         self.last_paint_s = 0.0
         self.max_paint_s = 0.0
         self.dev = _plot(self, 0, "Sensor deviation", "p (mm)", "mm")
@@ -153,39 +149,58 @@ class LivePlots(pg.GraphicsLayoutWidget):
             for c in trio:
                 c.setData([], [])
 
-    def refresh(self, snap, supply_pa: float | None = None, playback: bool = False) -> None:
-        """Draw a telemetry snapshot (SI inside; mm, bar, deg on the axes)."""
+    #: the groups of plots :meth:`refresh` can update on their own (``part``)
+    PARTS = 3
+
+    def refresh(self, snap, supply_pa: float | None = None, playback: bool = False, part: int | None = None) -> None:
+        """Draw a telemetry snapshot (SI inside; mm, bar, deg on the axes).
+
+        ``part``: only one group — 0 deviation, 1 pressures, 2 tracking (and path) error — or
+        all (None). The window refreshes one group per frame in turn: each paint then redraws
+        a third of the dock (about a third of the time the UI thread is busy per frame).
+        ``refreshes`` counts full rounds (every plot redrawn once).
+        """
         if snap is None or len(snap.data) == 0:
             return
-        t_all = snap["t"]
+        t1 = float(snap["t"][-1])
+        self.t_now = t1
+        t_all = snap["t"] - t1  # s before now: the x range stays put, so the axes are not redrawn
         bins = max(100, int(self.width() * 0.8) // 2)  # 2 points per bin: about one per pixel column
-        t, p = peak_decimate(t_all, snap.block("p", 5) * 1e3, bins)
-        for i, c in enumerate(self.dev_curves):
-            c.setData(t, p[:, i])
-        pa, pb = snap.block("pa", 3) * 1e-5, snap.block("pb", 3) * 1e-5
-        t, P = peak_decimate(t_all, np.hstack([pa, pb, pa - pb]), bins)
-        for i, (ca, cb, cl) in enumerate(self.pres_curves):
-            ca.setData(t, P[:, i])
-            cb.setData(t, P[:, 3 + i])
-            cl.setData(t, P[:, 6 + i])
-        t, e = peak_decimate(t_all, np.degrees(snap.block("e", 5)), bins)
-        for i, c in enumerate(self.err_curves):
-            c.setData(t, e[:, i])
-        if playback:
-            tp, ep = peak_decimate(t_all, snap["path_err"] * 1e3, bins)
-            self.path_curve.setData(tp, ep)
-            _fit_y(self.path, ep, floor=0.0)
-        t = t_all
-        if supply_pa is not None:
-            self.supply_line.setValue(supply_pa * 1e-5)
-        _fit_y(self.pres, P, include=(self.supply_line.value(), 0.0))
-        _fit_y(self.err, e)
-        t1 = float(t[-1])
-        t0 = max(0.0, t1 - self.window_s)
-        for plot in (self.dev, self.pres, self.err, self.path):
-            plot.setXRange(t0, max(t1, t0 + self.window_s), padding=0)
-        self.points_drawn += len(t)
-        self.refreshes += 1
+        plots = []
+        if part in (None, 0):
+            t, p = peak_decimate(t_all, snap.block("p", 5) * 1e3, bins)
+            for i, c in enumerate(self.dev_curves):
+                c.setData(t, p[:, i])
+            plots.append(self.dev)
+        if part in (None, 1):
+            pa, pb = snap.block("pa", 3) * 1e-5, snap.block("pb", 3) * 1e-5
+            t, P = peak_decimate(t_all, np.hstack([pa, pb, pa - pb]), bins)
+            for i, (ca, cb, cl) in enumerate(self.pres_curves):
+                ca.setData(t, P[:, i])
+                cb.setData(t, P[:, 3 + i])
+                cl.setData(t, P[:, 6 + i])
+            if supply_pa is not None:
+                self.supply_line.setValue(supply_pa * 1e-5)
+            _fit_y(self.pres, P, include=(self.supply_line.value(), 0.0))
+            plots.append(self.pres)
+        if part in (None, 2):
+            t, e = peak_decimate(t_all, np.degrees(snap.block("e", 5)), bins)
+            for i, c in enumerate(self.err_curves):
+                c.setData(t, e[:, i])
+            _fit_y(self.err, e)
+            plots.append(self.err)
+            if playback:
+                tp, ep = peak_decimate(t_all, snap["path_err"] * 1e3, bins)
+                self.path_curve.setData(tp, ep)
+                _fit_y(self.path, ep, floor=0.0)
+                plots.append(self.path)
+        x_range = (-self.window_s, 0.0)
+        for plot in plots:
+            if tuple(plot.viewRange()[0]) != x_range:
+                plot.setXRange(*x_range, padding=0)
+        self.points_drawn += len(t_all)
+        if part in (None, self.PARTS - 1):
+            self.refreshes += 1
 
 
 class VelocityProfiles(pg.GraphicsLayoutWidget):
