@@ -10,7 +10,8 @@ linearly to one hour if the run is shorter.
 
     python -m benchmarks.memory [--seconds 3600] [--every 60] [--no-journal] [--json FILE]
 
-Prints the RSS curve, the growth, MB per simulated hour, and the recorder's own storage.
+Prints the RSS curve, the growth, MB per simulated hour, the recorder's own storage, and the RSS
+after the final program is built (one more copy of the samples, needed once at the end).
 """
 from __future__ import annotations
 
@@ -69,7 +70,11 @@ def run(seconds: float, every: float, journal: bool, warmup: float) -> dict:
         base = None
         while t < seconds - 1e-9:
             t = min(seconds, t + every)
-            s.run(t)
+            # control_step directly: Session.run() ends with result(), which builds the whole
+            # program — a temporary copy per slice that would inflate the heap's high-water mark
+            end = int(round(t / s.dt))
+            while s.steps < end and s.control_step():
+                pass
             if s.stop is not None:
                 raise RuntimeError(f"the run stopped at {s.stop.time_s:.2f} s: {s.stop.reason}")
             m = rss_mb()
@@ -81,6 +86,7 @@ def run(seconds: float, every: float, journal: bool, warmup: float) -> dict:
         samples = len(s.recorder)
         store_mb = sum(b.nbytes for b in s.recorder._store._done) / 2**20 + s.recorder._store._raw.nbytes / 2**20
         prog = s.recorder.program()
+        after_program = rss_mb()  # the final program is one more copy of the samples
         s.close()
         if jw is not None:
             jw.close(final=False)
@@ -91,6 +97,7 @@ def run(seconds: float, every: float, journal: bool, warmup: float) -> dict:
     return {"simulated_s": end_t, "warmup_s": base[0], "rss_start_mb": base[1], "rss_end_mb": end_m,
             "growth_mb": growth, "growth_mb_per_hour": per_hour, "samples": samples,
             "recorder_store_mb": store_mb, "program_samples": len(prog), "journal": journal,
+            "rss_after_final_program_mb": after_program,
             "extrapolated": end_t < 3600.0 - 1e-6, "curve": curve}
 
 
@@ -107,7 +114,8 @@ def main(argv=None) -> int:
     print(f"RSS {r['rss_start_mb']:.1f} MB at {r['warmup_s']:.0f} s -> {r['rss_end_mb']:.1f} MB at "
           f"{r['simulated_s']:.0f} s: growth {r['growth_mb']:.1f} MB = {r['growth_mb_per_hour']:.1f} MB per simulated "
           f"hour{' (extrapolated linearly)' if r['extrapolated'] else ''} (target <= 50)")
-    print(f"recorder: {r['samples']} samples in {r['recorder_store_mb']:.1f} MB; journal: {'on' if r['journal'] else 'off'}")
+    print(f"recorder: {r['samples']} samples in {r['recorder_store_mb']:.1f} MB; journal: {'on' if r['journal'] else 'off'}; "
+          f"RSS after building the final program {r['rss_after_final_program_mb']:.1f} MB")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(r, fh, indent=2)
