@@ -33,8 +33,7 @@ from .view3d import make_view3d
 
 RENDER_INTERVAL_MS = 33   # ≥ 30 fps: the 3D view, cross-section and status bar
 PLOT_INTERVAL_MS = 11     # one of the three plot groups per firing: each plot ≥ 30 fps
-SIM_INTERVAL_MS = 5       # ms between simulation slices at real-time rates
-MAX_SIM_INTERVAL_MS = 1   # … and at "max": not 0 — a zero timer is an idle source, starved while paints are pending
+SIM_INTERVAL_MS = 5       # simulation slices at real-time rates (0 = as often as possible at "max")
 PATH_SECONDS = 10.0       # s of marker/tool path drawn in 3D
 
 
@@ -333,7 +332,7 @@ class MainWindow(QtWidgets.QMainWindow):
     def _speed_changed(self, i: int) -> None:
         rate = self.speed.itemData(i)
         self.model.set_rate(rate)
-        self.sim_timer.setInterval(MAX_SIM_INTERVAL_MS if math.isinf(rate) else SIM_INTERVAL_MS)
+        self.sim_timer.setInterval(0 if math.isinf(rate) else SIM_INTERVAL_MS)
 
     # ---- programs ----
     def _refresh_programs(self) -> None:
