@@ -178,3 +178,31 @@ def test_interactive_operator_driven_by_dragging_the_pad(window, qtbot):
     assert np.linalg.norm(tool - marker) < 0.012  # … within the sensor's radial range (12 mm)
     window.stop_action.trigger()
     assert window.model.state == "finished" and len(window.model.programs) == 1
+
+
+def test_stall_meter_and_sampler_catch_a_blocked_event_loop(qtbot):
+    """A slot that blocks the loop 150 ms: the meter measures it, the sampler names the function."""
+    from PySide6 import QtCore
+
+    from ui.app import make_app
+    from ui.stall import StallMeter, StallSampler
+
+    make_app()
+    meter = StallMeter(5)
+    meter.start()
+    sampler = StallSampler(meter, threshold_s=0.03).start()
+    qtbot.wait(60)
+
+    def blocking_slot():
+        end = time.perf_counter() + 0.15
+        while time.perf_counter() < end:
+            sum(range(1000))
+
+    QtCore.QTimer.singleShot(0, blocking_slot)
+    qtbot.wait(120)
+    qtbot.waitUntil(lambda: bool(sampler.episodes), timeout=2000)
+    sampler.stop()
+    meter.stop()
+    assert 0.13 < meter.max_stall_s < 1.0
+    _, length, stacks = sampler.worst(1)[0]
+    assert length > 0.1 and "blocking_slot" in stacks[0][1]
