@@ -17,7 +17,7 @@ import os
 import time
 
 import numpy as np
-from PySide6 import QtCore, QtGui, QtWidgets
+from PySide6 import QtCore, QtWidgets
 
 from robot_models import tr400
 from trainer.app_model import GAIN_FIELDS, SPEEDS, AppModel, Message, explain, preset_gain_table
