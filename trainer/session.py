@@ -416,7 +416,8 @@ class Session:
         if end_time is not None:
             target = min(target, end_time)
         t_start = self.t
-        while self.t + 0.5 * self.dt < target and self.stop is None:
+        half_period = 0.5 * self.n_sub * self.dt  # one control step advances n_sub physics steps
+        while self.t + half_period < target and self.stop is None:
             if not self.control_step():
                 break
             if time.perf_counter() - w0 > budget_s:
