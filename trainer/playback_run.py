@@ -42,9 +42,9 @@ class TrajectoryTracking:
         P = plan.desired_poses
         self._pts, self._axes = _densify(P[:, :3, 3], P[:, :3, 2])
         self._tree = cKDTree(self._pts)
-        self._errs: list[float] = []
-        self._axis_errs: list[float] = []
-        self._track: list[float] = []
+        # running figures (a long playback keeps no per-sample lists): n, Σe², max e, max axis, Σtr², max tr
+        self._n = 0
+        self._sum_e2 = self._max_e = self._max_axis = self._sum_tr2 = self._max_tr = 0.0
 
     def error(self, session: Session, t: float, theta: np.ndarray):
         # Feed back the link's chord angle, not the lever's: the lever angle θ3 + τ3/ks moves with
@@ -64,21 +64,25 @@ class TrajectoryTracking:
         X = session.true_sensor_pose() @ self._W_offset
         self.C = X
         d, i = self._tree.query(X[:3, 3])
-        self.path_error = float(d)
-        self._errs.append(float(d))
+        d = float(d)
+        self.path_error = d
         c = float(np.dot(X[:3, 2], self._axes[i]))
-        self._axis_errs.append(math.acos(max(-1.0, min(1.0, c))))
+        axis = math.acos(max(-1.0, min(1.0, c)))
         R = tr400.sensor_pose(th_ref, session.cfg.arm) @ self._W_offset
-        self._track.append(float(np.linalg.norm(R[:3, 3] - X[:3, 3])))
+        tr = float(np.linalg.norm(R[:3, 3] - X[:3, 3]))
+        self._n += 1
+        self._sum_e2 += d * d
+        self._max_e = max(self._max_e, d)
+        self._max_axis = max(self._max_axis, axis)
+        self._sum_tr2 += tr * tr
+        self._max_tr = max(self._max_tr, tr)
 
     def figures(self) -> dict:
-        e = np.array(self._errs) if self._errs else np.zeros(1)
-        a = np.array(self._axis_errs) if self._axis_errs else np.zeros(1)
-        tr = np.array(self._track) if self._track else np.zeros(1)
-        return {"tool_path_error_rms_m": float(np.sqrt(np.mean(e**2))), "tool_path_error_max_m": float(e.max()),
-                "tool_axis_error_max_rad": float(a.max()),
-                "tool_tracking_error_rms_m": float(np.sqrt(np.mean(tr**2))),
-                "tool_tracking_error_max_m": float(tr.max())}
+        n = max(self._n, 1)
+        return {"tool_path_error_rms_m": math.sqrt(self._sum_e2 / n), "tool_path_error_max_m": self._max_e,
+                "tool_axis_error_max_rad": self._max_axis,
+                "tool_tracking_error_rms_m": math.sqrt(self._sum_tr2 / n),
+                "tool_tracking_error_max_m": self._max_tr}
 
 
 def _densify(points: np.ndarray, axes: np.ndarray, step: float = 5e-4) -> tuple[np.ndarray, np.ndarray]:
