@@ -27,7 +27,12 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
         except FileNotFoundError:
             pass
         raise
-    try:  # make the rename itself durable
+    fsync_dir(folder)  # make the rename itself durable
+
+
+def fsync_dir(folder) -> None:
+    """fsync a folder, so that a rename or a new file in it survives a crash (best effort)."""
+    try:
         dfd = os.open(folder, os.O_RDONLY)
         try:
             os.fsync(dfd)

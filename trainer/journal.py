@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import fsync_dir
 from .errors import MotionFileError
 from .motion_file import (MAX_FILE_BYTES, N_JOINTS, QUAT_TOL, _check_frame, _check_meta, _check_mode,
                           _norm_text, _parse_json, _rows, estimate_rate, save_program,
@@ -65,17 +66,6 @@ def journal_path(target) -> Path:
 def _line(payload: str) -> bytes:
     data = payload.encode("utf-8")
     return data + b" #%08x\n" % zlib.crc32(data)
-
-
-def _fsync_dir(folder: Path) -> None:
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-    except OSError:
-        pass
 
 
 def _program_header(header: dict, source) -> dict:
@@ -151,7 +141,7 @@ class JournalWriter:
         self.samples = 0
         self._write(_line(json.dumps(head, allow_nan=False, separators=(",", ":"))))
         os.fsync(self._fd)
-        _fsync_dir(self.path.parent if str(self.path.parent) else Path("."))
+        fsync_dir(self.path.parent if str(self.path.parent) else Path("."))
         self._deadline = time.monotonic() + self.flush_interval_s
         self._stop = threading.Event()
         self._thread = None
@@ -247,7 +237,7 @@ class JournalWriter:
             if not self.target.exists():
                 raise MotionFileError(f"{self.target}: not saved; keeping the journal {self.path}")
             os.unlink(self.path)
-            _fsync_dir(self.path.parent if str(self.path.parent) else Path("."))
+            fsync_dir(self.path.parent if str(self.path.parent) else Path("."))
 
     def commit(self, program: MotionProgram) -> None:
         """Save ``program`` to the target atomically (verified), then delete the journal."""
