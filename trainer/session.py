@@ -162,7 +162,7 @@ class Session:
 
     def __init__(self, cfg: Config, reference, recorder: Recorder | None = None, start_theta=None,
                  telemetry_capacity: int = 12000, safety: SafetyParams | None = None, faults=(),
-                 true_marker=True):
+                 true_marker=True, probes=()):
         from robot_models.hydraulics import ServoBank
 
         from .control import ServoController
@@ -199,6 +199,8 @@ class Session:
         self.true_marker = true_marker
         self._th, self._dth = self.sim.read_state_lists()  # lists of floats (rad, rad/s)
         self._sensor_rows = None  # cache of true_sensor_rows() for this physics state
+        #: callables ``probe(session)`` run after every physics step (e.g. the step experiment's 1 ms data)
+        self.probes = list(probes)
         self._u = [0.0] * 5
         self._u_cmd = self._u  # the controller's command; _u is what the spools do (faults may differ)
         self._e = np.zeros(5)
@@ -339,6 +341,8 @@ class Session:
             self.t = self.steps * dt
             self._th, self._dth = read_state()
             self._sensor_rows = None
+            for probe in self.probes:
+                probe(self)
         return True
 
     def _record_sample(self) -> None:

@@ -2,13 +2,11 @@
 
 The marker is moved once, at t = 0, to where the sensor would be if servo ``servo`` alone
 turned by the Δθ that moves the sensor origin ``size`` m (a step "for one servo"), and held
-there. Every control period the joint
-errors come from the true marker deviation ᴹD (PyBullet) through the inverse Jacobian
-(A1.24), (A1.14) — as in tool tracking, with a perfect sensor; every physics step the servo
-controller, the hydraulic servos and PyBullet run:
-
-    theta, dtheta = sim.read_state(); u = ctrl.command(theta, dtheta, p_meas)
-    tau = bank.step(u, theta, dtheta, dt); sim.apply_torques(tau); sim.step()
+there. It runs in the shared session loop
+(:class:`trainer.session.Session`): every control period the joint errors come from the true
+marker deviation ᴹD through the inverse Jacobian (A1.24), (A1.14) — tool tracking with a perfect
+sensor (:class:`StepReference`); every physics step the servo controller, the hydraulic servos
+and PyBullet run, with the session's supervision, and a probe samples the response.
 
 The response is the tool (sensor-frame origin) displacement along the step direction,
 normalised by the step size, sampled every physics step (1 ms). Figures: rise time (10 %→90 %),
@@ -18,18 +16,16 @@ peak (None if the residual oscillation is below 1 % of the step).
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from robot_models import tr400
-from robot_models.hydraulics import ServoBank
 
 from ..config import Config
-from ..control import ServoController
 from ..errors import ConfigError
-from ..sim import ArmSim
 
 SETTLING_BAND = 0.05  # -, ±5 % of the step
 
@@ -65,88 +61,87 @@ def step_direction(theta, servo: int, arm) -> np.ndarray:
     return v / n
 
 
+class StepReference:
+    """Session reference of the step experiment: the marker held at one pose C, a perfect sensor.
+
+    Joint errors from the true marker deviation ᴹD through (A1.24), (A1.14) — tool tracking with
+    the sensor's measurement and inversion left out, as the step isolates the servo.
+    """
+
+    def __init__(self, C: np.ndarray, duration: float):
+        self.C = np.asarray(C, dtype=float)
+        self.duration = float(duration)
+        self.last_p = None
+
+    def error(self, session, t: float, theta):
+        session.sim.set_marker_pose(self.C)
+        D = tr400.invert_pose(session.true_sensor_pose()) @ self.C
+        return tr400.joint_error(theta, tr400.delta_vector(D), session.cfg.arm), None
+
+
 class StepRun:
-    """One step experiment: the loop, small enough to fold into the shared session loop."""
+    """One step experiment, run by the shared session loop (:class:`trainer.session.Session`)
+    with a :class:`StepReference` and a 1 ms probe that samples the response."""
 
     def __init__(self, cfg: Config, servo: int = 3, size: float = 0.01, preset: str | None = None,
                  theta0=None):
+        from ..config import apply_override
+
         if servo not in (1, 2, 3, 4, 5):
             raise ConfigError(f"--servo must be 1..5, got {servo}")
         if not (0 < abs(size) < 0.012):
             raise ConfigError(f"step size must be within the sensor's 12 mm radial range, got {size * 1e3:.1f} mm")
-        self.cfg = cfg
+        self.cfg = copy.deepcopy(cfg)
         self.servo = servo
         self.size = float(size)
-        self.preset = preset or cfg.control.preset
-        dt, Tc = cfg.sim.dt, cfg.sim.control_period
-        self.dt = dt
-        self.n_sub = int(round(Tc / dt))
-        if abs(Tc / dt - self.n_sub) > 1e-9:
-            raise ConfigError(f"control period {Tc} s is not a whole number of physics steps of {dt} s")
-        self.rng = np.random.default_rng(cfg.sim.seed)
-        self.theta0 = tr400.home_theta(cfg.arm) if theta0 is None else np.asarray(theta0, dtype=float)
-        self.sim = ArmSim(cfg.arm, dt=dt, gravity=cfg.sim.gravity, spring_balance=cfg.sim.spring_balance)
-        self.sim.set_theta(self.theta0)
-        self.bank = ServoBank(cfg.hydraulics, ks=cfg.arm.ks)
-        self.bank.reset(self.theta0)
-        self.ctrl = ServoController.from_preset(self.preset, cfg.hydraulics, cfg.arm, physics_dt=dt,
-                                                control_period=Tc, params=cfg.control)
-        self.ctrl.reset(self.theta0)
-        S0 = self.sim.sensor_pose()
+        self.preset = str(preset or cfg.control.preset)
+        apply_override(self.cfg, f"control.preset={self.preset}")
+        arm = self.cfg.arm
+        self.theta0 = tr400.home_theta(arm) if theta0 is None else np.asarray(theta0, dtype=float)
+        S0 = tr400.sensor_pose(self.theta0, arm)
         self.origin = S0[:3, 3].copy()
         # the marker goes where the sensor would be after servo `servo` alone moved by Δθ, with
         # Δθ such that the sensor origin moves `size` (so e is Δθ on that servo only)
-        dth = self.size / float(np.linalg.norm(tr400.sensor_jacobian(self.theta0, cfg.arm)[:3, servo - 1]))
+        dth = self.size / float(np.linalg.norm(tr400.sensor_jacobian(self.theta0, arm)[:3, servo - 1]))
         target = self.theta0.copy()
         target[servo - 1] += dth
-        C = tr400.sensor_pose(target, cfg.arm)
+        C = tr400.sensor_pose(target, arm)
         self.delta_theta = dth
         self.direction_base = (C[:3, 3] - self.origin) / np.linalg.norm(C[:3, 3] - self.origin)
         self.size = float(np.linalg.norm(C[:3, 3] - self.origin)) * math.copysign(1.0, self.size)
         self.direction_base *= math.copysign(1.0, self.size)
-        self.sim.set_marker_pose(C)
+        self.C = C
+        self._rows: list = []
 
-    def error(self, theta) -> np.ndarray:
-        """Joint errors from the true marker deviation (A1.24), (A1.14), rad."""
-        D = self.sim.marker_deviation()
-        d = tr400.delta_vector(D)
-        return tr400.joint_error(theta, d, self.cfg.arm)
+    def _probe(self, session) -> None:
+        pos = session.true_sensor_pose()[:3, 3]
+        y = float((pos - self.origin) @ self.direction_base) / self.size
+        self._rows.append((session.t, y, session._theta, np.array(session._u, dtype=float), session.bank.pressures))
 
     def run(self, duration: float) -> StepResult:
-        n = int(round(duration / self.dt))
-        t = np.arange(1, n + 1) * self.dt
-        y = np.empty(n)
-        TH = np.empty((n, 5))
-        U = np.empty((n, 5))
-        P = np.empty((n, 5, 2))
-        sim, bank, ctrl, dt = self.sim, self.bank, self.ctrl, self.dt
-        theta, dtheta = sim.read_state()
-        stopped = None
-        k = 0
-        while k < n:
-            ctrl.set_error(self.error(theta))
-            for _ in range(self.n_sub):
-                if k >= n:
-                    break
-                u = ctrl.command(theta, dtheta, bank.measured_pressures(self.rng))
-                tau = bank.step(u, theta, dtheta, dt)
-                sim.apply_torques(tau, theta)
-                sim.step()
-                theta, dtheta = sim.read_state()
-                pos = sim.sensor_pose()[:3, 3]
-                y[k] = float((pos - self.origin) @ self.direction_base) / self.size
-                TH[k], U[k], P[k] = theta, u, bank.pressures
-                k += 1
-            if not np.all(np.isfinite(theta)) or not tr400.within_limits(theta, self.cfg.arm, margin=-0.05):
-                stopped = f"protective stop at t = {k * dt:.3f} s: joint limit or non-finite state"
-                break
-        t, y, TH, U, P = t[:k], y[:k], TH[:k], U[:k], P[:k]
+        from ..session import Session
+
+        self._rows = []
+        session = Session(self.cfg, StepReference(self.C, duration), start_theta=self.theta0,
+                          probes=[self._probe], true_marker=False)
+        try:
+            session.run(duration)
+        finally:
+            session.close()
+        rows = self._rows
+        n = len(rows)
+        t = np.array([r[0] for r in rows]) if n else np.zeros(0)
+        y = np.array([r[1] for r in rows]) if n else np.zeros(0)
+        TH = np.array([r[2] for r in rows]).reshape(n, 5)
+        U = np.array([r[3] for r in rows]).reshape(n, 5)
+        P = np.array([r[4] for r in rows]).reshape(n, 5, 2)
+        stopped = None if session.stop is None else f"protective stop at t = {session.stop.time_s:.3f} s: {session.stop.reason}"
         res = StepResult(self.preset, self.servo, self.size, t, y, TH, U, P, stopped=stopped)
         res.figures = step_figures(t, y, P, self.servo, ps=self.cfg.hydraulics.ps)
         return res
 
     def close(self) -> None:
-        self.sim.close()
+        pass
 
 
 def step_figures(t: np.ndarray, y: np.ndarray, P: np.ndarray, servo: int, ps: float) -> dict:
