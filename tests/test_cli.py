@@ -71,3 +71,12 @@ def test_readme_install_and_demo_commands_work_in_a_new_venv(tmp_path):
                          shell=True, cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     assert "home pose" in res.stdout
+
+
+def test_gui_without_a_display_says_so_and_exits_1():
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM")}
+    res = subprocess.run([sys.executable, "main.py"], cwd=ROOT, capture_output=True, text=True, env=env, timeout=60)
+    assert res.returncode == 1
+    assert "no display" in res.stderr and "Traceback" not in res.stderr

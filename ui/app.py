@@ -38,7 +38,27 @@ def install_excepthook(window) -> None:
     sys.excepthook = hook
 
 
+def no_display_reason() -> str | None:
+    """Why no window can open here (Linux without an X or Wayland display), or None.
+
+    Qt aborts the process when its platform plugin cannot connect; say it in one line instead.
+    """
+    import os
+
+    if not sys.platform.startswith("linux") or os.environ.get("QT_QPA_PLATFORM"):
+        return None
+    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return None
+    return ("no display: set DISPLAY (or run under Xvfb: xvfb-run python main.py), or "
+            "QT_QPA_PLATFORM=offscreen for a window nobody sees")
+
+
 def run(argv=None) -> int:
+    reason = no_display_reason()
+    if reason:
+        print(f"tr400: cannot open the desktop application: {reason}", file=sys.stderr)
+        print("tr400: the headless commands need no display: python main.py --help", file=sys.stderr)
+        return 1
     app = make_app(argv)
     from .main_window import MainWindow
 
