@@ -18,9 +18,26 @@ def add_common(parser: argparse.ArgumentParser, report: bool = True) -> None:
         parser.add_argument("--report", metavar="FILE", help="write the run's figures as JSON (SI units)")
 
 
+PRESET_HELP = "servo controller preset: 1..6 (Table A4.1), zn-p, zn-pi, fb-p, fb-pi (default fb-pi)"
+
+
+def add_preset(parser: argparse.ArgumentParser) -> None:
+    """``--preset NAME``: shorthand for ``--set control.preset=NAME`` (applied by :func:`config_from_args`)."""
+    parser.add_argument("--preset", default=None, help=PRESET_HELP)
+
+
 def config_from_args(args):
-    """The run's :class:`trainer.config.Config` from ``--set`` and ``--seed``."""
+    """The run's :class:`trainer.config.Config` from ``--set``, ``--preset`` and ``--seed``."""
+    from ..config import apply_override
+    from ..errors import ConfigError
+
     cfg = make_config(args.overrides)
+    preset = getattr(args, "preset", None)
+    if preset is not None:
+        try:
+            apply_override(cfg, f"control.preset={preset}")
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace(f"--set control.preset={preset}", f"--preset {preset}")) from None
     if getattr(args, "seed", None) is not None:
         cfg.sim.seed = int(args.seed)
     return cfg

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from . import add_common, config_from_args, reporting
+from . import add_common, add_preset, config_from_args, reporting
 
 
 def register(sub) -> None:
@@ -18,7 +18,7 @@ def register(sub) -> None:
     p.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity limits x K, K in (0, 1]")
     p.add_argument("--time-factor", type=float, default=1.0,
                    help="for --timing scaled: recorded times x this factor (2 = half speed)")
-    p.add_argument("--preset", default=None, help="servo controller preset (default fb-pi)")
+    add_preset(p)
     p.add_argument("--fault", action="append", default=[], metavar="KIND@T[:k=v,...]",
                    help="inject a fault (see 'record --help'); repeatable")
     p.add_argument("--out", default=None, metavar="FILE", help="write the executed program here")
@@ -54,15 +54,12 @@ def run(args) -> int:
 
 
 def _run(args, report: dict) -> int:
-    from ..config import apply_override
     from ..faults import parse_fault
     from ..motion_file import load_program, save_program
     from ..playback import frame_from_flag, plan_playback
     from ..playback_run import playback_run
 
     cfg = config_from_args(args)
-    if args.preset is not None:
-        apply_override(cfg, f"control.preset={args.preset}")
     faults = [parse_fault(f) for f in args.fault]
     B = frame_from_flag(args.frame) if args.frame is not None else None
     F = _tool(args.tool) if args.tool is not None else None

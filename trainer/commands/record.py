@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from . import add_common, config_from_args, reporting
+from . import add_common, add_preset, config_from_args, reporting
 
 
 def register(sub) -> None:
@@ -12,8 +12,7 @@ def register(sub) -> None:
                    help="zigzag, circle, figure8, line, step, hold, or a CSV/motion file (default zigzag)")
     p.add_argument("--speed", type=float, default=1.0, help="speed factor of the operator motion (default 1)")
     p.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the whole motion)")
-    p.add_argument("--preset", default=None,
-                   help="servo controller preset: 1..6 (Table A4.1), zn-p, zn-pi, fb-p, fb-pi (default fb-pi)")
+    add_preset(p)
     p.add_argument("--mode", default="hand-operated", choices=["hand-operated", "assisted"],
                    help="hand-operated tool (C = T·M·ᴹD) or assisted tool operation (C = T·E)")
     p.add_argument("--rate", type=float, default=None, help="recording rate in Hz (default 80)")
@@ -37,10 +36,6 @@ def _run(args, report: dict) -> int:
     from ..recording_run import record_run
 
     cfg = config_from_args(args)
-    if args.preset is not None:
-        from ..config import apply_override
-
-        apply_override(cfg, f"control.preset={args.preset}")
     if args.duration is not None and not args.duration > 0:
         raise ConfigError(f"--duration must be positive, got {args.duration}")
     if args.out is not None and os.path.isdir(args.out):

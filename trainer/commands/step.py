@@ -1,15 +1,14 @@
 """``step``: the step experiment of Appendix A4.2 for one servo under a controller preset."""
 from __future__ import annotations
 
-from . import add_common, config_from_args, maybe_report
+from . import add_common, add_preset, config_from_args, maybe_report
 
 
 def register(sub) -> None:
     p = sub.add_parser("step", help="step response of one servo to a tool-marker step (Appendix A4.2)")
     p.add_argument("--servo", type=int, default=3, help="servo 1..5 (default 3)")
     p.add_argument("--size-mm", type=float, default=10.0, help="step of the tool marker in mm (default 10)")
-    p.add_argument("--preset", default=None, help="controller preset: 1..6 (Table A4.1), zn-p, zn-pi, fb-p, "
-                                                  "fb-pi (default: control.preset, fb-pi)")
+    add_preset(p)
     p.add_argument("--duration", type=float, default=1.0, help="simulated seconds (default 1)")
     p.add_argument("--plot", metavar="PNG", help="draw the response to this PNG file")
     add_common(p)
@@ -17,12 +16,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..config import apply_override
     from ..experiments.step import plot_steps, run_step
 
     cfg = config_from_args(args)
-    if args.preset is not None:
-        apply_override(cfg, f"control.preset={args.preset}")
     res = run_step(cfg, servo=args.servo, size=args.size_mm * 1e-3, preset=cfg.control.preset,
                    duration=args.duration)
     f = res.figures

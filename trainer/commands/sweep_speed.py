@@ -1,12 +1,12 @@
 """``sweep-speed``: the highest operator speed at which tracking holds, by bisection."""
 from __future__ import annotations
 
-from . import add_common, config_from_args, maybe_report
+from . import add_common, add_preset, config_from_args, maybe_report
 
 
 def register(sub) -> None:
     p = sub.add_parser("sweep-speed", help="find the highest operator speed at which tracking holds (bisection)")
-    p.add_argument("--preset", default=None, help="servo controller preset (default fb-pi)")
+    add_preset(p)
     p.add_argument("--operator", default="line", help="zigzag, circle, figure8 or line (default line)")
     p.add_argument("--duration", type=float, default=None, help="simulated seconds per run (default: whole motion)")
     p.add_argument("--tol", type=float, default=0.05, help="relative tolerance of the bisection (default 0.05)")
@@ -15,13 +15,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..config import apply_override
     from ..errors import ConfigError
     from ..speed_sweep import highest_speed
 
     cfg = config_from_args(args)
-    if args.preset is not None:
-        apply_override(cfg, f"control.preset={args.preset}")
     if not 0 < args.tol < 1:
         raise ConfigError(f"--tol must be in (0, 1), got {args.tol}")
     try:
