@@ -63,12 +63,16 @@ class ControlParams:
     inner_period: float = 1e-3   # s, period of the inner (pressure, velocity) loops of fb-* presets (DESIGN 4.5)
     anti_windup: bool = True     # conditional integration while the valve saturates
     E: float = 0.01              # m, sensor range E of (5.14) used for v_P, a_PI (Section 5.2)
+    playback_period: float = 1e-3  # s, joint-space positional loop in playback (assumption: no Jacobian or
+                                   # sensor to wait for; Table A4.1 presets keep their 5 ms; see playback_run)
 
     def validate(self) -> None:
         if self.preset not in PRESET_NAMES:
             raise ValueError(f"unknown preset {self.preset!r} (known: {', '.join(PRESET_NAMES)})")
         if not self.inner_period > 0:
             raise ValueError("inner_period must be positive")
+        if not self.playback_period > 0:
+            raise ValueError("playback_period must be positive")
         if not self.E > 0:
             raise ValueError("E must be positive")
 

@@ -22,6 +22,9 @@ from scipy.spatial import cKDTree
 from robot_models import tr400
 
 from .config import Config
+from .control import TABLE_A41
+
+TABLE_PRESETS = tuple(TABLE_A41)
 from .program import MotionProgram
 from .record import Recorder
 from .session import RunResult, Session
@@ -47,11 +50,12 @@ class TrajectoryTracking:
         self._sum_e2 = self._max_e = self._max_axis = self._sum_tr2 = self._max_tr = 0.0
 
     def error(self, session: Session, t: float, theta: np.ndarray):
-        # Feed back the link's chord angle, not the lever's: the lever angle θ3 + τ3/ks moves with
-        # the servo torque at once, and closing the position loop through it at 5 ms makes servo 3
-        # chatter. The same bending correction as the recording (from the measured pressures),
-        # with the tip's turn taken by joint 4 so that the *tool* follows FK(θ_ref).
-        theta = session.recording_theta()
+        # ``theta``: the joint sensors (the lever angle θ3 + τ3/ks for servo 3, (7.40)). With the
+        # loop closed on them every 1 ms (``control.playback_period``) the servos are plain joint
+        # servos. Closing it every 5 ms makes servo 3 chatter: the lever angle moves with the torque
+        # at once, a pressure path sampled at 5 ms about 5× the designed torque feedback (8.5);
+        # closing it on a chord-angle estimate (θ3 − D·Δp/ks) turns that path positive and leaves a
+        # ±50 bar limit cycle.
         th_ref, dth_ref, ddth_ref = self.traj.sample(t)
         th_ref = np.asarray(th_ref, dtype=float)
         tau_ref = self.plan.limits.mass_matrix(th_ref)[0] @ np.asarray(ddth_ref, dtype=float)
@@ -96,7 +100,23 @@ def _densify(points: np.ndarray, axes: np.ndarray, step: float = 5e-4) -> tuple[
     return np.vstack([pts, points[-1:]]), np.vstack([ax, axes[-1:]])
 
 
+def playback_config(cfg: Config) -> Config:
+    """The run's configuration with the positional loop at ``control.playback_period``.
+
+    In playback the error is in joint space (θ_ref − θ): no Jacobian to update and no sensor to
+    read, which is what set the experiments' 5 ms cycle (Appendix A4.1). Table A4.1's presets
+    keep their own 5 ms: their cd and ci are per sample.
+    """
+    import copy
+
+    out = copy.deepcopy(cfg)
+    if cfg.control.preset not in TABLE_PRESETS:
+        out.sim.control_period = cfg.control.playback_period
+    return out
+
+
 def build_playback_session(cfg: Config, plan, rate_hz: float | None = None, faults=()) -> Session:
+    cfg = playback_config(cfg)
     ref = TrajectoryTracking(plan)
     rate = rate_hz or cfg.sim.record_rate_hz
     # The executed program: the tool fixed to the robot, C = T·E with E = M'·F'·F_rec⁻¹ (4.1).
