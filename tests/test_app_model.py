@@ -206,3 +206,20 @@ def test_the_first_step_runs_in_the_worker(model):
     model._pending.result(timeout=60)
     model.tick(0.0)
     assert model.state == "running" and model.session.t > 0
+
+
+def test_a_run_paced_by_tick_reaches_its_end_and_finishes():
+    # The session's tick stops within half a control period of a wall-clock target, but a run's
+    # end is always reached, so a recording that is left to run finishes by itself.
+    from trainer.config import make_config
+    from trainer.operator import Step
+    from trainer.recording_run import build_record_session
+
+    op = Step(duration=0.2371)  # an end that is not on the 5 ms grid
+    s = build_record_session(make_config(), op)
+    try:
+        for _ in range(200):
+            s.tick(0.01, rate=1.0, budget_s=1.0, end_time=op.duration)
+        assert s.t >= op.duration - 0.5 * s.dt
+    finally:
+        s.close()

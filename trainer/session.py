@@ -420,8 +420,12 @@ class Session:
         if end_time is not None:
             target = min(target, end_time)
         t_start = self.t
-        half_period = 0.5 * self.n_sub * self.dt  # one control step advances n_sub physics steps
-        while self.t + half_period < target and self.stop is None:
+        # One control step advances n_sub physics steps: stop within half of one of the target,
+        # except at the end of the run, which is always reached (as run() does).
+        slack = 0.5 * self.n_sub * self.dt
+        if end_time is not None and target >= end_time:
+            slack = 0.5 * self.dt
+        while self.t + slack < target and self.stop is None:
             if not self.control_step():
                 break
             if time.perf_counter() - w0 > budget_s:
