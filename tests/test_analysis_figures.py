@@ -79,7 +79,8 @@ def test_cli_preset_6_is_unstable_and_says_so(tmp_path, capsys):
 
 def test_cli_bad_input_exits_2(capsys):
     assert main(["analyze", "8.1", "--preset", "7"]) == 2
-    assert "unknown controller preset" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--preset 7" in err and "unknown" in err
     assert main(["analyze", "5.3", "--set", "analysis.servo=5"]) == 2
     with pytest.raises(SystemExit) as e:
         main(["analyze", "9.9"])
