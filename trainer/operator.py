@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
@@ -281,14 +280,6 @@ class TimeScaled(OperatorMotion):
 
 
 BUILTINS = {"zigzag": Zigzag, "circle": Circle, "figure8": Figure8, "line": Line, "step": Step, "hold": Hold}
-
-
-@dataclass
-class OperatorSpec:
-    """What the CLI/GUI asks for: a built-in name or a file, and a speed factor."""
-
-    name: str = "zigzag"
-    speed: float = 1.0
 
 
 def make_operator(name: str, speed: float = 1.0) -> OperatorMotion:
