@@ -25,7 +25,6 @@ import gc
 import os
 import subprocess
 import sys
-import tempfile
 import time
 
 import numpy as np
@@ -110,19 +109,10 @@ def _phase(app, win, speed_index: int, seconds: float, warmup_s: float = 1.0) ->
 
 
 def run(seconds: float = 8.0, profile: bool = False) -> dict:
-    from ui.app import make_app
-
-    app = make_app()
-    from trainer.app_model import AppModel
-    from ui.main_window import MainWindow
-    from ui.screenshots import _pump
+    from ui.screenshots import open_window
     from ui.stall import StallSampler
 
-    tmp = tempfile.mkdtemp(prefix="tr400-bench-gui-")
-    win = MainWindow(AppModel(autosave_dir=os.path.join(tmp, "autosave")))
-    win.resize(1600, 1000)
-    win.show()
-    _pump(app, 1.0)
+    app, win, _ = open_window("tr400-bench-gui-")
     from PySide6 import QtGui
 
     res = {"platform": QtGui.QGuiApplication.platformName(), "view3d": win.view3d.kind,

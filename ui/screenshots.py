@@ -101,6 +101,23 @@ def _settle_and_grab(app, win, path: str) -> None:
     grab_window(app, win).save(path)
 
 
+def open_window(prefix: str = "tr400-window-"):
+    """The application and its main window, shown at 1600 × 1000 with autosave in a new temporary
+    folder, after a second of events (shaders, the arm). Returns (app, window, temporary folder)."""
+    from trainer.app_model import AppModel
+
+    from .app import make_app
+    from .main_window import MainWindow
+
+    app = make_app()
+    tmp = tempfile.mkdtemp(prefix=prefix)
+    win = MainWindow(AppModel(autosave_dir=os.path.join(tmp, "autosave")))
+    win.resize(1600, 1000)
+    win.show()
+    _pump(app, 1.0)
+    return app, win, tmp
+
+
 def take(out_dir: str, record_s: float = 9.0, playback_fraction: float = 0.55) -> dict:
     """Take both screenshots into ``out_dir``; returns figures (paths, view kind, stall, run facts).
 
@@ -109,18 +126,7 @@ def take(out_dir: str, record_s: float = 9.0, playback_fraction: float = 0.55) -
     recording, previewed (original and retimed velocity profiles) and run in a changed frame,
     grabbed at ``playback_fraction`` of the playback with the program's ghost line in 3D.
     """
-    from .app import make_app
-
-    app = make_app()
-    from trainer.app_model import AppModel
-
-    from .main_window import MainWindow
-
-    tmp = tempfile.mkdtemp(prefix="tr400-shots-")
-    win = MainWindow(AppModel(autosave_dir=os.path.join(tmp, "autosave")))
-    win.resize(1600, 1000)
-    win.show()
-    _pump(app, 1.0)
+    app, win, tmp = open_window("tr400-shots-")
     win.stall.reset()  # the first frames compile shaders and load the arm: not counted
     from .stall import StallSampler
 
