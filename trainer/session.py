@@ -309,9 +309,13 @@ class Session:
         # step this loop is the models' arithmetic plus the three PyBullet calls.
         rec = self.recorder
         bank, ctrl, sim, rng, dt, faults = self.bank, self.ctrl, self.sim, self.rng, self.dt, self.faults
-        inv_ks3 = bank.inv_ks[2]
+        inv_ks3, bank_tau = bank.inv_ks[2], bank._tau
         read_p, command, bank_step = bank.measured_pressure_list, ctrl.command_list, bank.step_list
         apply_torques, pb_step, read_state = sim.apply_torques, sim.step, sim.read_state_lists
+        probes = self.probes
+        # the next recording time (the recorder moves it on at each sample it takes)
+        next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
+        steps = self.steps
         for _ in range(self.n_sub):
             p_meas = read_p(rng)
             if faults:
@@ -319,12 +323,13 @@ class Session:
                 for f in faults:
                     p_meas = f.modify_pressures(self, self.t, p_meas)
             self._p_meas = p_meas
-            if rec is not None and self.t >= rec.next_t - 1e-9:
+            if self.t >= next_rec:
                 self._record_sample()
+                next_rec = rec.next_t - 1e-9
             theta, dtheta = self._th, self._dth
-            if inv_ks3:  # the joint sensors read the lever angle θ3 + τ3/ks (7.40)
+            if inv_ks3:  # the joint sensors read the lever angle θ3 + τ3/ks (7.40), link3_deflection
                 theta_meas = theta[:]
-                theta_meas[2] += bank.link3_deflection()
+                theta_meas[2] += bank_tau[2] * inv_ks3
             else:
                 theta_meas = theta
             u = command(theta_meas, dtheta, p_meas)
@@ -334,15 +339,16 @@ class Session:
                 for f in faults:
                     u = f.modify_valves(self, self.t, u)
             self._u = u
-            tau = bank_step(u, theta, dtheta, dt)
-            apply_torques(tau, theta)
+            apply_torques(bank_step(u, theta, dtheta, dt), theta)
             pb_step()
-            self.steps += 1
-            self.t = self.steps * dt
+            steps += 1
+            self.steps = steps
+            self.t = steps * dt
             self._th, self._dth = read_state()
             self._sensor_rows = None
-            for probe in self.probes:
-                probe(self)
+            if probes:
+                for probe in probes:
+                    probe(self)
         return True
 
     def _record_sample(self) -> None:

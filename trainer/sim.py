@@ -131,6 +131,7 @@ class ArmSim:
             self.robot = pb.loadURDF(path, [0, 0, 0], self._base_quat, useFixedBase=True,
                                      flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
             self.marker = None
+            self._marker_rows = None  # a pose set but not yet handed to PyBullet (set_marker_pose)
             if with_marker:
                 mpath = os.path.join(tmp, "marker.urdf")
                 with open(mpath, "w") as fh:
@@ -215,17 +216,31 @@ class ArmSim:
         return self.link_pose(LINK_SENSOR)
 
     def set_marker_pose(self, C: np.ndarray) -> None:
-        """Drive the tool-marker body to the base-frame pose C (4×4, or its top three rows as lists)."""
+        """Drive the tool-marker body to the base-frame pose C (4×4, or its top three rows as lists).
+
+        The body is massless and collides with nothing, so no physics step depends on where it
+        is: the pose is kept and handed to PyBullet only when something reads the body back
+        (:meth:`marker_pose`). The record loop sets it every control period and at every
+        recorded sample; a PyBullet reset each time cost ~5 µs.
+        """
         if self.marker is None:
             raise RuntimeError("this simulation has no marker body")
+        self._marker_rows = (C.tolist() if isinstance(C, np.ndarray) else C)[:3]
+
+    def _push_marker(self) -> None:
+        rows, self._marker_rows = self._marker_rows, None
+        if rows is None:
+            return
         # pose_base_to_world on plain floats: BASE_TO_WORLD only permutes the rows
         # (world x, y, z = base z, x, y), so the numbers are the same
-        r0, r1, r2 = (C.tolist() if isinstance(C, np.ndarray) else C)[:3]
+        r0, r1, r2 = rows
         pos = [float(r2[3]), float(r0[3]), float(r1[3])]
         quat = tr400.quat_from_matrix((r2, r0, r1))
         pb.resetBasePositionAndOrientation(self.marker, pos, quat, physicsClientId=self.client)
 
     def marker_pose(self) -> np.ndarray:
+        """The marker body's base-frame pose (4×4), as PyBullet has it."""
+        self._push_marker()
         pos, quat = pb.getBasePositionAndOrientation(self.marker, physicsClientId=self.client)
         return pose_world_to_base(pos, quat)
 
