@@ -56,6 +56,8 @@ def test_demo_runs_and_writes_a_report(tmp_path):
     assert res.returncode == 0, res.stderr
     data = json.loads(rep.read_text())
     assert data["record"]["samples"] == 40 and "playback" in data
+    # nothing but our own messages: PyBullet's import-time banner is kept out of stderr
+    assert res.stderr == "", res.stderr
 
 
 @pytest.mark.slow

@@ -21,11 +21,36 @@ import os
 import tempfile
 
 import numpy as np
-import pybullet as pb
 
-from robot_models import tr400
-from robot_models.tr400 import TR400Params
-from robot_models.urdf import PEDESTAL_HEIGHT_M, marker_urdf, robot_urdf
+
+def _import_pybullet_quietly():
+    """``import pybullet`` without the "pybullet build time: …" line its C module prints to
+    stderr on import: it would head every command's messages, errors included."""
+    import sys
+
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    try:
+        sys.stderr.flush()
+        saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    except (OSError, ValueError, AttributeError):  # no real file descriptor 2: import as is
+        import pybullet
+        return pybullet
+    try:
+        os.dup2(devnull, 2)
+        import pybullet
+        return pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+
+
+pb = _import_pybullet_quietly()
+
+from robot_models import tr400  # noqa: E402
+from robot_models.tr400 import TR400Params  # noqa: E402
+from robot_models.urdf import PEDESTAL_HEIGHT_M, marker_urdf, robot_urdf  # noqa: E402
 
 #: Rotation taking base-frame vectors (y up) into PyBullet's world (z up).
 BASE_TO_WORLD = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
