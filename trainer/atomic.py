@@ -1,6 +1,9 @@
 """Atomic file writes: temporary file in the same folder, fsync, rename.
 
-A crash at any moment leaves either the old file or the new one, never a mixture.
+A crash at any moment leaves either the old file or the new one, never a mixture. A write
+killed before its rename leaves its temporary file (``.NAME.XXXX.tmp``) behind; the next
+successful write of the same file removes such leftovers once they are clearly abandoned
+(:data:`STALE_TMP_AGE_S`).
 """
 from __future__ import annotations
 
@@ -21,6 +24,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+        _remove_stale_tmp(folder, path.name)
     except BaseException:
         try:
             os.unlink(tmp)
@@ -28,6 +32,25 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
             pass
         raise
     fsync_dir(folder)  # make the rename itself durable
+
+
+#: s: a sibling temporary file older than this belongs to a write that was killed (a live
+#: write renames its file within seconds), so the next write of the same file removes it
+STALE_TMP_AGE_S = 600.0
+
+
+def _remove_stale_tmp(folder: Path, name: str) -> None:
+    """Delete abandoned ``.NAME.*.tmp`` files of earlier, killed writes (best effort)."""
+    import glob
+    import time
+
+    now = time.time()
+    for p in folder.glob(f".{glob.escape(name)}.*.tmp"):  # a file may be called "run[1].motion.json"
+        try:
+            if now - p.stat().st_mtime > STALE_TMP_AGE_S:
+                p.unlink()
+        except OSError:
+            pass
 
 
 def fsync_dir(folder) -> None:
