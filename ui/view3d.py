@@ -139,8 +139,52 @@ def _gl_window_class():
     return GLViewWindow
 
 
+def rigid_groups(scene: RobotScene) -> list[list[int]]:
+    """Indices of ``scene.visuals`` that move as one rigid body, one list per body, in order of
+    first appearance: the fixed base with the paint panel, each robot link, the marker.
+
+    Two visuals belong together when they share a URDF link (``Visual.link``); the panel (link
+    −1, fixed in the base frame) joins the base.
+    """
+    groups: dict[int, list[int]] = {}
+    for i, v in enumerate(scene.visuals):
+        groups.setdefault(v.link, []).append(i)
+    return list(groups.values())
+
+
+def merged_mesh(scene: RobotScene, indices, segments: int = 24):
+    """One triangle mesh of the visuals ``indices`` in the frame of the first one's parent.
+
+    Returns (vertices (n, 3) m, faces (k, 3) int, face colours (k, 4) 0..1, owners (k,) — the
+    visual index of each face, ``inv_origin``): the 4×4 that takes the first visual's pose
+    (``RobotScene.world_poses``) to the body's pose, so ``H_body = H_first @ inv_origin`` poses
+    the whole mesh with one transform.
+    """
+    from trainer.scene import visual_mesh
+
+    verts, faces, cols, owners = [], [], [], []
+    n = 0
+    for i in indices:
+        vis = scene.visuals[i]
+        v, f = visual_mesh(vis, segments)
+        verts.append(v @ vis.origin[:3, :3].T + vis.origin[:3, 3])
+        faces.append(np.asarray(f) + n)
+        cols.append(np.repeat([vis.rgba], len(f), axis=0))
+        owners.append(np.full(len(f), i))
+        n += len(v)
+    inv_origin = np.linalg.inv(scene.visuals[indices[0]].origin)
+    return (np.concatenate(verts), np.concatenate(faces), np.concatenate(cols).astype(np.float32),
+            np.concatenate(owners), inv_origin)
+
+
 class GLView3D(QtWidgets.QWidget):
-    """OpenGL view: one GLMeshItem per visual, posed with ``setTransform`` each frame."""
+    """OpenGL view: one GLMeshItem per rigid body (the base with the panel, each link, the
+    marker — :func:`rigid_groups`), posed with one ``setTransform`` per body each frame.
+
+    One item per body rather than per primitive (8 instead of 26): each GLMeshItem paint costs
+    ~0.4 ms of PyOpenGL calls from Python whatever its size, so the frame's cost follows the
+    number of items, not of triangles.
+    """
 
     kind = "opengl"
 
@@ -170,16 +214,23 @@ class GLView3D(QtWidgets.QWidget):
         grid.setColor((150, 150, 160, 120))
         grid.translate(1.0, 0.0, -1.0)
         self.view.addItem(grid)
-        self.items = []
-        from trainer.scene import visual_mesh
-
-        for v in scene.visuals:
-            verts, faces = visual_mesh(v, 24)
-            md = gl.MeshData(vertexes=verts, faces=faces)
-            item = gl.GLMeshItem(meshdata=md, color=v.rgba, shader=_lit_shader(), smooth=False, glOptions="opaque")
+        self.items = []       # one GLMeshItem per rigid body, in the order of self.groups
+        self.groups = rigid_groups(scene)
+        self._inv_origin = []  # per body: first visual's pose → the body's pose
+        self._colours = []     # per body: face colours (k, 4), as built
+        housing = _housing_indices(scene)
+        self._housing = []     # per body with housing faces: (body, face mask)
+        for g in self.groups:
+            verts, faces, cols, owners, inv = merged_mesh(scene, g, 24)
+            md = gl.MeshData(vertexes=verts, faces=faces, faceColors=cols.copy())
+            item = gl.GLMeshItem(meshdata=md, shader=_lit_shader(), smooth=False, glOptions="opaque")
             self.view.addItem(item)
             self.items.append(item)
-        self._housing = _housing_indices(scene)
+            self._inv_origin.append(inv)
+            self._colours.append(cols)
+            mask = np.isin(owners, housing)
+            if mask.any():
+                self._housing.append((len(self.items) - 1, mask))
         self._stopped = False
         self.marker_path = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=(0.1, 0.5, 0.1, 1.0), width=2,
                                              antialias=True)
@@ -197,14 +248,21 @@ class GLView3D(QtWidgets.QWidget):
         """Pose every visual: ``link_poses`` base-frame 4×4 of links 0..5, marker pose or None."""
         from pyqtgraph import Transform3D
 
-        for item, H in zip(self.items, self.scene.world_poses(link_poses, marker_pose)):
+        poses = self.scene.world_poses(link_poses, marker_pose)
+        for item, g, inv in zip(self.items, self.groups, self._inv_origin):
+            H = poses[g[0]]
             if H is None:
                 item.hide()
                 continue
-            item.setTransform(Transform3D(*(GL_FROM_BASE @ H).ravel()))
+            item.setTransform(Transform3D(*(GL_FROM_BASE @ H @ inv).ravel()))
             if not item.visible():
                 item.show()
         self.frames += 1
+
+    def body_pose(self, k: int) -> np.ndarray:
+        """Base-frame 4×4 of body ``k``'s mesh as drawn now (its item's transform, back from GL)."""
+        M = np.array(self.items[k].transform().data(), dtype=float).reshape(4, 4).T  # Qt: column-major
+        return GL_FROM_BASE.T @ M
 
     @staticmethod
     def _gl_points(xyz):
@@ -230,8 +288,12 @@ class GLView3D(QtWidgets.QWidget):
     def set_stop(self, reason: str | None) -> None:
         stopped = reason is not None
         if stopped != self._stopped:
-            for i in self._housing:
-                self.items[i].setColor(HOUSING_STOP_RGBA if stopped else self.scene.visuals[i].rgba)
+            for k, mask in self._housing:
+                cols = self._colours[k].copy()
+                if stopped:
+                    cols[mask] = HOUSING_STOP_RGBA
+                self.items[k].opts["meshdata"].setFaceColors(cols)
+                self.items[k].meshDataChanged()
             self._stopped = stopped
         self.banner.show_reason(reason, self.width())
 
