@@ -9,6 +9,7 @@ phase (after a 1 s warm-up that is not counted):
 
 - **plot refresh rate**: refreshes of the plot dock with new data per wall second (what a
   person sees move), and its paints per second (a paint without new data shows nothing new);
+- **3D view frame rate**: scene updates (posed robot, paths) per wall second;
 - **longest stall**: the longest gap of a 5 ms timer beyond its interval (``ui.stall``), and
   the 99th percentile of the gaps — how long the window did not respond;
 - the simulation's real-time factor, the process's CPU share, and the load average
@@ -67,7 +68,7 @@ def _phase(app, win, speed_index: int, seconds: float, warmup_s: float = 1.0) ->
     timer.setInterval(5)
     timer.timeout.connect(beat)
     win.stall.reset()
-    paints0, refresh0 = win.plots.paints, win.plots.refreshes
+    paints0, refresh0, frames0 = win.plots.paints, win.plots.refreshes, win.view3d.frames
     s0 = win.model.session.t
     c0, w0 = time.process_time(), time.perf_counter()
     load0 = os.getloadavg()[0]
@@ -94,6 +95,7 @@ def _phase(app, win, speed_index: int, seconds: float, warmup_s: float = 1.0) ->
         "real_time_factor": round((win.model.session.t - s0) / wall, 2),
         "plot_frames_per_s": round((win.plots.paints - paints0) / wall, 1),
         "plot_refreshes_per_s": round((win.plots.refreshes - refresh0) / wall, 1),
+        "view3d_frames_per_s": round((win.view3d.frames - frames0) / wall, 1),
         "longest_stall_ms": round(win.stall.max_stall_s * 1e3, 1),
         "gap_p50_ms": round(float(np.median(g)), 1) if len(g) else None,
         "gap_p99_ms": round(float(np.percentile(g, 99)), 1) if len(g) else None,
@@ -135,7 +137,7 @@ def _print(res: dict) -> None:
           f"{res['window_s']:g} s window, {res['cpus']} CPUs")
     for ph in res["phases"]:
         print(f"  engine at {ph['speed']:>14s}: plots refreshed with new data {ph['plot_refreshes_per_s']:5.1f} /s "
-              f"({ph['plot_frames_per_s']:.1f} paints/s), longest stall {ph['longest_stall_ms']:6.1f} ms "
+              f"({ph['plot_frames_per_s']:.1f} paints/s), 3D view {ph['view3d_frames_per_s']:.1f} frames/s, longest stall {ph['longest_stall_ms']:6.1f} ms "
               f"(gaps p50 {ph['gap_p50_ms']} / p99 {ph['gap_p99_ms']} ms, {ph['gaps_over_100_ms']} over 100 ms), "
               f"longest plot paint {ph['longest_plot_paint_ms']} ms, longest GC pause {ph['longest_gc_pause_ms']} ms "
               f"({ph['full_collections']} full), real-time factor {ph['real_time_factor']}, "

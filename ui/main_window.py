@@ -2,10 +2,13 @@
 
 The window is a view of :class:`trainer.app_model.AppModel`: buttons call the model's commands;
 three timers drive it — the simulation timer calls ``model.tick(elapsed)`` (a bounded time slice,
-≤ 12 ms of wall time by default), the render timer (30 fps) redraws the 3D view, the
-cross-section and the status bar from the session's telemetry snapshot and link poses, and the
-plot timer refreshes one group of plots per firing, in turn (so no single event paints the whole
-dock). Both drawing timers slow down when drawing is costly. Errors become dialogs that say what to do (never a
+≤ 12 ms of wall time by default), the render timer (every 33 ms, ~30 fps) redraws the 3D view,
+the cross-section and the status bar from the session's telemetry snapshot and link poses, and
+the plot timer (every 30 ms) puts new data on every plot at once, so the dock is painted once
+per refresh (~2 ms of data handling and ~5 ms of painting; three partial paints per round cost
+more than one whole one). Both drawing timers slow down when drawing is costly (drawing at most
+~40 % of the time), and change their interval only when it differs (``setInterval`` restarts a
+timer: done after every firing it stretched the 30 ms period to ~35 ms). Errors become dialogs that say what to do (never a
 traceback); unsaved recordings are autosaved and asked about on close; journals and
 autosaves left behind are offered for recovery at start.
 """
@@ -32,9 +35,17 @@ from .stall import StallMeter
 from .view3d import make_view3d
 
 RENDER_INTERVAL_MS = 33   # ≥ 30 fps: the 3D view, cross-section and status bar
-PLOT_INTERVAL_MS = 11     # one of the three plot groups per firing: each plot ≥ 30 fps
+PLOT_INTERVAL_MS = 30     # the whole plot dock per firing (one paint): ≥ 30 refreshes/s
 SIM_INTERVAL_MS = 5       # simulation slices at real-time rates (0 = as often as possible at "max")
 PATH_SECONDS = 10.0       # s of marker/tool path drawn in 3D
+
+
+def _retime(timer: QtCore.QTimer, interval_ms: int) -> None:
+    """Change a running timer's interval only if it differs: ``setInterval`` restarts the timer,
+    so calling it after every firing would add the firing's own work to every period (a 30 ms
+    timer then fires every ~35 ms)."""
+    if timer.interval() != interval_ms:
+        timer.setInterval(interval_ms)
 
 
 def _speed_label(s: float) -> str:
@@ -154,6 +165,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.render_timer.timeout.connect(self.render)
         self.render_timer.start(RENDER_INTERVAL_MS)
         self.plot_timer = QtCore.QTimer(self)
+        self.plot_timer.setTimerType(QtCore.Qt.PreciseTimer)
         self.plot_timer.timeout.connect(self.refresh_plots)
         self.plot_timer.start(PLOT_INTERVAL_MS)
         self.autosave_timer = QtCore.QTimer(self)
@@ -171,8 +183,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._closing_ok = False
         self.resize(1600, 1000)
         self._drawn_key = None
-        self._part = -1
-        self._part_keys = [None] * self.plots.PARTS
+        self._plots_key = None  # the data the plots show: (session, telemetry rows, window, mode, size)
         self.render()
         # what exists now (modules, Qt wrappers, the scene) lives as long as the window: keep it
         # out of the garbage collector's full passes, which otherwise pause the UI thread
@@ -408,36 +419,25 @@ class MainWindow(QtWidgets.QMainWindow):
         dt = time.perf_counter() - w0
         self.render_wall_max_s = max(self.render_wall_max_s, dt)
         # adaptive frame rate: drawing takes at most ~40 % of the time, the simulation the rest
-        self.render_timer.setInterval(int(max(RENDER_INTERVAL_MS, min(200.0, 2500.0 * dt))))
+        _retime(self.render_timer, int(max(RENDER_INTERVAL_MS, min(200.0, 2500.0 * dt))))
 
     def refresh_plots(self) -> None:
-        """The plot timer: while a run goes on, refresh the next group of plots whose data is
-        stale (one group per call, in turn: each paint redraws a third of the dock, so no
-        single event holds the UI thread for a whole dock's paint); otherwise all stale groups."""
+        """The plot timer: redraw every plot from the latest snapshot when the data changed."""
         w0 = time.perf_counter()
         m = self.model
         s = m.session
         if s is None:
             return
         key = (id(s), s.telemetry.total_rows, self.plots.window_s, m.mode, self.plots.width(), self.plots.height())
-        n = self.plots.PARTS
-        stale = [i for i in range(n) if self._part_keys[i] != key]
-        if not stale:
+        if key == self._plots_key:
             return
         snap = m.snapshot(self.plots.window_s)
         if snap is None or not len(snap.data):
             return
-        supply = getattr(s.bank, "supply_pressure", None)
-        playback = m.mode == "playback"
-        if m.state == "running":
-            i = min(stale, key=lambda j: (j - self._part - 1) % n)  # the next stale group after the last one
-            self.plots.refresh(snap, supply, playback=playback, part=i)
-            self._part, self._part_keys[i] = i, key
-        else:
-            self.plots.refresh(snap, supply, playback=playback)
-            self._part, self._part_keys = n - 1, [key] * n
+        self.plots.refresh(snap, getattr(s.bank, "supply_pressure", None), playback=m.mode == "playback")
+        self._plots_key = key
         cost = time.perf_counter() - w0 + self.plots.last_paint_s
-        self.plot_timer.setInterval(int(max(PLOT_INTERVAL_MS, min(200.0, 2500.0 * cost))))
+        _retime(self.plot_timer, int(max(PLOT_INTERVAL_MS, min(200.0, 2500.0 * cost))))
 
     def _draw_scene(self) -> None:
         m = self.model

@@ -2,11 +2,22 @@
 
 Each refresh takes a :class:`trainer.telemetry.Snapshot` of the last ``window_s`` seconds
 (the session's preallocated ring buffer), peak-decimates it to about one point per pixel
-column (``trainer.decimate``) and ``setData``s the curves, which scroll past a fixed axis: x
-is the time before the newest sample (−window … 0 s), so the axes stay put and are not
-re-rendered every frame (that halves a refresh's cost). A refresh costs about the same
-whatever the window length. Live curves are drawn with 1-pixel (cosmetic, solid) pens: wide or dashed pens over noisy signals cost Qt's raster engine 3–4×
-the paint time (~95 ms instead of ~25 ms for the dock), which would stall the event loop.
+column (``trainer.decimate``) and puts it on every curve; the window calls it every 30 ms and
+the dock is then painted once (about 1.5 ms of refresh and 4 ms of paint per frame on this
+machine under Xvfb, whatever the window length). What keeps a frame cheap:
+
+- the curves scroll past a fixed axis: x is the time before the newest sample (−window … 0 s);
+  the y ranges change only when the data leaves them or fills less than 40 % of them
+  (:func:`y_range_with_hysteresis`). So the axes stay put and are not re-rendered every frame;
+- the axes (with their grid) and the legends are cached as pixmaps (:func:`_cache`);
+- curves are bare :class:`LiveCurve` (PlotCurveItem) items, not PlotDataItems, given their
+  bounding rectangles and told when their data is finite, so pyqtgraph does not scan each
+  curve's data again;
+- live curves are drawn with 1-pixel (cosmetic, solid) pens: wide or dashed pens over noisy
+  signals cost Qt's raster engine 3–4× the paint time (~95 ms instead of ~25 ms for the dock),
+  which would stall the event loop.
+
+The plots:
 
 - **sensor deviation** p1…p5 (mm): the radial range ±(a1 − a2) = ±12 mm as a band (4.3) and
   the axial range ±b/2 = ±33 mm as lines (4.4);
@@ -60,26 +71,115 @@ def _plot(layout, row, title, ylabel, yunits, legend_cols: int = 5):
     p.disableAutoRange()  # ranges are set by refresh (see _fit_y)
     leg = p.addLegend(offset=(-4, 2), labelTextSize="8pt", colCount=legend_cols, verSpacing=-6, horSpacing=6)
     leg.setBrush(pg.mkBrush(255, 255, 255, 190))
+    _cache(p)
     return p
 
 
-def _fit_y(plot, y, include=(), floor=None, pad: float = 0.06) -> None:
-    """Set the y range to the data (and the values ``include``), with a margin.
+def _cache(p) -> None:
+    """Keep the axes (with their grid lines and tick labels) and the legend as pixmaps, redrawn
+    only when they change (a new range, a resize): otherwise each paint of the dock replays
+    every axis's picture and lays out the legend's text again (~1.5 ms of a dock's ~7 ms)."""
+    for name in ("left", "bottom"):
+        p.getAxis(name).setCacheMode(QtWidgets.QGraphicsItem.DeviceCoordinateCache)
+    p.legend.setCacheMode(QtWidgets.QGraphicsItem.DeviceCoordinateCache)
+
+
+def y_range_with_hysteresis(current, lo: float, hi: float, pad: float = 0.08, min_use: float = 0.4):
+    """The y range to show for data spanning [lo, hi], or None to keep ``current`` (lo, hi).
+
+    The range is kept while the data stays inside it and fills at least ``min_use`` of it;
+    otherwise it becomes the data's span with a margin ``pad`` (fraction of the span) each
+    side. Changing the range re-renders the axis, its tick labels and the grid (~3 ms of a
+    dock's paint), so a range that follows every refresh would cost that every frame.
+    """
+    span = max(hi - lo, 1e-9)
+    if current is not None:
+        c_lo, c_hi = float(current[0]), float(current[1])
+        if c_lo <= lo and hi <= c_hi and span >= min_use * (c_hi - c_lo):
+            return None
+    return lo - pad * span, hi + pad * span
+
+
+def _fit_y(plot, y, include=(), floor=None, pad: float = 0.08) -> None:
+    """Set the y range to the data (and the values ``include``), with a margin and hysteresis
+    (:func:`y_range_with_hysteresis`); ``floor``: no lower limit below it (beyond the margin).
 
     Done here rather than by pyqtgraph's auto-range: that runs while painting and changes the
     range there, which makes every refresh paint the dock twice.
     """
     y = np.asarray(y, dtype=float)
-    fin = y[np.isfinite(y)]
-    vals = list(include) + ([float(fin.min()), float(fin.max())] if fin.size else [])
-    if not vals:
+    lo, hi = (float(np.nanmin(y)), float(np.nanmax(y))) if y.size and not np.isnan(y).all() else (np.inf, -np.inf)
+    for v in include:
+        lo, hi = min(lo, v), max(hi, v)
+    if not np.isfinite(lo) or not np.isfinite(hi):
         return
-    lo, hi = min(vals), max(vals)
-    span = max(hi - lo, 1e-9)
-    lo, hi = lo - pad * span, hi + pad * span
     if floor is not None:
-        lo = max(lo, floor - pad * span)
-    plot.setYRange(lo, hi, padding=0)
+        lo = max(lo, floor)
+    rng = y_range_with_hysteresis(plot.viewRange()[1], lo, hi, pad)
+    if rng is not None:
+        plot.setYRange(*rng, padding=0)
+
+
+class LiveCurve(pg.PlotCurveItem):
+    """A PlotCurveItem whose bounding rectangle comes with its data (:meth:`set_live`).
+
+    pyqtgraph's own ``boundingRect`` scans the data twice (nanmin/nanmax per axis) and maps a
+    pixel into data units for every curve after every ``setData``: ~3 ms per dock refresh for
+    the 19 live curves. The live plots know each block's bounds (one vectorised min/max per
+    plot group) and one pixel's size per plot, so they pass the rectangle in.
+    """
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self._live_rect = None
+
+    def set_live(self, x, y, rect: QtCore.QRectF | None, finite: bool) -> None:
+        """``setData(x, y)`` with the bounding rectangle ``rect`` (data units; None: computed);
+        ``finite``: the data is known to hold no NaN/inf (skips pyqtgraph's scan)."""
+        self._live_rect = rect
+        self.setData(x, y, skipFiniteCheck=finite)
+
+    def setData(self, *a, **kw):
+        if "skipFiniteCheck" not in kw:  # a plain setData (e.g. clearing): bounds are computed again
+            self._live_rect = None
+        super().setData(*a, **kw)
+
+    def boundingRect(self):
+        return super().boundingRect() if self._live_rect is None else self._live_rect
+
+    def viewTransformChanged(self):
+        self._live_rect = None  # its pixel margin was for the old range
+        super().viewTransformChanged()
+
+
+def _curve(plot, pen, name: str) -> LiveCurve:
+    """A curve on ``plot`` with a legend entry: a bare PlotCurveItem, not a PlotDataItem
+    (``plot.plot``), whose ``setData`` adds a second pass over the data (display dataset,
+    bounds) for features the live plots do not use (symbols, log axes, its own downsampling)."""
+    c = LiveCurve(pen=pen)
+    plot.addItem(c)
+    plot.legend.addItem(c, name)
+    return c
+
+
+def _set_block(plot, curves, t, Y) -> None:
+    """Put the columns of ``Y`` (n, k) on the k ``curves`` of ``plot`` over the times ``t`` (n,),
+    each with its bounding rectangle (the column's span, plus 2 pixels for the pen)."""
+    if len(t) == 0:
+        for c in curves:
+            c.setData([], [])
+        return
+    fin = bool(np.isfinite(Y).all())
+    if not fin:
+        for i, c in enumerate(curves):
+            c.set_live(t, Y[:, i], None, False)
+        return
+    px, py = plot.getViewBox().viewPixelSize()
+    px, py = 2.0 * px, 2.0 * py
+    lo, hi = Y.min(axis=0).tolist(), Y.max(axis=0).tolist()
+    x0, w = float(t[0]) - px, float(t[-1] - t[0]) + 2 * px
+    for i, c in enumerate(curves):
+        c.set_live(t, Y[:, i], QtCore.QRectF(x0, lo[i] - py, w, hi[i] - lo[i] + 2 * py), True)
 
 
 class LivePlots(pg.GraphicsLayoutWidget):
@@ -103,7 +203,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
         for y in (AXIAL_RANGE_MM, -AXIAL_RANGE_MM):
             self.dev.addItem(pg.InfiniteLine(y, angle=0, pen=pg.mkPen(120, 120, 120, 160, style=pg.QtCore.Qt.DashLine)))
         names = ["p1", "p2", "p3", "p4 (radial)", "p5 (axial)"]
-        self.dev_curves = [self.dev.plot(pen=_pen(COLOURS[i]), name=n) for i, n in enumerate(names)]
+        self.dev_curves = [_curve(self.dev, _pen(COLOURS[i]), n) for i, n in enumerate(names)]
         self.dev.setYRange(-15, 19, padding=0)  # headroom above the +12 mm band for the legend
         self.dev.legend.setBrush(pg.mkBrush(None))  # the band shows through (curves here stay small)
 
@@ -115,16 +215,16 @@ class LivePlots(pg.GraphicsLayoutWidget):
         for i in range(3):
             c = COLOURS[i]
             self.pres_curves.append((  # chamber a: the servo's colour; b: lighter; load pa − pb: darker
-                self.pres.plot(pen=_pen(c), name=f"pa{i + 1}"),
-                self.pres.plot(pen=_pen(_shade(c, 0.55)), name=f"pb{i + 1}"),
-                self.pres.plot(pen=_pen(_shade(c, -0.45)), name=f"pL{i + 1}"),
+                _curve(self.pres, _pen(c), f"pa{i + 1}"),
+                _curve(self.pres, _pen(_shade(c, 0.55)), f"pb{i + 1}"),
+                _curve(self.pres, _pen(_shade(c, -0.45)), f"pL{i + 1}"),
             ))
 
         self.err = _plot(self, 2, "Tracking error", "joint error e (deg)", "deg")
-        self.err_curves = [self.err.plot(pen=_pen(COLOURS[i]), name=f"e{i + 1}") for i in range(5)]
+        self.err_curves = [_curve(self.err, _pen(COLOURS[i]), f"e{i + 1}") for i in range(5)]
 
         self.path = _plot(self, 3, "Tool path error (playback)", "path error (mm)", "mm")
-        self.path_curve = self.path.plot(pen=_pen(COLOURS[3]), name="|programmed − executed|")
+        self.path_curve = _curve(self.path, _pen(COLOURS[3]), "|programmed − executed|")
         self.set_playback(False)
 
     def paintEvent(self, ev):
@@ -149,58 +249,38 @@ class LivePlots(pg.GraphicsLayoutWidget):
             for c in trio:
                 c.setData([], [])
 
-    #: the groups of plots :meth:`refresh` can update on their own (``part``)
-    PARTS = 3
-
-    def refresh(self, snap, supply_pa: float | None = None, playback: bool = False, part: int | None = None) -> None:
-        """Draw a telemetry snapshot (SI inside; mm, bar, deg on the axes).
-
-        ``part``: only one group — 0 deviation, 1 pressures, 2 tracking (and path) error — or
-        all (None). The window refreshes one group per frame in turn: each paint then redraws
-        a third of the dock (about a third of the time the UI thread is busy per frame).
-        ``refreshes`` counts full rounds (every plot redrawn once).
-        """
+    def refresh(self, snap, supply_pa: float | None = None, playback: bool = False) -> None:
+        """Draw a telemetry snapshot (SI inside; mm, bar, deg on the axes) on every plot;
+        ``refreshes`` counts the calls (each puts new data on every plot, then one paint)."""
         if snap is None or len(snap.data) == 0:
             return
         t1 = float(snap["t"][-1])
         self.t_now = t1
         t_all = snap["t"] - t1  # s before now: the x range stays put, so the axes are not redrawn
         bins = max(100, int(self.width() * 0.8) // 2)  # 2 points per bin: about one per pixel column
-        plots = []
-        if part in (None, 0):
-            t, p = peak_decimate(t_all, snap.block("p", 5) * 1e3, bins)
-            for i, c in enumerate(self.dev_curves):
-                c.setData(t, p[:, i])
-            plots.append(self.dev)
-        if part in (None, 1):
-            pa, pb = snap.block("pa", 3) * 1e-5, snap.block("pb", 3) * 1e-5
-            t, P = peak_decimate(t_all, np.hstack([pa, pb, pa - pb]), bins)
-            for i, (ca, cb, cl) in enumerate(self.pres_curves):
-                ca.setData(t, P[:, i])
-                cb.setData(t, P[:, 3 + i])
-                cl.setData(t, P[:, 6 + i])
-            if supply_pa is not None:
-                self.supply_line.setValue(supply_pa * 1e-5)
-            _fit_y(self.pres, P, include=(self.supply_line.value(), 0.0))
-            plots.append(self.pres)
-        if part in (None, 2):
-            t, e = peak_decimate(t_all, np.degrees(snap.block("e", 5)), bins)
-            for i, c in enumerate(self.err_curves):
-                c.setData(t, e[:, i])
-            _fit_y(self.err, e)
-            plots.append(self.err)
-            if playback:
-                tp, ep = peak_decimate(t_all, snap["path_err"] * 1e3, bins)
-                self.path_curve.setData(tp, ep)
-                _fit_y(self.path, ep, floor=0.0)
-                plots.append(self.path)
+        plots = [self.dev, self.pres, self.err]
+        t, p = peak_decimate(t_all, snap.block("p", 5) * 1e3, bins)
+        _set_block(self.dev, self.dev_curves, t, p)
+        pa, pb = snap.block("pa", 3) * 1e-5, snap.block("pb", 3) * 1e-5
+        t, P = peak_decimate(t_all, np.hstack([pa, pb, pa - pb]), bins)
+        _set_block(self.pres, [trio[k] for k in range(3) for trio in self.pres_curves], t, P)
+        if supply_pa is not None:
+            self.supply_line.setValue(supply_pa * 1e-5)
+        _fit_y(self.pres, P, include=(self.supply_line.value(), 0.0))
+        t, e = peak_decimate(t_all, np.degrees(snap.block("e", 5)), bins)
+        _set_block(self.err, self.err_curves, t, e)
+        _fit_y(self.err, e)
+        if playback:
+            tp, ep = peak_decimate(t_all, snap["path_err"] * 1e3, bins)
+            _set_block(self.path, [self.path_curve], tp, np.reshape(ep, (-1, 1)))
+            _fit_y(self.path, ep, floor=0.0)
+            plots.append(self.path)
         x_range = (-self.window_s, 0.0)
         for plot in plots:
             if tuple(plot.viewRange()[0]) != x_range:
                 plot.setXRange(*x_range, padding=0)
         self.points_drawn += len(t_all)
-        if part in (None, self.PARTS - 1):
-            self.refreshes += 1
+        self.refreshes += 1
 
 
 class VelocityProfiles(pg.GraphicsLayoutWidget):
