@@ -119,3 +119,25 @@ def test_protective_stop_colours_only_the_housing_faces(qtbot):
     assert np.allclose(after[mask], HOUSING_STOP_RGBA) and np.allclose(after[~mask], before[~mask])
     view.set_stop(None)
     assert np.allclose(view.items[k].opts["meshdata"].faceColors(), before)
+
+
+def test_sim_slices_carry_what_the_control_step_left_over(qtbot, tmp_path):
+    """Slices shorter than a control step (5 ms) still add up to real time: 300 slices of 3 ms
+    advance 0.9 s, not 300 control steps (1.5 s) or none."""
+    from ui.app import make_app
+    from ui.main_window import MainWindow
+    from trainer.app_model import AppModel
+
+    make_app()
+    w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")))
+    qtbot.addWidget(w)
+    w.sim_timer.stop()  # the test drives the simulation
+    w.model.set_rate(1.0)
+    assert w.start_record()
+    qtbot.waitUntil(lambda: w._advance(0.0) or w.model.state == "running", timeout=60000)
+    t0 = w.model.session.t
+    for _ in range(300):
+        w._advance(0.003)
+    assert w.model.session.t - t0 == pytest.approx(0.9, abs=0.006)
+    w.model.stop()
+    w.model.discard_unsaved()

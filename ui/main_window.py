@@ -1,14 +1,21 @@
 """The main window: 3D view, cross-section, live plots, record/playback controls, program list.
 
 The window is a view of :class:`trainer.app_model.AppModel`: buttons call the model's commands;
-three timers drive it — the simulation timer calls ``model.tick(elapsed)`` (a bounded time slice,
-≤ 12 ms of wall time by default), the render timer (every 33 ms, ~30 fps) redraws the 3D view,
-the cross-section and the status bar from the session's telemetry snapshot and link poses, and
-the plot timer (every 30 ms) puts new data on every plot at once, so the dock is painted once
-per refresh (~2 ms of data handling and ~5 ms of painting; three partial paints per round cost
-more than one whole one). Both drawing timers slow down when drawing is costly (drawing at most
-~40 % of the time), and change their interval only when it differs (``setInterval`` restarts a
-timer: done after every firing it stretched the 30 ms period to ~35 ms). Errors become dialogs that say what to do (never a
+three timers drive it:
+
+- the simulation timer calls ``model.tick(elapsed)`` (a bounded time slice, ≤ 12 ms of wall time
+  by default); what a slice falls short of or runs past its target by (the engine advances in
+  whole 5 ms control steps) is carried to the next, so a run at 1× keeps real time;
+- the render timer (every 33 ms, ~30 fps; 50 ms, 20 fps, while the engine runs at max, which
+  leaves the engine ~15 % more time) redraws the 3D view, the cross-section and the status bar
+  from the session's telemetry snapshot and link poses;
+- the plot timer (every 30 ms) puts new data on every plot at once, so the dock is painted once
+  per refresh (~1.5 ms of data handling and ~4 ms of painting; three partial paints per round,
+  the former scheme, cost more than one whole one).
+
+Both drawing timers slow down when drawing is costly (drawing at most ~40 % of the time), and
+change their interval only when it differs (``setInterval`` restarts a timer: done after every
+firing it stretched the 30 ms period to ~35 ms). Errors become dialogs that say what to do (never a
 traceback); unsaved recordings are autosaved and asked about on close; journals and
 autosaves left behind are offered for recovery at start.
 """
@@ -35,6 +42,7 @@ from .stall import StallMeter
 from .view3d import make_view3d
 
 RENDER_INTERVAL_MS = 33   # ≥ 30 fps: the 3D view, cross-section and status bar
+RENDER_INTERVAL_MAX_MS = 50  # 20 fps while the engine runs flat out: ~6 ms a frame more for the engine
 PLOT_INTERVAL_MS = 30     # the whole plot dock per firing (one paint): ≥ 30 refreshes/s
 SIM_INTERVAL_MS = 5       # simulation slices at real-time rates (0 = as often as possible at "max")
 PATH_SECONDS = 10.0       # s of marker/tool path drawn in 3D
@@ -157,6 +165,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
         # timers
         self._last_tick = time.perf_counter()
+        self._owed_s = 0.0  # wall s of simulation the last tick fell short (> 0) or ran ahead (see _sim_tick)
         self.sim_timer = QtCore.QTimer(self)
         self.sim_timer.setTimerType(QtCore.Qt.PreciseTimer)
         self.sim_timer.timeout.connect(self._sim_tick)
@@ -399,7 +408,21 @@ class MainWindow(QtWidgets.QMainWindow):
     def _sim_tick(self) -> None:
         now = time.perf_counter()
         elapsed, self._last_tick = now - self._last_tick, now
-        self.model.tick(elapsed)
+        self._advance(elapsed)
+
+    def _advance(self, elapsed: float) -> None:
+        """One simulation slice for ``elapsed`` s of wall time (plus what the last one owed)."""
+        m = self.model
+        if m.state != "running" or not math.isfinite(m.rate):
+            self._owed_s = 0.0
+            m.tick(elapsed)
+            return
+        # The engine advances in whole control steps (5 ms), ending up to half of one short of or
+        # past a tick's target; the difference is carried to the next tick (within ±50 ms of wall
+        # time), else it is lost and the run drifts off 1× real time by a frame-rate-dependent share.
+        want = elapsed + self._owed_s
+        adv = m.tick(want)
+        self._owed_s = min(max(want - adv / m.rate, -0.05), 0.05)
 
     def render(self, force: bool = False) -> None:
         """Redraw from the model: the 3D scene, its paths and the cross-section when the
@@ -419,7 +442,8 @@ class MainWindow(QtWidgets.QMainWindow):
         dt = time.perf_counter() - w0
         self.render_wall_max_s = max(self.render_wall_max_s, dt)
         # adaptive frame rate: drawing takes at most ~40 % of the time, the simulation the rest
-        _retime(self.render_timer, int(max(RENDER_INTERVAL_MS, min(200.0, 2500.0 * dt))))
+        floor_ms = RENDER_INTERVAL_MAX_MS if math.isinf(m.rate) else RENDER_INTERVAL_MS
+        _retime(self.render_timer, int(max(floor_ms, min(200.0, 2500.0 * dt))))
 
     def refresh_plots(self) -> None:
         """The plot timer: redraw every plot from the latest snapshot when the data changed."""
