@@ -31,6 +31,16 @@ def test_hysteresis_widens_for_data_outside_and_narrows_for_data_too_small():
     assert y_range_with_hysteresis(None, 1.0, 3.0, pad=0.0) == (1.0, 3.0)     # no range yet
 
 
+def test_the_legend_band_on_top_stays_free_of_data():
+    from ui.plots import y_range_with_hysteresis
+
+    lo, hi = y_range_with_hysteresis(None, 0.0, 6.0, pad=0.0, top=0.25)
+    assert (lo, hi) == (0.0, pytest.approx(8.0))                # the data fill the lower 3/4
+    assert y_range_with_hysteresis((0.0, 8.0), 0.0, 5.9, top=0.25) is None
+    lo, hi = y_range_with_hysteresis((0.0, 8.0), 0.0, 6.5, pad=0.0, top=0.25)  # into the band: refit
+    assert hi - 0.25 * (hi - lo) >= 6.5
+
+
 def _telemetry(n: int, err_rad: float) -> Telemetry:
     tel = Telemetry(n + 10)
     for k in range(n):

@@ -84,25 +84,41 @@ def _cache(p) -> None:
     p.legend.setCacheMode(QtWidgets.QGraphicsItem.DeviceCoordinateCache)
 
 
-def y_range_with_hysteresis(current, lo: float, hi: float, pad: float = 0.08, min_use: float = 0.4):
+def y_range_with_hysteresis(current, lo: float, hi: float, pad: float = 0.08, min_use: float = 0.4,
+                            top: float = 0.0):
     """The y range to show for data spanning [lo, hi], or None to keep ``current`` (lo, hi).
 
-    The range is kept while the data stays inside it and fills at least ``min_use`` of it;
-    otherwise it becomes the data's span with a margin ``pad`` (fraction of the span) each
-    side. Changing the range re-renders the axis, its tick labels and the grid (~3 ms of a
-    dock's paint), so a range that follows every refresh would cost that every frame.
+    ``top``: the fraction of the range kept free above the data for the legend (it sits at the
+    top right, over the newest samples). The range is kept while the data stays inside the
+    part below that band and fills at least ``min_use`` of the range; otherwise the data's
+    span gets a margin ``pad`` (fraction of the span) each side, and the band on top
+(``min_use`` is of the part below the band). Changing
+    the range re-renders the axis, its tick labels and the grid (~3 ms of a dock's paint), so
+    a range that followed every refresh would cost that every frame.
     """
     span = max(hi - lo, 1e-9)
+    top = min(max(float(top), 0.0), 0.5)
     if current is not None:
         c_lo, c_hi = float(current[0]), float(current[1])
-        if c_lo <= lo and hi <= c_hi and span >= min_use * (c_hi - c_lo):
+        width = c_hi - c_lo
+        if c_lo <= lo and hi <= c_hi - top * width and span >= min_use * (1.0 - top) * width:
             return None
-    return lo - pad * span, hi + pad * span
+    r_lo = lo - pad * span
+    return r_lo, r_lo + (1.0 + 2.0 * pad) * span / (1.0 - top)
+
+
+def _legend_band(plot) -> float:
+    """The fraction of the plot's height the legend takes at the top (with its offset)."""
+    vb_h = plot.vb.height()
+    if vb_h <= 1.0:
+        return 0.0
+    return (plot.legend.boundingRect().height() + 4.0) / vb_h
 
 
 def _fit_y(plot, y, include=(), floor=None, pad: float = 0.08) -> None:
-    """Set the y range to the data (and the values ``include``), with a margin and hysteresis
-    (:func:`y_range_with_hysteresis`); ``floor``: no lower limit below it (beyond the margin).
+    """Set the y range to the data (and the values ``include``), with a margin, room for the
+    legend above the data and hysteresis (:func:`y_range_with_hysteresis`); ``floor``: no lower
+    limit below it (beyond the margin).
 
     Done here rather than by pyqtgraph's auto-range: that runs while painting and changes the
     range there, which makes every refresh paint the dock twice.
@@ -115,7 +131,7 @@ def _fit_y(plot, y, include=(), floor=None, pad: float = 0.08) -> None:
         return
     if floor is not None:
         lo = max(lo, floor)
-    rng = y_range_with_hysteresis(plot.viewRange()[1], lo, hi, pad)
+    rng = y_range_with_hysteresis(plot.viewRange()[1], lo, hi, pad, top=_legend_band(plot))
     if rng is not None:
         plot.setYRange(*rng, padding=0)
 
