@@ -107,6 +107,9 @@ def test_record_save_reopen_and_play_back_with_a_frame_change(window, qtbot, tmp
     assert len(x) > 10 and np.all(np.isfinite(err))  # the tool path error received data (mm)
     rep = window.model.last_result.report
     assert rep["stop_reason"] is None
+    # the run's path figures, as the headless playback reports them; the plot's points are among them
+    assert 0 < rep["tool_path_error_rms_m"] <= rep["tool_path_error_max_m"] < 5e-3
+    assert float(np.max(err)) <= rep["tool_path_error_max_m"] * 1e3 + 1e-9
     print(f"longest event-loop stall {window.stall.max_stall_s * 1e3:.0f} ms; "
           f"longest tick {window.model.max_tick_wall_s * 1e3:.0f} ms; render {window.render_wall_max_s * 1e3:.0f} ms")
 

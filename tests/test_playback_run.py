@@ -45,6 +45,23 @@ def test_zigzag_in_a_new_frame_follows_the_program(played):
     assert r["duration_s"] <= r["recorded_duration_s"]  # optimal is no slower than recorded
 
 
+def test_every_telemetry_row_has_its_own_path_error(played, monkeypatch):
+    """The path error is measured in batches (one k-d query for many points); each telemetry
+    row written meanwhile still ends up with its own point's error, exactly as measuring every
+    point at once (a batch of one) gives it, and so do the figures."""
+    from trainer.playback_run import TrajectoryTracking
+
+    plan, res = played
+    monkeypatch.setattr(TrajectoryTracking, "PATH_BATCH", 1)
+    one = playback_run(make_config(), plan)
+    a, b = res.telemetry.snapshot()["path_err"], one.telemetry.snapshot()["path_err"]
+    assert len(a) == len(b) > 10 * 32 and np.max(a) > 0
+    assert np.array_equal(a, b)
+    for k in ("tool_path_error_rms_m", "tool_path_error_max_m", "tool_axis_error_max_rad",
+              "tool_tracking_error_rms_m"):
+        assert res.report[k] == one.report[k]
+
+
 def test_executed_program_overlays_the_input_program(recorded, played):
     _, res = played
     prog = load_program(recorded)

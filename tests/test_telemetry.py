@@ -40,3 +40,16 @@ def test_snapshot_is_a_copy():
 def test_capacity_must_be_sensible():
     with pytest.raises(ValueError):
         Telemetry(capacity=1)
+
+
+def test_set_column_rewrites_held_rows_and_skips_the_rest():
+    tel = Telemetry(capacity=5)
+    for k in range(8):              # rows 3…7 are held
+        tel.row[:] = 0
+        tel.row[0] = k
+        tel.commit()
+    c = col("path_err")
+    tel.set_column([1, 4, 7, 9], c, [10.0, 40.0, 70.0, 90.0])  # 1 is gone, 9 not written yet
+    snap = tel.snapshot()
+    assert np.array_equal(snap["t"], [3, 4, 5, 6, 7])
+    assert np.array_equal(snap["path_err"], [0, 40.0, 0, 0, 70.0])

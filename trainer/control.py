@@ -297,11 +297,17 @@ class ServoController:
         (the torque the reference motion needs, e.g. M(θ)·θ̈_ref; default 0).
         """
         out = np.zeros(5)
+        # plain floats: this runs every 1 ms step of a playback
+        th = theta.tolist() if isinstance(theta, np.ndarray) else [float(v) for v in theta]
+        wr = dtheta_ref.tolist() if isinstance(dtheta_ref, np.ndarray) else [float(v) for v in dtheta_ref]
+        tr = ([0.0] * 5 if tau_ref is None else
+              tau_ref.tolist() if isinstance(tau_ref, np.ndarray) else [float(v) for v in tau_ref])
+        cos, disp, is_cyl = math.cos, self._disp, self._is_cyl
         for j, g in enumerate(self.gains):
             sv = self._servos[j]
-            D = sv.geometry(float(theta[j]))[2]
-            w = float(dtheta_ref[j])
-            tq = 0.0 if tau_ref is None else float(tau_ref[j])
+            D = disp[j] * cos(th[j]) if is_cyl[j] else disp[j]  # D(θ) of the servo's geometry (A3.14)
+            w = wr[j]
+            tq = tr[j]
             u = D * w / sv.params.kv
             if g.kind == "fb":
                 u += g.g_v * w + g.g_tau * tq

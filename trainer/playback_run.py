@@ -28,6 +28,9 @@ TABLE_PRESETS = tuple(TABLE_A41)
 from .program import MotionProgram
 from .record import Recorder
 from .session import RunResult, Session
+from .telemetry import col
+
+_PATH_ERR_COL = col("path_err")
 
 
 class TrajectoryTracking:
@@ -46,6 +49,9 @@ class TrajectoryTracking:
         self._pts, self._axes = _densify(P[:, :3, 3], P[:, :3, 2])
         self._tree = cKDTree(self._pts)
         # running figures (a long playback keeps no per-sample lists): n, Σe², max e, max axis, Σtr², max tr
+        self._pending = []  # (telemetry row, executed tool point, its axis, the time reference's point)
+        self._tel = None
+        self._block = None  # (k0, t (B,), θ_ref (B,5), θ̇_ref (B,5), τ_ref (B,5)) from k0·Tc on
         self._n = 0
         self._sum_e2 = self._max_e = self._max_axis = self._sum_tr2 = self._max_tr = 0.0
 
@@ -56,32 +62,80 @@ class TrajectoryTracking:
         # at once, a pressure path sampled at 5 ms about 5× the designed torque feedback (8.5);
         # closing it on a chord-angle estimate (θ3 − D·Δp/ks) turns that path positive and leaves a
         # ±50 bar limit cycle.
-        th_ref, dth_ref, ddth_ref = self.traj.sample(t)
-        th_ref = np.asarray(th_ref, dtype=float)
-        tau_ref = self.plan.limits.mass_matrix(th_ref)[0] @ np.asarray(ddth_ref, dtype=float)
+        th_ref, dth_ref, tau_ref = self._reference(session, t)
         u_ff = session.ctrl.feedforward(theta, dth_ref, tau_ref)
         self._measure_path(session, th_ref)
         return th_ref - theta, u_ff
+
+    #: control periods of the reference sampled in one vectorised call (~50 kB a block)
+    BLOCK = 256
+
+    def _reference(self, session: Session, t: float):
+        """(θ_ref, θ̇_ref, τ_ref) at t: rad, rad/s, and τ_ref = M(θ_ref)·θ̈_ref in N m, (5,) each.
+
+        The loop asks at t = k·Tc (k whole); the trajectory and the mass matrix are evaluated for
+        :data:`BLOCK` such periods at once (the same numbers as one call per period, without a
+        spline evaluation and a mass matrix per 1 ms step); any other t is evaluated alone.
+        """
+        n_sub, dt = session.n_sub, session.dt
+        k = int(round(t / (n_sub * dt)))
+        blk = self._block
+        if blk is None or not 0 <= k - blk[0] < len(blk[1]) or blk[1][k - blk[0]] != t:
+            if (k * n_sub) * dt != t:  # off the control grid
+                return self._reference_at(np.asarray([t]), 0)
+            tt = (np.arange(k, k + self.BLOCK) * n_sub) * dt
+            blk = self._block = (k, tt, *self._reference_at(tt, None))
+        i = k - blk[0]
+        return blk[2][i], blk[3][i], blk[4][i]
+
+    def _reference_at(self, tt: np.ndarray, row: int | None):
+        th, dth, ddth = self.traj.sample(tt)
+        tau = np.matmul(self.plan.limits.mass_matrix(th), ddth[..., None])[..., 0]
+        return (th, dth, tau) if row is None else (th[row], dth[row], tau[row])
+
+    #: executed tool points measured against the desired path in one vectorised query (a k-d
+    #: tree query costs ~27 µs a call, ~1 µs a point in a batch); the telemetry rows written
+    #: meanwhile get their path error when the batch is measured, ≤ 32 control periods later
+    PATH_BATCH = 32
 
     def _measure_path(self, session: Session, th_ref: np.ndarray) -> None:
         """Executed tool (true pose) vs the desired path; also vs the time reference."""
         X = session.true_sensor_pose() @ self._W_offset
         self.C = X
-        d, i = self._tree.query(X[:3, 3])
-        d = float(d)
-        self.path_error = d
-        c = float(np.dot(X[:3, 2], self._axes[i]))
-        axis = math.acos(max(-1.0, min(1.0, c)))
         R = tr400.sensor_pose(th_ref, session.cfg.arm) @ self._W_offset
-        tr = float(np.linalg.norm(R[:3, 3] - X[:3, 3]))
-        self._n += 1
-        self._sum_e2 += d * d
-        self._max_e = max(self._max_e, d)
-        self._max_axis = max(self._max_axis, axis)
-        self._sum_tr2 += tr * tr
-        self._max_tr = max(self._max_tr, tr)
+        self._tel = session.telemetry
+        # this period's telemetry row is the next one committed
+        self._pending.append((session.telemetry.total_rows, X[:3, 3], X[:3, 2], R[:3, 3]))
+        if len(self._pending) >= self.PATH_BATCH:
+            self._flush_path()
+
+    def _flush_path(self) -> None:
+        """Measure the pending points: running figures, ``path_error`` (the latest), telemetry."""
+        pend, self._pending = self._pending, []
+        if not pend:
+            return
+        D, I = self._tree.query(np.array([x for _, x, _, _ in pend]))
+        tel = self._tel
+        committed = tel.total_rows
+        rows, vals = [], []
+        for (row, x, ax, ref), d, i in zip(pend, D.tolist(), I.tolist()):
+            c = float(np.dot(ax, self._axes[i]))
+            axis = math.acos(max(-1.0, min(1.0, c)))
+            tr = float(np.linalg.norm(ref - x))
+            self._n += 1
+            self._sum_e2 += d * d
+            self._max_e = max(self._max_e, d)
+            self._max_axis = max(self._max_axis, axis)
+            self._sum_tr2 += tr * tr
+            self._max_tr = max(self._max_tr, tr)
+            if row < committed:
+                rows.append(row)
+                vals.append(d)
+        self.path_error = d  # the row being written now (the last pending) takes it directly
+        tel.set_column(rows, _PATH_ERR_COL, vals)
 
     def figures(self) -> dict:
+        self._flush_path()
         n = max(self._n, 1)
         return {"tool_path_error_rms_m": math.sqrt(self._sum_e2 / n), "tool_path_error_max_m": self._max_e,
                 "tool_axis_error_max_rad": self._max_axis,
@@ -131,8 +185,7 @@ def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None) -> 
         res = session.run(session.reference.duration)
     finally:
         session.close()
-    rep = res.report
-    rep.update(session.reference.figures())
+    rep = res.report  # with the reference's path figures (Session.result)
     fig = plan.figures
     rep.update({
         "duration_s": plan.duration,

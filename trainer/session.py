@@ -451,6 +451,9 @@ class Session:
             "preset": self.cfg.control.preset,
         }
         rep.update(self._stats.figures())
+        ref_figures = getattr(self.reference, "figures", None)  # e.g. playback's path errors
+        if ref_figures is not None:
+            rep.update(ref_figures())
         program = None
         if self.recorder is not None:
             rep["samples"] = len(self.recorder)

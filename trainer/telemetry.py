@@ -78,6 +78,15 @@ class Telemetry:
         for fn in self.subscribers:
             fn(self.row)
 
+    def set_column(self, rows, column: int, values) -> None:
+        """Overwrite ``column`` in rows already committed (``rows``: their numbers as counted by
+        :attr:`total_rows`; rows no longer held are skipped): for a value known only after its
+        row was written, such as playback's path error, measured in batches."""
+        n, cap, buf = self._n, self.capacity, self._buf
+        for r, v in zip(rows, values):
+            if n - cap <= r < n:
+                buf[r % cap, column] = v
+
     def __len__(self) -> int:
         return min(self._n, self.capacity)
 
