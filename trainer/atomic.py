@@ -84,10 +84,11 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 
 def write_json(path: str | os.PathLike, obj) -> None:
     """Write ``obj`` as indented JSON atomically (used for reports)."""
-    atomic_write_text(path, json.dumps(obj, indent=2, allow_nan=False, default=_default) + "\n")
+    atomic_write_text(path, json.dumps(obj, indent=2, allow_nan=False, default=json_default) + "\n")
 
 
-def _default(o):
+def json_default(o):
+    """``json.dumps``'s ``default`` for numpy values: arrays as lists, numpy scalars as numbers."""
     import numpy as np
 
     if isinstance(o, np.ndarray):

@@ -34,7 +34,7 @@ import reprlib
 
 import numpy as np
 
-from .atomic import atomic_write_text
+from .atomic import atomic_write_text, json_default
 from .errors import MotionFileError
 from .program import MODES, MotionProgram
 
@@ -447,19 +447,11 @@ def _program_from_json(obj, source) -> MotionProgram:
                          sample_rate_hz=rate, meta=meta, **frames)
 
 
-def _jsonable(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
 def program_to_json(program: MotionProgram, source="program") -> dict:
     """The motion-file object of ``program`` (validated first; MotionFileError if invalid)."""
     validate_program(program, source)
     try:
-        meta = json.loads(json.dumps(program.meta, allow_nan=False, default=_jsonable))
+        meta = json.loads(json.dumps(program.meta, allow_nan=False, default=json_default))
     except (TypeError, ValueError) as exc:
         _fail(source, "meta", f"not JSON-serialisable: {exc}")
     obj = {
@@ -537,7 +529,7 @@ def save_program(program: MotionProgram, path) -> None:
     ok = all(_same(getattr(back, k), getattr(program, k))
              for k in ("t", "position", "quaternion", "joints", *_FRAMES))
     ok = ok and back.mode == program.mode and back.sample_rate_hz == float(program.sample_rate_hz)
-    ok = ok and back.meta == json.loads(json.dumps(program.meta, allow_nan=False, default=_jsonable))
+    ok = ok and back.meta == json.loads(json.dumps(program.meta, allow_nan=False, default=json_default))
     if not ok:
         raise MotionFileError(f"{path}: saved file does not read back as the program (verification failed)")
 
