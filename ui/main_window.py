@@ -166,20 +166,10 @@ class MainWindow(QtWidgets.QMainWindow):
         # timers
         self._last_tick = time.perf_counter()
         self._owed_s = 0.0  # wall s of simulation the last tick fell short (> 0) or ran ahead (see _sim_tick)
-        self.sim_timer = QtCore.QTimer(self)
-        self.sim_timer.setTimerType(QtCore.Qt.PreciseTimer)
-        self.sim_timer.timeout.connect(self._sim_tick)
-        self.sim_timer.start(SIM_INTERVAL_MS)
-        self.render_timer = QtCore.QTimer(self)
-        self.render_timer.timeout.connect(self.render)
-        self.render_timer.start(RENDER_INTERVAL_MS)
-        self.plot_timer = QtCore.QTimer(self)
-        self.plot_timer.setTimerType(QtCore.Qt.PreciseTimer)
-        self.plot_timer.timeout.connect(self.refresh_plots)
-        self.plot_timer.start(PLOT_INTERVAL_MS)
-        self.autosave_timer = QtCore.QTimer(self)
-        self.autosave_timer.timeout.connect(self._autosave)
-        self.autosave_timer.start(int(autosave_interval_s * 1000))
+        self.sim_timer = self._start_timer(self._sim_tick, SIM_INTERVAL_MS, precise=True)
+        self.render_timer = self._start_timer(self.render, RENDER_INTERVAL_MS)
+        self.plot_timer = self._start_timer(self.refresh_plots, PLOT_INTERVAL_MS, precise=True)
+        self.autosave_timer = self._start_timer(self._autosave, int(autosave_interval_s * 1000))
         self.stall = StallMeter(5, self)
         self.stall.start()
         self.render_wall_max_s = 0.0
@@ -405,6 +395,16 @@ class MainWindow(QtWidgets.QMainWindow):
         self._guard("autosaving", self.model.autosave)
 
     # ---- the loop ----
+    def _start_timer(self, slot, interval_ms: int, precise: bool = False) -> QtCore.QTimer:
+        """A running timer of this window calling ``slot`` every ``interval_ms`` (``precise``: to
+        the millisecond, for the simulation's pacing and the plot rate)."""
+        timer = QtCore.QTimer(self)
+        if precise:
+            timer.setTimerType(QtCore.Qt.PreciseTimer)
+        timer.timeout.connect(slot)
+        timer.start(interval_ms)
+        return timer
+
     def _sim_tick(self) -> None:
         now = time.perf_counter()
         elapsed, self._last_tick = now - self._last_tick, now
