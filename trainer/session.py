@@ -309,7 +309,7 @@ class Session:
         # step this loop is the models' arithmetic plus the three PyBullet calls.
         rec = self.recorder
         bank, ctrl, sim, rng, dt, faults = self.bank, self.ctrl, self.sim, self.rng, self.dt, self.faults
-        inv_ks3, bank_tau = bank.inv_ks[2], bank._tau
+        inv_ks3 = bank.inv_ks[2]
         read_p, command, bank_step = bank.measured_pressure_list, ctrl.command_list, bank.step_list
         apply_torques, pb_step, read_state = sim.apply_torques, sim.step, sim.read_state_lists
         probes = self.probes
@@ -327,9 +327,9 @@ class Session:
                 self._record_sample()
                 next_rec = rec.next_t - 1e-9
             theta, dtheta = self._th, self._dth
-            if inv_ks3:  # the joint sensors read the lever angle θ3 + τ3/ks (7.40), link3_deflection
+            if inv_ks3:  # the joint sensors read the lever angle θ3 + τ3/ks (7.40)
                 theta_meas = theta[:]
-                theta_meas[2] += bank_tau[2] * inv_ks3
+                theta_meas[2] += bank.link3_deflection()
             else:
                 theta_meas = theta
             u = command(theta_meas, dtheta, p_meas)
@@ -346,9 +346,8 @@ class Session:
             self.t = steps * dt
             self._th, self._dth = read_state()
             self._sensor_rows = None
-            if probes:
-                for probe in probes:
-                    probe(self)
+            for probe in probes:
+                probe(self)
         return True
 
     def _record_sample(self) -> None:
