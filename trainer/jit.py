@@ -1,0 +1,45 @@
+"""The one place that decides whether the engine's per-step kernels are compiled (Numba).
+
+The models in ``robot_models/`` are plain Python on floats and need only numpy/scipy. A few
+engine kernels in ``trainer/`` (``servo_kernel``, the 1 ms servo step) have compiled twins,
+written in the subset of Python that Numba compiles; each twin is held equal to the model it
+mirrors by tests (``tests/test_servo_kernel.py``). Compiled kernels are used when
+
+- Numba can be imported, and
+- the environment variable ``TR400_JIT`` is not ``0`` (``TR400_JIT=0`` runs the pure-Python
+  models everywhere: for debugging, or on a machine without a Numba wheel).
+
+Compiled code is cached on disk (``cache=True``: next to the module, or Numba's user cache
+when that is not writable), so only the first process on a machine pays the compile time.
+"""
+from __future__ import annotations
+
+import os
+
+_enabled: bool | None = None
+
+
+def enabled() -> bool:
+    """Whether compiled kernels are in use (Numba importable and ``TR400_JIT`` is not 0)."""
+    global _enabled
+    if _enabled is None:
+        if os.environ.get("TR400_JIT", "1").strip() == "0":
+            _enabled = False
+        else:
+            try:
+                import numba  # noqa: F401
+            except Exception:  # no wheel for this platform, or a broken install: run the models as Python
+                _enabled = False
+            else:
+                _enabled = True
+    return _enabled
+
+
+def njit(fn):
+    """``numba.njit(cache=True)`` on ``fn`` if compiled kernels are :func:`enabled`, else ``fn``
+    itself (the same source then runs as Python)."""
+    if not enabled():
+        return fn
+    import numba
+
+    return numba.njit(cache=True, nogil=True)(fn)
