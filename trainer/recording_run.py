@@ -13,7 +13,8 @@ from robot_models import tr400
 from .config import Config
 from .errors import ConfigError
 from .record import Recorder
-from .session import RunResult, SensorTracking, Session
+from .sensor_tracking import SensorTracking
+from .session import RunResult, Session
 
 
 def make_sensor(cfg: Config, rng):
