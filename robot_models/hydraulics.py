@@ -25,6 +25,8 @@ Integration (DESIGN.md 4.5): one linearised-implicit (Rosenbrock-Euler) step per
 step: δp = (I − dt·J)⁻¹·dt·f(p) with the 2×2 Jacobian J of the pressure equations, including
 the spool flows' pressure dependence and, for servo 3, the elastic term through τ. Stable
 at dt = 1 ms where explicit Euler is not. Plain Python floats: 5 small servos, no numpy.
+The engine runs a compiled twin of this step (``trainer/servo_kernel.py``, Numba), held
+bit-identical to it by ``tests/test_servo_kernel.py``; this module stays the model.
 """
 from __future__ import annotations
 
@@ -382,6 +384,13 @@ class ServoBank:
         """
         return np.array(self.measured_pressure_list(rng))
 
+    def _draw_noise(self, rng: np.random.Generator) -> list:
+        """A new block of pressure-sensor noise from ``rng``: :data:`NOISE_BLOCK` steps × 5 × 2 (Pa)."""
+        std = self.params.pressure_noise_std
+        self._noise = buf = rng.normal(0.0, std, size=(self.NOISE_BLOCK, 5, 2)).tolist()
+        self._noise_rng, self._noise_k = rng, 0
+        return buf
+
     def measured_pressure_list(self, rng: np.random.Generator) -> list:
         """:meth:`measured_pressures` as 5 lists [p1, p2] of floats (Pa): the engine's per-step read."""
         p1, p2 = self._p1, self._p2
@@ -389,9 +398,7 @@ class ServoBank:
             buf = self._noise
             k = self._noise_k
             if buf is None or self._noise_rng is not rng or k >= len(buf):
-                std = self.params.pressure_noise_std
-                self._noise = buf = rng.normal(0.0, std, size=(self.NOISE_BLOCK, 5, 2)).tolist()
-                self._noise_rng = rng
+                buf = self._draw_noise(rng)
                 k = 0
             self._noise_k = k + 1
             (a0, b0), (a1, b1), (a2, b2), (a3, b3), (a4, b4) = buf[k]

@@ -24,7 +24,8 @@ def make_sensor(cfg: Config, rng):
 
 
 def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rate_hz: float | None = None,
-                         journal=None, faults=(), recording_method: str | None = None, S=None) -> Session:
+                         journal=None, faults=(), recording_method: str | None = None, S=None,
+                         jit: bool | None = None) -> Session:
     if mode not in ("hand-operated", "assisted"):
         raise ConfigError(f"--mode must be hand-operated or assisted, got {mode!r}")
     rate = cfg.sim.record_rate_hz if rate_hz is None else float(rate_hz)
@@ -38,7 +39,7 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
                          recording_iterations=cfg.sensor.recording_iterations)
     M = tr400.sensor_mount(cfg.arm)
     recorder = Recorder(mode, rate, cfg.arm, M, journal=journal)
-    return Session(cfg, ref, recorder, faults=faults)
+    return Session(cfg, ref, recorder, faults=faults, jit=jit)
 
 
 def record_run(cfg: Config, operator, duration: float | None = None, **kw) -> RunResult:

@@ -73,7 +73,7 @@ class Session:
 
     def __init__(self, cfg: Config, reference, recorder: Recorder | None = None, start_theta=None,
                  telemetry_capacity: int = 12000, safety: SafetyParams | None = None, faults=(),
-                 true_marker=True, probes=()):
+                 true_marker=True, probes=(), jit: bool | None = None):
         from robot_models.hydraulics import ServoBank
 
         from .control import ServoController
@@ -117,6 +117,10 @@ class Session:
         self._e = np.zeros(5)
         self._p_meas = None
         self._stats = _Stats()
+        from .servo_kernel import make_fast_servo_loop
+
+        #: the compiled servo step (None: the models' Python, see :mod:`trainer.jit`)
+        self._fast = make_fast_servo_loop(self.bank, self.ctrl, self.sim, dt, enabled=jit)
 
     # ---- set-up ----
     def initial_theta(self) -> np.ndarray:
@@ -215,9 +219,17 @@ class Session:
         self._e = e
         self.ctrl.set_error(e, u_ff)
         self._telemetry_row()
-        # The physics steps. State, pressures, commands and torques pass between the models as
-        # lists of floats (numpy only at the fault hooks, which see arrays as before): per 1 ms
-        # step this loop is the models' arithmetic plus the three PyBullet calls.
+        if self._fast is not None and not self.faults and not self.probes:
+            self._physics_compiled(self._fast)
+        else:
+            self._physics_python(self.n_sub)
+        return True
+
+    def _physics_python(self, n_steps: int) -> None:
+        """``n_steps`` physics steps through the models' own Python code (faults, probes, no JIT)."""
+        # State, pressures, commands and torques pass between the models as lists of floats
+        # (numpy only at the fault hooks, which see arrays as before): per 1 ms step this loop is
+        # the models' arithmetic plus the three PyBullet calls.
         rec = self.recorder
         bank, ctrl, sim, rng, dt, faults = self.bank, self.ctrl, self.sim, self.rng, self.dt, self.faults
         inv_ks3 = bank.inv_ks[2]
@@ -227,7 +239,7 @@ class Session:
         # the next recording time (the recorder moves it on at each sample it takes)
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
         steps = self.steps
-        for _ in range(self.n_sub):
+        for _ in range(n_steps):
             p_meas = read_p(rng)
             if faults:
                 p_meas = np.array(p_meas)
@@ -259,7 +271,62 @@ class Session:
             self._sensor_rows = None
             for probe in probes:
                 probe(self)
-        return True
+
+    def _physics_compiled(self, fast) -> None:
+        """The period's physics steps with the servo step compiled (:mod:`trainer.servo_kernel`).
+
+        Per step: one kernel call (pressure sensors, controller, hydraulics, torques) and the three
+        PyBullet calls. A step at which a sample is recorded runs :meth:`_physics_python` instead
+        (the recorder reads the objects); the state goes to the objects and back around it.
+        """
+        from .servo_kernel import NK
+        from .sim import JOINT_INDICES, pb
+
+        rec, sim, rng, dt, bank = self.recorder, self.sim, self.rng, self.dt, self.bank
+        next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
+        left = fast.refill_noise(rng)  # (first: it may start a new noise block, which load() copies)
+        fast.load()
+        kern, S, C, G, NZ = fast.kernel, fast.S, fast.C, fast.G, fast.NZ
+        robot, client, ji, torque_mode = sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL
+        set_torques, pb_step, get_states = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates
+        t1, t2, t3, t4, t5 = self._th
+        w1, w2, w3, w4, w5 = self._dth
+        steps = self.steps
+        for _ in range(self.n_sub):
+            if steps * dt >= next_rec:
+                p_meas, u = fast.store()
+                self._p_meas, self._u_cmd, self._u = p_meas, u, u
+                self.steps, self.t = steps, steps * dt
+                self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
+                self._sensor_rows = None
+                self._physics_python(1)
+                next_rec = rec.next_t - 1e-9
+                steps = self.steps
+                t1, t2, t3, t4, t5 = self._th
+                w1, w2, w3, w4, w5 = self._dth
+                left = fast.refill_noise(rng)
+                fast.load()
+                NZ = fast.NZ
+                continue
+            if left <= 0:  # the noise block is used up: the next one, as the bank would draw it
+                bank._noise_k = int(S[NK])
+                left = fast.refill_noise(rng)
+                S[NK] = bank._noise_k
+                NZ = fast.NZ
+            left -= 1
+            set_torques(robot, ji, torque_mode, forces=kern(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, G, NZ),
+                        physicsClientId=client)
+            pb_step(physicsClientId=client)
+            sim.time += dt
+            steps += 1
+            (t1, w1, _, _), (t2, w2, _, _), (q3, w3, _, _), (t4, w4, _, _), (t5, w5, _, _) = get_states(
+                robot, ji, physicsClientId=client)
+            t3, w3 = t2 + q3, w2 + w3  # q_to_theta: θ3 = q2 + q3 (ArmSim.read_state_lists)
+        p_meas, u = fast.store()
+        self._p_meas, self._u_cmd, self._u = p_meas, u, u
+        self.steps, self.t = steps, steps * dt
+        self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
+        self._sensor_rows = None
 
     def _record_sample(self) -> None:
         ref = self.reference
