@@ -16,9 +16,10 @@ does on every physics step between two PyBullet calls:
 
 The Python objects (:class:`ServoBank`, :class:`ServoController`) stay the state's owners and the
 models' source of truth: :class:`FastServoLoop` copies their state into one float64 array before a
-control period's physics steps (:meth:`FastServoLoop.load`) and back after them
-(:meth:`FastServoLoop.store`), so everything that runs between periods (positional loop,
-supervision, telemetry, faults, a protective stop) sees the objects as before. The twin is held
+control period's physics steps and back after them (:meth:`FastServoLoop.load_period`,
+:meth:`FastServoLoop.store_period`, :meth:`FastServoLoop.flush`), so everything that runs between
+periods (positional loop, supervision, telemetry, a recorded sample, a protective stop) sees the
+objects as before. The twin is held
 equal to the models — same floating-point operations in the same order, bit-identical runs — by
 ``tests/test_servo_kernel.py``. With ``TR400_JIT=0`` or without Numba the engine runs the models.
 """
@@ -36,7 +37,8 @@ UFB, VREF, HELD, E, EPREV, INTEG, UFF, UU = 25, 30, 35, 40, 45, 50, 55, 60  # co
 PM = 65                                       # out: measured pressures [p1, p2] per servo (Pa), 10 values
 UOUT = 75                                     # out: the clipped valve commands (5)
 K, FRESH, NK = 80, 81, 82                     # controller step count, fresh sample flag, noise row
-N_STATE = 83
+PM_READY = 83                                 # 1: PM holds this step's readings already
+N_STATE = 84
 
 # ---- columns of the per-servo constants C[j] ----
 (C_CYL, C_AREA, C_LEVER, C_HALF, C_DISP, C_VMIN, C_CS, C_PS, C_PMAX, C_PT, C_KL, C_BETA, C_IKS, C_VALVE,
@@ -57,7 +59,9 @@ def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, G, NZ):
     th = (t1, t2, t3, t4, t5)
     dth = (w1, w2, w3, w4, w5)
     # 1. pressure sensors (ServoBank.measured_pressure_list)
-    if G[G_NOISE] != 0.0:
+    if S[PM_READY] != 0.0:
+        S[PM_READY] = 0.0
+    elif G[G_NOISE] != 0.0:
         k = int(S[NK])
         S[NK] = k + 1
         for j in range(5):
@@ -193,8 +197,9 @@ class FastServoLoop:
 
     ``bank``: :class:`robot_models.hydraulics.ServoBank`; ``ctrl``:
     :class:`trainer.control.ServoController`; ``sim``: :class:`trainer.sim.ArmSim`; ``dt``: s.
-    Per control period: :meth:`load`, then :meth:`step` per physics step (or the kernel itself:
-    ``kernel(θ…, θ̇…, S, C, G, NZ)``), then :meth:`store`.
+    Per control period: :meth:`load_period`, the kernel per physics step
+    (``kernel(θ…, θ̇…, S, C, G, NZ)``), :meth:`store_period`; :meth:`flush` before Python code
+    steps the models.
     """
 
     kernel = staticmethod(servo_step)
@@ -207,6 +212,7 @@ class FastServoLoop:
         self.NZ = np.zeros((1, 5, 2))
         self._key = None
         self._noise_list = None
+        self.hidden = False  # True: S holds state the objects do not have yet (see flush)
 
     # ---- constants ----
     def _constants(self) -> None:
@@ -261,23 +267,59 @@ class FastServoLoop:
         return len(bank._noise) - bank._noise_k
 
     # ---- state in and out ----
+    # Between two periods the Python side reads the pressures, torques and commands (supervision,
+    # telemetry, the positional loop) and writes the positional loop's results (set_error). Only
+    # those cross every period (load_period / store_period, ~30 values each way); the rest — spools,
+    # inner-loop commands, the step count, the noise row — stay in S ("hidden") until Python code
+    # is about to step the models itself (a recorded sample, a protective stop): flush() first.
     def load(self) -> None:
-        """Copy the bank's and the controller's state into S (before a period's physics steps)."""
+        """Copy all of the bank's and the controller's state into S."""
         self._constants()
         b, c = self.bank, self.ctrl
         self.S[:] = [*b._p1, *b._p2, *b._x, *b._v, *b._tau, *c._u_fb, *c._v, *c._held, *c._e, *c._e_prev,
-                     *c._i, *c._uff, *c._u, *([0.0] * 15), c._k, 1.0 if c._fresh else 0.0, b._noise_k]
+                     *c._i, *c._uff, *c._u, *([0.0] * 15), float(c._k), 1.0 if c._fresh else 0.0,
+                     float(b._noise_k), 0.0]
+        self.hidden = False
 
-    def store(self) -> tuple[list, list]:
-        """Copy S back into the bank and the controller; returns (p_meas as 5 pairs, clipped u)."""
+    def load_period(self) -> None:
+        """Before a period's steps: the positional loop's new state (set_error) into S; all of it
+        if Python code has stepped the models since the last :meth:`store_period`."""
+        if not self.hidden:
+            self.load()
+            return
+        self._constants()
+        c = self.ctrl
+        # VREF … UFF are contiguous: v, held, e, e_prev, i, uff
+        self.S[VREF:UU] = [*c._v, *c._held, *c._e, *c._e_prev, *c._i, *c._uff]
+        self.S[FRESH] = 1.0 if c._fresh else 0.0
+
+    def store_period(self) -> tuple[list, list]:
+        """After a period's steps: pressures, torques and commands into the objects (the hidden
+        rest stays in S); returns (p_meas as 5 pairs, clipped u)."""
+        s = self.S.tolist()
+        b, c = self.bank, self.ctrl
+        b._p1[:], b._p2[:], b._tau[:], c._u[:] = s[0:5], s[5:10], s[20:25], s[60:65]
+        c._held[:], c._fresh = s[35:40], s[FRESH] != 0.0
+        self.hidden = True
+        pm = s[PM:PM + 10]
+        return [pm[0:2], pm[2:4], pm[4:6], pm[6:8], pm[8:10]], s[UOUT:UOUT + 5]
+
+    def flush(self) -> None:
+        """All of S into the objects (before Python code steps the models)."""
         s = self.S.tolist()
         b, c = self.bank, self.ctrl
         b._p1[:], b._p2[:], b._x[:], b._v[:], b._tau[:] = s[0:5], s[5:10], s[10:15], s[15:20], s[20:25]
         c._u_fb[:], c._v[:], c._held[:], c._e[:], c._e_prev[:] = s[25:30], s[30:35], s[35:40], s[40:45], s[45:50]
         c._i[:], c._uff[:], c._u[:] = s[50:55], s[55:60], s[60:65]
         c._k, c._fresh, b._noise_k = int(s[K]), s[FRESH] != 0.0, int(s[NK])
-        pm = s[PM:PM + 10]
-        return [pm[0:2], pm[2:4], pm[4:6], pm[6:8], pm[8:10]], s[UOUT:UOUT + 5]
+        self.hidden = False
+
+    def set_measured_pressures(self, p_meas) -> None:
+        """This step's pressure readings, taken by the bank (a recorded sample needs them before the
+        step): the next kernel call uses them instead of reading the sensors itself."""
+        (a0, b0), (a1, b1), (a2, b2), (a3, b3), (a4, b4) = p_meas
+        self.S[PM:PM + 10] = [a0, b0, a1, b1, a2, b2, a3, b3, a4, b4]
+        self.S[PM_READY] = 1.0
 
 
 def make_fast_servo_loop(bank, ctrl, sim, dt: float, enabled: bool | None = None) -> FastServoLoop | None:

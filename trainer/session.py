@@ -230,6 +230,7 @@ class Session:
         # State, pressures, commands and torques pass between the models as lists of floats
         # (numpy only at the fault hooks, which see arrays as before): per 1 ms step this loop is
         # the models' arithmetic plus the three PyBullet calls.
+        self.sync_models()
         rec = self.recorder
         bank, ctrl, sim, rng, dt, faults = self.bank, self.ctrl, self.sim, self.rng, self.dt, self.faults
         inv_ks3 = bank.inv_ks[2]
@@ -272,6 +273,14 @@ class Session:
             for probe in probes:
                 probe(self)
 
+    def sync_models(self) -> None:
+        """Bring the servo bank and the controller fully up to date with the compiled step's
+        state (spools, inner-loop commands, noise row); a no-op without it. Python code that
+        steps or inspects those calls this first."""
+        fast = self._fast
+        if fast is not None and fast.hidden:
+            fast.flush()
+
     def _physics_compiled(self, fast) -> None:
         """The period's physics steps with the servo step compiled (:mod:`trainer.servo_kernel`).
 
@@ -284,8 +293,11 @@ class Session:
 
         rec, sim, rng, dt, bank = self.recorder, self.sim, self.rng, self.dt, self.bank
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
-        left = fast.refill_noise(rng)  # (first: it may start a new noise block, which load() copies)
-        fast.load()
+        if fast.hidden:
+            left = len(bank._noise) - int(fast.S[NK]) if bank._noise is not None else 1 << 30
+        else:
+            left = fast.refill_noise(rng)  # (first: it may start a new noise block, which load() copies)
+        fast.load_period()
         kern, S, C, G, NZ = fast.kernel, fast.S, fast.C, fast.G, fast.NZ
         robot, client, ji, torque_mode = sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL
         set_torques, pb_step, get_states = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates
@@ -294,26 +306,25 @@ class Session:
         steps = self.steps
         for _ in range(self.n_sub):
             if steps * dt >= next_rec:
-                p_meas, u = fast.store()
-                self._p_meas, self._u_cmd, self._u = p_meas, u, u
+                # a recorded sample: the objects, then this step's pressure readings, then the sample
+                fast.flush()
                 self.steps, self.t = steps, steps * dt
                 self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
                 self._sensor_rows = None
-                self._physics_python(1)
+                self._p_meas = bank.measured_pressure_list(rng)
+                self._record_sample()
                 next_rec = rec.next_t - 1e-9
-                steps = self.steps
-                t1, t2, t3, t4, t5 = self._th
-                w1, w2, w3, w4, w5 = self._dth
                 left = fast.refill_noise(rng)
                 fast.load()
+                fast.set_measured_pressures(self._p_meas)
                 NZ = fast.NZ
-                continue
-            if left <= 0:  # the noise block is used up: the next one, as the bank would draw it
-                bank._noise_k = int(S[NK])
-                left = fast.refill_noise(rng)
-                S[NK] = bank._noise_k
-                NZ = fast.NZ
-            left -= 1
+            else:
+                if left <= 0:  # the noise block is used up: the next one, as the bank would draw it
+                    bank._noise_k = int(S[NK])
+                    left = fast.refill_noise(rng)
+                    S[NK] = bank._noise_k
+                    NZ = fast.NZ
+                left -= 1
             set_torques(robot, ji, torque_mode, forces=kern(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, G, NZ),
                         physicsClientId=client)
             pb_step(physicsClientId=client)
@@ -322,7 +333,7 @@ class Session:
             (t1, w1, _, _), (t2, w2, _, _), (q3, w3, _, _), (t4, w4, _, _), (t5, w5, _, _) = get_states(
                 robot, ji, physicsClientId=client)
             t3, w3 = t2 + q3, w2 + w3  # q_to_theta: θ3 = q2 + q3 (ArmSim.read_state_lists)
-        p_meas, u = fast.store()
+        p_meas, u = fast.store_period()
         self._p_meas, self._u_cmd, self._u = p_meas, u, u
         self.steps, self.t = steps, steps * dt
         self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
@@ -368,6 +379,7 @@ class Session:
     def _protective_stop(self, ev: StopEvent) -> bool:
         """Valves closed, robot held for a short while; the reason and time are kept."""
         self.stop = ev
+        self.sync_models()
         hold = int(round(self.supervisor.p.hold_time / self.dt))
         zero = np.zeros(5)
         for _ in range(hold):
@@ -418,6 +430,7 @@ class Session:
 
     # ---- results ----
     def result(self) -> RunResult:
+        self.sync_models()
         rep = {
             "sim_time_s": self.t,
             "wall_time_s": self.wall_time,
