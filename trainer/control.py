@@ -77,7 +77,7 @@ class ControlParams:
             raise ValueError("E must be positive")
 
 
-@dataclass
+@dataclass(frozen=True)
 class ServoGains:
     """One servo's controller. ``kind``: "table" (A4.1 literal), "scaled" (8.2) or "fb" (8.4)."""
 
@@ -195,17 +195,25 @@ class ServoController:
         self._plan()
 
     def _plan(self) -> None:
-        """Per-step constants of :meth:`command_list` from the current gains (rebuilt every
-        :meth:`set_error`, so gains replaced between periods take effect at the next one).
+        """Per-period and per-step constants from the current gains, rebuilt when a gain is
+        replaced (gains are frozen: :func:`trainer.app_model.apply_gains` swaps them in), so a new
+        gain takes effect at the next :meth:`set_error`.
 
         ``_fb_servos``: (j, gτ, gv, A·a or D, is cylinder) of the "fb" servos (8.4);
-        ``_table_servos``: (j, cp, cd, ct, ci, uses Δp) of the "table" servos (A4.1);
-        ``_is_fb``: per servo, whether its command is the inner loop's.
+        ``_table_servos``: (j, cp, cd, ct, uses Δp) of the "table" servos (A4.1);
+        ``_is_fb``: per servo, whether its command is the inner loop's; ``_pos_plan``: per servo
+        (j, is table, ci, integrates, Ti, kp, scale or None, proportional gain for anti-windup).
         """
+        gains = self.gains
+        self._planned = list(gains)
         self._fb_servos = [(j, g.g_tau, g.g_v, self._disp[j], self._is_cyl[j])
-                           for j, g in enumerate(self.gains) if g.kind == "fb"]
-        self._table_servos = [(j, g.cp, g.cd, g.ct, j < 3) for j, g in enumerate(self.gains) if g.kind == "table"]
-        self._is_fb = [g.kind == "fb" for g in self.gains]
+                           for j, g in enumerate(gains) if g.kind == "fb"]
+        self._table_servos = [(j, g.cp, g.cd, g.ct, j < 3) for j, g in enumerate(gains) if g.kind == "table"]
+        self._is_fb = [g.kind == "fb" for g in gains]
+        self._pos_plan = [(j, g.kind == "table", g.ci, math.isfinite(g.Ti), g.Ti, g.kp,
+                           g.scale if g.kind == "scaled" else None,
+                           g.cp if g.kind == "table" else g.kp * (g.scale if g.kind == "scaled" else g.g_v))
+                          for j, g in enumerate(gains)]
 
     def _hold_integrator(self, j: int, g: ServoGains, e: float) -> bool:
         """Anti-windup: no integration while the valve is saturated in the direction e pushes,
@@ -219,26 +227,40 @@ class ServoController:
         return abs(p_gain * e) >= 1.0
 
     def set_error(self, e, u_ff=None) -> None:
-        """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)."""
+        """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,).
+
+        Integrators (with :meth:`_hold_integrator`'s anti-windup, inlined) and the positional
+        loop's output: table i(k) += ci·e (A4.1); scaled/fb ∫e += e·T, v = kp·(e + ∫e/Ti), scaled
+        held = (kh/ku)·v (8.2).
+        """
         ee = [float(v) for v in e]
         self._e_prev = self._e
         self._e = ee
         self._uff = [0.0] * 5 if u_ff is None else [float(v) for v in u_ff]
-        T = self.T
-        for j, g in enumerate(self.gains):
+        planned = self._planned
+        gains = self.gains
+        if (gains[0] is not planned[0] or gains[1] is not planned[1] or gains[2] is not planned[2]
+                or gains[3] is not planned[3] or gains[4] is not planned[4]):
+            self._plan()
+        T, integ, uu, anti_windup = self.T, self._i, self._u, self.params.anti_windup
+        for j, table, ci, integrates, Ti, kp, scale, p_gain in self._pos_plan:
             ej = ee[j]
-            if g.kind == "table":
-                if not self._hold_integrator(j, g, ej):
-                    self._i[j] += g.ci * ej
+            if anti_windup:
+                u = uu[j]
+                hold = (u >= 1.0 and ej > 0) or (u <= -1.0 and ej < 0) or abs(p_gain * ej) >= 1.0
             else:
-                if math.isfinite(g.Ti) and not self._hold_integrator(j, g, ej):
-                    self._i[j] += ej * T
-                v = g.kp * (ej + (self._i[j] / g.Ti if math.isfinite(g.Ti) else 0.0))
+                hold = False
+            if table:
+                if not hold:
+                    integ[j] += ci * ej
+            else:
+                if integrates and not hold:
+                    integ[j] += ej * T
+                v = kp * (ej + (integ[j] / Ti if integrates else 0.0))
                 self._v[j] = v
-                if g.kind == "scaled":
-                    self._held[j] = g.scale * v
+                if scale is not None:
+                    self._held[j] = scale * v
         self._fresh = True
-        self._plan()
 
     def command(self, theta, dtheta, p_meas) -> np.ndarray:
         """Valve commands (5,) in [−1, 1] for this physics step.
