@@ -314,6 +314,14 @@ class FastServoLoop:
         c._k, c._fresh, b._noise_k = int(s[K]), s[FRESH] != 0.0, int(s[NK])
         self.hidden = False
 
+    def store_pressures(self) -> None:
+        """Mid-period: the chamber pressures, torques and noise row into the bank (a recorded
+        sample reads them and takes this step's pressure readings through the bank)."""
+        s = self.S.tolist()
+        b = self.bank
+        b._p1[:], b._p2[:], b._tau[:], b._noise_k = s[0:5], s[5:10], s[20:25], int(s[NK])
+        self.hidden = True
+
     def set_measured_pressures(self, p_meas) -> None:
         """This step's pressure readings, taken by the bank (a recorded sample needs them before the
         step): the next kernel call uses them instead of reading the sensors itself."""

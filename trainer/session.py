@@ -306,18 +306,19 @@ class Session:
         steps = self.steps
         for _ in range(self.n_sub):
             if steps * dt >= next_rec:
-                # a recorded sample: the objects, then this step's pressure readings, then the sample
-                fast.flush()
+                # a recorded sample: the pressures and torques into the bank (what the sample
+                # reads), this step's pressure readings by the bank itself, then the sample
+                fast.store_pressures()
                 self.steps, self.t = steps, steps * dt
                 self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
                 self._sensor_rows = None
                 self._p_meas = bank.measured_pressure_list(rng)
-                self._record_sample()
-                next_rec = rec.next_t - 1e-9
                 left = fast.refill_noise(rng)
-                fast.load()
+                S[NK] = bank._noise_k
                 fast.set_measured_pressures(self._p_meas)
                 NZ = fast.NZ
+                self._record_sample()
+                next_rec = rec.next_t - 1e-9
             else:
                 if left <= 0:  # the noise block is used up: the next one, as the bank would draw it
                     bank._noise_k = int(S[NK])
