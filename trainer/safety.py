@@ -54,10 +54,11 @@ class Supervisor:
         """Valves and pressure sensors: the spool (its position feedback) must follow the command,
         and a pressure reading must be physically possible (between tank and supply, with margin)."""
         worst, j = 0.0, -1
-        for i in range(5):
-            d = abs(float(u_cmd[i]) - float(u_spool[i]))
-            if d > worst:
-                worst, j = d, i
+        if u_spool is not u_cmd:  # (the same list when no fault acts on the valves: nothing to compare)
+            for i in range(5):
+                d = abs(float(u_cmd[i]) - float(u_spool[i]))
+                if d > worst:
+                    worst, j = d, i
         if worst > self.p.valve_mismatch:
             if self._valve_since is None:
                 self._valve_since = t
@@ -68,10 +69,11 @@ class Supervisor:
             self._valve_since = None
         if p_meas is not None:
             m = self.p.pressure_plausible_margin * self.ps
+            lo, hi = -m, self.ps + m
             for i in range(3):
                 for k in range(2):
                     v = float(p_meas[i][k])
-                    if not (-m <= v <= self.ps + m):
+                    if not (lo <= v <= hi):
                         return StopEvent(t, f"servo {i + 1} chamber {'AB'[k]} pressure sensor reads {v / 1e5:.1f} bar, "
                                             f"outside 0..{self.ps / 1e5:.0f} bar: sensor fault", "pressure-sensor")
         return None
@@ -81,8 +83,12 @@ class Supervisor:
 
         theta, dtheta: (5,) rad, rad/s; pressures: (5, 2) Pa or None.
         """
+        lo, hi, vmax = self.lo, self.hi, self.p.max_joint_speed
         for i in range(5):
-            th, w = float(theta[i]), float(dtheta[i])
+            th, w = theta[i], dtheta[i]
+            if lo[i] <= th <= hi[i] and -vmax <= w <= vmax:
+                continue  # the usual case (NaN fails these comparisons and is reported below)
+            th, w = float(th), float(w)
             if not (math.isfinite(th) and math.isfinite(w)):
                 return StopEvent(t, f"non-finite state: joint {i + 1} angle/rate is {th}/{w}", "non-finite")
             if th < self.lo[i] or th > self.hi[i]:
@@ -94,7 +100,10 @@ class Supervisor:
                                  "non-finite")
         if pressures is not None:
             # plain floats: 10 numbers every control period, where numpy calls cost more than the checks
-            P = pressures.tolist() if isinstance(pressures, np.ndarray) else [[float(v) for v in r] for r in pressures]
+            if type(pressures) is list and type(pressures[0]) is list and type(pressures[0][0]) is float:
+                P = pressures  # already plain floats (ServoBank.pressure_list)
+            else:
+                P = pressures.tolist() if isinstance(pressures, np.ndarray) else [[float(v) for v in r] for r in pressures]
             isfinite = math.isfinite
             for pa, pb in P:
                 if not (isfinite(pa) and isfinite(pb)):
