@@ -77,7 +77,7 @@ class Recorder:
     """
 
     def __init__(self, mode: str, rate_hz: float, arm: tr400.TR400Params, M: np.ndarray,
-                 E: np.ndarray | None = None, journal=None):
+                 E: np.ndarray | None = None, journal=None, jit: bool | None = None):
         if mode not in ("hand-operated", "assisted"):
             raise ValueError(f"unknown recording mode {mode!r}")
         if not rate_hz > 0:
@@ -97,6 +97,21 @@ class Recorder:
         self._sum_pos_err2 = 0.0   # m², Σ |C − C_true|²
         self._max_pos_err = 0.0    # m
         self._sum_axis_err2 = 0.0  # rad², Σ angle(z_C, z_true)²
+        # the compiled pose arithmetic (trainer.sensor_kernel.compose_sample); None: Python
+        self._kernel = None
+        if jit is None:
+            from . import jit as jit_mod
+            jit = jit_mod.enabled()
+        if jit:
+            from . import sensor_kernel
+            self._kernel = sensor_kernel.compose_sample
+            self._kc = sensor_kernel.arm_constants(arm)
+            self._kout = np.zeros((2, 12))
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`add` composes C with the compiled twin (trainer.sensor_kernel)."""
+        return self._kernel is not None
 
     def due(self, t: float) -> bool:
         return t >= self.next_t - 1e-9
@@ -111,12 +126,20 @@ class Recorder:
         Returns C (4×4). The poses are composed on plain floats (three rows [R | p]).
         """
         joints = theta if joints is None else joints
-        T = tr400.pose_rows(theta, self.arm)
-        if self.mode == "hand-operated":
-            D = D_measured.tolist() if isinstance(D_measured, np.ndarray) else D_measured
-            C = tr400.compose_rows(tr400.compose_rows(T, self._M_rows), D)  # (2.11)
+        if self._kernel is not None:
+            hand = self.mode == "hand-operated"
+            out = self._kout
+            self._kernel(self._kc, np.asarray(theta, dtype=float), hand,
+                         np.asarray(D_measured, dtype=float) if hand else self.E, self.M, self.E, out)
+            v = out[0].tolist()
+            C = (v[0:4], v[4:8], v[8:12])
         else:
-            C = tr400.compose_rows(T, self._E_rows)  # (4.1)
+            T = tr400.pose_rows(theta, self.arm)
+            if self.mode == "hand-operated":
+                D = D_measured.tolist() if isinstance(D_measured, np.ndarray) else D_measured
+                C = tr400.compose_rows(tr400.compose_rows(T, self._M_rows), D)  # (2.11)
+            else:
+                C = tr400.compose_rows(T, self._E_rows)  # (4.1)
         (c00, c01, c02, cx), (c10, c11, c12, cy), (c20, c21, c22, cz) = C
         jl = [float(v) for v in joints]
         t = float(t)
