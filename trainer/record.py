@@ -106,7 +106,7 @@ class Recorder:
             from . import sensor_kernel
             self._kernel = sensor_kernel.compose_sample
             self._kc = sensor_kernel.arm_constants(arm)
-            self._kout = np.zeros((2, 12))
+            self._kout = np.zeros((3, 18))
 
     @property
     def compiled(self) -> bool:
@@ -127,19 +127,13 @@ class Recorder:
         """
         joints = theta if joints is None else joints
         if self._kernel is not None:
-            hand = self.mode == "hand-operated"
-            out = self._kout
-            self._kernel(self._kc, np.asarray(theta, dtype=float), hand,
-                         np.asarray(D_measured, dtype=float) if hand else self.E, self.M, self.E, out)
-            v = out[0].tolist()
-            C = (v[0:4], v[4:8], v[8:12])
+            return self._add_compiled(t, theta, D_measured, C_true, joints)
+        T = tr400.pose_rows(theta, self.arm)
+        if self.mode == "hand-operated":
+            D = D_measured.tolist() if isinstance(D_measured, np.ndarray) else D_measured
+            C = tr400.compose_rows(tr400.compose_rows(T, self._M_rows), D)  # (2.11)
         else:
-            T = tr400.pose_rows(theta, self.arm)
-            if self.mode == "hand-operated":
-                D = D_measured.tolist() if isinstance(D_measured, np.ndarray) else D_measured
-                C = tr400.compose_rows(tr400.compose_rows(T, self._M_rows), D)  # (2.11)
-            else:
-                C = tr400.compose_rows(T, self._E_rows)  # (4.1)
+            C = tr400.compose_rows(T, self._E_rows)  # (4.1)
         (c00, c01, c02, cx), (c10, c11, c12, cy), (c20, c21, c22, cz) = C
         jl = [float(v) for v in joints]
         t = float(t)
@@ -160,6 +154,31 @@ class Recorder:
         k = math.floor(t * self.rate_hz + 1e-6) + 1
         self.next_t = k * self.period
         return np.array([*C, [0.0, 0.0, 0.0, 1.0]])
+
+    def _add_compiled(self, t, theta, D_measured, C_true, joints) -> np.ndarray:
+        """:meth:`add` with the pose arithmetic, the stored row and the error terms in one call of
+        ``sensor_kernel.compose_sample`` (the same numbers; tests/test_sensor_kernel.py)."""
+        hand = self.mode == "hand-operated"
+        out, C4 = self._kout, np.empty((4, 4))
+        t = float(t)
+        has_true = C_true is not None
+        self._kernel(self._kc, t, np.asarray(theta, dtype=float), hand,
+                     np.asarray(D_measured, dtype=float) if hand else self.E, self.M, self.E, has_true,
+                     C_true if has_true else self.M, np.asarray(joints, dtype=float), out, C4)
+        self._store.append(out[2])
+        if has_true:
+            e2, a = out[0, 12:14].tolist()
+            self._n_err += 1
+            self._sum_pos_err2 += e2
+            self._max_pos_err = max(self._max_pos_err, math.sqrt(e2))
+            self._sum_axis_err2 += a * a
+        if self.journal is not None:
+            v = out[0].tolist()
+            self.journal.append(t, [v[3], v[7], v[11]], tr400.quat_from_matrix((v[0:4], v[4:8], v[8:12])),
+                                out[2, 13:18].tolist())
+        k = math.floor(t * self.rate_hz + 1e-6) + 1
+        self.next_t = k * self.period
+        return C4
 
     def __len__(self) -> int:
         return self._store.n

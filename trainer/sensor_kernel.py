@@ -613,11 +613,14 @@ def recording_chain(c, m, C, t1, t2, t3, t4, t5, defl, have_rows, nz, k, W, D):
 
 
 @njit
-def compose_sample(c, theta, hand, D, M, E, out):
-    """Compiled twin of the pose arithmetic of ``Recorder.add``: T = ``pose_rows(θ)`` (A1.2),
-    (A1.3), (A1.8), then with ``tr400.compose_rows`` C = (T·M)·ᴹD (2.11) if ``hand`` else
-    C = T·E (4.1). ``out``: (2, 12); C's rows go to ``out[0]`` (``out[1]`` is scratch); held
-    equal by tests/test_sensor_kernel.py."""
+def compose_sample(c, t, theta, hand, D, M, E, has_true, C_true, joints, out, C4):
+    """Compiled twin of the arithmetic of ``Recorder.add``: T = ``pose_rows(θ)`` (A1.2), (A1.3),
+    (A1.8), then with ``tr400.compose_rows`` C = (T·M)·ᴹD (2.11) if ``hand`` else C = T·E (4.1);
+    the stored row [t, p (3), R (9, row-major), joints (5)] and, if ``has_true``, the recording
+    error against C_true: |C − C_true|² and the axis angle acos(z_C·z_true) (clamped as
+    ``max(-1, min(1, ·))``). ``out``: (3, 18) — C's rows in ``out[0, :12]``, the two errors in
+    ``out[0, 12:14]``, scratch in ``out[1]``, the stored row in ``out[2]``; ``C4``: C as 4×4.
+    Held equal by tests/test_sensor_kernel.py."""
     T = out[1]
     wrist_rows(c, theta[0], theta[1], theta[2], theta[3], theta[4], T)
     for step in range(2 if hand else 1):
@@ -640,5 +643,22 @@ def compose_sample(c, theta, hand, D, M, E, out):
         T[9] = a20 * b01 + a21 * b11 + a22 * b21
         T[10] = a20 * b02 + a21 * b12 + a22 * b22
         T[11] = a20 * bx + a21 * by + a22 * bz + az
+    R = out[2]
+    R[0] = t
+    R[1], R[2], R[3] = T[3], T[7], T[11]
+    R[4], R[5], R[6] = T[0], T[1], T[2]
+    R[7], R[8], R[9] = T[4], T[5], T[6]
+    R[10], R[11], R[12] = T[8], T[9], T[10]
+    for i in range(5):
+        R[13 + i] = joints[i]
     for i in range(12):
         out[0, i] = T[i]
+        C4[i // 4, i % 4] = T[i]
+    C4[3, 0], C4[3, 1], C4[3, 2], C4[3, 3] = 0.0, 0.0, 0.0, 1.0
+    if has_true:
+        dx, dy, dz = T[3] - C_true[0, 3], T[7] - C_true[1, 3], T[11] - C_true[2, 3]
+        out[0, 12] = dx * dx + dy * dy + dz * dz
+        cz = T[2] * C_true[0, 2] + T[6] * C_true[1, 2] + T[10] * C_true[2, 2]
+        cz = cz if cz < 1.0 else 1.0        # min(1.0, cz)
+        cz = cz if cz > -1.0 else -1.0      # max(-1.0, ·)
+        out[0, 13] = math.acos(cz)
