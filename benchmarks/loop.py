@@ -5,12 +5,17 @@
     recording, supervision, telemetry); (c) the same with telemetry subscribers attached (what
     the GUI does) but no pacing. Prints µs per simulated ms, the real-time factor and full/floor.
 
-    python -m benchmarks.loop [--seconds 5] [--repeat 3] [--json FILE]
+    python -m benchmarks.loop [--seconds 4] [--chunk 0.25] [--repeat 3] [--json FILE]
 
-Medians of ``--repeat`` runs, all measured in this one process, so the ratio is fair on a
-shared, noisy machine. Each figure is measured twice: wall-clock time (``perf_counter``) and
-this process's CPU time (``process_time``); on a machine shared with other jobs the CPU-time
-ratio is the steadier one (time spent descheduled is not counted), so both are printed.
+All three run in this one process, *interleaved*: ``--chunk`` simulated seconds of (a), then of
+(b), then of (c), again and again until each has run ``--seconds``; ``--repeat`` times over, on
+fresh worlds. The ratio is taken per chunk triple and the median of those ratios is reported,
+so that a change in the machine's speed (this 2-core machine is shared; its speed moves by
+±30 % within seconds) falls on floor and full alike. Wall-clock time (``perf_counter``) and this
+process's CPU time (``process_time``) are both measured; the wall-clock figures are the ones
+quoted.
+
+``TR400_JIT=0`` runs the engine without its compiled kernels (``trainer/jit.py``), for comparison.
 """
 from __future__ import annotations
 
@@ -21,89 +26,133 @@ import statistics
 import tempfile
 import time
 
-import numpy as np
+
+class FloorLoop:
+    """A bare PyBullet world with the TR400 URDF at 1 ms: read states, write torques, step."""
+
+    def __init__(self):
+        import pybullet as pb
+
+        from robot_models import tr400
+        from robot_models.urdf import robot_urdf
+        from trainer.sim import BASE_TO_WORLD, JOINT_INDICES
+
+        self.pb, self.ji = pb, JOINT_INDICES
+        self.c = c = pb.connect(pb.DIRECT)
+        pb.setTimeStep(1e-3, physicsClientId=c)
+        pb.setGravity(0, 0, -9.81, physicsClientId=c)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "tr400.urdf")
+            with open(path, "w") as fh:
+                fh.write(robot_urdf())
+            quat = tr400.quat_from_matrix(BASE_TO_WORLD)
+            self.robot = pb.loadURDF(path, [0, 0, 0], quat, useFixedBase=True,
+                                     flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        pb.setJointMotorControlArray(self.robot, JOINT_INDICES, pb.VELOCITY_CONTROL, forces=[0.0] * 5,
+                                     physicsClientId=c)
+
+    def run(self, sim_seconds: float) -> tuple[float, float]:
+        """(wall, CPU) µs per simulated ms over ``sim_seconds``."""
+        pb, robot, ji, c = self.pb, self.robot, self.ji, self.c
+        n = int(round(sim_seconds * 1000))
+        t0, c0 = time.perf_counter(), time.process_time()
+        for _ in range(n):
+            states = pb.getJointStates(robot, ji, physicsClientId=c)
+            tau = [-10.0 * s[0] - 1.0 * s[1] for s in states]
+            pb.setJointMotorControlArray(robot, ji, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c)
+            pb.stepSimulation(physicsClientId=c)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return wall / n * 1e6, cpu / n * 1e6
+
+    def close(self) -> None:
+        self.pb.disconnect(self.c)
 
 
-def floor_us_per_ms(sim_seconds: float) -> float:
-    import pybullet as pb
+class FullLoop:
+    """The record session on the zigzag, run in chunks (``subscribers``: telemetry callbacks)."""
 
-    from robot_models.urdf import robot_urdf
-    from trainer.sim import BASE_TO_WORLD, JOINT_INDICES
-    from robot_models import tr400
+    def __init__(self, subscribers: int = 0):
+        from trainer.config import make_config
+        from trainer.operator import make_operator
+        from trainer.recording_run import build_record_session
 
-    c = pb.connect(pb.DIRECT)
-    pb.setTimeStep(1e-3, physicsClientId=c)
-    pb.setGravity(0, 0, -9.81, physicsClientId=c)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "tr400.urdf")
-        with open(path, "w") as fh:
-            fh.write(robot_urdf())
-        quat = tr400.quat_from_matrix(BASE_TO_WORLD)
-        robot = pb.loadURDF(path, [0, 0, 0], quat, useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
-                            physicsClientId=c)
-    pb.setJointMotorControlArray(robot, JOINT_INDICES, pb.VELOCITY_CONTROL, forces=[0.0] * 5, physicsClientId=c)
-    n = int(sim_seconds * 1000)
-    t0, c0 = time.perf_counter(), time.process_time()
-    for _ in range(n):
-        states = pb.getJointStates(robot, JOINT_INDICES, physicsClientId=c)
-        tau = [-10.0 * s[0] - 1.0 * s[1] for s in states]
-        pb.setJointMotorControlArray(robot, JOINT_INDICES, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c)
-        pb.stepSimulation(physicsClientId=c)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    pb.disconnect(c)
-    return wall / n * 1e6, cpu / n * 1e6
+        self.s = s = build_record_session(make_config(), make_operator("zigzag"))
+        self.seen = []
+        for _ in range(subscribers):
+            s.telemetry.subscribers.append(lambda row: self.seen.append(row[0]))
+        s.run(0.1)  # warm-up (fits, caches, compiled kernels)
+
+    def run(self, sim_seconds: float) -> tuple[float, float]:
+        s = self.s
+        t0, c0 = time.perf_counter(), time.process_time()
+        steps0 = s.steps
+        s.run(s.t + sim_seconds)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        if s.stop is not None:
+            raise RuntimeError(f"the benchmark run stopped: {s.stop.reason}")
+        n = s.steps - steps0
+        return wall / n * 1e6, cpu / n * 1e6
+
+    def close(self) -> None:
+        self.s.close()
 
 
-def full_us_per_ms(sim_seconds: float, subscribers: int = 0) -> tuple[float, float]:
-    from trainer.config import make_config
-    from trainer.operator import make_operator
-    from trainer.recording_run import build_record_session
-
-    s = build_record_session(make_config(), make_operator("zigzag"))
-    seen = []
-    for _ in range(subscribers):
-        s.telemetry.subscribers.append(lambda row: seen.append(row[0]))
-    s.run(0.1)  # warm-up (fits, caches)
-    t0, c0 = time.perf_counter(), time.process_time()
-    steps0 = s.steps
-    s.run(0.1 + sim_seconds)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    n = s.steps - steps0
-    if s.stop is not None:
-        raise RuntimeError(f"the benchmark run stopped: {s.stop.reason}")
-    s.close()
-    return wall / n * 1e6, cpu / n * 1e6
+def measure(seconds: float, chunk: float, repeat: int) -> dict:
+    """Interleaved chunks of floor / full / full+subscribers; per-chunk figures and ratios."""
+    runs = {"floor": [], "full": [], "subs": []}
+    ratios, ratios_subs = [], []
+    for _ in range(repeat):
+        floor, full, subs = FloorLoop(), FullLoop(), FullLoop(subscribers=3)
+        try:
+            for _ in range(max(1, int(round(seconds / chunk)))):
+                f, b, c = floor.run(chunk), full.run(chunk), subs.run(chunk)
+                runs["floor"].append(f)
+                runs["full"].append(b)
+                runs["subs"].append(c)
+                ratios.append(b[0] / f[0])
+                ratios_subs.append(c[0] / f[0])
+        finally:
+            floor.close()
+            full.close()
+            subs.close()
+    med = {k: (statistics.median(r[0] for r in v), statistics.median(r[1] for r in v)) for k, v in runs.items()}
+    cpu_ratio = statistics.median(b[1] / f[1] for b, f in zip(runs["full"], runs["floor"]))
+    return {"median": med, "ratio": statistics.median(ratios), "ratio_subs": statistics.median(ratios_subs),
+            "ratio_cpu": cpu_ratio, "ratio_quartiles": statistics.quantiles(ratios, n=4) if len(ratios) > 1 else None,
+            "runs": runs}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.loop", description=__doc__.split("\n")[0])
-    ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per measurement")
+    ap.add_argument("--seconds", type=float, default=4.0, help="simulated seconds of each loop per repeat")
+    ap.add_argument("--chunk", type=float, default=0.25, help="simulated seconds per interleaved chunk")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", default=None, metavar="FILE")
     args = ap.parse_args(argv)
-    floors, fulls, subs = [], [], []
-    for _ in range(args.repeat):
-        floors.append(floor_us_per_ms(args.seconds))
-        fulls.append(full_us_per_ms(args.seconds))
-        subs.append(full_us_per_ms(args.seconds, subscribers=3))
-    med = {}
-    for name, runs in (("floor", floors), ("full", fulls), ("subs", subs)):
-        med[name] = (statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs))
-    fl, fu, su = med["floor"][0], med["full"][0], med["subs"][0]
-    flc, fuc, suc = med["floor"][1], med["full"][1], med["subs"][1]
+    if not (0 < args.chunk <= args.seconds <= 20) or args.repeat < 1:
+        ap.error("need 0 < --chunk <= --seconds <= 20 (the zigzag lasts 24.5 s) and --repeat >= 1")
+    m = measure(args.seconds, args.chunk, args.repeat)
+    (fl, flc), (fu, fuc), (su, suc) = m["median"]["floor"], m["median"]["full"], m["median"]["subs"]
+    from trainer import jit
+
+    print(f"compiled kernels: {'on' if jit.enabled() else 'off (TR400_JIT=0 or no Numba)'}")
     print("                                      wall clock                       | CPU time")
     print(f"(a) floor, bare PyBullet loop      : {fl:8.1f} us per simulated ms ({1000 / fl:6.1f}x real time) | {flc:7.1f} us")
     print(f"(b) full record loop (zigzag)      : {fu:8.1f} us per simulated ms ({1000 / fu:6.1f}x real time) | {fuc:7.1f} us")
     print(f"(c) full loop + 3 telemetry subscr.: {su:8.1f} us per simulated ms ({1000 / su:6.1f}x real time) | {suc:7.1f} us")
-    print(f"ratio full/floor: {fu / fl:.2f} wall, {fuc / flc:.2f} CPU (target <= 2.5); "
-          f"with subscribers {su / fl:.2f} wall, {suc / flc:.2f} CPU; medians of {args.repeat} runs of {args.seconds:g} s")
+    q = m["ratio_quartiles"]
+    spread = f" (quartiles {q[0]:.2f}-{q[2]:.2f})" if q else ""
+    print(f"ratio full/floor: {m['ratio']:.2f}{spread} wall, {m['ratio_cpu']:.2f} CPU (target <= 2.5); "
+          f"with subscribers {m['ratio_subs']:.2f}; median of {len(m['runs']['floor'])} interleaved "
+          f"{args.chunk:g} s chunks")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"floor_us_per_ms": fl, "full_us_per_ms": fu, "full_with_subscribers_us_per_ms": su,
-                       "ratio": fu / fl, "real_time_factor": 1000 / fu,
+                       "ratio": m["ratio"], "ratio_with_subscribers": m["ratio_subs"],
+                       "real_time_factor": 1000 / fu, "compiled_kernels": jit.enabled(),
                        "cpu": {"floor_us_per_ms": flc, "full_us_per_ms": fuc, "full_with_subscribers_us_per_ms": suc,
-                               "ratio": fuc / flc},
-                       "runs": {"floor": floors, "full": fulls, "subscribers": subs}}, fh, indent=2)
+                               "ratio": m["ratio_cpu"]},
+                       "runs": m["runs"]}, fh, indent=2)
     return 0
 
 

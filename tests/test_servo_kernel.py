@@ -135,8 +135,8 @@ def test_the_kernel_source_run_as_python_gives_the_compiled_numbers():
             th = tuple(rng.uniform(-0.5, 0.5, 5))
             dth = tuple(rng.uniform(-1.0, 1.0, 5))
             Sa, Sb = S0.copy(), S0.copy()
-            fa = sk.servo_step(*th, *dth, Sa, fast.C, fast.G, fast.NZ)
-            fb = sk.servo_step.py_func(*th, *dth, Sb, fast.C, fast.G, fast.NZ)
+            fa = sk.servo_step(*th, *dth, Sa, fast.C, fast.NZ)
+            fb = sk.servo_step.py_func(*th, *dth, Sb, fast.C, fast.NZ)
             assert fa == fb and np.array_equal(Sa, Sb)
     finally:
         s.close()

@@ -36,9 +36,9 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
     ref = SensorTracking(operator, sensor, cfg.sensor.tracking_inverse,
                          recording_method or cfg.sensor.recording_inverse, S=S,
                          tracking_iterations=cfg.sensor.tracking_iterations,
-                         recording_iterations=cfg.sensor.recording_iterations)
+                         recording_iterations=cfg.sensor.recording_iterations, jit=jit)
     M = tr400.sensor_mount(cfg.arm)
-    recorder = Recorder(mode, rate, cfg.arm, M, journal=journal)
+    recorder = Recorder(mode, rate, cfg.arm, M, journal=journal, jit=jit)
     return Session(cfg, ref, recorder, faults=faults, jit=jit)
 
 

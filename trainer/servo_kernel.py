@@ -45,12 +45,13 @@ N_STATE = 84
  C_A11, C_A12, C_E1, C_A21, C_A22, C_E2,
  C_ISFB, C_GTAU, C_GV, C_AD, C_FBCYL, C_ISTAB, C_CP, C_CD, C_CT, C_USEDP) = range(30)
 N_CONST = 30
-# ---- the global constants G ----
+# ---- the global constants: row GROW of C ----
+GROW = 5
 G_NINNER, G_DT, G_G2, G_G3, G_NOISE = range(5)
 
 
 @njit
-def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, G, NZ):
+def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, NZ):
     """One physics step of the servos at rigid θ = (t1…t5) rad, θ̇ = (w1…w5) rad/s.
 
     Updates S in place (see the module docstring and the layout constants) and returns the five
@@ -61,7 +62,7 @@ def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, G, NZ):
     # 1. pressure sensors (ServoBank.measured_pressure_list)
     if S[PM_READY] != 0.0:
         S[PM_READY] = 0.0
-    elif G[G_NOISE] != 0.0:
+    elif C[GROW, G_NOISE] != 0.0:
         k = int(S[NK])
         S[NK] = k + 1
         for j in range(5):
@@ -74,7 +75,7 @@ def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, G, NZ):
     # 2.-3. the controller (ServoController.command_list) on the joint sensors' angles (7.40)
     kc = int(S[K])
     S[K] = kc + 1
-    if kc % int(G[G_NINNER]) == 0:
+    if kc % int(C[GROW, G_NINNER]) == 0:
         for j in range(5):
             if C[j, C_ISFB] != 0.0:
                 thm = th[j]
@@ -99,7 +100,7 @@ def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, G, NZ):
         S[UU + j] = u
         S[UOUT + j] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
     # 4. the hydraulics (robot_models.hydraulics._SERVO_UPDATE, term for term)
-    dt = G[G_DT]
+    dt = C[GROW, G_DT]
     for j in range(5):
         x = S[UOUT + j]
         if x > 1.0:
@@ -186,9 +187,9 @@ def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, G, NZ):
         S[TAU + j] = D * (p1 - p2)
     # 5. spring balance and virtual work (ArmSim.apply_torques)
     f1, f2, f3, f4, f5 = S[TAU], S[TAU + 1], S[TAU + 2], S[TAU + 3], S[TAU + 4]
-    if G[G_G2] != 0.0 or G[G_G3] != 0.0:
-        f2 -= G[G_G2] * math.sin(th[1])
-        f3 -= G[G_G3] * math.cos(th[2])
+    if C[GROW, G_G2] != 0.0 or C[GROW, G_G3] != 0.0:
+        f2 -= C[GROW, G_G2] * math.sin(th[1])
+        f3 -= C[GROW, G_G3] * math.cos(th[2])
     return f1, f2 + f3, f3, f4, f5
 
 
@@ -198,7 +199,7 @@ class FastServoLoop:
     ``bank``: :class:`robot_models.hydraulics.ServoBank`; ``ctrl``:
     :class:`trainer.control.ServoController`; ``sim``: :class:`trainer.sim.ArmSim`; ``dt``: s.
     Per control period: :meth:`load_period`, the kernel per physics step
-    (``kernel(θ…, θ̇…, S, C, G, NZ)``), :meth:`store_period`; :meth:`flush` before Python code
+    (``kernel(θ…, θ̇…, S, C, NZ)``), :meth:`store_period`; :meth:`flush` before Python code
     steps the models.
     """
 
@@ -207,8 +208,7 @@ class FastServoLoop:
     def __init__(self, bank, ctrl, sim, dt: float):
         self.bank, self.ctrl, self.sim, self.dt = bank, ctrl, sim, float(dt)
         self.S = np.zeros(N_STATE)
-        self.C = np.zeros((5, N_CONST))
-        self.G = np.zeros(5)
+        self.C = np.zeros((6, N_CONST))
         self.NZ = np.zeros((1, 5, 2))
         self._key = None
         self._noise_list = None
@@ -216,14 +216,15 @@ class FastServoLoop:
 
     # ---- constants ----
     def _constants(self) -> None:
-        """C and G from the bank's servos, the controller's plan and the arm (rebuilt when they change)."""
+        """C (rows 0-4: the servos, row GROW: the globals) from the bank's servos, the controller's plan and the arm (rebuilt when they change)."""
         bank, ctrl, sim = self.bank, self.ctrl, self.sim
-        key = (bank._supply, ctrl.n_inner, list(ctrl._fb_servos), list(ctrl._table_servos), list(ctrl._is_fb),
-               sim.spring_balance and sim.gravity, bank.params.pressure_noise_std > 0, tuple(bank.inv_ks))
-        if key == self._key:
+        # the controller rebuilds its plan lists only when a gain is replaced: identity tells
+        key = self._key
+        if (key is not None and key[0] == bank._supply and key[1] is ctrl._fb_servos
+                and key[2] is ctrl._table_servos and key[3] is ctrl._is_fb and key[4] == ctrl.n_inner):
             return
-        self._key = key
-        C = np.zeros((5, N_CONST))
+        self._key = (bank._supply, ctrl._fb_servos, ctrl._table_servos, ctrl._is_fb, ctrl.n_inner)
+        C = np.zeros((6, N_CONST))
         for j, s in enumerate(bank.servos):
             r = C[j]
             if s.kind == "cylinder":
@@ -244,13 +245,12 @@ class FastServoLoop:
         for j, fb in enumerate(ctrl._is_fb):
             if fb and C[j, C_ISFB] == 0.0:
                 raise AssertionError("controller plan: an inner-loop servo without its gains")
-        self.C = C
-        G = np.zeros(5)
+        G = C[GROW]
         G[G_NINNER], G[G_DT] = ctrl.n_inner, self.dt
         if sim.spring_balance and sim.gravity:
             G[G_G2], G[G_G3] = sim._g2, sim._g3
         G[G_NOISE] = 1.0 if bank.params.pressure_noise_std > 0 else 0.0
-        self.G = G
+        self.C = C
 
     # ---- noise ----
     def refill_noise(self, rng) -> int:

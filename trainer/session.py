@@ -298,13 +298,26 @@ class Session:
         else:
             left = fast.refill_noise(rng)  # (first: it may start a new noise block, which load() copies)
         fast.load_period()
-        kern, S, C, G, NZ = fast.kernel, fast.S, fast.C, fast.G, fast.NZ
+        kern, S, C, NZ = fast.kernel, fast.S, fast.C, fast.NZ
         robot, client, ji, torque_mode = sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL
         set_torques, pb_step, get_states = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates
         t1, t2, t3, t4, t5 = self._th
         w1, w2, w3, w4, w5 = self._dth
-        steps = self.steps
-        for _ in range(self.n_sub):
+        steps, n_sub = self.steps, self.n_sub
+        if left >= n_sub and (steps + n_sub - 1) * dt < next_rec:
+            # the usual period: no sample to record, no noise block to draw (k·dt grows with k,
+            # so no step of the period reaches next_rec if the last does not)
+            for _ in range(n_sub):
+                set_torques(robot, ji, torque_mode, forces=kern(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, NZ),
+                            physicsClientId=client)
+                pb_step(physicsClientId=client)
+                sim.time += dt
+                (t1, w1, _, _), (t2, w2, _, _), (q3, w3, _, _), (t4, w4, _, _), (t5, w5, _, _) = get_states(
+                    robot, ji, physicsClientId=client)
+                t3, w3 = t2 + q3, w2 + w3  # q_to_theta: θ3 = q2 + q3 (ArmSim.read_state_lists)
+            steps += n_sub
+            n_sub = 0
+        for _ in range(n_sub):
             if steps * dt >= next_rec:
                 # a recorded sample: the pressures and torques into the bank (what the sample
                 # reads), this step's pressure readings by the bank itself, then the sample
@@ -326,7 +339,7 @@ class Session:
                     S[NK] = bank._noise_k
                     NZ = fast.NZ
                 left -= 1
-            set_torques(robot, ji, torque_mode, forces=kern(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, G, NZ),
+            set_torques(robot, ji, torque_mode, forces=kern(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, NZ),
                         physicsClientId=client)
             pb_step(physicsClientId=client)
             sim.time += dt
@@ -369,10 +382,12 @@ class Session:
         else:
             pd, rad = r[_P_SLICE].tolist(), r[_RAD_COL]
         C = getattr(ref, "C", None)
-        marker = [C[0, 3], C[1, 3], C[2, 3]] if C is not None else r[_MARKER_SLICE].tolist()
-        P1, P2 = self.bank.chamber_pressures()
+        marker = C[:3, 3].tolist() if C is not None else r[_MARKER_SLICE].tolist()
+        bank = self.bank
+        P1, P2 = bank._p1, bank._p2  # read only: unpacked into the row below
         self._stats.pressure_lists(P1, P2)
-        S0, S1, S2 = self.true_sensor_rows()
+        rows = self._sensor_rows
+        S0, S1, S2 = rows if rows is not None else self.true_sensor_rows()
         r[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P1, *P2, *self._u, *marker,
                 S0[3], S1[3], S2[3], getattr(ref, "path_error", 0.0), rad]
         tel.commit()
