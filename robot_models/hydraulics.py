@@ -384,10 +384,13 @@ class ServoBank:
         """
         return np.array(self.measured_pressure_list(rng))
 
-    def _draw_noise(self, rng: np.random.Generator) -> list:
-        """A new block of pressure-sensor noise from ``rng``: :data:`NOISE_BLOCK` steps × 5 × 2 (Pa)."""
+    def _draw_noise(self, rng: np.random.Generator) -> np.ndarray:
+        """A new block of pressure-sensor noise from ``rng``: :data:`NOISE_BLOCK` steps × 5 × 2 (Pa).
+
+        Kept as the array: a step takes its row with one ``tolist`` (turning the whole block into
+        nested lists cost more than the rows it saved)."""
         std = self.params.pressure_noise_std
-        self._noise = buf = rng.normal(0.0, std, size=(self.NOISE_BLOCK, 5, 2)).tolist()
+        self._noise = buf = rng.normal(0.0, std, size=(self.NOISE_BLOCK, 5, 2))
         self._noise_rng, self._noise_k = rng, 0
         return buf
 
@@ -401,7 +404,7 @@ class ServoBank:
                 buf = self._draw_noise(rng)
                 k = 0
             self._noise_k = k + 1
-            (a0, b0), (a1, b1), (a2, b2), (a3, b3), (a4, b4) = buf[k]
+            (a0, b0), (a1, b1), (a2, b2), (a3, b3), (a4, b4) = buf[k].tolist()
             return [[p1[0] + a0, p2[0] + b0], [p1[1] + a1, p2[1] + b1], [p1[2] + a2, p2[2] + b2],
                     [p1[3] + a3, p2[3] + b3], [p1[4] + a4, p2[4] + b4]]
         return [[p1[0], p2[0]], [p1[1], p2[1]], [p1[2], p2[2]], [p1[3], p2[3]], [p1[4], p2[4]]]

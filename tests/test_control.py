@@ -128,3 +128,16 @@ def test_config_overrides_and_errors():
         ServoController.from_preset("nope")
     with pytest.raises(ConfigError):
         ServoController.from_preset("fb-pi", physics_dt=1e-3, control_period=4.5e-3)
+
+
+def test_preset_gains_are_designed_for_the_parameters_given_even_when_cached():
+    """The design is cached by parameters: a changed parameter gives new gains, the same ones the same."""
+    from trainer.control import preset_gains
+    from robot_models.hydraulics import HydraulicsParams
+    from robot_models.tr400 import TR400Params
+
+    a = preset_gains("fb-pi", HydraulicsParams(), TR400Params())
+    b = preset_gains("fb-pi", HydraulicsParams(), TR400Params())
+    c = preset_gains("fb-pi", HydraulicsParams(beta=5e8), TR400Params())
+    assert a == b and a is not b
+    assert c != a and c[1].kp != a[1].kp

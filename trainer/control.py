@@ -122,10 +122,31 @@ def _design(hyd: HydraulicsParams, arm: TR400Params, feedback: bool) -> list[tup
     return out
 
 
+#: preset_gains results by (name, the models' parameters pickled): the design solves the servo
+#: models' loop equations thousands of times (~30 ms), and a sweep or a test suite asks again
+#: and again for the same few. Gains are frozen, so the cached ones can be handed out as they are.
+_GAINS_CACHE: dict = {}
+_GAINS_CACHE_SIZE = 64
+
+
 def preset_gains(name: str, hyd: HydraulicsParams, arm: TR400Params) -> list[ServoGains]:
     """The five servos' gains of preset ``name`` (see the module docstring)."""
+    import pickle
+
     if name not in PRESET_NAMES:
         raise ConfigError(f"unknown controller preset {name!r} (known: {', '.join(PRESET_NAMES)})")
+    key = (name, pickle.dumps((hyd, arm), protocol=pickle.HIGHEST_PROTOCOL))
+    hit = _GAINS_CACHE.get(key)
+    if hit is None:
+        hit = tuple(_preset_gains(name, hyd, arm))
+        if len(_GAINS_CACHE) >= _GAINS_CACHE_SIZE:
+            _GAINS_CACHE.clear()
+        _GAINS_CACHE[key] = hit
+    return list(hit)
+
+
+def _preset_gains(name: str, hyd: HydraulicsParams, arm: TR400Params) -> list[ServoGains]:
+    """:func:`preset_gains`, designed afresh."""
     if name in TABLE_A41:
         cp, cd, ct, ci = TABLE_A41[name]
         wrist = preset_gains("zn-p", hyd, arm)[3:]

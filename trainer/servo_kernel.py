@@ -262,8 +262,7 @@ class FastServoLoop:
         if bank._noise is None or bank._noise_rng is not rng or bank._noise_k >= len(bank._noise):
             bank._draw_noise(rng)
         if bank._noise is not self._noise_list:
-            self._noise_list = bank._noise
-            self.NZ = np.array(bank._noise, dtype=float)
+            self._noise_list = self.NZ = bank._noise
         return len(bank._noise) - bank._noise_k
 
     # ---- state in and out ----

@@ -38,11 +38,25 @@ ENGINE_MODULES = ("trainer.regress.runner", "trainer.recording_run", "trainer.pl
 
 
 def _preload() -> None:
-    """Import the engine in the parent before forking, so workers start warm."""
+    """Import the engine in the parent before forking, so workers start warm; with compiled
+    kernels on (:mod:`trainer.jit`), also load them (a 20 ms record run), which forked workers
+    then share instead of each loading them at its first run."""
     import importlib
 
     for m in ENGINE_MODULES:
         importlib.import_module(m)
+    from .. import jit
+
+    if jit.enabled():
+        from ..config import make_config
+        from ..operator import make_operator
+        from ..recording_run import build_record_session
+
+        s = build_record_session(make_config(), make_operator("zigzag"))
+        try:
+            s.run(0.02)
+        finally:
+            s.close()
 
 
 class ProcessBackend:
