@@ -53,6 +53,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from .axial import AxialModel
 from .radial import unleak
 
 
@@ -136,6 +137,18 @@ def _axial_poly(axial, limit: float, order: int) -> tuple:
     return tuple(float(v) for v in coef)
 
 
+@lru_cache(maxsize=64)
+def _axial_fits(axial_params: tuple, limit: float, order: int) -> tuple[tuple, float]:
+    """(:func:`_axial_poly`, the p5 (m) where the axial model peaks) for the axial model with these
+    constructor parameters (centre, length, half width, fringe, leakage): ~1600 evaluations of the
+    model, cached because every session builds a sensor."""
+    axial = AxialModel(*axial_params)
+    # the axial model rises to a maximum (≈ 49 mm); Newton is kept inside it
+    pk = np.linspace(0.0, 0.1, 1001)
+    yk = np.array([axial.y(v) for v in pk])
+    return _axial_poly(axial, limit, order), float(pk[int(np.argmax(yk))])
+
+
 def _horner(coef: tuple, x: float) -> float:
     acc = 0.0
     for c in reversed(coef):
@@ -153,12 +166,10 @@ class SensorInverse:
         self.a1, self.a2, self.b = g.a1, g.a2, g.b
         self.K = g.a1 * g.a1 - g.a2 * g.a2
         self._poly = {f"poly{o}": radial_poly(g.a1, g.a2, sensor.poly_fit_radius, o) for o in (0, 2, 4)}
-        self._ca_poly = _axial_poly(sensor.axial, max(sensor.axial_limit if math.isfinite(sensor.axial_limit)
-                                                      else 0.5 * g.b, 1e-3), sensor.axial_order)
-        # the axial model rises to a maximum (≈ 49 mm); Newton is kept inside it
-        pk = np.linspace(0.0, 0.1, 1001)
-        yk = np.array([sensor.axial.y(v) for v in pk])
-        self._p5_peak = float(pk[int(np.argmax(yk))])
+        ax = sensor.axial
+        self._ca_poly, self._p5_peak = _axial_fits(
+            (ax.zc, ax.S, ax.B, ax.w, ax.r),
+            max(sensor.axial_limit if math.isfinite(sensor.axial_limit) else 0.5 * g.b, 1e-3), sensor.axial_order)
         self._c0 = {}
 
     # ---- building blocks ----
