@@ -43,3 +43,37 @@ def njit(fn):
     import numba
 
     return numba.njit(cache=True, nogil=True)(fn)
+
+
+def warm_up() -> None:
+    """Compile (or load from the disk cache) every compiled kernel now: a 20 ms record run on the
+    default configuration. A no-op when compiled kernels are off."""
+    if not enabled():
+        return
+    from .config import make_config
+    from .operator import make_operator
+    from .recording_run import build_record_session
+
+    s = build_record_session(make_config(), make_operator("zigzag"))
+    try:
+        s.run(0.02)
+    finally:
+        s.close()
+
+
+def warm_up_in_background():
+    """Start :func:`warm_up` in a separate, quiet process and return it (``subprocess.Popen``), or
+    None when compiled kernels are off. On a machine whose disk cache is cold the first compile
+    takes seconds; done at the application's start, in its own process, it neither holds the
+    window's interpreter nor delays the first run (which then loads the cache, ~0.2 s)."""
+    if not enabled():
+        return None
+    import subprocess
+    import sys
+
+    try:
+        return subprocess.Popen([sys.executable, "-c", "from trainer.jit import warm_up; warm_up()"],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    except OSError:  # no way to start a process: the first run compiles in-process instead
+        return None

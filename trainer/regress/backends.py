@@ -47,16 +47,7 @@ def _preload() -> None:
         importlib.import_module(m)
     from .. import jit
 
-    if jit.enabled():
-        from ..config import make_config
-        from ..operator import make_operator
-        from ..recording_run import build_record_session
-
-        s = build_record_session(make_config(), make_operator("zigzag"))
-        try:
-            s.run(0.02)
-        finally:
-            s.close()
+    jit.warm_up()
 
 
 class ProcessBackend:
