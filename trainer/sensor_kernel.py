@@ -305,6 +305,17 @@ def joint_error(c, theta, d, e):
 # ---------------------------------------------------------------------------
 # the measurement model Q(p)
 # ---------------------------------------------------------------------------
+
+@njit
+def _leaky_plane(y1, y2, lam):
+    """One measurement plane of (9.28) (``radial_leaky``): the ideal (y1, y2) with leakage λ."""
+    r = 1.0 - (y1 * y1 + y2 * y2)
+    if not r > 0.0:
+        return math.nan, math.nan
+    w = lam / math.sqrt(r)
+    return y1 / (1.0 + w * (1.0 - y1 * y1)), y2 / (1.0 + w * (1.0 - y2 * y2))
+
+
 @njit
 def radial(c, p1, p2, p3, p4):
     """Compiled twin of ``DeviationSensor.radial_list``: misalignment (A5.3), (9.26) = (10.1) or
@@ -320,18 +331,8 @@ def radial(c, p1, p2, p3, p4):
     y3, y4 = g * q3, g * q4
     if c[REDUCTION] != 0.0:   # (9.28): the leakage field in every solenoid
         lam = c[LEAKAGE]
-        r = 1.0 - (y1 * y1 + y2 * y2)
-        if not r > 0.0:
-            y1, y2 = math.nan, math.nan
-        else:
-            w = lam / math.sqrt(r)
-            y1, y2 = y1 / (1.0 + w * (1.0 - y1 * y1)), y2 / (1.0 + w * (1.0 - y2 * y2))
-        r = 1.0 - (y3 * y3 + y4 * y4)
-        if not r > 0.0:
-            y3, y4 = math.nan, math.nan
-        else:
-            w = lam / math.sqrt(r)
-            y3, y4 = y3 / (1.0 + w * (1.0 - y3 * y3)), y4 / (1.0 + w * (1.0 - y4 * y4))
+        y1, y2 = _leaky_plane(y1, y2, lam)
+        y3, y4 = _leaky_plane(y3, y4, lam)
     k = c[ROT_K]
     if k != 0.0:
         b = c[G_B]
