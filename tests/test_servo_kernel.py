@@ -2,8 +2,6 @@
 the same run, with and without it, gives bit-identical telemetry, recordings and stops."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -109,10 +107,11 @@ def test_jit_off_means_no_compiled_step(monkeypatch):
     monkeypatch.setattr(jit, "_enabled", False)
     s = build_record_session(make_config(), make_operator("zigzag"))
     try:
-        assert s._fast is None
+        assert s._fast is None and not s.reference.compiled
+        s.run(0.02)
+        assert s.steps == 20
     finally:
         s.close()
-    assert math.isfinite(s.t)
 
 
 def test_the_kernel_source_run_as_python_gives_the_compiled_numbers():

@@ -68,7 +68,9 @@ class Session:
 
     ``reference``: :class:`SensorTracking` (record) or a trajectory source (playback);
     ``recorder``: a :class:`trainer.record.Recorder` or None; ``start_theta``: where the robot
-    starts (default: by IK so that the marker sits centred in the sensor at t = 0).
+    starts (default: by IK so that the marker sits centred in the sensor at t = 0); ``jit``:
+    run the servo step compiled (:mod:`trainer.servo_kernel`; None: :func:`trainer.jit.enabled`).
+    ``probes`` and ``faults`` need the models' own step and get it.
     """
 
     def __init__(self, cfg: Config, reference, recorder: Recorder | None = None, start_theta=None,
