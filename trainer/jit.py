@@ -45,11 +45,20 @@ def njit(fn):
     return numba.njit(cache=True, nogil=True)(fn)
 
 
+_warm = False
+
+
 def warm_up() -> None:
     """Compile (or load from the disk cache) every compiled kernel now: a 20 ms record run on the
-    default configuration. A no-op when compiled kernels are off."""
-    if not enabled():
+    default configuration. Once per process; a no-op when compiled kernels are off.
+
+    The engine calls this when it builds a session that will use the kernels, so that their
+    loading (≈ 0.4 s per process from the cache, seconds when cold) is part of setting up, not of
+    the run and its real-time factor."""
+    global _warm
+    if _warm or not enabled():
         return
+    _warm = True  # (before the run below, whose own session asks again)
     from .config import make_config
     from .operator import make_operator
     from .recording_run import build_record_session

@@ -123,6 +123,10 @@ class Session:
 
         #: the compiled servo step (None: the models' Python, see :mod:`trainer.jit`)
         self._fast = make_fast_servo_loop(self.bank, self.ctrl, self.sim, dt, enabled=jit)
+        if self._fast is not None:
+            from . import jit as jit_mod
+
+            jit_mod.warm_up()  # load the kernels now (once per process), not in the first run
 
     # ---- set-up ----
     def initial_theta(self) -> np.ndarray:
