@@ -119,12 +119,13 @@ class Session:
         self._e = np.zeros(5)
         self._p_meas = None
         self._stats = _Stats()
-        from .servo_kernel import make_fast_servo_loop
+        #: the compiled servo step (None: the models' Python, see :mod:`trainer.jit`); faults
+        #: and probes, given here for the whole run, need the models' own step
+        self._fast = None
+        if not (self.faults or self.probes):
+            from .servo_kernel import make_fast_servo_loop
 
-        #: the compiled servo step (None: the models' Python, see :mod:`trainer.jit`)
-        # (faults and probes are given here for the whole run and need the models' own step)
-        self._fast = None if (self.faults or self.probes) else make_fast_servo_loop(
-            self.bank, self.ctrl, self.sim, dt, enabled=jit)
+            self._fast = make_fast_servo_loop(self.bank, self.ctrl, self.sim, dt, enabled=jit)
         if self._fast is not None:
             from . import jit as jit_mod
 
