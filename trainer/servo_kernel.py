@@ -265,6 +265,16 @@ class FastServoLoop:
             self._noise_list = self.NZ = bank._noise
         return len(bank._noise) - bank._noise_k
 
+    def sync_noise(self, rng) -> int:
+        """:meth:`refill_noise` while S holds the noise row (during a period's steps, or between
+        periods while hidden): the row goes to the bank, a new block is drawn if it is used up,
+        and S follows; returns the rows left."""
+        bank = self.bank
+        bank._noise_k = int(self.S[NK])
+        left = self.refill_noise(rng)
+        self.S[NK] = bank._noise_k
+        return left
+
     # ---- state in and out ----
     # Between two periods the Python side reads the pressures, torques and commands (supervision,
     # telemetry, the positional loop) and writes the positional loop's results (set_error). Only

@@ -294,58 +294,40 @@ class Session:
         """The period's physics steps with the servo step compiled (:mod:`trainer.servo_kernel`).
 
         Per step: one kernel call (pressure sensors, controller, hydraulics, torques) and the three
-        PyBullet calls. A step at which a sample is recorded runs :meth:`_physics_python` instead
-        (the recorder reads the objects); the state goes to the objects and back around it.
+        PyBullet calls. At a step where a sample is recorded, the bank gets the pressures and
+        torques and takes that step's pressure readings itself (the kernel then uses them), and
+        the sample is taken from the objects as in :meth:`_physics_python`.
         """
         from .servo_kernel import NK
         from .sim import JOINT_INDICES, pb
 
         rec, sim, rng, dt, bank = self.recorder, self.sim, self.rng, self.dt, self.bank
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
-        if fast.hidden:
-            left = len(bank._noise) - int(fast.S[NK]) if bank._noise is not None else 1 << 30
-        else:
-            left = fast.refill_noise(rng)  # (first: it may start a new noise block, which load() copies)
+        # rows left in the pressure-noise block (the next block drawn exactly when the bank would)
+        left = fast.sync_noise(rng) if fast.hidden else fast.refill_noise(rng)
         fast.load_period()
         kern, S, C, NZ = fast.kernel, fast.S, fast.C, fast.NZ
         robot, client, ji, torque_mode = sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL
         set_torques, pb_step, get_states = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates
         t1, t2, t3, t4, t5 = self._th
         w1, w2, w3, w4, w5 = self._dth
-        steps, n_sub = self.steps, self.n_sub
-        if left >= n_sub and (steps + n_sub - 1) * dt < next_rec:
-            # the usual period: no sample to record, no noise block to draw (k·dt grows with k,
-            # so no step of the period reaches next_rec if the last does not)
-            for _ in range(n_sub):
-                set_torques(robot, ji, torque_mode, forces=kern(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, NZ),
-                            physicsClientId=client)
-                pb_step(physicsClientId=client)
-                sim.time += dt
-                (t1, w1, _, _), (t2, w2, _, _), (q3, w3, _, _), (t4, w4, _, _), (t5, w5, _, _) = get_states(
-                    robot, ji, physicsClientId=client)
-                t3, w3 = t2 + q3, w2 + w3  # q_to_theta: θ3 = q2 + q3 (ArmSim.read_state_lists)
-            steps += n_sub
-            n_sub = 0
-        for _ in range(n_sub):
+        steps = self.steps
+        for _ in range(self.n_sub):
             if steps * dt >= next_rec:
-                # a recorded sample: the pressures and torques into the bank (what the sample
-                # reads), this step's pressure readings by the bank itself, then the sample
                 fast.store_pressures()
                 self.steps, self.t = steps, steps * dt
                 self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
                 self._sensor_rows = None
                 self._p_meas = bank.measured_pressure_list(rng)
-                left = fast.refill_noise(rng)
-                S[NK] = bank._noise_k
                 fast.set_measured_pressures(self._p_meas)
+                S[NK] = bank._noise_k
+                left = fast.sync_noise(rng)
                 NZ = fast.NZ
                 self._record_sample()
                 next_rec = rec.next_t - 1e-9
             else:
-                if left <= 0:  # the noise block is used up: the next one, as the bank would draw it
-                    bank._noise_k = int(S[NK])
-                    left = fast.refill_noise(rng)
-                    S[NK] = bank._noise_k
+                if left <= 0:
+                    left = fast.sync_noise(rng)
                     NZ = fast.NZ
                 left -= 1
             set_torques(robot, ji, torque_mode, forces=kern(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, NZ),
