@@ -216,7 +216,8 @@ class FastServoLoop:
 
     # ---- constants ----
     def _constants(self) -> None:
-        """C (rows 0-4: the servos, row GROW: the globals) from the bank's servos, the controller's plan and the arm (rebuilt when they change)."""
+        """C (rows 0-4: the servos, row GROW: the globals) from the bank's servos, the controller's
+        plan and the arm; rebuilt when the supply pressure or the plan changes."""
         bank, ctrl, sim = self.bank, self.ctrl, self.sim
         # the controller rebuilds its plan lists only when a gain is replaced: identity tells
         key = self._key
@@ -280,7 +281,8 @@ class FastServoLoop:
     # telemetry, the positional loop) and writes the positional loop's results (set_error). Only
     # those cross every period (load_period / store_period, ~30 values each way); the rest — spools,
     # inner-loop commands, the step count, the noise row — stay in S ("hidden") until Python code
-    # is about to step the models itself (a recorded sample, a protective stop): flush() first.
+    # is about to step the models itself (a protective stop, faults, probes): flush() first. A
+    # recorded sample needs only the pressures, torques and noise row (store_pressures).
     def load(self) -> None:
         """Copy all of the bank's and the controller's state into S."""
         self._constants()
@@ -353,4 +355,3 @@ def make_fast_servo_loop(bank, ctrl, sim, dt: float, enabled: bool | None = None
 
 
 __all__ = ["FastServoLoop", "make_fast_servo_loop", "servo_step"]
-_ = math  # (math is used inside the compiled kernel)
