@@ -236,23 +236,13 @@ class ServoController:
                            g.cp if g.kind == "table" else g.kp * (g.scale if g.kind == "scaled" else g.g_v))
                           for j, g in enumerate(gains)]
 
-    def _hold_integrator(self, j: int, g: ServoGains, e: float) -> bool:
-        """Anti-windup: no integration while the valve is saturated in the direction e pushes,
-        nor while the proportional part alone would saturate it (integrator separation)."""
-        if not self.params.anti_windup:
-            return False
-        u = self._u[j]
-        if (u >= 1.0 and e > 0) or (u <= -1.0 and e < 0):
-            return True
-        p_gain = g.cp if g.kind == "table" else g.kp * (g.scale if g.kind == "scaled" else g.g_v)
-        return abs(p_gain * e) >= 1.0
-
     def set_error(self, e, u_ff=None) -> None:
         """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,).
 
-        Integrators (with :meth:`_hold_integrator`'s anti-windup, inlined) and the positional
-        loop's output: table i(k) += ci·e (A4.1); scaled/fb ∫e += e·T, v = kp·(e + ∫e/Ti), scaled
-        held = (kh/ku)·v (8.2).
+        Integrators and the positional loop's output: table i(k) += ci·e (A4.1); scaled/fb
+        ∫e += e·T, v = kp·(e + ∫e/Ti), scaled held = (kh/ku)·v (8.2). Anti-windup: no integration
+        while the valve is saturated in the direction e pushes, nor while the proportional part
+        alone would saturate it (integrator separation).
         """
         ee = [float(v) for v in e]
         self._e_prev = self._e
