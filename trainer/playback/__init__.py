@@ -4,6 +4,7 @@
 (``plan.trajectory.sample(t)`` → θ, θ̇, θ̈). See frames.py, joint_path.py, prepare.py,
 limits.py, retime.py for the stages.
 """
+from . import toppra_import  # noqa: F401  (first: toppra without matplotlib.pyplot, see there)
 from .frames import ProgramFrames, frame_from_flag, tool_from_flag
 from .joint_path import UnplayableSamplesError
 from .plan import PlaybackPlan, plan_playback
