@@ -45,6 +45,7 @@ class TrajectoryTracking:
         self.C = None
         self.path_error = 0.0
         self._W_offset = plan.frames.sensor_offset  # sensor frame of tr400.sensor_pose → tool tip
+        self._W_rows = np.asarray(self._W_offset, dtype=float)[:3].tolist()
         P = plan.desired_poses
         self._pts, self._axes = _densify(P[:, :3, 3], P[:, :3, 2])
         self._tree = cKDTree(self._pts)
@@ -99,13 +100,23 @@ class TrajectoryTracking:
     PATH_BATCH = 32
 
     def _measure_path(self, session: Session, th_ref: np.ndarray) -> None:
-        """Executed tool (true pose) vs the desired path; also vs the time reference."""
-        X = session.true_sensor_pose() @ self._W_offset
-        self.C = X
-        R = tr400.sensor_pose(th_ref, session.cfg.arm) @ self._W_offset
+        """Executed tool (true pose) vs the desired path; also vs the time reference.
+
+        The tool tip X = (T·M)·W and its axis, and the time reference's tip, from the poses' rows
+        as plain floats (this runs every 1 ms); ``C`` keeps the executed tool pose (4×4).
+        """
+        (w00, w01, w02, wx), (w10, w11, w12, wy), (w20, w21, w22, wz) = self._W_rows
+        X = []
+        for r0, r1, r2, p in session.true_sensor_rows():
+            X.append([r0 * w00 + r1 * w10 + r2 * w20, r0 * w01 + r1 * w11 + r2 * w21,
+                      r0 * w02 + r1 * w12 + r2 * w22, r0 * wx + r1 * wy + r2 * wz + p])
+        self.C = np.array([X[0], X[1], X[2], [0.0, 0.0, 0.0, 1.0]])
+        ref = [r0 * wx + r1 * wy + r2 * wz + p
+               for r0, r1, r2, p in tr400.pose_rows(th_ref.tolist(), session.cfg.arm, sensor=True)]
         self._tel = session.telemetry
         # this period's telemetry row is the next one committed
-        self._pending.append((session.telemetry.total_rows, X[:3, 3], X[:3, 2], R[:3, 3]))
+        self._pending.append((session.telemetry.total_rows, [X[0][3], X[1][3], X[2][3]],
+                              (X[0][2], X[1][2], X[2][2]), ref))
         if len(self._pending) >= self.PATH_BATCH:
             self._flush_path()
 
@@ -118,10 +129,12 @@ class TrajectoryTracking:
         tel = self._tel
         committed = tel.total_rows
         rows, vals = [], []
+        axes = self._axes
         for (row, x, ax, ref), d, i in zip(pend, D.tolist(), I.tolist()):
-            c = float(np.dot(ax, self._axes[i]))
+            a = axes[i].tolist()
+            c = ax[0] * a[0] + ax[1] * a[1] + ax[2] * a[2]
             axis = math.acos(max(-1.0, min(1.0, c)))
-            tr = float(np.linalg.norm(ref - x))
+            tr = math.sqrt((ref[0] - x[0]) ** 2 + (ref[1] - x[1]) ** 2 + (ref[2] - x[2]) ** 2)
             self._n += 1
             self._sum_e2 += d * d
             self._max_e = max(self._max_e, d)
