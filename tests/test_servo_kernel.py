@@ -99,6 +99,13 @@ def test_probes_and_faults_run_the_models_python_step():
     cfg = make_config()
     s, _ = _run(cfg, True, seconds=0.05, probes=[lambda sess: seen.append(sess.steps)])
     assert seen == list(range(1, s.steps + 1))  # every physics step was seen
+    from trainer.faults import parse_fault
+
+    f = build_record_session(cfg, make_operator("zigzag"), faults=[parse_fault("marker-jump@0.5")], jit=True)
+    try:
+        assert f._fast is None  # a run given faults keeps the models' own step
+    finally:
+        f.close()
 
 
 def test_jit_off_means_no_compiled_step(monkeypatch):

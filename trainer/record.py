@@ -141,19 +141,24 @@ class Recorder:
         if C_true is not None:
             (_, _, a02, ax), (_, _, a12, ay), (_, _, a22, az) = C_true[:3].tolist()
             dx, dy, dz = cx - ax, cy - ay, cz - az
-            e2 = dx * dx + dy * dy + dz * dz
-            self._n_err += 1
-            self._sum_pos_err2 += e2
-            self._max_pos_err = max(self._max_pos_err, math.sqrt(e2))
             c = c02 * a02 + c12 * a12 + c22 * a22
-            a = math.acos(max(-1.0, min(1.0, c)))
-            self._sum_axis_err2 += a * a
+            self._count_error(dx * dx + dy * dy + dz * dz, math.acos(max(-1.0, min(1.0, c))))
         if self.journal is not None:
             self.journal.append(t, [cx, cy, cz], tr400.quat_from_matrix(C), jl)
-        # next sample on the fixed grid k/rate (the loop may land up to one physics step late)
+        self._schedule_next(t)
+        return np.array([*C, [0.0, 0.0, 0.0, 1.0]])
+
+    def _count_error(self, e2: float, axis: float) -> None:
+        """One sample's recording error: |C − C_true|² (m²) and the axis angle (rad)."""
+        self._n_err += 1
+        self._sum_pos_err2 += e2
+        self._max_pos_err = max(self._max_pos_err, math.sqrt(e2))
+        self._sum_axis_err2 += axis * axis
+
+    def _schedule_next(self, t: float) -> None:
+        """The next sample on the fixed grid k/rate (the loop may land up to one physics step late)."""
         k = math.floor(t * self.rate_hz + 1e-6) + 1
         self.next_t = k * self.period
-        return np.array([*C, [0.0, 0.0, 0.0, 1.0]])
 
     def _add_compiled(self, t, theta, D_measured, C_true, joints) -> np.ndarray:
         """:meth:`add` with the pose arithmetic, the stored row and the error terms in one call of
@@ -167,17 +172,12 @@ class Recorder:
                      C_true if has_true else self.M, np.asarray(joints, dtype=float), out, C4)
         self._store.append(out[2])
         if has_true:
-            e2, a = out[0, 12:14].tolist()
-            self._n_err += 1
-            self._sum_pos_err2 += e2
-            self._max_pos_err = max(self._max_pos_err, math.sqrt(e2))
-            self._sum_axis_err2 += a * a
+            self._count_error(*out[0, 12:14].tolist())
         if self.journal is not None:
             v = out[0].tolist()
             self.journal.append(t, [v[3], v[7], v[11]], tr400.quat_from_matrix((v[0:4], v[4:8], v[8:12])),
                                 out[2, 13:18].tolist())
-        k = math.floor(t * self.rate_hz + 1e-6) + 1
-        self.next_t = k * self.period
+        self._schedule_next(t)
         return C4
 
     def __len__(self) -> int:

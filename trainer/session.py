@@ -37,7 +37,7 @@ from .errors import ConfigError
 from .record import Recorder
 from .safety import SafetyParams, StopEvent, Supervisor
 from .sensor_tracking import InvalidMeasurement, SensorTracking  # noqa: F401 (re-exported)
-from .sim import ArmSim
+from .sim import JOINT_INDICES, ArmSim, pb
 from .telemetry import COLUMNS, Telemetry, col, cols
 
 # The telemetry row is written in COLUMNS order (Session._telemetry_row); these are the
@@ -298,8 +298,7 @@ class Session:
         torques and takes that step's pressure readings itself (the kernel then uses them), and
         the sample is taken from the objects as in :meth:`_physics_python`.
         """
-        from .servo_kernel import NK
-        from .sim import JOINT_INDICES, pb
+        from .servo_kernel import NK  # (not at the top: importing it loads Numba)
 
         rec, sim, rng, dt, bank = self.recorder, self.sim, self.rng, self.dt, self.bank
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
@@ -377,8 +376,7 @@ class Session:
         bank = self.bank
         P1, P2 = bank._p1, bank._p2  # read only: unpacked into the row below
         self._stats.pressure_lists(P1, P2)
-        rows = self._sensor_rows
-        S0, S1, S2 = rows if rows is not None else self.true_sensor_rows()
+        S0, S1, S2 = self.true_sensor_rows()
         r[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P1, *P2, *self._u, *marker,
                 S0[3], S1[3], S2[3], getattr(ref, "path_error", 0.0), rad]
         tel.commit()
