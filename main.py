@@ -26,7 +26,7 @@ def main(argv=None) -> int:
 
 def _register_regress_gui() -> None:
     """``regress --gui-offscreen``: hand the engine the application's runner (ui/regress_gui.py)."""
-    from trainer.regress import hooks
+    from trainer.studies.regress import hooks
 
     def gui_runner(*args, **kw):
         from ui.regress_gui import run

@@ -23,9 +23,9 @@ FAULTS = (
 
 def run_fault(spec: str, duration: float):
     from trainer.config import make_config
-    from trainer.faults import parse_fault
-    from trainer.operator import make_operator
-    from trainer.recording_run import record_run
+    from trainer.engine.faults import parse_fault
+    from trainer.record.operators import make_operator
+    from trainer.record.run import record_run
 
     fault = parse_fault(spec)
     res = record_run(make_config(), make_operator("zigzag"), duration=duration, faults=[fault])

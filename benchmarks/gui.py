@@ -177,7 +177,7 @@ def main(argv=None) -> int:
     res = run(a.seconds, a.profile)
     _print(res)
     if a.json:
-        from trainer.atomic import write_json
+        from trainer.files.atomic import write_json
 
         write_json(a.json, res)
     return 0

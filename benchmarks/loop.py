@@ -35,7 +35,7 @@ class FloorLoop:
 
         from robot_models import tr400
         from robot_models.urdf import robot_urdf
-        from trainer.sim import BASE_TO_WORLD, JOINT_INDICES
+        from trainer.engine.sim import BASE_TO_WORLD, JOINT_INDICES
 
         self.pb, self.ji = pb, JOINT_INDICES
         self.c = c = pb.connect(pb.DIRECT)
@@ -73,8 +73,8 @@ class FullLoop:
 
     def __init__(self, subscribers: int = 0):
         from trainer.config import make_config
-        from trainer.operator import make_operator
-        from trainer.recording_run import build_record_session
+        from trainer.record.operators import make_operator
+        from trainer.record.run import build_record_session
 
         self.s = s = build_record_session(make_config(), make_operator("zigzag"))
         self.seen = []
@@ -133,7 +133,7 @@ def main(argv=None) -> int:
         ap.error("need 0 < --chunk <= --seconds <= 20 (the zigzag lasts 24.5 s) and --repeat >= 1")
     m = measure(args.seconds, args.chunk, args.repeat)
     (fl, flc), (fu, fuc), (su, suc) = m["median"]["floor"], m["median"]["full"], m["median"]["subs"]
-    from trainer import jit
+    from trainer.engine import jit
 
     print(f"compiled kernels: {'on' if jit.enabled() else 'off (TR400_JIT=0 or no Numba)'}")
     print("                                      wall clock                       | CPU time")

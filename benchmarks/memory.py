@@ -50,9 +50,9 @@ def run(seconds: float, every: float, journal: bool, warmup: float) -> dict:
 
     from robot_models.tr400 import sensor_mount
     from trainer.config import make_config
-    from trainer.journal import JournalWriter
-    from trainer.operator import make_operator
-    from trainer.recording_run import build_record_session
+    from trainer.files.journal import JournalWriter
+    from trainer.record.operators import make_operator
+    from trainer.record.run import build_record_session
 
     cfg = make_config()
     with tempfile.TemporaryDirectory() as tmp:

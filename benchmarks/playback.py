@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from robot_models import tr400
-from trainer.atomic import write_json
+from trainer.files.atomic import write_json
 from trainer.playback import retime as rt
 from trainer.playback.frames import ProgramFrames
 from trainer.playback.joint_path import solve_joint_path

@@ -16,8 +16,8 @@ import time
 
 
 def _refs(session, jit: bool):
-    from trainer.record import Recorder
-    from trainer.sensor_tracking import SensorTracking
+    from trainer.record.recorder import Recorder
+    from trainer.record.tracking import SensorTracking
 
     r, rec = session.reference, session.recorder
     ref = SensorTracking(r.operator, r.sensor, r.tracking_method, r.recording_method, S=r.S,
@@ -28,8 +28,8 @@ def _refs(session, jit: bool):
 
 def measure(calls: int, repeat: int) -> dict:
     from trainer.config import make_config
-    from trainer.operator import make_operator
-    from trainer.recording_run import build_record_session
+    from trainer.record.operators import make_operator
+    from trainer.record.run import build_record_session
 
     s = build_record_session(make_config(), make_operator("zigzag"))
     s.run(0.5)

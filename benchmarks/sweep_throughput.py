@@ -27,9 +27,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="alternating 1-job / 2-job sweeps (median of the pairs)")
     ap.add_argument("--ceiling", type=float, default=3.0, help="simulated s of the bare loop per process")
     args = ap.parse_args(argv)
-    from trainer.regress.backends import DaskBackend, ProcessBackend
-    from trainer.regress.scenario import validate_scenario
-    from trainer.regress.sweep import parse_grid, run_sweep
+    from trainer.studies.regress.backends import DaskBackend, ProcessBackend
+    from trainer.studies.regress.scenario import validate_scenario
+    from trainer.studies.regress.sweep import parse_grid, run_sweep
 
     base = validate_scenario({"name": "bench", "mode": "record", "duration": args.duration,
                               "record": {"operator": "line"}}, "bench").spec

@@ -1,12 +1,12 @@
 """URDF of the TR400 arm and of the tool-marker body, generated from :class:`TR400Params`.
 
 The URDF is written in the dissertation's base frame (y up, z along the reach, x lateral);
-the simulation loads it rotated into PyBullet's z-up world (``trainer.sim``).
+the simulation loads it rotated into PyBullet's z-up world (``trainer.engine.sim``).
 
 Serial joints of the URDF and the dissertation's angles (θ3 is absolute through the
 parallelogram, so the URDF's elbow joint carries θ3 − θ2):
 
-    q = [θ1, θ2, θ3 − θ2, θ4, θ5]      (see ``trainer.sim.theta_to_q``)
+    q = [θ1, θ2, θ3 − θ2, θ4, θ5]      (see ``trainer.engine.sim.theta_to_q``)
 
 Masses (A2.2): link 2 (13 kg, cg 0.34 m, 2 kg m² about the cg → 3.5 kg m² about joint 2);
 link 3 (28.5 kg) with the mass distribution of (A2.2), its tip lump of 10 kg shared with

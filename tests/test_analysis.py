@@ -1,4 +1,4 @@
-"""Control analysis (trainer.analysis): the dissertation's linear models from the project's own models."""
+"""Control analysis (trainer.studies.analysis): the dissertation's linear models from the project's own models."""
 import importlib
 import math
 
@@ -7,13 +7,13 @@ import pytest
 
 from robot_models import servo_linear
 from trainer.config import make_config
-from trainer.control import PRESET_NAMES, ServoController
+from trainer.engine.control import PRESET_NAMES, ServoController
 
 control = pytest.importorskip("control")
 
-from trainer.analysis import coordination as co  # noqa: E402
-from trainer.analysis.params import AnalysisParams  # noqa: E402
-from trainer.analysis.servo import (ServoPair, critical, is_stable, loop_gains, siso_error_transfer,  # noqa: E402
+from trainer.studies.analysis import coordination as co  # noqa: E402
+from trainer.studies.analysis.params import AnalysisParams  # noqa: E402
+from trainer.studies.analysis.servo import (ServoPair, critical, is_stable, loop_gains, siso_error_transfer,  # noqa: E402
                                     siso_poles, tracking_limits)
 
 Q_CONFIGS = ((0.0, 0.0), (0.6, 0.0))  # rad, Figs. 8.1-8.4
@@ -64,8 +64,8 @@ def test_corollary_stable_iff_c0_below_one(c0):
 
 
 def test_section_6_3_rows_in_reproduce():
-    from trainer.analysis import reproduce_rows
-    from trainer.experiments.reproduce import ROWS, reproduce
+    from trainer.studies.analysis import reproduce_rows
+    from trainer.studies.reproduce import ROWS, reproduce
 
     importlib.reload(reproduce_rows)               # registering twice adds nothing
     names = [r.name for r in ROWS]

@@ -10,8 +10,8 @@ from trainer.config import make_config
 pytest.importorskip("control")
 pytest.importorskip("matplotlib")
 
-from trainer.analysis.figures import FIGURES, compute  # noqa: E402
-from trainer.analysis.plot import save  # noqa: E402
+from trainer.studies.analysis.figures import FIGURES, compute  # noqa: E402
+from trainer.studies.analysis.plot import save  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -88,6 +88,6 @@ def test_cli_bad_input_exits_2(capsys):
 
 
 def test_command_lists_the_same_figures():
-    from trainer.commands import analyze
+    from trainer.cli import analyze
 
     assert analyze.FIGURES == FIGURES

@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 
 from robot_models import tr400
-from trainer.app_model import AppModel, apply_gains, explain
-from trainer.decimate import peak_decimate
+from trainer.app.model import AppModel, apply_gains, explain
+from trainer.app.decimate import peak_decimate
 from trainer.errors import ConfigError, MotionFileError, PlaybackError
-from trainer.operator_interactive import InteractiveLimits, InteractiveOperator
-from trainer.scene import GL_FROM_BASE, RobotScene, box_mesh, cylinder_mesh, triangles
+from trainer.record.operator_interactive import InteractiveLimits, InteractiveOperator
+from trainer.engine.scene import GL_FROM_BASE, RobotScene, box_mesh, cylinder_mesh, triangles
 
 
 def test_scene_chain_matches_pybullet_link_poses():
-    from trainer.sim import ArmSim
+    from trainer.engine.sim import ArmSim
 
     scene = RobotScene()
     theta = tr400.home_theta() + np.array([0.3, -0.1, 0.2, 0.4, -0.3])
@@ -106,7 +106,7 @@ def _run(model, sim_s):
 
 
 def test_record_tick_budget_autosave_save_and_state_machine(model, tmp_path):
-    from trainer.motion_file import load_program
+    from trainer.files.motion_file import load_program
 
     model.set_rate(math.inf)
     model.start_record("zigzag", background=True)
@@ -159,7 +159,7 @@ def test_a_left_over_journal_is_recovered(model, tmp_path):
 
 
 def test_edited_gains_reach_the_controller_and_bad_ones_are_refused(model):
-    from trainer.app_model import preset_gain_table
+    from trainer.app.model import preset_gain_table
 
     rows = preset_gain_table(model.cfg, "fb-pi")
     assert len(rows) == 5 and rows[0]["kind"] == "fb"
@@ -176,7 +176,7 @@ def test_the_journal_is_written_and_fsynced_off_the_ui_thread(model, monkeypatch
     """The session runs on the UI thread; the journal's flush + fsync must not."""
     import threading
 
-    from trainer import journal as journal_mod
+    from trainer.files import journal as journal_mod
 
     ui = threading.get_ident()
     fsync_threads = []
@@ -212,8 +212,8 @@ def test_a_run_paced_by_tick_reaches_its_end_and_finishes():
     # The session's tick stops within half a control period of a wall-clock target, but a run's
     # end is always reached, so a recording that is left to run finishes by itself.
     from trainer.config import make_config
-    from trainer.operator import Step
-    from trainer.recording_run import build_record_session
+    from trainer.record.operators import Step
+    from trainer.record.run import build_record_session
 
     op = Step(duration=0.2371)  # an end that is not on the 5 ms grid
     s = build_record_session(make_config(), op)

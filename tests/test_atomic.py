@@ -4,8 +4,8 @@ import subprocess
 import sys
 import time
 
-from trainer import atomic
-from trainer.atomic import atomic_write_text
+from trainer.files import atomic
+from trainer.files.atomic import atomic_write_text
 
 
 def _age(path, seconds):
@@ -33,7 +33,7 @@ def test_a_write_killed_before_its_rename_leaves_the_old_file(tmp_path):
     target.write_text("old")
     # a child that stops for good between writing its temporary file and the rename
     code = ("import os, sys\n"
-            "from trainer import atomic\n"
+            "from trainer.files import atomic\n"
             "os.replace = lambda *a: os.kill(os.getpid(), 9)\n"
             f"atomic.atomic_write_text({str(target)!r}, 'new')\n")
     res = subprocess.run([sys.executable, "-c", code], cwd=os.path.dirname(os.path.dirname(__file__)))

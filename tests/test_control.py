@@ -8,7 +8,7 @@ from robot_models import servo_linear
 from robot_models.hydraulics import HydraulicsParams
 from robot_models.tr400 import TR400Params
 from trainer.config import make_config
-from trainer.control import PRESET_NAMES, ControlParams, ServoController
+from trainer.engine.control import PRESET_NAMES, ControlParams, ServoController
 from trainer.errors import ConfigError
 
 
@@ -132,7 +132,7 @@ def test_config_overrides_and_errors():
 
 def test_preset_gains_are_designed_for_the_parameters_given_even_when_cached():
     """The design is cached by parameters: a changed parameter gives new gains, the same ones the same."""
-    from trainer.control import preset_gains
+    from trainer.engine.control import preset_gains
     from robot_models.hydraulics import HydraulicsParams
     from robot_models.tr400 import TR400Params
 

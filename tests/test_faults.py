@@ -8,10 +8,10 @@ import pytest
 
 from trainer.config import make_config
 from trainer.errors import ConfigError
-from trainer.faults import parse_fault
-from trainer.motion_file import load_program
-from trainer.operator import make_operator
-from trainer.recording_run import record_run
+from trainer.engine.faults import parse_fault
+from trainer.files.motion_file import load_program
+from trainer.record.operators import make_operator
+from trainer.record.run import record_run
 
 ROOT = Path(__file__).resolve().parents[1]
 T = 1.0  # s, when every fault strikes
@@ -59,7 +59,7 @@ def test_plausible_pressure_bias_and_small_noise_burst_are_stated_degradations()
 
 
 def test_protective_stop_holds_the_robot():
-    from trainer.recording_run import build_record_session
+    from trainer.record.run import build_record_session
 
     s = build_record_session(make_config(), make_operator("zigzag"), faults=[parse_fault("marker-jump@0.5")])
     s.run(1.0)

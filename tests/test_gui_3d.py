@@ -15,7 +15,7 @@ SCRIPT = textwrap.dedent("""
     from ui.app import make_app
     app = make_app()
     from ui.main_window import MainWindow
-    from trainer.app_model import AppModel
+    from trainer.app.model import AppModel
     w = MainWindow(AppModel(autosave_dir=tempfile.mkdtemp()))
     w.show()
     end = time.perf_counter() + 2.0

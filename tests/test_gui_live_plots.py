@@ -5,9 +5,9 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from trainer.scene import RobotScene, visual_mesh  # noqa: E402
-from trainer.sim import ArmSim  # noqa: E402
-from trainer.telemetry import Telemetry, cols  # noqa: E402
+from trainer.engine.scene import RobotScene, visual_mesh  # noqa: E402
+from trainer.engine.sim import ArmSim  # noqa: E402
+from trainer.engine.telemetry import Telemetry, cols  # noqa: E402
 
 pytestmark = pytest.mark.gui
 
@@ -136,7 +136,7 @@ def test_sim_slices_carry_what_the_control_step_left_over(qtbot, tmp_path):
     advance 0.9 s, not 300 control steps (1.5 s) or none."""
     from ui.app import make_app
     from ui.main_window import MainWindow
-    from trainer.app_model import AppModel
+    from trainer.app.model import AppModel
 
     make_app()
     w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")))

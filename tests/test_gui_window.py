@@ -7,8 +7,8 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from trainer.app_model import AppModel  # noqa: E402
-from trainer.telemetry import Telemetry, col, cols  # noqa: E402
+from trainer.app.model import AppModel  # noqa: E402
+from trainer.engine.telemetry import Telemetry, col, cols  # noqa: E402
 
 pytestmark = pytest.mark.gui
 
@@ -75,7 +75,7 @@ def test_plots_stay_drawn_when_a_run_starts(window, qtbot):
 
 
 def test_record_save_reopen_and_play_back_with_a_frame_change(window, qtbot, tmp_path):
-    from trainer.motion_file import load_program
+    from trainer.files.motion_file import load_program
 
     assert window.view3d.kind == "software"  # offscreen: no OpenGL context
     window.speed.setCurrentIndex(window.speed.count() - 1)  # max
@@ -140,7 +140,7 @@ def test_interactive_operator_driven_by_dragging_the_pad(window, qtbot):
     """Record with the interactive operator: a mouse drag on the 2D pad moves the marker, the robot follows."""
     from PySide6 import QtCore
 
-    from trainer.operator_interactive import InteractiveOperator
+    from trainer.record.operator_interactive import InteractiveOperator
     from ui.record_panel import INTERACTIVE
 
     rp = window.record_panel

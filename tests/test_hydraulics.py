@@ -128,7 +128,7 @@ def test_elastic_link3_softens_servo_3_like_7_33():
 
 def test_saturated_valve_gives_the_flow_limited_speed():
     """u = 1 on joint 3 of the PyBullet arm: θ̇ → kv/(A·a) ≈ 2 rad/s (8.1) with u = 1."""
-    from trainer.sim import ArmSim
+    from trainer.engine.sim import ArmSim
 
     hp = HydraulicsParams()
     bank = ServoBank(hp)

@@ -9,8 +9,8 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-PROBE = ("from trainer import jit; from trainer.config import make_config; "
-         "from trainer.operator import make_operator; from trainer.recording_run import build_record_session; "
+PROBE = ("from trainer.engine import jit; from trainer.config import make_config; "
+         "from trainer.record.operators import make_operator; from trainer.record.run import build_record_session; "
          "s = build_record_session(make_config(), make_operator('zigzag')); r = s.run(0.05); "
          "print(jit.enabled(), s._fast is not None, s.reference.compiled, r.report['max_radial_deviation_m'])")
 
@@ -35,7 +35,7 @@ def test_tr400_jit_0_runs_the_python_models_with_the_same_result():
 
 
 def test_njit_hands_back_the_function_itself_when_off(monkeypatch):
-    from trainer import jit
+    from trainer.engine import jit
 
     monkeypatch.setattr(jit, "_enabled", False)
 
@@ -49,7 +49,7 @@ def test_njit_hands_back_the_function_itself_when_off(monkeypatch):
 
 def test_the_background_warm_up_compiles_in_its_own_process():
     pytest.importorskip("numba")
-    from trainer import jit
+    from trainer.engine import jit
 
     if not jit.enabled():
         pytest.skip("compiled kernels are off here")

@@ -20,11 +20,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from trainer import motion_file as mf
+from trainer.files import motion_file as mf
 from trainer.cli import main as cli_main
 from trainer.errors import MotionFileError
-from trainer.journal import JournalWriter, journal_path, recover_journal
-from trainer.program import MotionProgram
+from trainer.files.journal import JournalWriter, journal_path, recover_journal
+from trainer.files.program import MotionProgram
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -33,9 +33,9 @@ ROOT = Path(__file__).resolve().parents[1]
 HELPER = r'''
 import json, math, os, sys, time
 import numpy as np
-from trainer.journal import JournalWriter
-from trainer.motion_file import save_program
-from trainer.program import MotionProgram
+from trainer.files.journal import JournalWriter
+from trainer.files.motion_file import save_program
+from trainer.files.program import MotionProgram
 
 def sample(k):
     a = 0.01 * k
@@ -72,7 +72,7 @@ def save_job(a):
         i += 1
 
 def write_job(a):
-    from trainer.atomic import atomic_write_text
+    from trainer.files.atomic import atomic_write_text
     texts = CACHE[("texts", a["n"])]
     i = a["start"]
     os.write(os.open(a["progress"], os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644), b"started\n")
@@ -83,7 +83,7 @@ def write_job(a):
 CACHE = {}  # built in the helper, before forking: children inherit it
 
 def prepare(job):
-    from trainer.motion_file import dumps_program
+    from trainer.files.motion_file import dumps_program
     if "n" in job and ("programs", job["n"]) not in CACHE:
         CACHE[("programs", job["n"])] = progs = [program(job["n"], 0), program(job["n"], 1)]
         CACHE[("texts", job["n"])] = [dumps_program(p) for p in progs]

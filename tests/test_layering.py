@@ -24,8 +24,8 @@ def test_engine_runs_with_qt_unimportable(tmp_path):
     fake.mkdir()
     (fake / "__init__.py").write_text("raise ImportError('Qt is not allowed in the engine')\n")
     env = dict(os.environ, PYTHONPATH=f"{tmp_path}{os.pathsep}{ROOT}")
-    code = "import trainer.cli, trainer.sim, trainer.config, robot_models.tr400, robot_models.urdf; " \
-           "import trainer.commands as c, pkgutil, importlib; " \
-           "[importlib.import_module('trainer.commands.' + m.name) for m in pkgutil.iter_modules(c.__path__)]"
+    code = "import trainer.cli, trainer.engine.sim, trainer.config, robot_models.tr400, robot_models.urdf; " \
+           "import trainer.cli as c, pkgutil, importlib; " \
+           "[importlib.import_module('trainer.cli.' + m.name) for m in pkgutil.iter_modules(c.__path__)]"
     res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr

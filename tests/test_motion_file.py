@@ -10,9 +10,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from trainer import motion_file as mf
+from trainer.files import motion_file as mf
 from trainer.errors import MotionFileError
-from trainer.program import MotionProgram
+from trainer.files.program import MotionProgram
 
 
 def make_program(n=50, joints=True, seed=0, mode="hand-operated"):
@@ -414,7 +414,7 @@ def test_same_errors_without_orjson(monkeypatch, name):
 
 
 def test_round_trips_without_orjson(monkeypatch, tmp_path):
-    import trainer.journal as journal
+    import trainer.files.journal as journal
 
     monkeypatch.setattr(mf, "_orjson", None)
     monkeypatch.setattr(journal, "_orjson", None)

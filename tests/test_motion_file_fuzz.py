@@ -15,9 +15,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from trainer import motion_file as mf
+from trainer.files import motion_file as mf
 from trainer.errors import MotionFileError
-from trainer.program import MotionProgram
+from trainer.files.program import MotionProgram
 
 FUZZ = dict(deadline=None, derandomize=True, database=None)
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from robot_models import tr400
-from trainer import operator as op
+from trainer.record import operators as op
 from trainer.errors import ConfigError
 
 

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from trainer.config import make_config
-from trainer.motion_file import load_program, save_program
-from trainer.operator import make_operator
+from trainer.files.motion_file import load_program, save_program
+from trainer.record.operators import make_operator
 from trainer.playback import frame_from_flag, plan_playback
-from trainer.playback_run import playback_run
-from trainer.recording_run import record_run
+from trainer.playback.run import playback_run
+from trainer.record.run import record_run
 
 ROOT = Path(__file__).resolve().parents[1]
 FRAME = "0.1,0.05,-0.1,0,10,0"
@@ -49,7 +49,7 @@ def test_every_telemetry_row_has_its_own_path_error(played, monkeypatch):
     """The path error is measured in batches (one k-d query for many points); each telemetry
     row written meanwhile still ends up with its own point's error, exactly as measuring every
     point at once (a batch of one) gives it, and so do the figures."""
-    from trainer.playback_run import TrajectoryTracking
+    from trainer.playback.run import TrajectoryTracking
 
     plan, res = played
     monkeypatch.setattr(TrajectoryTracking, "PATH_BATCH", 1)

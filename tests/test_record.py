@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from trainer.config import make_config
-from trainer.faults import parse_fault
-from trainer.operator import make_operator
-from trainer.recording_run import record_run
+from trainer.engine.faults import parse_fault
+from trainer.record.operators import make_operator
+from trainer.record.run import record_run
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -79,7 +79,7 @@ def test_record_command_writes_program_and_report(tmp_path):
                 "recording_axis_error_rms_rad", "samples", "sim_time_s", "wall_time_s", "real_time_factor",
                 "max_pressure_pa", "min_pressure_pa"):
         assert key in report, key
-    from trainer.motion_file import load_program
+    from trainer.files.motion_file import load_program
 
     prog = load_program(out)
     assert len(prog) == report["samples"]

@@ -13,8 +13,8 @@ import pytest
 
 from trainer.cli import main as cli
 from trainer.errors import ConfigError
-from trainer.regress.runner import CRASH_ENV
-from trainer.regress.scenario import discover, parse_expectation, validate_scenario
+from trainer.studies.regress.runner import CRASH_ENV
+from trainer.studies.regress.scenario import discover, parse_expectation, validate_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SUITE = ROOT / "scenarios"
@@ -207,7 +207,7 @@ def test_playback_of_a_recording_in_a_new_frame(tmp_path, capsys):
 def test_gui_offscreen_saves_window_and_plots(tmp_path, capsys, monkeypatch):
     """``python main.py regress --gui-offscreen``: main.py hands the engine ui/regress_gui.py."""
     import main
-    from trainer.regress import hooks
+    from trainer.studies.regress import hooks
 
     monkeypatch.setattr(hooks, "_GUI_RUNNER", None)  # restored afterwards
 
@@ -222,7 +222,7 @@ def test_gui_offscreen_saves_window_and_plots(tmp_path, capsys, monkeypatch):
 
 
 def test_gui_offscreen_without_the_application_is_a_clear_error(tmp_path, capsys, monkeypatch):
-    from trainer.regress import hooks
+    from trainer.studies.regress import hooks
 
     monkeypatch.setattr(hooks, "_GUI_RUNNER", None)
     suite = _write_suite(tmp_path / "s", [_step("st")])

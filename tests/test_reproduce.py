@@ -6,7 +6,7 @@ import pytest
 
 from trainer.cli import main
 from trainer.config import make_config
-from trainer.experiments.reproduce import reproduce
+from trainer.studies.reproduce import reproduce
 
 NAMES = ("kt kh kq ku J1 J2 J3 J12 J13 omega_x[2] omega_x[3] omega_phi[2] omega_phi[3] "
          "v_P[2] v_P[3] a_PI[2] a_PI[3]").split()

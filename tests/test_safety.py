@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from robot_models.tr400 import TR400Params
-from trainer.safety import SafetyParams, Supervisor
+from trainer.engine.safety import SafetyParams, Supervisor
 
 
 def _sup():

@@ -20,12 +20,12 @@ from robot_models.sensor import DeviationSensor, SensorParams, deviation_transfo
 
 pytest.importorskip("numba")
 
-from trainer import sensor_kernel as sk  # noqa: E402
+from trainer.record import sensor_kernel as sk  # noqa: E402
 from trainer.config import make_config  # noqa: E402
-from trainer.operator import make_operator  # noqa: E402
-from trainer.record import Recorder  # noqa: E402
-from trainer.recording_run import build_record_session  # noqa: E402
-from trainer.sensor_tracking import SensorTracking  # noqa: E402
+from trainer.record.operators import make_operator  # noqa: E402
+from trainer.record.recorder import Recorder  # noqa: E402
+from trainer.record.run import build_record_session  # noqa: E402
+from trainer.record.tracking import SensorTracking  # noqa: E402
 
 ARM = tr400.TR400Params()
 METHODS = ("poly0", "poly2", "poly4", "newton", "newton3", "sequential", "iterative")

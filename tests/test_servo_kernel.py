@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from trainer.config import make_config
-from trainer.operator import make_operator
-from trainer.recording_run import build_record_session
+from trainer.record.operators import make_operator
+from trainer.record.run import build_record_session
 from robot_models.hydraulics import ServoBank
-from trainer.servo_kernel import FastServoLoop
+from trainer.engine.servo_kernel import FastServoLoop
 
 pytest.importorskip("numba")
 
@@ -78,7 +78,7 @@ def test_noise_blocks_are_drawn_as_the_bank_draws_them():
 
 
 def test_gains_changed_between_periods_take_effect_in_the_compiled_step():
-    from trainer.app_model import apply_gains
+    from trainer.app.model import apply_gains
 
     cfg = make_config()
 
@@ -99,7 +99,7 @@ def test_probes_and_faults_run_the_models_python_step():
     cfg = make_config()
     s, _ = _run(cfg, True, seconds=0.05, probes=[lambda sess: seen.append(sess.steps)])
     assert seen == list(range(1, s.steps + 1))  # every physics step was seen
-    from trainer.faults import parse_fault
+    from trainer.engine.faults import parse_fault
 
     f = build_record_session(cfg, make_operator("zigzag"), faults=[parse_fault("marker-jump@0.5")], jit=True)
     try:
@@ -109,7 +109,7 @@ def test_probes_and_faults_run_the_models_python_step():
 
 
 def test_jit_off_means_no_compiled_step(monkeypatch):
-    import trainer.jit as jit
+    import trainer.engine.jit as jit
 
     monkeypatch.setattr(jit, "_enabled", False)
     s = build_record_session(make_config(), make_operator("zigzag"))
@@ -124,7 +124,7 @@ def test_jit_off_means_no_compiled_step(monkeypatch):
 def test_the_kernel_source_run_as_python_gives_the_compiled_numbers():
     """The twin's source is plain Python: run as such (``TR400_JIT=0`` style) it agrees with its
     compiled self over random states, saturating commands included."""
-    from trainer import servo_kernel as sk
+    from trainer.engine import servo_kernel as sk
 
     s = build_record_session(make_config(), make_operator("zigzag"), jit=True)
     try:

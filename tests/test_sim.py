@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from robot_models import tr400
-from trainer.sim import ArmSim, q_to_theta, theta_to_q, theta_torque_to_q
+from trainer.engine.sim import ArmSim, q_to_theta, theta_to_q, theta_torque_to_q
 
 P = tr400.DEFAULT
 

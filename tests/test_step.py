@@ -5,7 +5,7 @@ import pytest
 
 from trainer.cli import main
 from trainer.config import make_config
-from trainer.experiments.step import run_step
+from trainer.studies.step import run_step
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,10 @@ import pytest
 
 from trainer.cli import main as cli
 from trainer.errors import ConfigError
-from trainer.regress.backends import DaskBackend, ProcessBackend, run_all
-from trainer.regress.runner import CRASH_ENV, execute
-from trainer.regress.scenario import validate_scenario
-from trainer.regress.sweep import apply_point, parse_grid, parse_range, plot_sweep, points, run_sweep
+from trainer.studies.regress.backends import DaskBackend, ProcessBackend, run_all
+from trainer.studies.regress.runner import CRASH_ENV, execute
+from trainer.studies.regress.scenario import validate_scenario
+from trainer.studies.regress.sweep import apply_point, parse_grid, parse_range, plot_sweep, points, run_sweep
 
 STEP = validate_scenario({"name": "sw", "mode": "step", "duration": 0.15, "step": {"servo": 3, "size_mm": 5}},
                          "test").spec

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from trainer.telemetry import COLUMNS, Telemetry, col
+from trainer.engine.telemetry import COLUMNS, Telemetry, col
 
 
 def test_ring_buffer_keeps_the_last_rows_in_order_and_stays_bounded():

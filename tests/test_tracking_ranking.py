@@ -7,9 +7,9 @@ from robot_models.hydraulics import HydraulicsParams
 from robot_models.sensor import SensorGeometry
 from robot_models.tr400 import TR400Params
 from trainer.config import make_config
-from trainer.control import ServoController
-from trainer.operator import Line
-from trainer.recording_run import record_run
+from trainer.engine.control import ServoController
+from trainer.record.operators import Line
+from trainer.record.run import record_run
 
 pytestmark = pytest.mark.slow
 

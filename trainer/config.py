@@ -19,9 +19,9 @@ from robot_models.hydraulics import HydraulicsParams
 from robot_models.sensor.params import SensorParams
 from robot_models.tr400 import TR400Params
 
-from .analysis.params import AnalysisParams
-from .control import ControlParams
-from .errors import ConfigError
+from trainer.studies.analysis.params import AnalysisParams
+from trainer.engine.control import ControlParams
+from trainer.errors import ConfigError
 
 
 @dataclass
@@ -43,9 +43,9 @@ class Config:
     arm: TR400Params = field(default_factory=TR400Params)
     sim: SimParams = field(default_factory=SimParams)
     hydraulics: HydraulicsParams = field(default_factory=HydraulicsParams)  # servos (A3), robot_models.hydraulics
-    control: ControlParams = field(default_factory=ControlParams)  # servo controllers (A4.1), trainer.control
+    control: ControlParams = field(default_factory=ControlParams)  # servo controllers (A4.1), trainer.engine.control
     sensor: SensorParams = field(default_factory=SensorParams)  # deviation sensor (A5, 9, 10), robot_models.sensor
-    analysis: AnalysisParams = field(default_factory=AnalysisParams)  # control-analysis figures, trainer.analysis
+    analysis: AnalysisParams = field(default_factory=AnalysisParams)  # control-analysis figures, trainer.studies.analysis
 
 
 def _parse_value(path: str, old, text: str):

@@ -2,7 +2,7 @@
 
 Pick a figure (5.3 … 8.4) and a preset; move the positional-gain slider or the oil bulk
 modulus, or (Section 6.3) ω0 and S1's coupling term; the matplotlib figure is recomputed from
-the models (in a worker thread: :func:`trainer.analysis.figures.compute`) and redrawn on a
+the models (in a worker thread: :func:`trainer.studies.analysis.figures.compute`) and redrawn on a
 FigureCanvasQTAgg. Stable/unstable is said in words and colour. The tab works on a copy of the
 application's configuration: nothing here changes the running simulation.
 """
@@ -13,7 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 from PySide6 import QtCore, QtWidgets
 
 from trainer.config import Config, apply_override, clone
-from trainer.control import PRESET_NAMES
+from trainer.engine.control import PRESET_NAMES
 
 FIGURE_TEXT = {
     "5.3": "5.3  |h(jω)| of one servo, ωx, ωφ",
@@ -150,7 +150,7 @@ class AnalysisTab(QtWidgets.QWidget):
             self.schedule()
 
     def _start(self) -> None:
-        from trainer.analysis.figures import compute
+        from trainer.studies.analysis.figures import compute
 
         self._gen += 1
         try:
@@ -192,8 +192,8 @@ class AnalysisTab(QtWidgets.QWidget):
         return self.report is not None
 
     def show_report(self, rep: dict) -> None:
-        from trainer.analysis.figures import verdict
-        from trainer.analysis.plot import draw
+        from trainer.studies.analysis.figures import verdict
+        from trainer.studies.analysis.plot import draw
 
         self.report = rep
         self._draw_here()
@@ -208,7 +208,7 @@ class AnalysisTab(QtWidgets.QWidget):
         return self.canvas.width() < 700
 
     def _draw_here(self) -> None:
-        from trainer.analysis.plot import draw
+        from trainer.studies.analysis.plot import draw
 
         self._drawn_compact = self._compact()
         # stacked panels need height; the tab sits in a scroll area
@@ -231,7 +231,7 @@ class AnalysisTab(QtWidgets.QWidget):
         from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
         from matplotlib.figure import Figure
 
-        from trainer.analysis.plot import draw
+        from trainer.studies.analysis.plot import draw
 
         if self._window is None:
             self._window = QtWidgets.QWidget(self, QtCore.Qt.Window)

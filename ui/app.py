@@ -26,7 +26,7 @@ def make_app(argv=None):
 
 
 def install_excepthook(window) -> None:
-    from trainer.app_model import explain
+    from trainer.app.model import explain
 
     def hook(etype, value, tb):
         traceback.print_exception(etype, value, tb, file=sys.stderr)
@@ -59,7 +59,7 @@ def run(argv=None) -> int:
         print(f"tr400: cannot open the desktop application: {reason}", file=sys.stderr)
         print("tr400: the headless commands need no display: python main.py --help", file=sys.stderr)
         return 1
-    from trainer import jit
+    from trainer.engine import jit
 
     # compile the engine's kernels in a quiet side process (seconds, once per machine) while the
     # window opens, so that the first run starts at once

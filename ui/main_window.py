@@ -1,6 +1,6 @@
 """The main window: 3D view, cross-section, live plots, record/playback controls, program list.
 
-The window is a view of :class:`trainer.app_model.AppModel`: buttons call the model's commands;
+The window is a view of :class:`trainer.app.model.AppModel`: buttons call the model's commands;
 three timers drive it:
 
 - the simulation timer calls ``model.tick(elapsed)`` (a bounded time slice, ≤ 12 ms of wall time
@@ -30,8 +30,8 @@ import numpy as np
 from PySide6 import QtCore, QtWidgets
 
 from robot_models import tr400
-from trainer.app_model import GAIN_FIELDS, SPEEDS, AppModel, Message, explain, preset_gain_table
-from trainer.scene import RobotScene
+from trainer.app.model import GAIN_FIELDS, SPEEDS, AppModel, Message, explain, preset_gain_table
+from trainer.engine.scene import RobotScene
 
 from .analysis_tab import AnalysisTab
 from .cross_section import CrossSection
@@ -234,7 +234,7 @@ class MainWindow(QtWidgets.QMainWindow):
             s = self.record_panel.settings()
             op = s["operator"]
             if s["interactive"]:
-                from trainer.operator_interactive import InteractiveOperator
+                from trainer.record.operator_interactive import InteractiveOperator
 
                 op = InteractiveOperator()
                 self.record_panel._emit_target()
@@ -297,7 +297,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self._start_plan()
 
     def _show_plan(self, view) -> None:
-        """Show a :class:`trainer.app_model.PlanView` (computed with the plan, off the UI thread)."""
+        """Show a :class:`trainer.app.model.PlanView` (computed with the plan, off the UI thread)."""
         self.playback_panel.profiles.show_profiles(view.original, view.retimed)
         self.playback_panel.summary.setText(view.summary)
         self._ghost = view.tool_path
@@ -387,7 +387,7 @@ class MainWindow(QtWidgets.QMainWindow):
             return
         path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Export samples", "program.csv", "CSV (*.csv)")
         if path:
-            from trainer.motion_file import export_csv
+            from trainer.files.motion_file import export_csv
 
             self._guard("exporting the samples", export_csv, self.model.programs[i].program, path)
 

@@ -1,8 +1,8 @@
 """Live plots of a session's telemetry (pyqtgraph): deviation, servo pressures, tracking error.
 
-Each refresh takes a :class:`trainer.telemetry.Snapshot` of the last ``window_s`` seconds
+Each refresh takes a :class:`trainer.engine.telemetry.Snapshot` of the last ``window_s`` seconds
 (the session's preallocated ring buffer), peak-decimates it to about one point per pixel
-column (``trainer.decimate``) and puts it on every curve; the window calls it every 30 ms and
+column (``trainer.app.decimate``) and puts it on every curve; the window calls it every 30 ms and
 the dock is then painted once (about 1.5 ms of refresh and 4 ms of paint per frame on this
 machine under Xvfb, whatever the window length). What keeps a frame cheap:
 
@@ -33,7 +33,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6 import QtCore, QtWidgets
 
-from trainer.decimate import peak_decimate
+from trainer.app.decimate import peak_decimate
 
 RADIAL_RANGE_MM = 12.0   # a1 − a2 = 17 − 5 mm (A5.1, 4.3)
 AXIAL_RANGE_MM = 33.0    # b/2 = 66/2 mm (A5.1, 4.4)

@@ -3,7 +3,7 @@
 The interactive operator is driven from :class:`OperatorPad`: drag in the pad to move the
 marker in the stroke plane (lateral, height), the mouse wheel over the pad moves it along the
 gun axis (depth), two sliders tilt it about the marker's x and y axes. The pad only sets the
-target of a :class:`trainer.operator_interactive.InteractiveOperator`; the operator smooths it.
+target of a :class:`trainer.record.operator_interactive.InteractiveOperator`; the operator smooths it.
 """
 from __future__ import annotations
 
@@ -11,11 +11,11 @@ import math
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from trainer.operator import BUILTINS
-from trainer.operator_interactive import InteractiveLimits
+from trainer.record.operators import BUILTINS
+from trainer.record.operator_interactive import InteractiveLimits
 
 try:
-    from trainer.control import PRESET_NAMES
+    from trainer.engine.control import PRESET_NAMES
 except ImportError:  # pragma: no cover - the control module is part of the engine
     PRESET_NAMES = ("1", "2", "3", "4", "5", "6", "zn-p", "zn-pi", "fb-p", "fb-pi")
 

@@ -1,8 +1,8 @@
 """``regress --gui-offscreen``: the suite's scenarios once more, through the application's window.
 
-``main.py`` registers :func:`run` with :mod:`trainer.regress.hooks` when the flag is given (the
+``main.py`` registers :func:`run` with :mod:`trainer.studies.regress.hooks` when the flag is given (the
 engine never imports ``ui``). Each record or playback scenario runs in a fresh
-:class:`ui.main_window.MainWindow` on its own :class:`trainer.app_model.AppModel`, flat out
+:class:`ui.main_window.MainWindow` on its own :class:`trainer.app.model.AppModel`, flat out
 (``QT_QPA_PLATFORM=offscreen``, the software 3D view), driven by the same ``AppModel.tick`` the
 window's timer calls; then the window and its live plots are saved as
 ``OUT/<scenario>.window.png`` and ``OUT/<scenario>.plots.png``. The step experiment has no
@@ -21,7 +21,7 @@ COMPARED = ("max_radial_deviation_m", "tool_path_error_rms_m", "samples", "stop_
 
 
 def _program(sc, out_dir):
-    from trainer.motion_file import load_program
+    from trainer.files.motion_file import load_program
     from trainer.playback.synthetic import zigzag_program
 
     prog = sc.spec["playback"]["program"]
@@ -33,7 +33,7 @@ def _program(sc, out_dir):
 
 
 def _start(model, sc, out_dir) -> None:
-    from trainer.faults import parse_fault
+    from trainer.engine.faults import parse_fault
     from trainer.playback import frame_from_flag, tool_from_flag
 
     spec = sc.spec
@@ -60,8 +60,8 @@ def run(scenarios, out_dir: str, overrides=(), seed=None, reports: dict | None =
         timeout_s: float = 120.0) -> list[str]:
     """Run ``scenarios`` through the window; returns the PNG paths written to ``out_dir``."""
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from trainer.app_model import AppModel
-    from trainer.regress.runner import build_config
+    from trainer.app.model import AppModel
+    from trainer.studies.regress.runner import build_config
 
     from .app import make_app
     from .main_window import MainWindow

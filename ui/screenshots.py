@@ -104,7 +104,7 @@ def _settle_and_grab(app, win, path: str) -> None:
 def open_window(prefix: str = "tr400-window-"):
     """The application and its main window, shown at 1600 × 1000 with autosave in a new temporary
     folder, after a second of events (shaders, the arm). Returns (app, window, temporary folder)."""
-    from trainer.app_model import AppModel
+    from trainer.app.model import AppModel
 
     from .app import make_app
     from .main_window import MainWindow

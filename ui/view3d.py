@@ -1,6 +1,6 @@
 """The 3D view of the robot: OpenGL (pyqtgraph.opengl) or, without an OpenGL context, a software view.
 
-Both draw :class:`trainer.scene.RobotScene` — the URDF's boxes and cylinders posed from the
+Both draw :class:`trainer.engine.scene.RobotScene` — the URDF's boxes and cylinders posed from the
 simulation's link poses each frame, the tool marker, the paint panel — plus the operator's
 marker path, the robot's tool path and, in playback, the program as a ghost line. Both orbit
 with the left mouse button and zoom with the wheel. A protective stop shows as a red banner
@@ -19,7 +19,7 @@ import time
 import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from trainer.scene import GL_FROM_BASE, RobotScene, orbit_camera, project
+from trainer.engine.scene import GL_FROM_BASE, RobotScene, orbit_camera, project
 
 CENTRE_BASE = np.array([0.17, 0.15, 1.1])  # m, base frame: what the camera looks at
 CAMERA = (-140.0, 22.0, 3.4)               # azimuth (deg), elevation (deg), distance (m): the robot and
@@ -160,7 +160,7 @@ def merged_mesh(scene: RobotScene, indices, segments: int = 24):
     (``RobotScene.world_poses``) to the body's pose, so ``H_body = H_first @ inv_origin`` poses
     the whole mesh with one transform.
     """
-    from trainer.scene import visual_mesh
+    from trainer.engine.scene import visual_mesh
 
     verts, faces, cols, owners = [], [], [], []
     n = 0
@@ -322,7 +322,7 @@ class SoftwareView3D(QtWidgets.QWidget):
         self._last_paint = 0.0
         self._housing = set(_housing_indices(scene))
         # unposed meshes, once
-        from trainer.scene import visual_mesh
+        from trainer.engine.scene import visual_mesh
 
         self._meshes = [visual_mesh(v, 10) for v in scene.visuals]
         floor = []

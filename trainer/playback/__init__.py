@@ -4,11 +4,11 @@
 (``plan.trajectory.sample(t)`` → θ, θ̇, θ̈). See frames.py, joint_path.py, prepare.py,
 limits.py, retime.py for the stages.
 """
-from . import toppra_import  # noqa: F401  (first: toppra without matplotlib.pyplot, see there)
-from .frames import ProgramFrames, frame_from_flag, tool_from_flag
-from .joint_path import UnplayableSamplesError
-from .plan import PlaybackPlan, plan_playback
-from .retime import JointTrajectory, RetimeInfeasible
+from trainer.playback import toppra_import  # noqa: F401  (first: toppra without matplotlib.pyplot, see there)
+from trainer.playback.frames import ProgramFrames, frame_from_flag, tool_from_flag
+from trainer.playback.joint_path import UnplayableSamplesError
+from trainer.playback.plan import PlaybackPlan, plan_playback
+from trainer.playback.retime import JointTrajectory, RetimeInfeasible
 
 __all__ = ["ProgramFrames", "frame_from_flag", "tool_from_flag", "UnplayableSamplesError",
            "PlaybackPlan", "plan_playback", "JointTrajectory", "RetimeInfeasible"]

@@ -44,7 +44,7 @@ import numpy as np
 
 from robot_models import tr400
 
-from ..errors import ConfigError
+from trainer.errors import ConfigError
 
 
 def _numbers(text: str, counts: tuple[int, ...], what: str) -> list[float]:

@@ -24,8 +24,8 @@ import numpy as np
 
 from robot_models import tr400
 
-from ..errors import PlaybackError
-from . import ik
+from trainer.errors import PlaybackError
+from trainer.playback import ik
 
 
 class UnplayableSamplesError(PlaybackError):

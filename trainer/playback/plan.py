@@ -20,12 +20,12 @@ import numpy as np
 
 from robot_models import tr400
 
-from ..errors import ConfigError
-from .frames import ProgramFrames
-from .joint_path import JointPath, solve_joint_path, tool_error
-from .limits import LimitModel, LimitParams
-from .prepare import PreparedPath, prepare_path
-from .retime import TIMINGS, JointTrajectory, RetimeInfeasible, retime
+from trainer.errors import ConfigError
+from trainer.playback.frames import ProgramFrames
+from trainer.playback.joint_path import JointPath, solve_joint_path, tool_error
+from trainer.playback.limits import LimitModel, LimitParams
+from trainer.playback.prepare import PreparedPath, prepare_path
+from trainer.playback.retime import TIMINGS, JointTrajectory, RetimeInfeasible, retime
 
 
 @dataclass

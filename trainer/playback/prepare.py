@@ -36,8 +36,8 @@ from toppra.interpolator import AbstractGeometricPath
 
 from robot_models import tr400
 
-from ..errors import PlaybackError
-from . import ik
+from trainer.errors import PlaybackError
+from trainer.playback import ik
 
 
 END_REFINE = 8   # -, grid refinement of the first and last two knot intervals (rest ends)

@@ -33,9 +33,9 @@ import toppra.algorithm as talgo
 from toppra.constraint import DiscretizationType, LinearConstraint
 from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
-from ..errors import PlaybackError
-from .limits import LimitModel
-from .prepare import PreparedPath, make_gridpoints
+from trainer.errors import PlaybackError
+from trainer.playback.limits import LimitModel
+from trainer.playback.prepare import PreparedPath, make_gridpoints
 
 TIMINGS = ("optimal", "recorded", "scaled")
 SD_CAP = 100.0        # -, largest path speed ṡ in ``optimal``: where θ' ≈ 0 (a pause, the rest at

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..program import MotionProgram
+from trainer.files.program import MotionProgram
 
 
 def zigzag_program(duration: float = 20.0, rate_hz: float = 80.0, speed: float = 0.3,

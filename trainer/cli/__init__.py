@@ -1,0 +1,63 @@
+"""Headless command line: ``python main.py SUBCOMMAND ...``.
+
+Each subcommand lives in its own module in :mod:`trainer.cli` and exposes
+``register(subparsers)`` (adds its parser and sets ``func``) — so adding a command
+never edits this file. Errors of the project's own types become one clear line on
+stderr and their exit code; bad flags exit 2 (argparse).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import pkgutil
+import sys
+
+from trainer.errors import TrainerError
+from robot_models.errors import ModelError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line and exit 2, as argparse does, without the usage dump
+        self.exit(2, f"{self.prog}: error: {message}\n(see '{self.prog} --help')\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="tr400", description=(
+        "TR400 direct-training simulator (after F. Dessen, 1988). Without a subcommand the "
+        "desktop application opens; with one the headless engine runs."))
+    sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        mod = importlib.import_module(f"{__name__}.{info.name}")
+        mod.register(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except TrainerError as exc:
+        print(f"tr400 {args.command}: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except ModelError as exc:
+        print(f"tr400 {args.command}: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"tr400 {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:
+        print(f"tr400 {args.command}: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug: say so in one line; TR400_DEBUG=1 shows the traceback
+        if os.environ.get("TR400_DEBUG"):
+            raise
+        print(f"tr400 {args.command}: internal error: {type(exc).__name__}: {exc} "
+              "(please report it; TR400_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 1

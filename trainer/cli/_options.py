@@ -1,0 +1,79 @@
+"""One module per headless subcommand; each defines ``register(subparsers)``.
+
+Shared flags (``--set``, ``--report``, ``--seed``) come from :func:`add_common`.
+"""
+from __future__ import annotations
+
+import argparse
+
+from trainer.files.atomic import write_json
+from trainer.config import make_config
+
+
+def add_common(parser: argparse.ArgumentParser, report: bool = True) -> None:
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                        help="override a model parameter, e.g. --set hydraulics.beta=5e8 (repeatable)")
+    parser.add_argument("--seed", type=int, default=None, help="seed of every random source (default: sim.seed)")
+    if report:
+        parser.add_argument("--report", metavar="FILE", help="write the run's figures as JSON (SI units)")
+
+
+PRESET_HELP = "servo controller preset: 1..6 (Table A4.1), zn-p, zn-pi, fb-p, fb-pi (default fb-pi)"
+
+
+def add_preset(parser: argparse.ArgumentParser) -> None:
+    """``--preset NAME``: shorthand for ``--set control.preset=NAME`` (applied by :func:`config_from_args`)."""
+    parser.add_argument("--preset", default=None, help=PRESET_HELP)
+
+
+def config_from_args(args):
+    """The run's :class:`trainer.config.Config` from ``--set``, ``--preset`` and ``--seed``."""
+    from trainer.config import apply_override
+    from trainer.errors import ConfigError
+
+    cfg = make_config(args.overrides)
+    preset = getattr(args, "preset", None)
+    if preset is not None:
+        try:
+            apply_override(cfg, f"control.preset={preset}")
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace(f"--set control.preset={preset}", f"--preset {preset}")) from None
+    if getattr(args, "seed", None) is not None:
+        cfg.sim.seed = int(args.seed)
+    return cfg
+
+
+def maybe_report(args, report: dict) -> None:
+    if getattr(args, "report", None):
+        write_json(args.report, report)
+
+
+class reporting:
+    """``with reporting(args) as report:`` — the ``--report`` file is written however the block ends.
+
+    The block fills the dict; on an exception the report also gets ``"error"`` (the message)
+    and ``"ok": false``, and the exception goes on to the CLI edge, which prints it.
+    """
+
+    def __init__(self, args):
+        self.args = args
+        self.report: dict = {}
+
+    def __enter__(self) -> dict:
+        return self.report
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc is not None:
+            self.report["ok"] = False
+            self.report["error"] = str(exc) or exc_type.__name__
+        else:
+            self.report.setdefault("ok", self.report.get("stop_reason") is None)
+        try:
+            maybe_report(self.args, self.report)
+        except OSError as werr:
+            if exc is None:
+                raise
+            import sys
+
+            print(f"tr400: could not write --report {self.args.report}: {werr}", file=sys.stderr)
+        return False

@@ -1,0 +1,94 @@
+"""``playback``: replay a recorded program — moved to a new frame, with a new tool — and measure it."""
+from __future__ import annotations
+
+import os
+
+from trainer.cli._options import add_common, add_preset, config_from_args, reporting
+
+
+def register(sub) -> None:
+    p = sub.add_parser("playback", help="play a recorded program back on the robot (Fig. 2.4) and measure it")
+    p.add_argument("program", help="the program to play (*.motion.json)")
+    p.add_argument("--frame", default=None, metavar="dx,dy,dz,rx,ry,rz",
+                   help="refer the program to a new frame B: metres and degrees, rotations about base x, y, z")
+    p.add_argument("--tool", default=None, metavar="FILE|dx,dy,dz",
+                   help="new tool description F: a translation in m, 6 values as --frame, or a JSON file with a 4x4")
+    p.add_argument("--timing", default="optimal", choices=["optimal", "recorded", "scaled"],
+                   help="time-optimal (toppra), the recorded timing (slowed only where a limit breaks), or scaled")
+    p.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity limits x K, K in (0, 1]")
+    p.add_argument("--time-factor", type=float, default=1.0,
+                   help="for --timing scaled: recorded times x this factor (2 = half speed)")
+    add_preset(p)
+    p.add_argument("--fault", action="append", default=[], metavar="KIND@T[:k=v,...]",
+                   help="inject a fault (see 'record --help'); repeatable")
+    p.add_argument("--out", default=None, metavar="FILE", help="write the executed program here")
+    add_common(p)
+    p.set_defaults(func=run)
+
+
+def _tool(text):
+    import json
+
+    import numpy as np
+
+    from trainer.errors import ConfigError
+    from trainer.playback import tool_from_flag
+
+    if os.path.isfile(text):
+        try:
+            with open(text, encoding="utf-8") as fh:
+                obj = json.load(fh)
+            H = np.asarray(obj["tool"] if isinstance(obj, dict) else obj, dtype=float)
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ConfigError(f"--tool {text}: not a JSON 4x4 pose ({exc})") from None
+        from trainer.playback.frames import check_pose
+
+        return check_pose(H, f"--tool {text}")
+    return tool_from_flag(text)
+
+
+def run(args) -> int:
+    with reporting(args) as report:
+        report["program"] = args.program
+        return _run(args, report)
+
+
+def _run(args, report: dict) -> int:
+    from trainer.engine.faults import parse_fault
+    from trainer.files.motion_file import load_program, save_program
+    from trainer.playback import frame_from_flag, plan_playback
+    from trainer.playback.run import playback_run
+
+    cfg = config_from_args(args)
+    faults = [parse_fault(f) for f in args.fault]
+    B = frame_from_flag(args.frame) if args.frame is not None else None
+    F = _tool(args.tool) if args.tool is not None else None
+    program = load_program(args.program)
+    try:
+        plan = plan_playback(program, frame=B, tool=F, timing=args.timing, velocity_scale=args.velocity_scale,
+                             time_factor=args.time_factor, arm=cfg.arm, hydraulics=cfg.hydraulics)
+    except Exception as exc:
+        unreachable = getattr(exc, "samples", None)
+        if unreachable is not None:
+            report["unreachable_samples"] = [int(i) for i in unreachable]
+        raise
+    res = playback_run(cfg, plan, faults=faults)
+    report.update(res.report)
+    if args.out and res.program is not None:
+        save_program(res.program, args.out)
+        report["out"] = args.out
+    _print(report)
+    return 0 if report.get("stop_reason") is None else 4
+
+
+def _print(r: dict) -> None:
+    print(f"played {r['recorded_duration_s']:.2f} s of program in {r['duration_s']:.2f} s ({r['timing']} timing; "
+          f"retimed in {r['retime_wall_s'] * 1e3:.0f} ms), simulated at {r['real_time_factor'] or 0:.1f}x real time")
+    print(f"  tool path error: rms {r['tool_path_error_rms_m'] * 1e3:.3f} mm, max {r['tool_path_error_max_m'] * 1e3:.3f} mm; "
+          f"axis max {r['tool_axis_error_max_rad'] * 1e3:.2f} mrad")
+    print(f"  limit ratios: velocity {r['max_joint_velocity_ratio']:.3f}, acceleration "
+          f"{r['max_joint_acceleration_ratio']:.3f}")
+    if r.get("stop_reason"):
+        print(f"  PROTECTIVE STOP at {r['stop_time_s']:.3f} s: {r['stop_reason']}")
+    if r.get("out"):
+        print(f"  executed program written to {r['out']}")

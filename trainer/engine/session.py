@@ -1,0 +1,497 @@
+"""The one fixed-rate session loop that serves every mode (record, playback, step experiments).
+
+Each control period (5 ms by default, ``n_sub`` physics steps of 1 ms — a non-integer
+ratio is an error):
+
+1. **reference**: the source of joint errors. In record mode (Fig. 2.3) the
+   :class:`SensorTracking` source moves the tool marker to the operator's pose C(t), takes
+   the true relative pose ᴹD of marker and housing from PyBullet, turns it into the internal
+   deviation p, the measurements y (with noise), the cheap inverse p̂, the deviation vector
+   ᴹd (3.2) and the joint errors e = J⁻¹·ᴹd (A1.24, A1.14), optionally through a
+   coordination matrix S (6.17). In playback (Fig. 2.4) a trajectory source gives
+   e = θ_ref − θ and a valve feed-forward.
+2. **supervision** (Section 11): range, pressure, joint limits, singularity, non-finite.
+3. **control**: the servo controller's positional part (A4.1) takes e; then, every physics
+   step, its inner loops (pressure, velocity feedback) give valve commands u, the hydraulic
+   servos turn u into torques, PyBullet steps.
+4. **recording** at its own rate (80 Hz): C = T·M·ᴹD with the accurate inverse (2.11), or
+   C = T·E (4.1) — sampled at the first physics step at or after each sample time.
+5. **telemetry**: one ring-buffer row per control period.
+
+The loop runs flat out (headless, :meth:`Session.run`) or paced to wall-clock time × a factor
+under a time budget (:meth:`Session.tick`, for the GUI).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robot_models import tr400
+from robot_models.errors import SensorRangeError, SingularityError
+
+from trainer.config import Config
+from trainer.errors import ConfigError
+from trainer.record.recorder import Recorder
+from trainer.engine.safety import SafetyParams, StopEvent, Supervisor
+from trainer.record.tracking import InvalidMeasurement, SensorTracking  # noqa: F401 (re-exported)
+from trainer.engine.sim import JOINT_INDICES, ArmSim, pb
+from trainer.engine.telemetry import COLUMNS, Telemetry, col, cols
+
+# The telemetry row is written in COLUMNS order (Session._telemetry_row); these are the
+# slots it may carry over from the previous row.
+_P_SLICE = slice(col("p1"), col("d6") + 1)
+_RAD_COL = col("radial_dev")
+_MARKER_SLICE = slice(col("marker_x"), col("marker_x") + 3)
+assert COLUMNS[1:13] == [f"p{i}" for i in range(1, 7)] + [f"d{i}" for i in range(1, 7)]
+assert COLUMNS[13:] == (["e1", "e2", "e3", "e4", "e5"] + [f"theta{i}" for i in range(1, 6)]
+                        + [f"dtheta{i}" for i in range(1, 6)] + [f"pa{i}" for i in range(1, 6)]
+                        + [f"pb{i}" for i in range(1, 6)] + [f"u{i}" for i in range(1, 6)]
+                        + ["marker_x", "marker_y", "marker_z", "tool_x", "tool_y", "tool_z", "path_err",
+                           "radial_dev"])
+
+
+@dataclass
+class RunResult:
+    """What a run did: its figures (report), the recorded program, the stop (if any)."""
+
+    report: dict
+    program: object | None
+    stop: StopEvent | None
+    telemetry: Telemetry = field(repr=False, default=None)
+
+
+class Session:
+    """One run of the engine: a simulation, servos, a controller, a reference source, a recorder.
+
+    ``reference``: :class:`SensorTracking` (record) or a trajectory source (playback);
+    ``recorder``: a :class:`trainer.record.recorder.Recorder` or None; ``start_theta``: where the robot
+    starts (default: by IK so that the marker sits centred in the sensor at t = 0); ``jit``:
+    run the servo step compiled (:mod:`trainer.engine.servo_kernel`; None: :func:`trainer.engine.jit.enabled`).
+    ``probes`` and ``faults`` need the models' own step and get it.
+    """
+
+    def __init__(self, cfg: Config, reference, recorder: Recorder | None = None, start_theta=None,
+                 telemetry_capacity: int = 12000, safety: SafetyParams | None = None, faults=(),
+                 true_marker=True, probes=(), jit: bool | None = None):
+        from robot_models.hydraulics import ServoBank
+
+        from trainer.engine.control import ServoController
+
+        self.cfg = cfg
+        dt, Tc = cfg.sim.dt, cfg.sim.control_period
+        n_sub = Tc / dt
+        if abs(n_sub - round(n_sub)) > 1e-9 or round(n_sub) < 1:
+            raise ConfigError(f"control period {Tc} s is not a whole number of physics steps of {dt} s")
+        self.n_sub = int(round(n_sub))
+        self.dt = dt
+        self.rng = np.random.default_rng(cfg.sim.seed)
+        self.reference = reference
+        self.recorder = recorder
+        self.faults = list(faults)
+        self.sim = ArmSim(cfg.arm, dt=dt, gravity=cfg.sim.gravity, spring_balance=cfg.sim.spring_balance)
+        if start_theta is None:
+            start_theta = self.initial_theta()
+        self.theta0 = np.asarray(start_theta, dtype=float)
+        self.sim.set_theta(self.theta0)
+        self.bank = ServoBank(cfg.hydraulics, ks=cfg.arm.ks)
+        self.bank.reset(self.theta0)
+        self.ctrl = ServoController.from_preset(cfg.control.preset, cfg.hydraulics, cfg.arm,
+                                                physics_dt=dt, control_period=Tc)
+        self.ctrl.reset(self.theta0)
+        self.supply_nominal = self.bank.supply_pressure
+        self.supervisor = Supervisor(safety or SafetyParams(), cfg.arm.theta_min, cfg.arm.theta_max,
+                                     self.bank.supply_pressure)
+        self.telemetry = Telemetry(telemetry_capacity)
+        self.t = 0.0
+        self.steps = 0
+        self.stop: StopEvent | None = None
+        self.wall_time = 0.0
+        self.true_marker = true_marker
+        self._th, self._dth = self.sim.read_state_lists()  # lists of floats (rad, rad/s)
+        self._sensor_rows = None  # cache of true_sensor_rows() for this physics state
+        #: callables ``probe(session)`` run after every physics step (e.g. the step experiment's 1 ms data)
+        self.probes = list(probes)
+        self._u = [0.0] * 5
+        self._u_cmd = self._u  # the controller's command; _u is what the spools do (faults may differ)
+        self._e = np.zeros(5)
+        self._p_meas = None
+        self._stats = _Stats()
+        #: the compiled servo step (None: the models' Python, see :mod:`trainer.engine.jit`); faults
+        #: and probes, given here for the whole run, need the models' own step
+        self._fast = None
+        if not (self.faults or self.probes):
+            from trainer.engine.servo_kernel import make_fast_servo_loop
+
+            self._fast = make_fast_servo_loop(self.bank, self.ctrl, self.sim, dt, enabled=jit)
+        if self._fast is not None:
+            from trainer.engine import jit as jit_mod
+
+            jit_mod.warm_up()  # load the kernels now (once per process), not in the first run
+
+    # ---- set-up ----
+    def initial_theta(self) -> np.ndarray:
+        """θ with the sensor frame on the reference's first marker pose (IK, roll free)."""
+        pose0 = getattr(self.reference, "start_pose", None)
+        if pose0 is None and hasattr(self.reference, "marker_pose"):
+            pose0 = self.reference.marker_pose(0.0)
+        if pose0 is None:
+            return tr400.home_theta(self.cfg.arm)
+        return tr400.inverse_kinematics(pose0[:3, 3], pose0[:3, 2], tr400.home_theta(self.cfg.arm), self.cfg.arm)
+
+    # ---- the state (kept as lists of floats, the form the loop passes on) ----
+    @property
+    def _theta(self) -> np.ndarray:
+        """θ (5,) rad, now, as read from PyBullet."""
+        return np.array(self._th)
+
+    @property
+    def _dtheta(self) -> np.ndarray:
+        """dθ/dt (5,) rad/s, now."""
+        return np.array(self._dth)
+
+    # ---- what is true and what is measured ----
+    def true_sensor_pose(self) -> np.ndarray:
+        """Where the sensor housing truly is: the PyBullet link angles θ and link 3's tip rotation.
+
+        Link 3 bends quasi-statically under the servo-3 torque (7.29): its tip keeps the chord's
+        position (A2.11) and turns by −τ3/ks about system 3's x axis (A2.14) — the same axis as
+        joint 4, so the pose is the analytic FK with θ4 + δ. (PyBullet's links are rigid; the FK
+        equals PyBullet's link frames to 1e-7, tests/test_sim.py.)
+        """
+        r0, r1, r2 = self.true_sensor_rows()
+        return np.array([r0, r1, r2, [0.0, 0.0, 0.0, 1.0]])
+
+    def true_sensor_rows(self) -> tuple[list, list, list]:
+        """:meth:`true_sensor_pose` as three rows [R | p] of floats, computed once per physics
+        state (the record chain, the telemetry and playback all ask for it each period)."""
+        rows = self._sensor_rows
+        if rows is None:
+            th = list(self._th)
+            th[3] += -self.bank.link3_deflection()
+            rows = self._sensor_rows = tr400.pose_rows(th, self.cfg.arm, sensor=True)
+        return rows
+
+    def measured_theta(self) -> np.ndarray:
+        """What the joint-angle sensors read: the actuator (lever) angles, θ3 + τ3/ks (7.40)."""
+        return self.bank.actuator_angles(self._th)
+
+    def recording_theta(self) -> np.ndarray:
+        """Angles for T in C = T·M·ᴹD, corrected for link 3's bending from the measured pressures.
+
+        q3 = τ3/ks with τ3 = D·(p1 − p2) from the pressure sensors (7.29); the chord angle is
+        θ3 − q3 and the tip turns by −q3 (A2.14), folded into θ4 as in :meth:`true_sensor_pose`.
+        """
+        th = self.measured_theta()
+        inv_ks = self.bank.inv_ks[2]
+        if inv_ks:
+            p = self._p_meas if self._p_meas is not None else self.bank.pressures
+            D3 = self.bank.servos[2].geometry(float(th[2]))[2]
+            q3 = D3 * (float(p[2][0]) - float(p[2][1])) * inv_ks
+            th[2] -= q3
+            th[3] -= q3
+        return th
+
+    # ---- the loop ----
+    def control_step(self) -> bool:
+        """Advance one control period. Returns False once stopped."""
+        if self.stop is not None:
+            return False
+        t, theta, dtheta = self.t, self._th, self._dth
+        for f in self.faults:
+            f.before_control(self, t)
+        try:
+            e, u_ff = self.reference.error(self, t, self.measured_theta())
+        except SensorRangeError as exc:
+            return self._protective_stop(StopEvent(t, f"marker left the sensor range: {exc}", "sensor-range"))
+        except SingularityError as exc:
+            return self._protective_stop(StopEvent(t, str(exc), "singularity"))
+        except InvalidMeasurement as exc:
+            return self._protective_stop(StopEvent(t, str(exc), "sensor"))
+        if not all(map(math.isfinite, e)):
+            return self._protective_stop(StopEvent(t, "non-finite joint error", "non-finite"))
+        ev = self.supervisor.check(t, theta, dtheta, self.bank.pressure_list())
+        if ev is None:
+            ev = self.supervisor.check_devices(t, self._u_cmd, self._u, self._p_meas)
+        if ev is None and self.bank.supply_pressure < 0.5 * self.supply_nominal:
+            ev = StopEvent(t, f"supply pressure lost ({self.bank.supply_pressure / 1e5:.1f} bar of "
+                              f"{self.supply_nominal / 1e5:.0f} bar)", "supply")
+        if ev is None:
+            for f in self.faults:
+                ev = f.check(self, t)
+                if ev is not None:
+                    break
+        if ev is not None:
+            return self._protective_stop(ev)
+        self._e = e
+        self.ctrl.set_error(e, u_ff)
+        self._telemetry_row()
+        if self._fast is not None and not self.faults and not self.probes:
+            self._physics_compiled(self._fast)
+        else:
+            self._physics_python(self.n_sub)
+        return True
+
+    def _physics_python(self, n_steps: int) -> None:
+        """``n_steps`` physics steps through the models' own Python code (faults, probes, no JIT)."""
+        # State, pressures, commands and torques pass between the models as lists of floats
+        # (numpy only at the fault hooks, which see arrays as before): per 1 ms step this loop is
+        # the models' arithmetic plus the three PyBullet calls.
+        self.sync_models()
+        rec = self.recorder
+        bank, ctrl, sim, rng, dt, faults = self.bank, self.ctrl, self.sim, self.rng, self.dt, self.faults
+        inv_ks3 = bank.inv_ks[2]
+        read_p, command, bank_step = bank.measured_pressure_list, ctrl.command_list, bank.step_list
+        apply_torques, pb_step, read_state = sim.apply_torques, sim.step, sim.read_state_lists
+        probes = self.probes
+        # the next recording time (the recorder moves it on at each sample it takes)
+        next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
+        steps = self.steps
+        for _ in range(n_steps):
+            p_meas = read_p(rng)
+            if faults:
+                p_meas = np.array(p_meas)
+                for f in faults:
+                    p_meas = f.modify_pressures(self, self.t, p_meas)
+            self._p_meas = p_meas
+            if self.t >= next_rec:
+                self._record_sample()
+                next_rec = rec.next_t - 1e-9
+            theta, dtheta = self._th, self._dth
+            if inv_ks3:  # the joint sensors read the lever angle θ3 + τ3/ks (7.40)
+                theta_meas = theta[:]
+                theta_meas[2] += bank.link3_deflection()
+            else:
+                theta_meas = theta
+            u = command(theta_meas, dtheta, p_meas)
+            self._u_cmd = u
+            if faults:
+                u = np.array(u)
+                for f in faults:
+                    u = f.modify_valves(self, self.t, u)
+            self._u = u
+            apply_torques(bank_step(u, theta, dtheta, dt), theta)
+            pb_step()
+            steps += 1
+            self.steps = steps
+            self.t = steps * dt
+            self._th, self._dth = read_state()
+            self._sensor_rows = None
+            for probe in probes:
+                probe(self)
+
+    def sync_models(self) -> None:
+        """Bring the servo bank and the controller fully up to date with the compiled step's
+        state (spools, inner-loop commands, noise row); a no-op without it. Python code that
+        steps or inspects those calls this first."""
+        fast = self._fast
+        if fast is not None and fast.hidden:
+            fast.flush()
+
+    def _physics_compiled(self, fast) -> None:
+        """The period's physics steps with the servo step compiled (:mod:`trainer.engine.servo_kernel`).
+
+        Per step: one kernel call (pressure sensors, controller, hydraulics, torques) and the three
+        PyBullet calls. At a step where a sample is recorded, the bank gets the pressures and
+        torques and takes that step's pressure readings itself (the kernel then uses them), and
+        the sample is taken from the objects as in :meth:`_physics_python`.
+        """
+        from trainer.engine.servo_kernel import NK  # (not at the top: importing it loads Numba)
+
+        rec, sim, rng, dt, bank = self.recorder, self.sim, self.rng, self.dt, self.bank
+        next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
+        # rows left in the pressure-noise block (the next block drawn exactly when the bank would)
+        left = fast.sync_noise(rng) if fast.hidden else fast.refill_noise(rng)
+        fast.load_period()
+        kern, S, C, NZ = fast.kernel, fast.S, fast.C, fast.NZ
+        robot, client, ji, torque_mode = sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL
+        set_torques, pb_step, get_states = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates
+        t1, t2, t3, t4, t5 = self._th
+        w1, w2, w3, w4, w5 = self._dth
+        steps = self.steps
+        for _ in range(self.n_sub):
+            if steps * dt >= next_rec:
+                fast.store_pressures()
+                self.steps, self.t = steps, steps * dt
+                self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
+                self._sensor_rows = None
+                self._p_meas = bank.measured_pressure_list(rng)
+                fast.set_measured_pressures(self._p_meas)
+                S[NK] = bank._noise_k
+                left = fast.sync_noise(rng)
+                NZ = fast.NZ
+                self._record_sample()
+                next_rec = rec.next_t - 1e-9
+            else:
+                if left <= 0:
+                    left = fast.sync_noise(rng)
+                    NZ = fast.NZ
+                left -= 1
+            set_torques(robot, ji, torque_mode, forces=kern(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, NZ),
+                        physicsClientId=client)
+            pb_step(physicsClientId=client)
+            sim.time += dt
+            steps += 1
+            (t1, w1, _, _), (t2, w2, _, _), (q3, w3, _, _), (t4, w4, _, _), (t5, w5, _, _) = get_states(
+                robot, ji, physicsClientId=client)
+            t3, w3 = t2 + q3, w2 + w3  # q_to_theta: θ3 = q2 + q3 (ArmSim.read_state_lists)
+        p_meas, u = fast.store_period()
+        self._p_meas, self._u_cmd, self._u = p_meas, u, u
+        self.steps, self.t = steps, steps * dt
+        self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
+        self._sensor_rows = None
+
+    def _record_sample(self) -> None:
+        ref = self.reference
+        try:
+            if self.recorder.mode == "hand-operated":
+                D = ref.measured_deviation(self, self.t)  # also puts the marker at its pose at t
+            else:
+                D = None
+                if hasattr(ref, "marker_at"):
+                    ref.marker_at(self, self.t)
+        except (SensorRangeError, InvalidMeasurement):
+            return  # the supervision stops the robot at the next control period
+        C_true = ref.C if (self.true_marker and getattr(ref, "C", None) is not None) else None
+        self.recorder.add(self.t, self.recording_theta(), D, C_true, joints=self.measured_theta())
+
+    def _telemetry_row(self) -> None:
+        """One telemetry row (the layout of ``telemetry.COLUMNS``), built as one list of floats
+        and written with one assignment. Values a reference does not provide (no sensor in
+        playback, no marker yet) keep the previous row's."""
+        tel = self.telemetry
+        r = tel.row
+        ref = self.reference
+        p = getattr(ref, "last_p", None)
+        if p is not None:
+            rad = max(math.hypot(p[0], p[1]), math.hypot(p[2], p[3]))
+            self._stats.deviation(rad, abs(p[4]))
+            pd = [*p, *ref.last_d]
+        else:
+            pd, rad = r[_P_SLICE].tolist(), r[_RAD_COL]
+        C = getattr(ref, "C", None)
+        marker = C[:3, 3].tolist() if C is not None else r[_MARKER_SLICE].tolist()
+        bank = self.bank
+        P1, P2 = bank._p1, bank._p2  # read only: unpacked into the row below
+        self._stats.pressure_lists(P1, P2)
+        S0, S1, S2 = self.true_sensor_rows()
+        r[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P1, *P2, *self._u, *marker,
+                S0[3], S1[3], S2[3], getattr(ref, "path_error", 0.0), rad]
+        tel.commit()
+
+    def _protective_stop(self, ev: StopEvent) -> bool:
+        """Valves closed, robot held for a short while; the reason and time are kept."""
+        self.stop = ev
+        self.sync_models()
+        hold = int(round(self.supervisor.p.hold_time / self.dt))
+        zero = np.zeros(5)
+        for _ in range(hold):
+            tau = self.bank.step(zero, self._th, self._dth, self.dt)
+            self.sim.apply_torques(tau, self._th)
+            self.sim.step()
+            self._th, self._dth = self.sim.read_state_lists()
+            self._sensor_rows = None
+        self._u = zero
+        return False
+
+    def run(self, duration: float | None = None) -> RunResult:
+        """Run flat out for ``duration`` simulated seconds (default: the reference's)."""
+        if duration is None:
+            duration = getattr(self.reference, "duration", None)
+        if duration is None or not math.isfinite(duration) or duration <= 0:
+            raise ConfigError("the run needs a positive, finite duration")
+        end_steps = int(round(duration / self.dt))
+        w0 = time.perf_counter()
+        while self.steps < end_steps and self.control_step():
+            pass
+        self.wall_time += time.perf_counter() - w0
+        return self.result()
+
+    def tick(self, wall_elapsed: float, rate: float = 1.0, budget_s: float = 0.02, end_time: float | None = None) -> float:
+        """Advance by ``rate × wall_elapsed`` simulated seconds, within ``budget_s`` of wall time.
+
+        Returns the simulated time actually advanced (less than asked if the budget ran out).
+        ``rate = math.inf`` runs as far as the budget allows.
+        """
+        w0 = time.perf_counter()
+        target = self.t + (rate * wall_elapsed if math.isfinite(rate) else math.inf)
+        if end_time is not None:
+            target = min(target, end_time)
+        t_start = self.t
+        # One control step advances n_sub physics steps: stop within half of one of the target,
+        # except at the end of the run, which is always reached (as run() does).
+        slack = 0.5 * self.n_sub * self.dt
+        if end_time is not None and target >= end_time:
+            slack = 0.5 * self.dt
+        while self.t + slack < target and self.stop is None:
+            if not self.control_step():
+                break
+            if time.perf_counter() - w0 > budget_s:
+                break
+        self.wall_time += time.perf_counter() - w0
+        return self.t - t_start
+
+    # ---- results ----
+    def result(self) -> RunResult:
+        self.sync_models()
+        rep = {
+            "sim_time_s": self.t,
+            "wall_time_s": self.wall_time,
+            "real_time_factor": (self.t / self.wall_time) if self.wall_time > 0 else None,
+            "stop_reason": None if self.stop is None else self.stop.reason,
+            "stop_kind": None if self.stop is None else self.stop.kind,
+            "stop_time_s": None if self.stop is None else self.stop.time_s,
+            "preset": self.cfg.control.preset,
+        }
+        rep.update(self._stats.figures())
+        ref_figures = getattr(self.reference, "figures", None)  # e.g. playback's path errors
+        if ref_figures is not None:
+            rep.update(ref_figures())
+        program = None
+        if self.recorder is not None:
+            rep["samples"] = len(self.recorder)
+            rep.update(self.recorder.error_figures())
+            program = self.recorder.program(preset=self.cfg.control.preset,
+                                            stop_reason=rep["stop_reason"])
+        return RunResult(rep, program, self.stop, self.telemetry)
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+class _Stats:
+    """Running figures over the whole run (telemetry is bounded; these are not)."""
+
+    def __init__(self):
+        self.n = 0
+        self.sum_rad2 = 0.0
+        self.max_rad = 0.0
+        self.max_axial = 0.0
+        self.p_max = -math.inf
+        self.p_min = math.inf
+
+    def deviation(self, radial: float, axial: float) -> None:
+        self.n += 1
+        self.sum_rad2 += radial * radial
+        self.max_rad = max(self.max_rad, radial)
+        self.max_axial = max(self.max_axial, axial)
+
+    def pressure(self, P) -> None:
+        self.p_max = max(self.p_max, float(P.max()))
+        self.p_min = min(self.p_min, float(P.min()))
+
+    def pressure_lists(self, P1: list, P2: list) -> None:
+        """:meth:`pressure` for the chamber pressures as two lists of floats (Pa)."""
+        self.p_max = max(self.p_max, max(P1), max(P2))
+        self.p_min = min(self.p_min, min(P1), min(P2))
+
+    def figures(self) -> dict:
+        return {
+            "max_radial_deviation_m": self.max_rad if self.n else None,
+            "rms_radial_deviation_m": math.sqrt(self.sum_rad2 / self.n) if self.n else None,
+            "max_axial_deviation_m": self.max_axial if self.n else None,
+            "max_pressure_pa": self.p_max if math.isfinite(self.p_max) else None,
+            "min_pressure_pa": self.p_min if math.isfinite(self.p_min) else None,
+        }

@@ -1,0 +1,227 @@
+"""Playback execution (Fig. 2.4): the position servos follow a planned joint trajectory.
+
+The plan (``trainer.playback.plan_playback``) gives θ_ref(t); each control period this
+module's :class:`TrajectoryTracking` hands the session loop the joint errors
+e = θ_ref − θ (joint sensors) and a valve feed-forward (the "dynamic modification" block:
+the valve flow for θ̇_ref plus what the preset's inner feedback would remove, see
+:meth:`trainer.engine.control.ServoController.feedforward`, with τ_ref = M(θ_ref)·θ̈_ref).
+
+The executed tool is recorded at the program's rate — truly where the tool was, the robot's
+T·M'·F' with link 3's bending — and compared with the desired path B·C·F_rec: the *path*
+error is the distance of each executed tool point from the desired path (timing aside), the
+axis error the angle between executed and desired tool axes at that point. The executed
+program is written in the frame of the input program (B⁻¹·…), so the two files overlay.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from robot_models import tr400
+
+from trainer.config import Config
+from trainer.engine.control import TABLE_A41
+
+TABLE_PRESETS = tuple(TABLE_A41)
+from trainer.files.program import MotionProgram
+from trainer.record.recorder import Recorder
+from trainer.engine.session import RunResult, Session
+from trainer.engine.telemetry import col
+
+_PATH_ERR_COL = col("path_err")
+
+
+class TrajectoryTracking:
+    """Playback reference: θ_ref(t) from a :class:`trainer.playback.plan.PlaybackPlan`."""
+
+    def __init__(self, plan, hold_s: float = 0.3):
+        self.plan = plan
+        self.traj = plan.trajectory
+        self.duration = self.traj.duration + hold_s  # settle at the end before the verdict
+        th0 = np.asarray(self.traj.sample(0.0)[0], dtype=float)
+        self.start_theta = th0
+        self.C = None
+        self.path_error = 0.0
+        self._W_offset = plan.frames.sensor_offset  # sensor frame of tr400.sensor_pose → tool tip
+        self._W_rows = np.asarray(self._W_offset, dtype=float)[:3].tolist()
+        P = plan.desired_poses
+        self._pts, self._axes = _densify(P[:, :3, 3], P[:, :3, 2])
+        self._tree = cKDTree(self._pts)
+        # running figures (a long playback keeps no per-sample lists): n, Σe², max e, max axis, Σtr², max tr
+        self._pending = []  # (telemetry row, executed tool point, its axis, the time reference's point)
+        self._tel = None
+        self._block = None  # (k0, t (B,), θ_ref (B,5), θ̇_ref (B,5), τ_ref (B,5)) from k0·Tc on
+        self._n = 0
+        self._sum_e2 = self._max_e = self._max_axis = self._sum_tr2 = self._max_tr = 0.0
+
+    def error(self, session: Session, t: float, theta: np.ndarray):
+        # ``theta``: the joint sensors (the lever angle θ3 + τ3/ks for servo 3, (7.40)). With the
+        # loop closed on them every 1 ms (``control.playback_period``) the servos are plain joint
+        # servos. Closing it every 5 ms makes servo 3 chatter: the lever angle moves with the torque
+        # at once, a pressure path sampled at 5 ms about 5× the designed torque feedback (8.5);
+        # closing it on a chord-angle estimate (θ3 − D·Δp/ks) turns that path positive and leaves a
+        # ±50 bar limit cycle.
+        th_ref, dth_ref, tau_ref = self._reference(session, t)
+        u_ff = session.ctrl.feedforward(theta, dth_ref, tau_ref)
+        self._measure_path(session, th_ref)
+        return th_ref - theta, u_ff
+
+    #: control periods of the reference sampled in one vectorised call (~50 kB a block)
+    BLOCK = 256
+
+    def _reference(self, session: Session, t: float):
+        """(θ_ref, θ̇_ref, τ_ref) at t: rad, rad/s, and τ_ref = M(θ_ref)·θ̈_ref in N m, (5,) each.
+
+        The loop asks at t = k·Tc (k whole); the trajectory and the mass matrix are evaluated for
+        :data:`BLOCK` such periods at once (the same numbers as one call per period, without a
+        spline evaluation and a mass matrix per 1 ms step); any other t is evaluated alone.
+        """
+        n_sub, dt = session.n_sub, session.dt
+        k = int(round(t / (n_sub * dt)))
+        blk = self._block
+        if blk is None or not 0 <= k - blk[0] < len(blk[1]) or blk[1][k - blk[0]] != t:
+            if (k * n_sub) * dt != t:  # off the control grid
+                return self._reference_at(np.asarray([t]), 0)
+            tt = (np.arange(k, k + self.BLOCK) * n_sub) * dt
+            blk = self._block = (k, tt, *self._reference_at(tt, None))
+        i = k - blk[0]
+        return blk[2][i], blk[3][i], blk[4][i]
+
+    def _reference_at(self, tt: np.ndarray, row: int | None):
+        th, dth, ddth = self.traj.sample(tt)
+        tau = np.matmul(self.plan.limits.mass_matrix(th), ddth[..., None])[..., 0]
+        return (th, dth, tau) if row is None else (th[row], dth[row], tau[row])
+
+    #: executed tool points measured against the desired path in one vectorised query (a k-d
+    #: tree query costs ~27 µs a call, ~1 µs a point in a batch); the telemetry rows written
+    #: meanwhile get their path error when the batch is measured, ≤ 32 control periods later
+    PATH_BATCH = 32
+
+    def _measure_path(self, session: Session, th_ref: np.ndarray) -> None:
+        """Executed tool (true pose) vs the desired path; also vs the time reference.
+
+        The tool tip X = (T·M)·W and its axis, and the time reference's tip, from the poses' rows
+        as plain floats (this runs every 1 ms); ``C`` keeps the executed tool pose (4×4).
+        """
+        (w00, w01, w02, wx), (w10, w11, w12, wy), (w20, w21, w22, wz) = self._W_rows
+        X = []
+        for r0, r1, r2, p in session.true_sensor_rows():
+            X.append([r0 * w00 + r1 * w10 + r2 * w20, r0 * w01 + r1 * w11 + r2 * w21,
+                      r0 * w02 + r1 * w12 + r2 * w22, r0 * wx + r1 * wy + r2 * wz + p])
+        self.C = np.array([X[0], X[1], X[2], [0.0, 0.0, 0.0, 1.0]])
+        ref = [r0 * wx + r1 * wy + r2 * wz + p
+               for r0, r1, r2, p in tr400.pose_rows(th_ref.tolist(), session.cfg.arm, sensor=True)]
+        self._tel = session.telemetry
+        # this period's telemetry row is the next one committed
+        self._pending.append((session.telemetry.total_rows, [X[0][3], X[1][3], X[2][3]],
+                              (X[0][2], X[1][2], X[2][2]), ref))
+        if len(self._pending) >= self.PATH_BATCH:
+            self._flush_path()
+
+    def _flush_path(self) -> None:
+        """Measure the pending points: running figures, ``path_error`` (the latest), telemetry."""
+        pend, self._pending = self._pending, []
+        if not pend:
+            return
+        D, I = self._tree.query(np.array([x for _, x, _, _ in pend]))
+        tel = self._tel
+        committed = tel.total_rows
+        rows, vals = [], []
+        axes = self._axes
+        for (row, x, ax, ref), d, i in zip(pend, D.tolist(), I.tolist()):
+            a = axes[i].tolist()
+            c = ax[0] * a[0] + ax[1] * a[1] + ax[2] * a[2]
+            axis = math.acos(max(-1.0, min(1.0, c)))
+            tr = math.sqrt((ref[0] - x[0]) ** 2 + (ref[1] - x[1]) ** 2 + (ref[2] - x[2]) ** 2)
+            self._n += 1
+            self._sum_e2 += d * d
+            self._max_e = max(self._max_e, d)
+            self._max_axis = max(self._max_axis, axis)
+            self._sum_tr2 += tr * tr
+            self._max_tr = max(self._max_tr, tr)
+            if row < committed:
+                rows.append(row)
+                vals.append(d)
+        self.path_error = d  # the row being written now (the last pending) takes it directly
+        tel.set_column(rows, _PATH_ERR_COL, vals)
+
+    def figures(self) -> dict:
+        self._flush_path()
+        n = max(self._n, 1)
+        return {"tool_path_error_rms_m": math.sqrt(self._sum_e2 / n), "tool_path_error_max_m": self._max_e,
+                "tool_axis_error_max_rad": self._max_axis,
+                "tool_tracking_error_rms_m": math.sqrt(self._sum_tr2 / n),
+                "tool_tracking_error_max_m": self._max_tr}
+
+
+def _densify(points: np.ndarray, axes: np.ndarray, step: float = 5e-4) -> tuple[np.ndarray, np.ndarray]:
+    """The desired path as points at most ``step`` m apart (linear between samples), with axes."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    reps = np.maximum(1, np.ceil(seg / step).astype(int))
+    idx = np.repeat(np.arange(len(seg)), reps)
+    frac = np.concatenate([np.arange(r) / r for r in reps]) if len(seg) else np.zeros(0)
+    pts = points[idx] + (points[idx + 1] - points[idx]) * frac[:, None] if len(seg) else points[:0]
+    ax = axes[idx] if len(seg) else axes[:0]
+    return np.vstack([pts, points[-1:]]), np.vstack([ax, axes[-1:]])
+
+
+def playback_config(cfg: Config) -> Config:
+    """The run's configuration with the positional loop at ``control.playback_period``.
+
+    In playback the error is in joint space (θ_ref − θ): no Jacobian to update and no sensor to
+    read, which is what set the experiments' 5 ms cycle (Appendix A4.1). Table A4.1's presets
+    keep their own 5 ms: their cd and ci are per sample.
+    """
+    import copy
+
+    out = copy.deepcopy(cfg)
+    if cfg.control.preset not in TABLE_PRESETS:
+        out.sim.control_period = cfg.control.playback_period
+    return out
+
+
+def build_playback_session(cfg: Config, plan, rate_hz: float | None = None, faults=()) -> Session:
+    cfg = playback_config(cfg)
+    ref = TrajectoryTracking(plan)
+    rate = rate_hz or cfg.sim.record_rate_hz
+    # The executed program: the tool fixed to the robot, C = T·E with E = M'·F'·F_rec⁻¹ (4.1).
+    E = plan.frames.wrist_to_tool @ tr400.invert_pose(plan.frames.F_rec)
+    recorder = Recorder("assisted", rate, cfg.arm, tr400.sensor_mount(cfg.arm), E=E)
+    return Session(cfg, ref, recorder, start_theta=ref.start_theta, faults=faults, true_marker=False)
+
+
+def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None) -> RunResult:
+    session = build_playback_session(cfg, plan, rate_hz=rate_hz, faults=faults)
+    try:
+        res = session.run(session.reference.duration)
+    finally:
+        session.close()
+    rep = res.report  # with the reference's path figures (Session.result)
+    fig = plan.figures
+    rep.update({
+        "duration_s": plan.duration,
+        "recorded_duration_s": plan.recorded_duration_s,
+        "retime_wall_s": fig.get("retime_wall_s"),
+        "plan_wall_s": fig.get("plan_wall_s"),
+        "max_joint_velocity_ratio": fig.get("max_joint_velocity_ratio"),
+        "max_joint_acceleration_ratio": fig.get("max_joint_acceleration_ratio"),
+        "unreachable_samples": fig.get("unreachable_samples", []),
+        "smoothing_deviation_m": fig.get("smoothing_deviation_m"),
+        "timing": fig.get("timing"),
+    })
+    res.program = executed_program(res.program, plan)
+    return res
+
+
+def executed_program(rec: MotionProgram | None, plan) -> MotionProgram | None:
+    """The executed samples referred back to the input program's frame: B⁻¹·T·E."""
+    if rec is None or len(rec) == 0:
+        return rec
+    Binv = tr400.invert_pose(plan.frames.B)
+    poses = np.einsum("ij,njk->nik", Binv, rec.poses())
+    return MotionProgram.from_poses(rec.t, poses, joints=rec.joints, mode="assisted",
+                                    sample_rate_hz=rec.sample_rate_hz, base_frame=plan.frames.B,
+                                    tool=plan.frames.F_rec, sensor_mount=plan.frames.M,
+                                    meta=dict(rec.meta, executed=True))

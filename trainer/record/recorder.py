@@ -1,0 +1,202 @@
+"""Motion recording: the program C sampled at a fixed rate (80 Hz by default).
+
+Two configurations (Section 4.1):
+
+- **hand-operated tool** (Fig. 2.3): ``C = T·M·ᴹD`` (2.11) — wrist pose from the measured
+  joint angles, the sensor mount, and the displacement ᴹD computed from the *measurements*
+  with the accurate inverse (Section 2.2: recording needs accuracy, tracking needs speed).
+  The recording is exact even while the robot lags, because ᴹD carries the lag.
+- **assisted tool operation** (Fig. 4.4): ``C = T·E`` (4.1) — the tool is fixed to the robot,
+  E = M·F is constant, the sensor only guides the robot.
+
+Each sample is also compared with where the marker truly was (the operator's C), which gives
+the recording error of the report. Samples stream to an optional journal (crash safety).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from robot_models import tr400
+
+from trainer.files.program import MotionProgram
+
+
+#: samples per storage block of the recorder (see :class:`_SampleStore`)
+BLOCK_SAMPLES = 4096
+
+
+class _SampleStore:
+    """The recorded samples, compactly: 13 float64 per sample (t, position, quaternion, joints).
+
+    Samples go into a block of rows ``[t, x, y, z, R (9, row-major), θ1…θ5]``; a full block is
+    turned into ``[t, x, y, z, qx, qy, qz, qw, θ1…θ5]`` with scipy's ``Rotation`` (the same
+    numbers as converting all rotations at the end) and kept. 104 bytes per sample: one hour
+    at 80 Hz is 30 MB, where lists of small arrays took about five times that.
+    """
+
+    RAW = 18    # t, p (3), R (9), joints (5)
+
+    def __init__(self, block: int = BLOCK_SAMPLES):
+        self.block = int(block)
+        self._done: list[np.ndarray] = []
+        self._raw = np.empty((self.block, self.RAW))
+        self._k = 0
+        self.n = 0
+
+    def append(self, row: list) -> None:
+        self._raw[self._k] = row
+        self._k += 1
+        self.n += 1
+        if self._k == self.block:
+            self._done.append(self._compact(self._raw))
+            self._k = 0
+
+    @staticmethod
+    def _compact(raw: np.ndarray) -> np.ndarray:
+        out = np.empty((len(raw), 13))
+        out[:, :4] = raw[:, :4]
+        if len(raw):
+            out[:, 4:8] = Rotation.from_matrix(raw[:, 4:13].reshape(-1, 3, 3)).as_quat()
+        out[:, 8:] = raw[:, 13:]
+        return out
+
+    def array(self) -> np.ndarray:
+        """(n, 13): t, position (3), quaternion (4, x y z w), joints (5)."""
+        return np.concatenate(self._done + [self._compact(self._raw[:self._k])])
+
+
+class Recorder:
+    """Collects program samples; ``due(t)`` says when the next one is.
+
+    mode: "hand-operated" or "assisted"; rate_hz: sample rate; M: sensor mount (4×4, frame 5);
+    E: tool description for assisted mode (4×4, frame 5; default M, the tool where the sensor is).
+    Memory: 104 bytes per sample (:class:`_SampleStore`); the error figures are running sums.
+    """
+
+    def __init__(self, mode: str, rate_hz: float, arm: tr400.TR400Params, M: np.ndarray,
+                 E: np.ndarray | None = None, journal=None, jit: bool | None = None):
+        if mode not in ("hand-operated", "assisted"):
+            raise ValueError(f"unknown recording mode {mode!r}")
+        if not rate_hz > 0:
+            raise ValueError("recording rate must be positive")
+        self.mode = mode
+        self.rate_hz = float(rate_hz)
+        self.period = 1.0 / self.rate_hz
+        self.arm = arm
+        self.M = np.asarray(M, dtype=float)
+        self.E = self.M.copy() if E is None else np.asarray(E, dtype=float)
+        self._M_rows = self.M[:3].tolist()
+        self._E_rows = self.E[:3].tolist()
+        self.journal = journal
+        self.next_t = 0.0
+        self._store = _SampleStore()
+        self._n_err = 0            # samples with a true marker pose
+        self._sum_pos_err2 = 0.0   # m², Σ |C − C_true|²
+        self._max_pos_err = 0.0    # m
+        self._sum_axis_err2 = 0.0  # rad², Σ angle(z_C, z_true)²
+        # the compiled pose arithmetic (trainer.record.sensor_kernel.compose_sample); None: Python
+        self._kernel = None
+        if jit is None:
+            from trainer.engine import jit as jit_mod
+            jit = jit_mod.enabled()
+        if jit:
+            from trainer.record import sensor_kernel
+            self._kernel = sensor_kernel.compose_sample
+            self._kc = sensor_kernel.arm_constants(arm)
+            self._kout = np.zeros((3, 18))
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`add` composes C with the compiled twin (trainer.record.sensor_kernel)."""
+        return self._kernel is not None
+
+    def due(self, t: float) -> bool:
+        return t >= self.next_t - 1e-9
+
+    def add(self, t: float, theta: np.ndarray, D_measured: np.ndarray | None, C_true: np.ndarray | None,
+            joints: np.ndarray | None = None) -> np.ndarray:
+        """Record one sample at time t (s).
+
+        ``theta``: the angles T is computed from (rad); ``D_measured``: ᴹD from the accurate
+        inverse (hand-operated); ``C_true``: where the marker truly was, for the error figures;
+        ``joints``: the joint-sensor readings stored with the sample (default ``theta``).
+        Returns C (4×4). The poses are composed on plain floats (three rows [R | p]).
+        """
+        joints = theta if joints is None else joints
+        if self._kernel is not None:
+            return self._add_compiled(t, theta, D_measured, C_true, joints)
+        T = tr400.pose_rows(theta, self.arm)
+        if self.mode == "hand-operated":
+            D = D_measured.tolist() if isinstance(D_measured, np.ndarray) else D_measured
+            C = tr400.compose_rows(tr400.compose_rows(T, self._M_rows), D)  # (2.11)
+        else:
+            C = tr400.compose_rows(T, self._E_rows)  # (4.1)
+        (c00, c01, c02, cx), (c10, c11, c12, cy), (c20, c21, c22, cz) = C
+        jl = [float(v) for v in joints]
+        t = float(t)
+        self._store.append([t, cx, cy, cz, c00, c01, c02, c10, c11, c12, c20, c21, c22, *jl])
+        if C_true is not None:
+            (_, _, a02, ax), (_, _, a12, ay), (_, _, a22, az) = C_true[:3].tolist()
+            dx, dy, dz = cx - ax, cy - ay, cz - az
+            c = c02 * a02 + c12 * a12 + c22 * a22
+            self._count_error(dx * dx + dy * dy + dz * dz, math.acos(max(-1.0, min(1.0, c))))
+        if self.journal is not None:
+            self.journal.append(t, [cx, cy, cz], tr400.quat_from_matrix(C), jl)
+        self._schedule_next(t)
+        return np.array([*C, [0.0, 0.0, 0.0, 1.0]])
+
+    def _count_error(self, e2: float, axis: float) -> None:
+        """One sample's recording error: |C − C_true|² (m²) and the axis angle (rad)."""
+        self._n_err += 1
+        self._sum_pos_err2 += e2
+        self._max_pos_err = max(self._max_pos_err, math.sqrt(e2))
+        self._sum_axis_err2 += axis * axis
+
+    def _schedule_next(self, t: float) -> None:
+        """The next sample on the fixed grid k/rate (the loop may land up to one physics step late)."""
+        k = math.floor(t * self.rate_hz + 1e-6) + 1
+        self.next_t = k * self.period
+
+    def _add_compiled(self, t, theta, D_measured, C_true, joints) -> np.ndarray:
+        """:meth:`add` with the pose arithmetic, the stored row and the error terms in one call of
+        ``sensor_kernel.compose_sample`` (the same numbers; tests/test_sensor_kernel.py)."""
+        hand = self.mode == "hand-operated"
+        out, C4 = self._kout, np.empty((4, 4))
+        t = float(t)
+        has_true = C_true is not None
+        self._kernel(self._kc, t, np.asarray(theta, dtype=float), hand,
+                     np.asarray(D_measured, dtype=float) if hand else self.E, self.M, self.E, has_true,
+                     C_true if has_true else self.M, np.asarray(joints, dtype=float), out, C4)
+        self._store.append(out[2])
+        if has_true:
+            self._count_error(*out[0, 12:14].tolist())
+        if self.journal is not None:
+            v = out[0].tolist()
+            self.journal.append(t, [v[3], v[7], v[11]], tr400.quat_from_matrix((v[0:4], v[4:8], v[8:12])),
+                                out[2, 13:18].tolist())
+        self._schedule_next(t)
+        return C4
+
+    def __len__(self) -> int:
+        return self._store.n
+
+    def program(self, **meta) -> MotionProgram:
+        a = self._store.array()
+        return MotionProgram(
+            t=a[:, 0].copy(), position=a[:, 1:4].copy(), quaternion=a[:, 4:8].copy(),
+            joints=a[:, 8:13].copy(), mode=self.mode, sample_rate_hz=self.rate_hz,
+            base_frame=np.eye(4), tool=np.eye(4) if self.mode == "hand-operated" else self.E,
+            sensor_mount=self.M, meta=dict(meta))
+
+    def error_figures(self) -> dict:
+        """Recorded vs true marker path: position RMS/max (m), axis RMS (rad)."""
+        n = self._n_err
+        if not n:
+            return {"recording_position_error_rms_m": None, "recording_position_error_max_m": None,
+                    "recording_axis_error_rms_rad": None}
+        return {"recording_position_error_rms_m": math.sqrt(self._sum_pos_err2 / n),
+                "recording_position_error_max_m": self._max_pos_err,
+                "recording_axis_error_rms_rad": math.sqrt(self._sum_axis_err2 / n)}

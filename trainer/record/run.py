@@ -1,0 +1,54 @@
+"""Record mode end to end: operator → session → program file and report.
+
+``record_run`` builds the sensor, the tracking reference, the recorder (with its journal) and
+the session from a :class:`trainer.config.Config`, runs it, and saves what was recorded —
+also after a protective stop (the recording up to the stop is kept).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from robot_models import tr400
+
+from trainer.config import Config
+from trainer.errors import ConfigError
+from trainer.record.recorder import Recorder
+from trainer.record.tracking import SensorTracking
+from trainer.engine.session import RunResult, Session
+
+
+def make_sensor(cfg: Config, rng):
+    from robot_models.sensor import DeviationSensor
+
+    return DeviationSensor.from_params(cfg.sensor, rng)
+
+
+def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rate_hz: float | None = None,
+                         journal=None, faults=(), recording_method: str | None = None, S=None,
+                         jit: bool | None = None) -> Session:
+    if mode not in ("hand-operated", "assisted"):
+        raise ConfigError(f"--mode must be hand-operated or assisted, got {mode!r}")
+    rate = cfg.sim.record_rate_hz if rate_hz is None else float(rate_hz)
+    if not rate > 0 or rate > 1.0 / cfg.sim.dt:
+        raise ConfigError(f"--rate must be in (0, {1.0 / cfg.sim.dt:.0f}] Hz, got {rate}")
+    rng = np.random.default_rng(cfg.sim.seed + 1)
+    sensor = make_sensor(cfg, rng)
+    ref = SensorTracking(operator, sensor, cfg.sensor.tracking_inverse,
+                         recording_method or cfg.sensor.recording_inverse, S=S,
+                         tracking_iterations=cfg.sensor.tracking_iterations,
+                         recording_iterations=cfg.sensor.recording_iterations, jit=jit)
+    M = tr400.sensor_mount(cfg.arm)
+    recorder = Recorder(mode, rate, cfg.arm, M, journal=journal, jit=jit)
+    return Session(cfg, ref, recorder, faults=faults, jit=jit)
+
+
+def record_run(cfg: Config, operator, duration: float | None = None, **kw) -> RunResult:
+    session = build_record_session(cfg, operator, **kw)
+    try:
+        res = session.run(duration if duration is not None else operator.duration)
+    finally:
+        session.close()
+    res.report["tracking_lost"] = res.stop is not None and res.stop.kind == "sensor-range"
+    res.report["mode"] = session.recorder.mode
+    res.report["operator"] = getattr(operator, "name", "file")
+    return res
