@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, field
 
 from robot_models.hydraulics import HydraulicsParams
+from robot_models.paint import PaintParams
 from robot_models.sensor.params import SensorParams
 from robot_models.tr400 import TR400Params
 
@@ -46,6 +47,7 @@ class Config:
     control: ControlParams = field(default_factory=ControlParams)  # servo controllers (A4.1), trainer.engine.control
     sensor: SensorParams = field(default_factory=SensorParams)  # deviation sensor (A5, 9, 10), robot_models.sensor
     analysis: AnalysisParams = field(default_factory=AnalysisParams)  # control-analysis figures, trainer.studies.analysis
+    paint: PaintParams = field(default_factory=PaintParams)  # spray gun and film grid (assumptions), robot_models.paint
 
 
 def _parse_value(path: str, old, text: str):

@@ -21,7 +21,9 @@ class MotionProgram:
     t: (N,) s, strictly increasing; position: (N, 3) m; quaternion: (N, 4) unit, (x, y, z, w);
     joints: (N, 5) rad or None; base_frame, tool (F), sensor_mount (M): 4×4 poses the
     program is referred to; mode: ``"hand-operated"`` (C = T·M·ᴹD, 2.11) or ``"assisted"``
-    (C = T·E, 4.1); meta: free-form JSON-able dict.
+    (C = T·E, 4.1); meta: free-form JSON-able dict. spray: (N,) gun trigger, flow fraction
+    0…1 (held from each sample to the next), or None: no trigger recorded (the gun counts as on
+    throughout); process: the gun parameters (``robot_models.paint.PaintParams.process``) or None.
     """
 
     t: np.ndarray
@@ -34,6 +36,8 @@ class MotionProgram:
     tool: np.ndarray = field(default_factory=lambda: np.eye(4))
     sensor_mount: np.ndarray = field(default_factory=lambda: np.eye(4))
     meta: dict = field(default_factory=dict)
+    spray: np.ndarray | None = None
+    process: dict | None = None
 
     def __len__(self) -> int:
         return int(len(self.t))

@@ -75,6 +75,10 @@ class OperatorMotion:
     def position(self, t: float) -> np.ndarray:
         return self.pose(t)[:3, 3]
 
+    def spray(self, t: float) -> float:
+        """The gun trigger at time t: flow fraction 0…1 (a painting motion sprays throughout)."""
+        return 1.0
+
 
 class _PlanarPath(OperatorMotion):
     """A path in the stroke plane, traversed at constant speed with smooth ramps.
@@ -130,8 +134,14 @@ def _in_plane(u: np.ndarray, v: np.ndarray, centre=PANEL_CENTRE) -> np.ndarray:
 
 def zigzag_points(width=1.0, height=0.6, strokes=7, step=0.002) -> np.ndarray:
     """Stroke pattern: horizontal strokes from the top down joined by semicircular turns."""
+    return _zigzag(width, height, strokes, step)[0]
+
+
+def _zigzag(width, height, strokes, step):
+    """The zigzag's points (N, 3) and the arc-length intervals (m) of its straight strokes."""
     gap = height / (strokes - 1)
     r = gap / 2
+    stroke_rows = []  # (first, end) point index of each stroke
     us, vs = [], []
     top = height / 2
     half = width / 2 - r  # strokes end where the turn begins, keeping within the panel width
@@ -140,6 +150,7 @@ def zigzag_points(width=1.0, height=0.6, strokes=7, step=0.002) -> np.ndarray:
         left_to_right = k % 2 == 0
         a, b = (-half, half) if left_to_right else (half, -half)
         n = max(2, int(abs(b - a) / step))
+        stroke_rows.append((sum(map(len, us)), sum(map(len, us)) + n))
         us.append(np.linspace(a, b, n, endpoint=False))
         vs.append(np.full(n, v))
         if k < strokes - 1:
@@ -150,14 +161,26 @@ def zigzag_points(width=1.0, height=0.6, strokes=7, step=0.002) -> np.ndarray:
             vs.append(v - r + r * np.sin(phi))
     us.append([b])  # the end point of the last stroke
     vs.append([top - (strokes - 1) * gap])
-    return _in_plane(np.concatenate(us), np.concatenate(vs))
+    pts = _in_plane(np.concatenate(us), np.concatenate(vs))
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    return pts, [(float(s[i]), float(s[j])) for i, j in stroke_rows]
 
 
 class Zigzag(_PlanarPath):
+    """The zigzag; the gun is on along the straight strokes across the panel while the motion
+    cruises, off in the turns at the strokes' ends and while it speeds up or stops."""
+
     name = "zigzag"
 
     def __init__(self, speed_mps: float = 0.3, width: float = 1.0, height: float = 0.6, strokes: int = 7):
-        super().__init__(zigzag_points(width, height, strokes), speed_mps, _panel_rotation())
+        pts, self._strokes = _zigzag(width, height, strokes, 0.002)
+        super().__init__(pts, speed_mps, _panel_rotation())
+
+    def spray(self, t: float) -> float:
+        if t < RAMP_S or t > self.duration - RAMP_S:
+            return 0.0
+        s = _smooth_distance(t, self.speed, self.length)
+        return 1.0 if any(a <= s < b for a, b in self._strokes) else 0.0
 
 
 class Circle(_PlanarPath):
@@ -222,6 +245,9 @@ class Step(OperatorMotion):
         self._H0[:3, :3] = _panel_rotation()
         self._H0[:3, 3] = PANEL_CENTRE
 
+    def spray(self, t: float) -> float:
+        return 0.0  # a sensor experiment, not painting
+
     def pose(self, t: float) -> np.ndarray:
         H = self._H0.copy()
         if t >= self.t_step:
@@ -243,9 +269,13 @@ class Hold(OperatorMotion):
     def pose(self, t: float) -> np.ndarray:
         return self._H.copy()
 
+    def spray(self, t: float) -> float:
+        return 0.0  # held still: the gun off (it would pile paint on one spot)
+
 
 class ProgramOperator(OperatorMotion):
-    """An operator that moves the marker along a recorded program (linear position, slerp rotation)."""
+    """An operator that moves the marker along a recorded program (linear position, slerp rotation),
+    with the program's trigger (held from each sample; a program without one sprays throughout)."""
 
     name = "file"
 
@@ -255,6 +285,13 @@ class ProgramOperator(OperatorMotion):
         self._slerp = Slerp(self._t, Rotation.from_quat(program.quaternion)) if len(self._t) > 1 else None
         self._q0 = Rotation.from_quat(program.quaternion[0])
         self.duration = float(self._t[-1])
+        self._spray = None if program.spray is None else np.asarray(program.spray, dtype=float)
+
+    def spray(self, t: float) -> float:
+        if self._spray is None:
+            return 1.0
+        i = int(np.searchsorted(self._t, min(max(t, 0.0), self.duration), side="right")) - 1
+        return float(self._spray[max(i, 0)])
 
     def pose(self, t: float) -> np.ndarray:
         tc = min(max(t, 0.0), self.duration)
@@ -277,6 +314,9 @@ class TimeScaled(OperatorMotion):
 
     def pose(self, t: float) -> np.ndarray:
         return self.inner.pose(t * self.factor)
+
+    def spray(self, t: float) -> float:
+        return self.inner.spray(t * self.factor)
 
 
 BUILTINS = {"zigzag": Zigzag, "circle": Circle, "figure8": Figure8, "line": Line, "step": Step, "hold": Hold}

@@ -1,0 +1,235 @@
+"""Spray deposition: the wet film a spray gun lays on a flat panel, integrated along its motion.
+
+Footprint model — the beta distribution of Balkan & Arikan (1999, "Modeling of paint flow rate
+flux for circular paint sprays by using experimental paint thickness distribution", Mechanics
+Research Communications 26(5)): on a plane normal to the gun axis at axial distance h, the
+film rate is rotationally symmetric with a finite radius R(h),
+
+    f_n(r, h) = Q·η·β / (π R(h)²) · (1 − r²/R(h)²)^(β−1),   r < R(h)                  (P1)
+
+whose integral over the plane is Q·η (flow × transfer efficiency). The spray is a cone from
+the nozzle: R(h) = R₀·h/h₀ (the footprint radius grows with the standoff along the gun axis).
+On a panel tilted against the axis the same flux per solid angle lands on a larger area; the
+point-source projection of Conner et al. (2005, "Paint deposition modeling for trajectory
+planning on automotive surfaces", IEEE T-ASE 2(4)) gives, for a panel point p at axial
+distance h = (p − o)·a from the nozzle o (axis a), in the cone direction of angle α from the
+axis, with γ the angle between that ray and the panel normal,
+
+    f(p) = f_n(h·tan α, h) · cos γ / cos α                                              (P2)
+
+(cos γ / cos α = o_w / h with o_w the nozzle's distance from the panel plane). (P2) keeps the
+volume: over a plane the whole cone hits, the film rate integrates to Q·η for any tilt and
+standoff — the mass balance the tests check on the grid.
+
+The film is integrated along the motion (:func:`coat`): between samples the nozzle moves
+linearly and the axis turns linearly (renormalised); each interval is cut into sub-steps no
+longer than ``PaintParams.substep`` along the path, each deposited at its midpoint with the
+interval's trigger value (held from the sample, as a gun's trigger is read with each sample).
+Everything is in the *panel's own frame*: u, v in the panel plane (m, origin at a corner),
+w the outward normal of the painted face (towards the gun). The film is wet film thickness
+in m (volume per area).
+
+Units: SI; flow in m³/s; the trigger (spray) a flow fraction 0…1.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class PaintParams:
+    """Gun and film-grid parameters. The dissertation gives none: every value is an assumption
+    (a reasonable air-spray gun; DESIGN.md section 7)."""
+
+    flow: float = 200e-6 / 60.0       # m³/s, paint flow at full trigger. Assumption: 200 ml/min
+    efficiency: float = 0.5           # -, transfer efficiency η (share of the flow that lands). Assumption
+    footprint_radius: float = 0.075   # m, footprint radius R₀ at the standoff h₀ (P1). Assumption: 15 cm wide
+    standoff: float = 0.25            # m, standoff h₀ at which the radius is R₀ (P1). Assumption
+    beta: float = 2.0                 # -, beta-distribution exponent β of (P1), ≥ 1. Assumption
+    cell: float = 0.002               # m, film grid cell (square)
+    substep: float = 0.004            # m, longest path step between deposition sub-samples
+
+    def validate(self) -> None:
+        for name in ("flow", "footprint_radius", "standoff", "cell", "substep"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be positive, got {v}")
+        if not 0 < self.efficiency <= 1:
+            raise ValueError(f"efficiency must be in (0, 1], got {self.efficiency}")
+        if not (math.isfinite(self.beta) and self.beta >= 1):
+            raise ValueError(f"beta must be at least 1, got {self.beta}")
+
+    @property
+    def tan_half_angle(self) -> float:
+        """tan of the spray cone's half angle, R₀/h₀ (P1)."""
+        return self.footprint_radius / self.standoff
+
+    def process(self) -> dict:
+        """The gun parameters as the ``process`` object of a motion file (SI keys)."""
+        return {"gun": "beta-footprint", "flow_m3_s": self.flow, "transfer_efficiency": self.efficiency,
+                "footprint_radius_m": self.footprint_radius, "standoff_m": self.standoff, "beta": self.beta}
+
+
+@dataclass(frozen=True)
+class PanelGrid:
+    """A grid of square cells over a ``width`` × ``height`` m panel in its own frame.
+
+    Cell (i, j) covers v ∈ [i·cell, (i+1)·cell), u ∈ [j·cell, (j+1)·cell); the film arrays are
+    (nv, nu), row i = v (up), column j = u (lateral).
+    """
+
+    width: float
+    height: float
+    cell: float
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return int(math.ceil(self.height / self.cell - 1e-9)), int(math.ceil(self.width / self.cell - 1e-9))
+
+    @property
+    def cell_area(self) -> float:
+        return self.cell * self.cell
+
+    def centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """Cell centres (u (nu,), v (nv,)) in m."""
+        nv, nu = self.shape
+        return (np.arange(nu) + 0.5) * self.cell, (np.arange(nv) + 0.5) * self.cell
+
+
+def film_rate(grid: PanelGrid, nozzle, axis, params: PaintParams) -> np.ndarray:
+    """Film rate (m/s) on every cell of ``grid`` for one gun pose at full flow, (P1) with (P2).
+
+    ``nozzle`` (3,) m and ``axis`` (3,) unit, in the panel frame. For tests and the GUI; the
+    integration along a motion is :func:`coat`.
+    """
+    out = np.zeros(grid.shape)
+    _deposit(out, grid, np.asarray(nozzle, float)[None], np.asarray(axis, float)[None], np.ones(1), params)
+    return out
+
+
+def coat(grid: PanelGrid, t, nozzle, axis, spray, params: PaintParams, out: np.ndarray | None = None,
+         kernel=None) -> np.ndarray:
+    """Wet film (m) on ``grid`` from a gun moving through samples (panel frame).
+
+    t (N,) s increasing; nozzle (N, 3) m; axis (N, 3) (normalised here); spray (N,) flow
+    fraction 0…1, held over the interval that starts at its sample. Adds into ``out`` if given.
+    The volume on the panel is ``film.sum() * grid.cell_area``. ``kernel``: a compiled twin of
+    :func:`deposit_boxes` with its signature (the engine passes one), else the numpy version.
+    """
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(nozzle, dtype=float)
+    a = np.asarray(axis, dtype=float)
+    s = np.asarray(spray, dtype=float)
+    film = np.zeros(grid.shape) if out is None else out
+    if len(t) < 2:
+        return film
+    dt = np.diff(t)
+    on = (s[:-1] > 0) & (dt > 0)
+    idx = np.flatnonzero(on)
+    if not len(idx):
+        return film
+    a = a / np.linalg.norm(a, axis=1)[:, None]
+    step = np.linalg.norm(p[idx + 1] - p[idx], axis=1)
+    turn = np.linalg.norm(a[idx + 1] - a[idx], axis=1) * params.standoff  # arc the footprint centre swings
+    n = np.maximum(1, np.ceil(np.maximum(step, turn) / params.substep)).astype(np.int64)
+    k = np.repeat(idx, n)
+    frac = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n) + 0.5) / np.repeat(n, n)
+    P = p[k] + (p[k + 1] - p[k]) * frac[:, None]
+    A = a[k] + (a[k + 1] - a[k]) * frac[:, None]
+    A /= np.linalg.norm(A, axis=1)[:, None]
+    w = (s[k] * dt[k]) / np.repeat(n, n)
+    _deposit(film, grid, P, A, w, params, kernel)
+    return film
+
+
+def _footprint_boxes(grid: PanelGrid, P, A, params: PaintParams):
+    """Cell index box (i0, i1, j0, j1) of each pose's footprint on the panel (clipped to it).
+
+    The cone's rim rays are intersected with the plane w = 0; a rim ray that misses it (the cone
+    grazes the panel) leaves the box open towards the whole panel on that side.
+    """
+    nv, nu = grid.shape
+    tan_a = params.tan_half_angle
+    # two unit vectors normal to each axis
+    ref = np.where(np.abs(A[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
+    e1 = np.cross(A, ref)
+    e1 /= np.linalg.norm(e1, axis=1)[:, None]
+    e2 = np.cross(A, e1)
+    phi = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
+    rays = A[:, None, :] + tan_a * (np.cos(phi)[None, :, None] * e1[:, None, :] + np.sin(phi)[None, :, None] * e2[:, None, :])
+    down = -rays[..., 2]  # ray component towards the panel (−w)
+    hit = down > 1e-9
+    lam = np.where(hit, P[:, None, 2] / np.where(hit, down, 1.0), 0.0)
+    pu = P[:, None, 0] + lam * rays[..., 0]
+    pv = P[:, None, 1] + lam * rays[..., 1]
+    big = 1e9
+    umin = np.where(hit, pu, np.where(rays[..., 0] < 0, -big, big)).min(axis=1)
+    umax = np.where(hit, pu, np.where(rays[..., 0] > 0, big, -big)).max(axis=1)
+    vmin = np.where(hit, pv, np.where(rays[..., 1] < 0, -big, big)).min(axis=1)
+    vmax = np.where(hit, pv, np.where(rays[..., 1] > 0, big, -big)).max(axis=1)
+    # a polygon of 16 rim points lies inside the conic: widen by the chord sagitta (1 − cos(π/16))
+    pad_u = 0.02 * (umax - umin) + grid.cell
+    pad_v = 0.02 * (vmax - vmin) + grid.cell
+    c = grid.cell
+    j0 = np.clip(np.floor((umin - pad_u) / c), 0, nu).astype(np.int64)
+    j1 = np.clip(np.ceil((umax + pad_u) / c), 0, nu).astype(np.int64)
+    i0 = np.clip(np.floor((vmin - pad_v) / c), 0, nv).astype(np.int64)
+    i1 = np.clip(np.ceil((vmax + pad_v) / c), 0, nv).astype(np.int64)
+    front = (P[:, 2] > 0) & hit.any(axis=1)  # the nozzle in front of the painted face, aiming at its plane
+    return i0, np.where(front, i1, i0), j0, np.where(front, j1, j0)
+
+
+CHUNK_CELLS = 1 << 20  # cells evaluated per vectorised chunk (bounded memory)
+
+
+def _deposit(film, grid: PanelGrid, P, A, weight, params: PaintParams, kernel=None) -> None:
+    """film += Σ_k weight_k · f(P_k, A_k) (P1, P2), weight in s (time × trigger fraction)."""
+    i0, i1, j0, j1 = _footprint_boxes(grid, P, A, params)
+    keep = (i1 > i0) & (j1 > j0) & (weight > 0)
+    if not keep.any():
+        return
+    args = (film, grid.cell, *(np.ascontiguousarray(x[keep]) for x in (P, A, weight, i0, i1, j0, j1)),
+            params.tan_half_angle ** 2, params.flow * params.efficiency * params.beta / math.pi, float(params.beta))
+    (kernel or deposit_boxes)(*args)
+
+
+def deposit_boxes(film, cell, P, A, weight, i0, i1, j0, j1, tan2, gain, beta) -> None:
+    """film (nv, nu) += Σ_k weight_k · f(P_k, A_k) over each pose's cell box [i0, i1) × [j0, j1).
+
+    (P1) with R = h·tan α_max written in the cone angle: f_n = Q·η·β/(π tan²α_max h²)·x^(β−1),
+    x = 1 − tan²α / tan²α_max; times o_w/h (P2). ``gain`` = Q·η·β/π (m³/s), ``tan2`` = tan²α_max.
+    Vectorised over poses with similar boxes (one window size per chunk, bounded memory).
+    """
+    nv, nu = film.shape
+    hv, hu = i1 - i0, j1 - j0
+    order = np.lexsort((hu, hv))  # similar footprints share one window size
+    start, K = 0, len(order)
+    while start < K:
+        lim_v, lim_u = int(hv[order[start]] * 1.25) + 1, int(hu[order[start]] * 1.25) + 1
+        stop = start + 1
+        while stop < K and hv[order[stop]] <= lim_v and hu[order[stop]] <= lim_u \
+                and (stop - start + 1) * lim_v * lim_u <= CHUNK_CELLS:
+            stop += 1
+        sel = order[start:stop]
+        start = stop
+        Wv, Wu = int(min(nv, hv[sel].max())), int(min(nu, hu[sel].max()))
+        r0, c0 = np.minimum(i0[sel], nv - Wv), np.minimum(j0[sel], nu - Wu)
+        du = (c0[:, None] + np.arange(Wu)[None, :] + 0.5) * cell - P[sel, 0:1]     # (k, Wu)
+        dv = (r0[:, None] + np.arange(Wv)[None, :] + 0.5) * cell - P[sel, 1:2]     # (k, Wv)
+        ow, a = P[sel, 2], A[sel]
+        # h = (p − o)·a, the axial distance of each cell; r2 = |p − o|²
+        h = (a[:, None, None, 0] * du[:, None, :] + a[:, None, None, 1] * dv[:, :, None]) - (a[:, 2] * ow)[:, None, None]
+        r2 = (du * du + (ow * ow)[:, None])[:, None, :] + (dv * dv)[:, :, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h2 = h * h
+            x = (1.0 + 1.0 / tan2) - r2 / (tan2 * h2)  # 1 − tan²α / tan²α_max
+            x = np.where(h > 0, x, 0.0)
+            np.maximum(x, 0.0, out=x)
+            shape = (x > 0).astype(float) if beta == 1.0 else (x if beta == 2.0 else x ** (beta - 1.0))
+            f = shape * ((gain / tan2 * weight[sel] * ow)[:, None, None] / (h2 * h))  # (P1)·o_w/h (P2)
+        f = np.where(x > 0, f, 0.0)
+        for m in range(len(sel)):
+            film[r0[m]:r0[m] + Wv, c0[m]:c0[m] + Wu] += f[m]
