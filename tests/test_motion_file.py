@@ -245,8 +245,8 @@ CORPUS = {
     # name: (mutation of the parsed document, or ("text", f(text) -> str|bytes)), words the message must hold
     "missing format": (_del(["format"]), "format: missing"),
     "wrong format": (_set(["format"], "tr400-motion-x"), "format: expected 'tr400-motion'"),
-    "wrong version": (_set(["version"], 2), "version: expected 1"),
-    "version as text": (_set(["version"], "1"), "version: expected 1"),
+    "wrong version": (_set(["version"], 3), "version: expected 1 or 2"),
+    "version as text": (_set(["version"], "1"), "version: expected 1 or 2"),
     "wrong robot": (_set(["robot"], "TR-2000"), "robot"),
     "bad mode": (_set(["mode"], "teleported"), "mode: expected one of"),
     "missing samples": (_del(["samples"]), "samples: missing"),

@@ -2,11 +2,13 @@
 
 A motion file is one JSON object::
 
-    {"format": "tr400-motion", "version": 1, "robot": "TR400",
+    {"format": "tr400-motion", "version": 1 | 2, "robot": "TR400",
      "mode": "hand-operated" | "assisted", "sample_rate_hz": 80.0,
      "base_frame": 4x4, "tool": 4x4 (F), "sensor_mount": 4x4 (M),
      "samples": {"t": [...], "position": [[x, y, z], ...],
-                 "quaternion": [[qx, qy, qz, qw], ...], "joints": [[θ1..θ5], ...]},
+                 "quaternion": [[qx, qy, qz, qw], ...], "joints": [[θ1..θ5], ...],
+                 "spray": [...]},                                   (version 2, optional)
+     "process": {"flow_m3_s": ..., "transfer_efficiency": ..., ...}, (version 2, optional)
      "meta": {...}}
 
 Samples are poses C of the tool-marker frame in the base frame (y up, z reach, x lateral):
@@ -14,8 +16,14 @@ t in s (strictly increasing), position in m, unit quaternion scalar-last (x, y, 
 ``scipy.spatial.transform.Rotation`` uses, joints (optional) in rad. ``robot`` is optional
 on load. Floats are written with ``repr`` precision, so a save/load round trip is exact.
 
-The CSV (``t,x,y,z,qx,qy,qz,qw``; s, m, unit quaternion scalar-last) carries the samples
-only; it is also the operator file of record mode (:func:`load_operator_file`).
+Version 2 adds the paint process: ``samples.spray``, the gun trigger of each sample (flow
+fraction 0…1, 0/1 for an on/off gun, held until the next sample), and ``process``, the gun
+parameters (``robot_models.paint.PaintParams.process``: numbers, and a ``gun`` name). Both
+are optional; a program with neither is written as version 1. Version 1 files still load: no
+trigger (the gun counts as on throughout; the film report says that this was assumed).
+
+The CSV (``t,x,y,z,qx,qy,qz,qw``, optionally a ninth column ``spray``; s, m, unit
+quaternion scalar-last, flow fraction) carries the samples only; it is also the operator file of record mode (:func:`load_operator_file`).
 
 Loading is strict: anything wrong raises :class:`trainer.errors.MotionFileError` whose
 message names the file, the field and the sample index — and no other exception escapes
@@ -44,20 +52,22 @@ except ImportError:  # pragma: no cover
     _orjson = None
 
 FORMAT = "tr400-motion"
-VERSION = 1
+VERSION = 2          # the version written when a program has a trigger or a process
+VERSIONS = (1, 2)    # the versions read
 ROBOT = "TR400"
 MAX_FILE_BYTES = 200 * 1024 * 1024  # size limit of motion files, operator CSVs and journals [bytes]
 QUAT_TOL = 1e-6  # accepted | |q| - 1 | of a stored quaternion (motion files, journals) [-]
 CSV_QUAT_TOL = 1e-3  # accepted | |q| - 1 | in a CSV (other tools print few digits); renormalised [-]
 FRAME_TOL = 1e-6  # accepted max |RᵀR - I| of a 4x4 frame's rotation; bottom row within 1e-9 [-]
 CSV_HEADER = ("t", "x", "y", "z", "qx", "qy", "qz", "qw")
+CSV_HEADER_SPRAY = CSV_HEADER + ("spray",)
 N_JOINTS = 5
 
 _TOP_KEYS = {"format", "version", "robot", "mode", "sample_rate_hz", "base_frame", "tool",
-             "sensor_mount", "samples", "meta"}
+             "sensor_mount", "samples", "meta", "process"}
 _REQUIRED_KEYS = ("format", "version", "mode", "sample_rate_hz", "base_frame", "tool",
                   "sensor_mount", "samples")
-_SAMPLE_KEYS = {"t", "position", "quaternion", "joints"}
+_SAMPLE_KEYS = {"t", "position", "quaternion", "joints", "spray"}
 _FRAMES = ("base_frame", "tool", "sensor_mount")
 _NUMBER = (float, int)
 
@@ -348,6 +358,33 @@ def _check_samples(t, position, quaternion, joints, source, quat_tol=QUAT_TOL):
               f"tolerance {quat_tol:g})", i)
 
 
+def _check_spray(spray, n, source, field="samples.spray"):
+    """The trigger: (n,) finite flow fractions in [0, 1]."""
+    if spray.ndim != 1:
+        _fail(source, field, f"expected a list of numbers, got shape {spray.shape}")
+    if len(spray) != n:
+        _fail(source, field, f"{len(spray)} samples, but samples.t has {n}")
+    bad = ~((spray >= 0.0) & (spray <= 1.0))
+    if bad.any():
+        i = int(np.argmax(bad))
+        _fail(source, field, f"expected a flow fraction in [0, 1], got {spray[i]!r}", i)
+
+
+_PROCESS_NUMBERS = ("flow_m3_s", "transfer_efficiency", "footprint_radius_m", "standoff_m", "beta")
+
+
+def _check_process(proc, source):
+    """The gun parameters: an object; the known parameters positive numbers (efficiency ≤ 1)."""
+    if type(proc) is not dict:
+        _fail(source, "process", f"expected an object, got {type(proc).__name__}")
+    _check_meta(proc, source, "process")
+    for key in _PROCESS_NUMBERS:
+        if key in proc:
+            _number(proc[key], source, f"process.{key}", positive=True)
+    if "transfer_efficiency" in proc and proc["transfer_efficiency"] > 1:
+        _fail(source, "process.transfer_efficiency", f"must be at most 1, got {proc['transfer_efficiency']}")
+
+
 def estimate_rate(t: np.ndarray) -> float:
     """Sample rate [Hz] of sample times t [s]: 1 / median Δt to 9 significant digits; 80 Hz
     (the default recording rate) for a single sample or a degenerate spacing."""
@@ -379,6 +416,10 @@ def validate_program(program: MotionProgram, source="program") -> None:
     quaternion = arr("samples.quaternion", program.quaternion, 2)
     joints = None if program.joints is None else arr("samples.joints", program.joints, 2)
     _check_samples(t, position, quaternion, joints, source)
+    if program.spray is not None:
+        _check_spray(arr("samples.spray", program.spray, 1), len(t), source)
+    if program.process is not None:
+        _check_process(program.process, source)
     _check_mode(program.mode, source)
     if isinstance(program.sample_rate_hz, (bool, np.bool_)):
         _fail(source, "sample_rate_hz", "expected a number, got bool")
@@ -417,8 +458,14 @@ def _program_from_json(obj, source) -> MotionProgram:
         _fail(source, unknown[0], "unknown key")
     if obj["format"] != FORMAT:
         _fail(source, "format", f"expected {FORMAT!r}, got {_describe(obj['format'])}")
-    if type(obj["version"]) is not int or obj["version"] != VERSION:
-        _fail(source, "version", f"expected {VERSION}, got {_describe(obj['version'])} (this program reads version {VERSION})")
+    if type(obj["version"]) is not int or obj["version"] not in VERSIONS:
+        _fail(source, "version", f"expected 1 or 2, got {_describe(obj['version'])} (this program reads versions 1 and 2)")
+    if obj["version"] == 1:
+        for key in ("process",):
+            if key in obj:
+                _fail(source, key, "unknown key in a version 1 file (the paint process is version 2)")
+        if type(obj["samples"]) is dict and "spray" in obj["samples"]:
+            _fail(source, "samples.spray", "unknown key in a version 1 file (the trigger is version 2)")
     if "robot" in obj and obj["robot"] != ROBOT:
         _fail(source, "robot", f"expected {ROBOT!r}, got {_describe(obj['robot'])}")
     _check_mode(obj["mode"], source)
@@ -439,12 +486,19 @@ def _program_from_json(obj, source) -> MotionProgram:
     joints = samples.get("joints")
     joints = None if joints is None else _rows(joints, source, "samples.joints", N_JOINTS)
     _check_samples(t, position, quaternion, joints, source)
+    spray = samples.get("spray")
+    if spray is not None:
+        spray = _rows(spray, source, "samples.spray", None)
+        _check_spray(spray, len(t), source)
+    process = obj.get("process")
+    if process is not None:
+        _check_process(process, source)
     meta = obj.get("meta", {})
     if type(meta) is not dict:
         _fail(source, "meta", f"expected an object, got {type(meta).__name__}")
     _check_meta(meta, source)
     return MotionProgram(t=t, position=position, quaternion=quaternion, joints=joints, mode=obj["mode"],
-                         sample_rate_hz=rate, meta=meta, **frames)
+                         sample_rate_hz=rate, meta=meta, spray=spray, process=process, **frames)
 
 
 def program_to_json(program: MotionProgram, source="program") -> dict:
@@ -454,8 +508,9 @@ def program_to_json(program: MotionProgram, source="program") -> dict:
         meta = json.loads(json.dumps(program.meta, allow_nan=False, default=json_default))
     except (TypeError, ValueError) as exc:
         _fail(source, "meta", f"not JSON-serialisable: {exc}")
+    paint = program.spray is not None or program.process is not None
     obj = {
-        "format": FORMAT, "version": VERSION, "robot": ROBOT, "mode": program.mode,
+        "format": FORMAT, "version": VERSION if paint else 1, "robot": ROBOT, "mode": program.mode,
         "sample_rate_hz": float(program.sample_rate_hz),
         **{name: np.asarray(getattr(program, name), dtype=float).tolist() for name in _FRAMES},
         "samples": {
@@ -467,6 +522,13 @@ def program_to_json(program: MotionProgram, source="program") -> dict:
     }
     if program.joints is not None:
         obj["samples"]["joints"] = np.asarray(program.joints, dtype=float).tolist()
+    if program.spray is not None:
+        obj["samples"]["spray"] = np.asarray(program.spray, dtype=float).tolist()
+    if program.process is not None:
+        try:
+            obj["process"] = json.loads(json.dumps(program.process, allow_nan=False, default=json_default))
+        except (TypeError, ValueError) as exc:
+            _fail(source, "process", f"not JSON-serialisable: {exc}")
     return obj
 
 
@@ -475,6 +537,7 @@ def dumps_program(program: MotionProgram, source="program") -> str:
     obj = program_to_json(program, source)
     samples = obj.pop("samples")
     meta = obj.pop("meta")
+    process = obj.pop("process", None)
     compact = dict(separators=(", ", ": "), allow_nan=False)
     lines = ["{"]
     lines += [f"  {json.dumps(k)}: {json.dumps(v, **compact)}," for k, v in obj.items()]
@@ -482,11 +545,13 @@ def dumps_program(program: MotionProgram, source="program") -> str:
     keys = list(samples)
     for j, key in enumerate(keys):
         rows = json.dumps(samples[key], separators=(",", ":"), allow_nan=False)
-        if key != "t":
+        if key not in ("t", "spray"):
             rows = rows.replace("],[", "],\n      [").replace("[[", "[\n      [", 1)
             rows = rows[:-2] + "]\n    ]" if rows.endswith("]]") else rows
         lines.append(f"    {json.dumps(key)}: {rows}" + ("," if j < len(keys) - 1 else ""))
     lines.append("  },")
+    if process is not None:
+        lines.append(f'  "process": {json.dumps(process, **compact)},')
     lines.append(f'  "meta": {json.dumps(meta, indent=2, allow_nan=False)}'.replace("\n", "\n  "))
     lines.append("}")
     return "\n".join(lines) + "\n"
@@ -527,9 +592,11 @@ def save_program(program: MotionProgram, path) -> None:
         raise MotionFileError(f"{path}: cannot save: {exc.strerror or exc}") from None
     back = load_program(path)
     ok = all(_same(getattr(back, k), getattr(program, k))
-             for k in ("t", "position", "quaternion", "joints", *_FRAMES))
+             for k in ("t", "position", "quaternion", "joints", "spray", *_FRAMES))
     ok = ok and back.mode == program.mode and back.sample_rate_hz == float(program.sample_rate_hz)
     ok = ok and back.meta == json.loads(json.dumps(program.meta, allow_nan=False, default=json_default))
+    ok = ok and back.process == (None if program.process is None else
+                                 json.loads(json.dumps(program.process, allow_nan=False, default=json_default)))
     if not ok:
         raise MotionFileError(f"{path}: saved file does not read back as the program (verification failed)")
 
@@ -538,11 +605,16 @@ def save_program(program: MotionProgram, path) -> None:
 
 def export_csv(program: MotionProgram, path) -> None:
     """Write the samples as CSV ``t,x,y,z,qx,qy,qz,qw`` (s, m, unit quaternion scalar-last),
-    floats at repr precision (exact round trip), atomically."""
+    with a ninth column ``spray`` when the program has a trigger; floats at repr precision
+    (exact round trip), atomically."""
     validate_program(program, str(path))
-    rows = np.column_stack([np.asarray(program.t, dtype=float), np.asarray(program.position, dtype=float),
-                            np.asarray(program.quaternion, dtype=float)]).tolist()
-    text = ",".join(CSV_HEADER) + "\n" + "".join(",".join(map(repr, r)) + "\n" for r in rows)
+    cols = [np.asarray(program.t, dtype=float), np.asarray(program.position, dtype=float),
+            np.asarray(program.quaternion, dtype=float)]
+    if program.spray is not None:
+        cols.append(np.asarray(program.spray, dtype=float))
+    rows = np.column_stack(cols).tolist()
+    header = CSV_HEADER if program.spray is None else CSV_HEADER_SPRAY
+    text = ",".join(header) + "\n" + "".join(",".join(map(repr, r)) + "\n" for r in rows)
     try:
         atomic_write_text(path, text)
     except OSError as exc:
@@ -551,7 +623,8 @@ def export_csv(program: MotionProgram, path) -> None:
 
 def parse_csv_bytes(data: bytes, source="<csv>", *, mode="hand-operated", sample_rate_hz=None,
                     base_frame=None, tool=None, sensor_mount=None, meta=None) -> MotionProgram:
-    """Parse CSV samples (header ``t,x,y,z,qx,qy,qz,qw``) into a program; only MotionFileError escapes.
+    """Parse CSV samples (header ``t,x,y,z,qx,qy,qz,qw``, optionally ``,spray``) into a program;
+    only MotionFileError escapes.
 
     Quaternions within :data:`CSV_QUAT_TOL` of unit length are accepted and, if off by more
     than :data:`QUAT_TOL`, renormalised. ``sample_rate_hz`` defaults to 1 / median Δt to 9
@@ -569,27 +642,30 @@ def _parse_csv(data, source, mode, sample_rate_hz, base_frame, tool, sensor_moun
     if len(data) > MAX_FILE_BYTES:
         raise MotionFileError(f"{source}: file too large ({len(data)} bytes; the limit is {MAX_FILE_BYTES} bytes)")
     lines = _decode(data, source).split("\n")
-    header = [h.strip() for h in lines[0].rstrip("\r").split(",")]
-    if tuple(header) != CSV_HEADER:
-        raise MotionFileError(f"{source}: line 1: header must be {','.join(CSV_HEADER)!r}, "
-                              f"got {_describe(lines[0].rstrip())}")
+    header = tuple(h.strip() for h in lines[0].rstrip("\r").split(","))
+    if header not in (CSV_HEADER, CSV_HEADER_SPRAY):
+        raise MotionFileError(f"{source}: line 1: header must be {','.join(CSV_HEADER)!r} "
+                              f"(optionally with ',spray'), got {_describe(lines[0].rstrip())}")
     data_lines = lines[1:]
     while data_lines and not data_lines[-1].strip():
         data_lines.pop()
-    rows = _csv_rows_fast(data_lines)
+    rows = _csv_rows_fast(data_lines, header)
     if rows is not None:
         line_of = list(range(2, len(rows) + 2))
     else:
-        rows, line_of = _csv_rows(data_lines, source)
+        rows, line_of = _csv_rows(data_lines, source, header)
     if not rows:
         raise MotionFileError(f"{source}: no samples (only a header)")
     arr = np.array(rows, dtype=float)
     t, position, quaternion = arr[:, 0].copy(), arr[:, 1:4].copy(), arr[:, 4:8].copy()
+    spray = arr[:, 8].copy() if len(header) == len(CSV_HEADER_SPRAY) else None
     try:
         _check_samples(t, position, quaternion, None, source, quat_tol=CSV_QUAT_TOL)
+        if spray is not None:
+            _check_spray(spray, len(t), source)
     except MotionFileError as exc:  # say the line too
         msg = str(exc)
-        for field in ("samples.t[", "samples.position[", "samples.quaternion["):
+        for field in ("samples.t[", "samples.position[", "samples.quaternion[", "samples.spray["):
             if field in msg:
                 i = int(msg.split(field, 1)[1].split("]", 1)[0])
                 msg = f"{msg} (line {line_of[i]})"
@@ -605,31 +681,31 @@ def _parse_csv(data, source, mode, sample_rate_hz, base_frame, tool, sensor_moun
                             base_frame=np.eye(4) if base_frame is None else np.asarray(base_frame, dtype=float),
                             tool=np.eye(4) if tool is None else np.asarray(tool, dtype=float),
                             sensor_mount=np.eye(4) if sensor_mount is None else np.asarray(sensor_mount, dtype=float),
-                            meta={"source_csv": str(source)} if meta is None else dict(meta))
+                            meta={"source_csv": str(source)} if meta is None else dict(meta), spray=spray)
     validate_program(program, source)
     return program
 
 
-def _csv_rows_fast(lines):
+def _csv_rows_fast(lines, header=CSV_HEADER):
     """The rows as lists of numbers via orjson (lines joined into one JSON array), or None when
     anything is unusual (then the line-by-line parser decides and words the error)."""
     if _orjson is None or not lines:
         return None
     text = "[[" + "],[".join(lines) + "]]"
-    if text.count(",") != len(lines) * len(CSV_HEADER) - 1 or not _shallow(text):
+    if text.count(",") != len(lines) * len(header) - 1 or not _shallow(text):
         return None
     try:
         rows = _orjson.loads(text)
     except ValueError:
         return None
-    if len(rows) != len(lines) or set(map(len, rows)) != {len(CSV_HEADER)}:
+    if len(rows) != len(lines) or set(map(len, rows)) != {len(header)}:
         return None
     if set(map(type, itertools.chain.from_iterable(rows))) - {float, int}:
         return None
     return rows
 
 
-def _csv_rows(lines, source):
+def _csv_rows(lines, source, header=CSV_HEADER):
     """Line-by-line CSV parser: rows of floats and their line numbers; MotionFileError naming
     the line, sample and column of the first bad value. Blank lines are skipped."""
     rows, line_of = [], []
@@ -638,8 +714,8 @@ def _csv_rows(lines, source):
         if not line.strip():
             continue
         sample = len(rows)
-        if line.count(",") != len(CSV_HEADER) - 1:  # counted before splitting: bounded memory
-            raise MotionFileError(f"{source}: line {lineno} (sample {sample}): expected {len(CSV_HEADER)} "
+        if line.count(",") != len(header) - 1:  # counted before splitting: bounded memory
+            raise MotionFileError(f"{source}: line {lineno} (sample {sample}): expected {len(header)} "
                                   f"values, got {line.count(',') + 1}")
         fields = line.split(",")
         try:
@@ -647,7 +723,7 @@ def _csv_rows(lines, source):
                 raise ValueError
             rows.append([float(f) for f in fields])
         except ValueError:
-            for name, f in zip(CSV_HEADER, fields):
+            for name, f in zip(header, fields):
                 try:
                     if "_" in f:
                         raise ValueError
