@@ -74,6 +74,9 @@ def _run(args, report: dict) -> int:
         raise
     res = playback_run(cfg, plan, faults=faults)
     report.update(res.report)
+    from trainer.paint.report import paint_playback
+
+    report.update(paint_playback(plan, program, res, cfg.paint))
     if args.out and res.program is not None:
         save_program(res.program, args.out)
         report["out"] = args.out
@@ -88,6 +91,10 @@ def _print(r: dict) -> None:
           f"axis max {r['tool_axis_error_max_rad'] * 1e3:.2f} mrad")
     print(f"  limit ratios: velocity {r['max_joint_velocity_ratio']:.3f}, acceleration "
           f"{r['max_joint_acceleration_ratio']:.3f}")
+    if r.get("film_mean_m") is not None:
+        from trainer.paint.report import film_line
+
+        print(film_line(r))
     if r.get("stop_reason"):
         print(f"  PROTECTIVE STOP at {r['stop_time_s']:.3f} s: {r['stop_reason']}")
     if r.get("out"):

@@ -81,6 +81,10 @@ def _print(rep: dict) -> None:
           f"max {mm('recording_position_error_max_m')}")
     if rep.get("max_pressure_pa") is not None:
         print(f"  pressures: {rep['min_pressure_pa'] / 1e5:.1f} .. {rep['max_pressure_pa'] / 1e5:.1f} bar")
+    if rep.get("film_mean_m") is not None:
+        from trainer.paint.report import film_line
+
+        print(film_line(rep))
     if rep.get("stop_reason"):
         print(f"  PROTECTIVE STOP at {rep['stop_time_s']:.3f} s: {rep['stop_reason']}")
     if rep.get("out"):

@@ -74,10 +74,12 @@ class Recorder:
     mode: "hand-operated" or "assisted"; rate_hz: sample rate; M: sensor mount (4×4, frame 5);
     E: tool description for assisted mode (4×4, frame 5; default M, the tool where the sensor is).
     Memory: 104 bytes per sample (:class:`_SampleStore`); the error figures are running sums.
+    trigger: the gun trigger read with each sample, ``trigger(t)`` → flow fraction 0…1 (the
+    program's ``spray``), or None (no trigger recorded).
     """
 
     def __init__(self, mode: str, rate_hz: float, arm: tr400.TR400Params, M: np.ndarray,
-                 E: np.ndarray | None = None, journal=None, jit: bool | None = None):
+                 E: np.ndarray | None = None, journal=None, jit: bool | None = None, trigger=None):
         if mode not in ("hand-operated", "assisted"):
             raise ValueError(f"unknown recording mode {mode!r}")
         if not rate_hz > 0:
@@ -91,6 +93,8 @@ class Recorder:
         self._M_rows = self.M[:3].tolist()
         self._E_rows = self.E[:3].tolist()
         self.journal = journal
+        self._trigger = trigger
+        self._spray: list[float] = []
         self.next_t = 0.0
         self._store = _SampleStore()
         self._n_err = 0            # samples with a true marker pose
@@ -126,6 +130,8 @@ class Recorder:
         Returns C (4×4). The poses are composed on plain floats (three rows [R | p]).
         """
         joints = theta if joints is None else joints
+        if self._trigger is not None:
+            self._spray.append(float(self._trigger(t)))
         if self._kernel is not None:
             return self._add_compiled(t, theta, D_measured, C_true, joints)
         T = tr400.pose_rows(theta, self.arm)
@@ -189,7 +195,8 @@ class Recorder:
             t=a[:, 0].copy(), position=a[:, 1:4].copy(), quaternion=a[:, 4:8].copy(),
             joints=a[:, 8:13].copy(), mode=self.mode, sample_rate_hz=self.rate_hz,
             base_frame=np.eye(4), tool=np.eye(4) if self.mode == "hand-operated" else self.E,
-            sensor_mount=self.M, meta=dict(meta))
+            sensor_mount=self.M, meta=dict(meta),
+            spray=None if self._trigger is None else np.array(self._spray))
 
     def error_figures(self) -> dict:
         """Recorded vs true marker path: position RMS/max (m), axis RMS (rad)."""

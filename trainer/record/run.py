@@ -38,7 +38,7 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
                          tracking_iterations=cfg.sensor.tracking_iterations,
                          recording_iterations=cfg.sensor.recording_iterations, jit=jit)
     M = tr400.sensor_mount(cfg.arm)
-    recorder = Recorder(mode, rate, cfg.arm, M, journal=journal, jit=jit)
+    recorder = Recorder(mode, rate, cfg.arm, M, journal=journal, jit=jit, trigger=getattr(operator, "spray", None))
     return Session(cfg, ref, recorder, faults=faults, jit=jit)
 
 
@@ -51,4 +51,9 @@ def record_run(cfg: Config, operator, duration: float | None = None, **kw) -> Ru
     res.report["tracking_lost"] = res.stop is not None and res.stop.kind == "sensor-range"
     res.report["mode"] = session.recorder.mode
     res.report["operator"] = getattr(operator, "name", "file")
+    if res.program is not None and res.program.spray is not None:
+        res.program.process = cfg.paint.process()
+        from trainer.paint.report import record_film_report
+
+        res.report.update(record_film_report(res.program, operator, cfg.paint))
     return res

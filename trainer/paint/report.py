@@ -1,0 +1,87 @@
+"""Film figures for the record and playback reports (issue 19, DESIGN.md 7).
+
+Record: the figures of the painter's coat (the true tool path), and how far the program's coat
+is from it (``film_recording_diff_rms_rel``). Playback: the figures of the robot's coat (the
+executed tool, the panel moved with the frame B) over the program coat's painted area, and its
+cell-by-cell difference to the program's coat (``film_program_mean_m``, ``film_diff_*_rel``).
+The gun of a program is its ``process`` (else the configuration's ``paint`` section); the
+grid cell and sub-step always come from the configuration.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from robot_models.paint import PaintParams
+from trainer.paint.coat import (film_difference, film_figures, operator_coat, program_coat,
+                                program_params)
+
+
+def gun_for(program, cfg_paint: PaintParams) -> PaintParams:
+    """The program's gun (its ``process``) on the configuration's grid."""
+    if program.process is None:
+        return cfg_paint
+    p = program_params(program, None)
+    return dataclasses.replace(p, cell=cfg_paint.cell, substep=cfg_paint.substep)
+
+
+def record_film_report(program, operator, params: PaintParams) -> dict:
+    """Film keys of a record report: the painter's coat, and the program's against it."""
+    if program is None or len(program) < 2:
+        return {}
+    painter = operator_coat(operator, program.t, params)
+    rep = film_figures(painter)
+    diff = film_difference(program_coat(program, params), painter)
+    rep["film_recording_diff_rms_rel"] = diff["film_diff_rms_rel"]
+    rep["film_recording_diff_max_rel"] = diff["film_diff_max_rel"]
+    return rep
+
+
+def executed_spray(plan, program, t) -> np.ndarray | None:
+    """The trigger during playback at times t (s): the program's trigger at the path position
+    the plan is at (the path parameter is the recorded time, ``trainer.playback.prepare``)."""
+    if program.spray is None:
+        return None
+    s = plan.trajectory.path_state(np.asarray(t, dtype=float))[0]
+    tp = plan.prepared.t0 + np.asarray(s, dtype=float)
+    i = np.clip(np.searchsorted(program.t, tp + 1e-9, side="right") - 1, 0, len(program.t) - 1)
+    return np.asarray(program.spray, dtype=float)[i]
+
+
+def playback_film_report(program, executed, params: PaintParams) -> dict:
+    """Film keys of a playback report: the executed coat against the program's (both on the
+    panel in its own frame; ``executed`` referred back to the program's frame, base_frame B)."""
+    if executed is None or len(executed) < 2:
+        return {}
+    ref = program_coat(program, params)
+    exe = program_coat(executed, params)
+    rep = film_figures(exe, ref)
+    rep["spray_assumed"] = ref.spray_assumed
+    rep.update(film_difference(exe, ref))
+    return rep
+
+
+def paint_playback(plan, program, res, cfg_paint: PaintParams) -> dict:
+    """Give the executed program of a playback run ``res`` its trigger and process, and return
+    the film keys of its report (empty when nothing was executed)."""
+    exe = res.program
+    if exe is None or len(exe) < 2:
+        return {}
+    exe.spray = executed_spray(plan, program, exe.t)
+    exe.process = program.process
+    return playback_film_report(program, exe, gun_for(program, cfg_paint))
+
+
+def film_line(r: dict) -> str:
+    """One line of a report's film figures for the console (µm)."""
+    um = lambda k: "-" if r.get(k) is None else f"{r[k] * 1e6:.1f}"  # noqa: E731
+    line = (f"  film: mean {um('film_mean_m')} µm (std {um('film_std_m')}, min {um('film_min_m')}, "
+            f"max {um('film_max_m')}), coverage {r.get('film_coverage', 0) * 100:.0f} % of the panel, "
+            f"{r.get('spray_on_s', 0):.1f} s sprayed, {(r.get('deposited_volume_m3') or 0) * 1e6:.1f} ml on the panel")
+    if r.get("film_diff_rms_rel") is not None:
+        line += (f"\n  film vs the program's ({um('film_program_mean_m')} µm): difference rms "
+                 f"{r['film_diff_rms_rel'] * 100:.1f} %, max {r['film_diff_max_rel'] * 100:.1f} %")
+    if r.get("spray_assumed"):
+        line += "\n  (the program has no trigger: the gun was assumed on throughout)"
+    return line
