@@ -6,8 +6,8 @@ from trainer.files.program import MotionProgram
 from trainer.playback.process_timing import path_speed_bound, slowed_stretches, spray_on_intervals
 
 
-def _program(spray):
-    n = len(spray)
+def _program(spray, n=None):
+    n = len(spray) if spray is not None else n
     t = 10.0 + np.arange(n) * 0.1
     return MotionProgram(t=t, position=np.zeros((n, 3)), quaternion=np.tile([0, 0, 0, 1.0], (n, 1)),
                          spray=None if spray is None else np.asarray(spray, dtype=float))
@@ -29,7 +29,7 @@ def test_the_bound_is_the_recorded_speed_where_any_neighbouring_step_sprays():
 
 def test_a_program_without_trigger_keeps_its_recorded_speed_everywhere():
     g = np.linspace(0.0, 0.6, 13)
-    assert (path_speed_bound(g, _program(None), cap=100.0) == 1.0).all()
+    assert (path_speed_bound(g, _program(None, 7), cap=100.0) == 1.0).all()
 
 
 def test_a_gun_on_stretch_slowed_by_a_limit_is_reported_with_its_factor_and_film_cost():
