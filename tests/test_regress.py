@@ -152,7 +152,7 @@ def test_baseline_update_then_unchanged(tmp_path, capsys):
     summ = tmp_path / "s.json"
     assert cli(["regress", str(suite), "-j", "2", "--json", str(summ)]) == 0  # deterministic: nothing moved
     assert {c["change"] for c in json.loads(summ.read_text())["scenarios"][0]["checks"]} == {"="}
-    assert cli(["regress", str(suite), "-j", "1", "--json", str(summ), "--set", "hydraulics.beta=5e8"]) in (0, 1)
+    assert cli(["regress", str(suite), "-j", "1", "--json", str(summ), "--force", "--set", "hydraulics.beta=5e8"]) in (0, 1)
     rows = {c["metric"]: c for c in json.loads(summ.read_text())["scenarios"][0]["checks"]}
     assert rows["stop_reason"]["change"] == "="
     assert rows["rise_time_s"]["change"].endswith("%") and rows["rise_time_s"]["change"] != "="

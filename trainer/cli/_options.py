@@ -1,6 +1,8 @@
 """One module per headless subcommand; each defines ``register(subparsers)``.
 
-Shared flags (``--set``, ``--report``, ``--seed``) come from :func:`add_common`.
+Shared flags (``--set``, ``--report``, ``--seed``, ``--force``) come from :func:`add_common`.
+Every command calls :func:`check_args_outputs` with its outputs and inputs before any work
+starts (the output policy of :mod:`trainer.files.outputs`).
 """
 from __future__ import annotations
 
@@ -16,6 +18,23 @@ def add_common(parser: argparse.ArgumentParser, report: bool = True) -> None:
     parser.add_argument("--seed", type=int, default=None, help="seed of every random source (default: sim.seed)")
     if report:
         parser.add_argument("--report", metavar="FILE", help="write the run's figures as JSON (SI units)")
+    add_force(parser)
+
+
+def add_force(parser: argparse.ArgumentParser) -> None:
+    """``--force``: outputs may replace existing files (never an input, never another output)."""
+    parser.add_argument("--force", action="store_true",
+                        help="replace existing output files (an input or another output is never replaced)")
+
+
+def check_args_outputs(args, outputs=(), inputs=()) -> None:
+    """The output policy (:func:`trainer.files.outputs.check_outputs`) for this command's
+    ``--report`` (if it has one) and ``outputs``, against ``inputs``; ``--force`` from ``args``.
+    Call it before any work starts."""
+    from trainer.files.outputs import check_outputs
+
+    report = getattr(args, "report", None)
+    check_outputs([*outputs, ("--report", report)], inputs, force=bool(getattr(args, "force", False)))
 
 
 PRESET_HELP = "servo controller preset: 1..6 (Table A4.1), zn-p, zn-pi, fb-p, fb-pi (default fb-pi)"

@@ -1,7 +1,7 @@
 """``analyze FIGURE``: one of the dissertation's control-analysis figures, drawn from this project's models."""
 from __future__ import annotations
 
-from trainer.cli._options import add_common, config_from_args, maybe_report
+from trainer.cli._options import add_common, check_args_outputs, config_from_args, maybe_report
 
 FIGURES = ("5.3", "5.4", "6.3", "6.4", "6.5", "8.1", "8.2", "8.3", "8.4")
 
@@ -23,6 +23,9 @@ def register(sub) -> None:
 def run(args) -> int:
     from trainer.studies.analysis.figures import USES_PRESET, compute
 
+    from trainer.files.outputs import Output
+
+    check_args_outputs(args, [Output("--out", args.out, image=True)])
     cfg = config_from_args(args)
     rep = compute(args.figure, cfg, args.preset)
     if args.preset is not None and args.figure not in USES_PRESET:

@@ -5,13 +5,17 @@ import os
 
 import numpy as np
 
-from trainer.cli._options import add_common, config_from_args, maybe_report
+from trainer.cli._options import add_common, check_args_outputs, config_from_args, maybe_report
+
+NAME = "demo.motion.json"
 
 
 def register(sub) -> None:
     p = sub.add_parser("demo", help="record the zigzag headless, save it, play it back moved; print what it did")
     p.add_argument("--duration", type=float, default=8.0, help="simulated seconds of recording (default 8)")
-    p.add_argument("--out", default="demo.motion.json", help="where to save the recording (default demo.motion.json)")
+    p.add_argument("--out-dir", default=None, metavar="DIR",
+                   help="folder for the recording (DIR/demo.motion.json); default: a new folder demo-N here")
+    p.add_argument("--out", default=None, metavar="FILE", help="save the recording to FILE instead")
     p.add_argument("--no-playback", action="store_true", help="only record")
     add_common(p)
     p.set_defaults(func=run)
@@ -27,11 +31,24 @@ def run(args) -> int:
     from trainer.playback.run import playback_run
     from trainer.record.run import record_run
 
+    from trainer.files.outputs import check_out_dir
+
     if not args.duration > 0:
         raise ConfigError(f"--duration must be positive, got {args.duration}")
-    if os.path.isdir(args.out):
-        raise ConfigError(f"--out {args.out}: is a folder, name a file")
+    if args.out is not None and args.out_dir is not None:
+        raise ConfigError("--out and --out-dir: give one of them")
+    if args.out is not None:
+        out = args.out
+        check_args_outputs(args, [("--out", out)])
+    else:
+        folder = args.out_dir if args.out_dir is not None else _free_folder_name()
+        check_out_dir("--out-dir", folder)
+        out = os.path.join(folder, NAME)
+        check_args_outputs(args, [("--out-dir", out)] if os.path.isdir(folder) else [])
     cfg = config_from_args(args)
+    if args.out is None:
+        os.makedirs(folder, exist_ok=args.out_dir is not None)  # a fresh folder is never one that exists
+    args.out = out
     home = tr400.home_theta(cfg.arm)
     S = tr400.sensor_pose(home, cfg.arm)
     print("TR400 home pose (base frame: y up, z reach, x lateral)")
@@ -57,3 +74,11 @@ def run(args) -> int:
         report["playback"] = pb
     maybe_report(args, report)
     return 0 if r["stop_reason"] is None else 4
+
+
+def _free_folder_name(base: str = ".") -> str:
+    """A folder name ``demo-N`` in ``base`` that is not taken (the lowest N)."""
+    n = 1
+    while os.path.lexists(os.path.join(base, f"demo-{n}")):
+        n += 1
+    return os.path.join(base, f"demo-{n}")

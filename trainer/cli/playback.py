@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from trainer.cli._options import add_common, add_preset, config_from_args, reporting
+from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
 
 
 def register(sub) -> None:
@@ -48,6 +48,8 @@ def _tool(text):
 
 
 def run(args) -> int:
+    tool_file = args.tool if args.tool is not None and os.path.isfile(args.tool) else None
+    check_args_outputs(args, [("--out", args.out)], [("program", args.program), ("tool file", tool_file)])
     with reporting(args) as report:
         report["program"] = args.program
         return _run(args, report)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from trainer.cli._options import add_common, add_preset, config_from_args, reporting
+from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
 
 
 def register(sub) -> None:
@@ -25,6 +25,13 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from trainer.files.journal import journal_path
+    from trainer.files.outputs import Output
+
+    operator_file = args.operator if os.path.exists(args.operator) else None
+    journal = None if args.out is None else str(journal_path(args.out))
+    check_args_outputs(args, [("--out", args.out), Output("--out's journal", journal, may_exist=True)],
+                       [("operator file", operator_file)])
     with reporting(args) as report:
         return _run(args, report)
 
@@ -38,8 +45,6 @@ def _run(args, report: dict) -> int:
     cfg = config_from_args(args)
     if args.duration is not None and not args.duration > 0:
         raise ConfigError(f"--duration must be positive, got {args.duration}")
-    if args.out is not None and os.path.isdir(args.out):
-        raise ConfigError(f"--out {args.out}: is a folder, name a file")
     faults = [parse_fault(f) for f in args.fault]
     operator = make_operator(args.operator, args.speed)
     journal = None

@@ -19,18 +19,14 @@ def run(args) -> int:
     from trainer.errors import MotionFileError
     from trainer.files.journal import SUFFIX, recover_journal
     from trainer.files.motion_file import save_program
+    from trainer.files.outputs import check_outputs
 
     out = args.out
     if out is None:
         if not args.journal.endswith(SUFFIX):
             raise MotionFileError(f"{args.journal}: name does not end in {SUFFIX}; say where to save with --out FILE")
         out = args.journal[: -len(SUFFIX)]
-    if os.path.isdir(out):
-        raise MotionFileError(f"{out}: is a folder, name a file with --out")
-    if os.path.exists(out) and not args.force:
-        raise MotionFileError(f"{out}: exists; not overwritten (use --force, or --out another file)")
-    if os.path.abspath(out) == os.path.abspath(args.journal):
-        raise MotionFileError(f"{out}: is the journal itself; name another file with --out")
+    check_outputs([("--out", out)], [("journal", args.journal)], force=args.force)
     program = recover_journal(args.journal)
     save_program(program, out)  # atomic, then read back and verified
     rec = program.meta.get("recovery", {})

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from trainer.cli._options import add_common
+from trainer.cli._options import add_common, check_args_outputs
 
 #: The shipped suite (the project's own regression baseline).
 DEFAULT_SUITE = Path(__file__).resolve().parents[2] / "scenarios"
@@ -39,6 +39,30 @@ def default_baseline(suites: list[str]) -> str:
     return os.path.join(folder, "baseline.json")
 
 
+def _check_outputs(args, scenarios, base_path) -> None:
+    """The output policy: --junit, --json and the files --out-dir will hold, against every
+    scenario file, the files scenarios read, and the baseline (written only by --update-baseline)."""
+    from trainer.files.outputs import Output, check_out_dir
+
+    inputs = [("scenario file", sc.source) for sc in scenarios if sc.source and os.path.isfile(sc.source)]
+    for sc in scenarios:
+        for key in (("record", "operator"), ("playback", "program")):
+            v = (sc.spec.get(key[0]) or {}).get(key[1])
+            if isinstance(v, str) and os.path.isfile(v):
+                inputs.append((f"{'.'.join(key)} of scenario {sc.name}", v))
+    outputs = [("--junit", args.junit), ("--json", args.json)]
+    if args.update_baseline:
+        outputs.append(Output("--update-baseline", base_path, may_exist=True))
+    else:
+        inputs.append(("baseline", base_path))
+    if args.out_dir is not None:
+        check_out_dir("--out-dir", args.out_dir, inputs)
+        kinds = [".report.json", ".motion.json"] + ([".window.png", ".plots.png"] if args.gui_offscreen else [])
+        if os.path.isdir(args.out_dir):  # (a folder still to be made holds nothing to protect)
+            outputs += [("--out-dir", os.path.join(args.out_dir, sc.name + k)) for sc in scenarios for k in kinds]
+    check_args_outputs(args, outputs, inputs)
+
+
 def run(args) -> int:
     from trainer.files.atomic import write_json
     from trainer.errors import ConfigError
@@ -66,9 +90,10 @@ def run(args) -> int:
         raise ConfigError("--gui-offscreen needs --out-dir DIR for the PNG files")
     if args.gui_offscreen and hooks.gui_runner() is None:
         raise ConfigError("--gui-offscreen needs the desktop application (ui/); run it as 'python main.py regress'")
+    base_path = args.baseline or default_baseline(suites)
+    _check_outputs(args, scenarios, base_path)
     if args.out_dir:
         os.makedirs(args.out_dir, exist_ok=True)
-    base_path = args.baseline or default_baseline(suites)
     baseline = load_baseline(base_path)
     jobs = args.jobs if args.jobs is not None else default_jobs()
     n = len(scenarios)

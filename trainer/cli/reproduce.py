@@ -1,7 +1,7 @@
 """``reproduce``: the dissertation's model-derived figures beside this project's models."""
 from __future__ import annotations
 
-from trainer.cli._options import add_common, config_from_args, maybe_report
+from trainer.cli._options import add_common, check_args_outputs, config_from_args, maybe_report
 
 
 def register(sub) -> None:
@@ -14,6 +14,7 @@ def run(args) -> int:
     from trainer.studies.analysis import reproduce_rows  # noqa: F401  (registers the Section 6.3 rows)
     from trainer.studies.reproduce import reproduce
 
+    check_args_outputs(args, [])
     cfg = config_from_args(args)
     rows = reproduce(cfg)
     print(f"{'name':<16} {'equation':<24} {'seed':>11} {'model':>11} {'diff':>8}  source")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 
-from trainer.cli._options import add_common, config_from_args, maybe_report
+from trainer.cli._options import add_common, check_args_outputs, config_from_args, maybe_report
 
 
 def register(sub) -> None:
@@ -31,6 +31,7 @@ def run(args) -> int:
     from robot_models.sensor import reference_tables as ref
     from robot_models.sensor import tables
 
+    check_args_outputs(args, [])
     cfg = config_from_args(args)
     sp = cfg.sensor
     report: dict = {"leakage": sp.leakage, "misalignment_rad": sp.misalignment}

@@ -1,7 +1,7 @@
 """``step``: the step experiment of Appendix A4.2 for one servo under a controller preset."""
 from __future__ import annotations
 
-from trainer.cli._options import add_common, add_preset, config_from_args, maybe_report
+from trainer.cli._options import add_common, check_args_outputs, add_preset, config_from_args, maybe_report
 
 
 def register(sub) -> None:
@@ -18,6 +18,9 @@ def register(sub) -> None:
 def run(args) -> int:
     from trainer.studies.step import plot_steps, run_step
 
+    from trainer.files.outputs import Output
+
+    check_args_outputs(args, [Output("--plot", args.plot, image=True)])
     cfg = config_from_args(args)
     res = run_step(cfg, servo=args.servo, size=args.size_mm * 1e-3, preset=cfg.control.preset,
                    duration=args.duration)

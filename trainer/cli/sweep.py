@@ -1,7 +1,7 @@
 """``sweep``: one run per point of a parameter grid or random sample; one table, one plot."""
 from __future__ import annotations
 
-import os
+from trainer.cli._options import add_force, check_args_outputs
 
 
 def register(sub) -> None:
@@ -32,6 +32,7 @@ def register(sub) -> None:
     p.add_argument("--plot", metavar="PNG", help="summary plot (default: max radial deviation over speed per preset)")
     p.add_argument("--plot-x", default=None, help="x of the plot (an axis or a metric)")
     p.add_argument("--plot-y", default=None, help="y of the plot (a metric)")
+    add_force(p)
     p.set_defaults(func=run)
 
 
@@ -59,6 +60,12 @@ def run(args) -> int:
     from trainer.studies.regress.backends import default_jobs, make_backend
     from trainer.studies.regress.sweep import parse_grid, parse_range, plot_sweep, points, run_sweep
 
+    from trainer.files.outputs import Output
+
+    prefix = _prefix(args.out)
+    csv, js = (args.out, None) if not prefix else (prefix + ".csv", prefix + ".json")
+    check_args_outputs(args, [("--out", csv), ("--out", js), Output("--plot", args.plot, image=True)],
+                       [("scenario", args.scenario)])
     base = base_spec(args)
     axes = [parse_grid(g) for g in args.grid] + [parse_range(r) for r in args.range]
     n = len(points(axes, args.sample, args.seed))
@@ -79,10 +86,6 @@ def run(args) -> int:
     print(f"{len(res.points)} runs ({res.failed} failed) in {res.wall_s:.1f} s on {res.backend.get('name')}: "
           f"{len(res.points) / res.wall_s:.2f} runs/s")
     if args.out:
-        prefix = args.out[:-4] if args.out.endswith((".csv", ".json")) else args.out
-        prefix = prefix[:-1] if prefix.endswith(".") else prefix
-        if os.path.dirname(prefix):
-            os.makedirs(os.path.dirname(prefix), exist_ok=True)
         atomic_write_text(prefix + ".csv", res.to_csv())
         write_json(prefix + ".json", res.to_json())
         print(f"table written to {prefix}.csv and {prefix}.json")
@@ -90,6 +93,16 @@ def run(args) -> int:
         x, y = plot_sweep(res, args.plot, x=args.plot_x, y=args.plot_y)
         print(f"plot of {y} over {x} written to {args.plot}")
     return 0 if res.failed == 0 else 1
+
+
+def _prefix(out):
+    """PREFIX of ``--out PREFIX`` (a trailing .csv/.json or dot dropped), or None."""
+    if out is None:
+        return None
+    if out.strip() == "":
+        return ""
+    prefix = out[:-4] if out.endswith(".csv") else out[:-5] if out.endswith(".json") else out
+    return prefix[:-1] if prefix.endswith(".") else prefix
 
 
 def format_rows(res, width: int = 6) -> str:
