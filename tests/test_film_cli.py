@@ -57,7 +57,7 @@ def test_film_refuses_to_replace_outputs_without_force_and_never_an_input(tmp_pa
     png.write_bytes(b"keep")
     assert main(["film", str(path), "--png", str(png)]) == 2
     assert png.read_bytes() == b"keep"
-    assert "exists (use --force" in capsys.readouterr().err
+    assert "exists; not overwritten (use --force" in capsys.readouterr().err
     assert main(["film", str(path), "--report", str(path), "--force"]) == 2
     assert load_program(path).spray is not None  # the input untouched
     assert main(["film", str(path), "--png", str(png), "--force"]) == 0

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from trainer.cli._options import add_common, config_from_args, reporting
+from trainer.cli._options import add_common, check_args_outputs, config_from_args, reporting
 
 
 def register(sub) -> None:
@@ -15,28 +15,15 @@ def register(sub) -> None:
                    help="where the work piece was for --executed: the panel moved by this frame B "
                         "(m, degrees; default the executed file's own base frame, which playback writes)")
     p.add_argument("--png", default=None, metavar="FILE", help="draw the map(s) here, colour bar in µm")
-    p.add_argument("--force", action="store_true", help="replace existing --png / --report files")
     add_common(p)
     p.set_defaults(func=run)
 
 
-def _check_outputs(args) -> None:
-    from trainer.errors import ConfigError
-
-    inputs = [os.path.realpath(x) for x in (args.program, args.executed) if x]
-    for flag, path in (("--png", args.png), ("--report", args.report)):
-        if not path:
-            continue
-        if os.path.realpath(path) in inputs:
-            raise ConfigError(f"{flag} {path}: is one of the inputs; name another file")
-        if os.path.isdir(path):
-            raise ConfigError(f"{flag} {path}: is a folder, name a file")
-        if os.path.exists(path) and not args.force:
-            raise ConfigError(f"{flag} {path}: exists (use --force to replace it)")
-
-
 def run(args) -> int:
-    _check_outputs(args)  # before the report context: a refused --report must not be written either
+    from trainer.files.outputs import Output
+
+    check_args_outputs(args, [Output("--png", args.png, image=True)],
+                       [("program", args.program), ("executed program", args.executed)])
     with reporting(args) as report:
         report["program"] = args.program
         return _run(args, report)
