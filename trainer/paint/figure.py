@@ -4,6 +4,7 @@ seen from the gun, v up), in cm."""
 from __future__ import annotations
 
 import io
+import os
 
 import numpy as np
 
@@ -36,5 +37,5 @@ def coat_png(path, coats: list, titles: list[str], difference: bool = False) -> 
         ax.set_ylabel("v (cm)")
         fig.colorbar(im, ax=ax, shrink=0.8, label="wet film (µm)")
     buf = io.BytesIO()
-    fig.savefig(buf, format="png")
+    fig.savefig(buf, format=os.path.splitext(str(path))[1][1:].lower() or "png")
     atomic_write_bytes(path, buf.getvalue())
