@@ -123,6 +123,9 @@ def _playback(cfg, spec: dict, program_text: str | None):
                          time_factor=float(pb.get("time_factor", 1.0)), arm=cfg.arm, hydraulics=cfg.hydraulics)
     res = playback_run(cfg, plan, faults=[parse_fault(f) for f in spec.get("faults", [])])
     res.report["program_samples"] = len(program)
+    from trainer.paint.report import paint_playback
+
+    res.report.update(paint_playback(plan, program, res, cfg.paint))
     return res.report, None, res
 
 
