@@ -7,7 +7,7 @@ import pytest
 from robot_models import paint
 from robot_models.paint import PaintParams, PanelGrid, coat, film_rate
 from trainer.paint import kernel
-from trainer.paint.coat import film_difference, film_figures, operator_coat, program_coat
+from trainer.paint.coat import LiveCoat, film_difference, film_figures, operator_coat, program_coat
 from trainer.paint.panel import panel_pose
 from trainer.files.program import MotionProgram
 from trainer.playback.frames import frame_from_flag
@@ -184,3 +184,15 @@ def test_panel_frame_is_right_handed_and_faces_the_gun():
     np.testing.assert_allclose(R.T @ R, np.eye(3))
     assert np.linalg.det(R) == pytest.approx(1.0)
     assert R[2, 2] == -1.0  # w points from the panel towards the robot (−z of the base)
+
+
+def test_a_live_coat_grown_sample_by_sample_equals_the_programs():
+    op = make_operator("zigzag", 3.0)
+    prog = _program_of(op, rate=40.0)
+    p = PaintParams()
+    live = LiveCoat(p)
+    for t, H, s in zip(prog.t, prog.poses(), prog.spray):
+        live.add(t, H, s)
+    whole = program_coat(prog, p)
+    np.testing.assert_allclose(live.coat.film, whole.film, rtol=1e-9, atol=1e-12 * whole.film.max())
+    assert live.coat.spray_on_s == pytest.approx(whole.spray_on_s)

@@ -169,3 +169,35 @@ def film_difference(c: Coat, reference: Coat) -> dict:
     d = c.film[area] - reference.film[area]
     return {"film_program_mean_m": ref_mean, "film_diff_rms_rel": math.sqrt(float(np.mean(d * d))) / ref_mean,
             "film_diff_max_rel": float(np.abs(d).max()) / ref_mean}
+
+
+class LiveCoat:
+    """The coat growing sample by sample, for a live view (the GUI) during recording or playback.
+
+    ``add(t, pose, spray)`` with the gun pose (4×4, base frame) and trigger of each new sample
+    deposits the interval from the previous sample (its trigger held, as :func:`coat`);
+    ``coat`` is the :class:`Coat` so far (the same film as :func:`coat_of_poses` of all samples).
+    ``work_frame``: where the panel is (base frame; default where it was taught).
+    """
+
+    def __init__(self, params: PaintParams | None = None, work_frame=None):
+        self.params = params or PaintParams()
+        self.work_frame = work_frame
+        self.grid = panel_grid(self.params.cell)
+        self.film = np.zeros(self.grid.shape)
+        self.spray_on_s = 0.0
+        self._last = None  # (t, nozzle (3,), axis (3,), spray) of the previous sample
+
+    def add(self, t: float, pose, spray: float = 1.0) -> None:
+        nozzle, axis = gun_in_panel(np.asarray(pose, dtype=float)[None], self.work_frame)
+        now = (float(t), nozzle[0], axis[0], min(max(float(spray), 0.0), 1.0))
+        if self._last is not None and now[0] > self._last[0]:
+            t0, n0, a0, s0 = self._last
+            coat(self.grid, [t0, now[0]], [n0, now[1]], [a0, now[2]], [s0, 0.0], self.params,
+                 out=self.film, kernel=_kernel())
+            self.spray_on_s += s0 * (now[0] - t0)
+        self._last = now
+
+    @property
+    def coat(self) -> Coat:
+        return Coat(self.film, self.grid, self.spray_on_s, self.params)
