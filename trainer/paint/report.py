@@ -32,6 +32,7 @@ def record_film_report(program, operator, params: PaintParams) -> dict:
         return {}
     painter = operator_coat(operator, program.t, params)
     rep = film_figures(painter)
+    rep["spray_assumed"] = bool(getattr(operator, "spray_assumed", False))
     diff = film_difference(program_coat(program, params), painter)
     rep["film_recording_diff_rms_rel"] = diff["film_diff_rms_rel"]
     rep["film_recording_diff_max_rel"] = diff["film_diff_max_rel"]

@@ -286,6 +286,7 @@ class ProgramOperator(OperatorMotion):
         self._q0 = Rotation.from_quat(program.quaternion[0])
         self.duration = float(self._t[-1])
         self._spray = None if program.spray is None else np.asarray(program.spray, dtype=float)
+        self.spray_assumed = program.spray is None  # no trigger in the file: the gun on throughout
 
     def spray(self, t: float) -> float:
         if self._spray is None:
@@ -311,6 +312,7 @@ class TimeScaled(OperatorMotion):
         self.inner, self.factor = inner, float(factor)
         self.name = inner.name
         self.duration = inner.duration / self.factor
+        self.spray_assumed = getattr(inner, "spray_assumed", False)
 
     def pose(self, t: float) -> np.ndarray:
         return self.inner.pose(t * self.factor)
