@@ -10,7 +10,9 @@ m), the marker's rod (the gun axis) along the frame's z axis. Built-ins:
 - ``hold``: the marker held still.
 
 Speeds ramp up smoothly from rest (and down at the end) so the operator's acceleration is
-finite. ``speed`` scales any motion in time. A program file (CSV or motion file) can be
+finite. ``spray(t)`` is the gun trigger (flow fraction 0…1): the zigzag sprays along its
+strokes while it cruises and not in the turns; line, circle and figure8 spray throughout; step
+and hold do not paint. ``speed`` scales any motion in time. A program file (CSV or motion file) can be
 played as an operator too (:class:`ProgramOperator`).
 """
 from __future__ import annotations
