@@ -13,8 +13,9 @@ def register(sub) -> None:
                    help="refer the program to a new frame B: metres and degrees, rotations about base x, y, z")
     p.add_argument("--tool", default=None, metavar="FILE|dx,dy,dz",
                    help="new tool description F: a translation in m, 6 values as --frame, or a JSON file with a 4x4")
-    p.add_argument("--timing", default="optimal", choices=["optimal", "recorded", "scaled"],
-                   help="time-optimal (toppra), the recorded timing (slowed only where a limit breaks), or scaled")
+    p.add_argument("--timing", default="recorded", choices=["recorded", "optimal", "scaled"],
+                   help="the recorded timing, slowed only where a limit would break (default); "
+                        "time-optimal (toppra); or scaled (recorded x --time-factor)")
     p.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity limits x K, K in (0, 1]")
     p.add_argument("--time-factor", type=float, default=1.0,
                    help="for --timing scaled: recorded times x this factor (2 = half speed)")
@@ -82,12 +83,30 @@ def _run(args, report: dict) -> int:
 
 
 def _print(r: dict) -> None:
+    appr = r.get("approach_s") or 0.0
     print(f"played {r['recorded_duration_s']:.2f} s of program in {r['duration_s']:.2f} s ({r['timing']} timing; "
-          f"retimed in {r['retime_wall_s'] * 1e3:.0f} ms), simulated at {r['real_time_factor'] or 0:.1f}x real time")
-    print(f"  tool path error: rms {r['tool_path_error_rms_m'] * 1e3:.3f} mm, max {r['tool_path_error_max_m'] * 1e3:.3f} mm; "
-          f"axis max {r['tool_axis_error_max_rad'] * 1e3:.2f} mrad")
-    print(f"  limit ratios: velocity {r['max_joint_velocity_ratio']:.3f}, acceleration "
+          f"retimed in {r['retime_wall_s'] * 1e3:.0f} ms), after a {appr:.2f} s move to the start; "
+          f"simulated at {r['real_time_factor'] or 0:.1f}x real time")
+    print(f"  tool path error: rms {r['tool_path_error_rms_m'] * 1e3:.3f} mm, max {r['tool_path_error_max_m'] * 1e3:.3f} mm "
+          f"(geometric); max {r['tool_path_error_along_max_m'] * 1e3:.3f} mm at the same path parameter")
+    print(f"  tool axis error: rms {r['tool_axis_error_rms_rad'] * 1e3:.2f} mrad, max {r['tool_axis_error_max_rad'] * 1e3:.2f} mrad; "
+          f"arc length ratio {r['arc_length_ratio']:.4f}; smoothing deviation {r['smoothing_deviation_m'] * 1e3:.3f} mm")
+    if r.get("holds"):
+        held = r.get("hold_error_max_m")
+        print(f"  {len(r['holds'])} hold(s) where the program stands still; tool off the stop point by at most "
+              f"{held * 1e3:.3f} mm" if held is not None else f"  {len(r['holds'])} hold(s)")
+    print(f"  limit ratios (dense check): velocity {r['max_joint_velocity_ratio']:.3f}, acceleration "
           f"{r['max_joint_acceleration_ratio']:.3f}")
+    slowed = r.get("slowed") or []
+    if slowed and r.get("timing") != "optimal":
+        lost = sum(x["lost_s"] for x in slowed)
+        worst = min(slowed, key=lambda x: x["factor"])
+        print(f"  slowed by a limit in {len(slowed)} stretch(es), {lost:.2f} s in all; slowest at "
+              f"{worst['start_s']:.2f}-{worst['end_s']:.2f} s of the program, x{worst['factor']:.2f} of its speed")
+    if r.get("ok") is False:
+        print("  NOT OK: " + "; ".join(r.get("not_ok", [])))
+    elif r.get("ok"):
+        print("  ok: within every tolerance")
     if r.get("stop_reason"):
         print(f"  PROTECTIVE STOP at {r['stop_time_s']:.3f} s: {r['stop_reason']}")
     if r.get("out"):

@@ -131,6 +131,18 @@ class LimitModel:
         M = self.mass_matrix(theta)
         return self.tau_max(theta) / np.einsum("nii->ni", M)
 
+    def acceleration_rows(self, q, qs, qss) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (a, b) (n, m) of the acceleration limits along a path: |a·s̈ + b·ṡ²| ≤ 1.
+
+        At θ = q (n,5) with θ' = qs, θ'' = qss (per s): θ̈ = θ'·s̈ + θ''·ṡ², and the rows are the
+        torque M(θ)·θ̈ over τmax (5 rows).
+        """
+        M = self.mass_matrix(q)
+        tmax = self.tau_max(q)
+        a = np.einsum("nij,nj->ni", M, qs) / tmax
+        b = np.einsum("nij,nj->ni", M, qss) / tmax
+        return a, b
+
     def at(self, theta) -> JointLimits:
         """:class:`JointLimits` at the configurations θ (n,5)."""
         return JointLimits(vmax=self.vmax(theta), amax=self.amax(theta))

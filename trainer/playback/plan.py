@@ -3,13 +3,18 @@
 ``plan_playback`` runs the stages in order and stops, before anything moves, at the first
 that cannot be done:
 
-1. frames (frames.py): desired tool-tip poses P = B·C·F_rec, wrist → tool W = M'·F';
+1. frames (frames.py): desired tool-tip poses P = B·C·F_rec, wrist → tool W = M'·F'; a
+   program of two or three samples that moves gets points inserted on the straight tool line
+   (and the slerp of its orientations) between them, so that it plays as a straight move;
 2. joint path (joint_path.py): 5-DOF IK per sample; every unreachable/singular/out-of-limit
    sample is listed in one :class:`UnplayableSamplesError` (PlaybackError, exit 3);
-3. preparation (prepare.py): near-duplicates out, smoothing within ``smooth_tol_rad``, grid;
-4. retiming (retime.py) under the hydraulic limits (limits.py); if toppra finds nothing on the
-   grids it tries, the path is prepared once more with a 4× relaxed smoothing tolerance and
-   retimed again before :class:`RetimeInfeasible` is raised.
+3. preparation (prepare.py): holds where the program stands still, smoothing within the
+   tolerance at the tool (``tol_m``, ``tol_axis_rad``) checked at every sample — less smoothing
+   where it cannot be met, PlaybackError (exit 3) where even interpolation cannot;
+4. retiming (retime.py) under the hydraulic limits (limits.py) and the timing's speed cap,
+   verified on a dense grid (retime.py's retry sequence); RetimeInfeasible (exit 3) if none;
+5. approach (approach.py): from the robot's present joint angles ``start`` to the program's
+   first pose, a time-optimal rest-to-rest joint move, reported apart (``approach_s``).
 """
 from __future__ import annotations
 
@@ -17,15 +22,19 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
 
 from robot_models import tr400
 
 from trainer.errors import ConfigError
+from trainer.playback import ik
 from trainer.playback.frames import ProgramFrames
 from trainer.playback.joint_path import JointPath, solve_joint_path, tool_error
 from trainer.playback.limits import LimitModel, LimitParams
 from trainer.playback.prepare import PreparedPath, prepare_path
-from trainer.playback.retime import TIMINGS, JointTrajectory, RetimeInfeasible, retime
+from trainer.playback.retime import DEFAULT_TIMING, TIMINGS, JointTrajectory, retime
+
+TINY_POINTS = 9   # -, points a 2- or 3-sample program is resampled to along its straight tool line
 
 
 @dataclass
@@ -34,10 +43,11 @@ class PlaybackPlan:
 
     ``frames``: the ProgramFrames; ``desired_poses`` (N,4,4): desired tool-tip poses P in the
     robot base frame (for the default tool and mount: the sensor poses S = B·C);
-    ``desired_marker_poses`` (N,4,4): B·C; ``joint_path``: θ per sample; ``prepared``: the path
-    handed to toppra; ``trajectory``: the timed :class:`JointTrajectory`;
-    ``recorded_duration_s``: the program's own duration; ``figures``: a JSON-able dict of the
-    measured figures (wall times in s, ratios, smoothing deviation).
+    ``desired_marker_poses`` (N,4,4): B·C; ``desired_t`` (N,): their recorded times (s);
+    ``joint_path``: θ per sample; ``prepared``: the path handed to toppra; ``trajectory``: the
+    timed :class:`JointTrajectory`; ``approach``: the move from ``start`` to the first pose (a
+    JointTrajectory) or None; ``recorded_duration_s``: the program's own duration;
+    ``figures``: a JSON-able dict of the measured figures.
     """
 
     frames: ProgramFrames
@@ -49,32 +59,78 @@ class PlaybackPlan:
     limits: LimitModel
     recorded_duration_s: float
     figures: dict = field(default_factory=dict)
+    approach: JointTrajectory | None = None
+    desired_t: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
         return self.trajectory.duration
+
+    @property
+    def approach_s(self) -> float:
+        return 0.0 if self.approach is None else self.approach.duration
 
     def tool_pose_error(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(position error m, axis error rad) (N,) of joint angles θ (N,5) against the desired poses."""
         return tool_error(theta, self.desired_poses, self.frames.wrist_to_tool, self.limits.arm)
 
 
-def plan_playback(program, frame=None, tool=None, mount=None, timing: str = "optimal",
+def chord_length(points: np.ndarray, min_step: float = 1e-3) -> float:
+    """Arc length (m) of a polyline counted in chords of at least ``min_step`` m (a point is
+    taken when it is that far from the last one taken, and the end): jitter below the step
+    does not add length; the same rule for the program and for the executed path."""
+    pts = np.asarray(points, dtype=float)
+    if len(pts) < 2:
+        return 0.0
+    total = 0.0
+    last = pts[0]
+    step2 = min_step * min_step
+    for p in pts[1:]:
+        d = p - last
+        dd = float(d @ d)
+        if dd >= step2:
+            total += dd**0.5
+            last = p
+    total += float(np.linalg.norm(pts[-1] - last))
+    return total
+
+
+def resample_tiny(t: np.ndarray, C: np.ndarray, points: int = TINY_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """A program of 2–3 samples as ``points`` samples on the straight lines between them
+    (positions linear in t, orientations by slerp): it plays as a straight move."""
+    tt = np.linspace(t[0], t[-1], points)
+    tt = np.union1d(tt, t)
+    pos = np.stack([np.interp(tt, t, C[:, i, 3]) for i in range(3)], axis=1)
+    rots = Slerp(t, Rotation.from_matrix(C[:, :3, :3]))(tt).as_matrix()
+    H = np.zeros((len(tt), 4, 4))
+    H[:, :3, :3] = rots
+    H[:, :3, 3] = pos
+    H[:, 3, 3] = 1.0
+    return tt, H
+
+
+def plan_playback(program, frame=None, tool=None, mount=None, timing: str = DEFAULT_TIMING,
                   velocity_scale: float = 1.0, time_factor: float = 1.0,
                   arm: tr400.TR400Params | None = None, hydraulics=None,
                   limit_params: LimitParams | None = None, start=None,
-                  smooth_tol_rad: float = 1e-4) -> PlaybackPlan:
+                  smooth_tol_rad: float = 1e-4, tol_m: float = 5e-4, tol_axis_rad: float = 2e-3,
+                  approach: bool = True) -> PlaybackPlan:
     """Plan the playback of ``program`` (a MotionProgram).
 
     ``frame`` B, ``tool`` F', ``mount`` M': 4×4 poses or None (see frames.py);
-    ``timing``: ``optimal`` | ``recorded`` | ``scaled``; ``velocity_scale`` K in (0, 1]: joint
-    velocity limits × K, torque limits × K² (all timings); ``time_factor``: for ``scaled``, the
-    recorded times × this factor (2 = half speed), still slowed where a limit would break;
-    ``arm``: TR400Params; ``hydraulics``: HydraulicsParams (robot_models.hydraulics, default its
-    defaults); ``start``: the robot's joint angles now (rad; the first IK's starting point);
-    ``smooth_tol_rad``: smoothing tolerance. Raises PlaybackError (exit 3) if the program cannot
-    be played, ConfigError (exit 2) for bad arguments.
+    ``timing``: ``recorded`` (default) | ``optimal`` | ``scaled`` (retime.SPEED_CAPS);
+    ``velocity_scale`` K in (0, 1]: joint velocity limits × K, torque limits × K² (all
+    timings); ``time_factor``: for ``scaled``, the recorded times × this factor (2 = half
+    speed), still slowed where a limit would break; ``arm``: TR400Params; ``hydraulics``:
+    HydraulicsParams (default its defaults); ``start``: the robot's joint angles now (rad;
+    default home): the approach starts there and the first IK from it; ``approach``: False to
+    plan no approach (the run then starts at the program's first pose); ``smooth_tol_rad``:
+    joint smoothing tolerance; ``tol_m``/``tol_axis_rad``: tolerance at the tool at every
+    sample. Raises PlaybackError (exit 3) if the program cannot be played, ConfigError (exit 2)
+    for bad arguments.
     """
+    from trainer.playback.approach import plan_approach
+
     t_all = time.perf_counter()
     arm = arm or tr400.DEFAULT
     if timing not in TIMINGS:
@@ -87,18 +143,23 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str = "opt
 
     frames = ProgramFrames.for_program(program, frame=frame, tool=tool, mount=mount, arm=arm)
     C = program.poses()
+    t = np.asarray(program.t, dtype=float)
+    if 2 <= len(t) < 4 and np.all(np.diff(t) > 0):
+        t, C = resample_tiny(t, C)
     marker = np.einsum("ij,njk->nik", frames.B, C)
     P = frames.desired_tool_poses(C)
     jp = solve_joint_path(P, frames.wrist_to_tool, arm, start=start)
 
-    prep = prepare_path(program.t, jp.theta, frames.wrist_to_tool, arm, tol_rad=smooth_tol_rad)
-    try:
-        traj = retime(prep, limits, timing, time_factor)
-        relaxed = False
-    except RetimeInfeasible:
-        prep = prepare_path(program.t, jp.theta, frames.wrist_to_tool, arm, tol_rad=4 * smooth_tol_rad)
-        traj = retime(prep, limits, timing, time_factor)
-        relaxed = True
+    prep = prepare_path(t, jp.theta, frames.wrist_to_tool, arm, tol_rad=smooth_tol_rad,
+                        tol_m=tol_m, tol_axis_rad=tol_axis_rad)
+    traj = retime(prep, limits, timing, time_factor)
+    home = np.asarray(tr400.home_theta(arm) if start is None else start, dtype=float)
+    appr = plan_approach(home, traj.sample(0.0)[0], limits) if approach else None
+    # the planned tool path against the program's: arc lengths in ≥ 1 mm chords
+    s_dense = np.linspace(0.0, prep.path.path_interval[1], max(4 * len(t), 2))
+    planned = ik.tool_frames(prep.path(s_dense), frames.wrist_to_tool, arm)[0]
+    prog_len = chord_length(P[:, :3, 3])
+    plan_len = chord_length(planned)
     figures = {
         "ik_s": jp.ik_s,
         "prepare_s": prep.prepare_s,
@@ -107,21 +168,33 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str = "opt
         "plan_wall_s": time.perf_counter() - t_all,
         "duration_s": traj.duration,
         "recorded_duration_s": program.duration,
+        "approach_s": 0.0 if appr is None else appr.duration,
         "max_joint_velocity_ratio": traj.velocity_ratio,
         "max_joint_acceleration_ratio": traj.acceleration_ratio,
+        "limit_check_points_per_step": 10,
         "unreachable_samples": [],
         "smoothing_deviation_rad": prep.deviation_rad,
         "smoothing_deviation_m": prep.deviation_m,
+        "smoothing_axis_deviation_rad": prep.deviation_axis_rad,
         "smoothing_tolerance_rad": prep.tol_rad,
-        "smoothing_relaxed": relaxed,
+        "smoothing_tolerance_m": prep.tol_m,
+        "smoothing_axis_tolerance_rad": prep.tol_axis_rad,
+        "smoothing": prep.smoothing,
+        "smoothing_relaxed": False,
+        "holds": [{"start_s": prep.t0 + a, "end_s": prep.t0 + b} for a, b in prep.holds],
+        "program_arc_length_m": prog_len,
+        "planned_arc_length_ratio": plan_len / prog_len if prog_len > tol_m else 1.0,
+        "slowed": traj.slowed,
         "samples": len(program),
         "samples_kept": int(len(prep.kept)),
         "waypoints": int(len(prep.knots)),
         "gridpoints": traj.timings.get("gridpoints", int(len(prep.gridpoints))),
         "retime_attempts": traj.timings.get("attempts", 1),
+        "limit_shrink": traj.timings.get("shrink", 1.0),
         "timing": timing,
         "velocity_scale": velocity_scale,
     }
     return PlaybackPlan(frames=frames, desired_poses=P, desired_marker_poses=marker, joint_path=jp,
                         prepared=prep, trajectory=traj, limits=limits,
-                        recorded_duration_s=program.duration, figures=figures)
+                        recorded_duration_s=program.duration, figures=figures, approach=appr,
+                        desired_t=t)

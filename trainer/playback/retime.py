@@ -1,26 +1,39 @@
-"""Retiming with toppra: the fastest timing of the prepared path under the hydraulic limits.
+"""Retiming with toppra: the path speed ṡ(s) under the hydraulic limits and a timing's speed cap.
 
 Path θ(s), s = recorded time (prepare.py); toppra finds the path speed ṡ(s) on the grid
 s_0 … s_N that is largest everywhere subject to, at every gridpoint (and, with toppra's
 interpolation discretisation, at the end of every step too):
 
-- velocity: |θ'_j(s)|·ṡ ≤ θ̇max_j(θ(s))                      → x = ṡ² ≤ min_j (θ̇max_j/|θ'_j|)²
-- torque:   |M(θ)·(θ'(s)·s̈ + θ''(s)·ṡ²)|_j ≤ τmax_j(θ(s))     (limits.py)
-- timing:   ṡ ≤ ṡmax: ``optimal`` — no bound but ``SD_CAP`` (100× the recorded speed, binding
-  only where the joints barely move, e.g. in a pause, which then lasts 1/100 of its recorded
-  time); ``recorded`` — ṡmax = 1,
-  the recorded timing wherever it is within the limits, slower only where a limit would be
-  broken; ``scaled`` — ṡmax = 1/``time_factor``: the recorded timing × factor, likewise.
-- rest to rest: ṡ(0) = ṡ(end) = 0.
+- velocity: |θ'_j(s)|·ṡ ≤ θ̇max_j(θ(s))                   → x = ṡ² ≤ min_j (θ̇max_j/|θ'_j|)²
+- torque and tracking: |(a_j(s)·s̈ + b_j(s)·ṡ²)| ≤ 1, the rows of
+  :meth:`trainer.playback.limits.LimitModel.acceleration_rows` (torque M(θ)·θ̈ over τmax, and
+  θ̈ over what the servo can track)
+- speed cap: ṡ ≤ ṡmax(s), an upper bound per gridpoint given by the timing (:data:`SPEED_CAPS`):
+  ``recorded`` — ṡmax = 1: the recorded timing wherever it is within the limits, slower only
+  where a limit would be broken (the default); ``scaled`` — ṡmax = 1/``time_factor``;
+  ``optimal`` — ṡmax = ``SD_CAP`` (binding only where the joints barely move: a hold then lasts
+  1/SD_CAP of its recorded time). A new timing is a new entry of :data:`SPEED_CAPS`: a function
+  (gridpoints, prepared path, time_factor) → ṡmax per gridpoint (e.g. ``process``: 1 where the
+  gun is on, SD_CAP where it is off).
+- rest to rest: ṡ(0) = ṡ(end) = 0; the path acceleration |s̈| ≤ ``U_MAX`` (only binding in a
+  hold, where θ does not move and no limit bounds s̈).
 
-toppra is handed the limits times (1 − ``margin``) so that the result, checked afterwards at
-the gridpoints (both one-sided accelerations) and the midpoints between them, stays within the
-full limits. The time parametrisation is the one toppra's ParametrizeConstAccel describes:
-s̈ constant on each grid step, t_i from Δt = 2Δs/(ṡ_i + ṡ_{i+1}).
+**Verification and the retry sequence.** toppra is handed the limits × ``shrink`` (first
+1 − ``margin``). The result is checked on a grid ``DENSE`` times finer than toppra's (both ends
+of every step, with that step's s̈, and DENSE − 1 points inside it), the figures reported are
+these dense ratios. Then, at most ``max_attempts`` toppra calls in all:
 
-A failed or ``None`` toppra result is an expected outcome: :func:`retime` retries with a
-denser grid, and then raises :class:`RetimeInfeasible` (a PlaybackError) saying where on the
-path (path position, recorded time) and why.
+1. a dense ratio r > 1: the steps where it happens (and two neighbours each side) are split in
+   4, and ``shrink`` is divided by r (tightened), so the next timing is slower exactly where
+   the limit broke and a little slower everywhere;
+2. toppra finds nothing (``None`` or NaN, an expected outcome of its LP solver on stiff
+   problems): a grid twice as dense, and for ``optimal`` the speed cap ÷ 4 (the seidel solver
+   fails on ṡ² ≳ 1e4 where only the cap binds);
+3. after the last attempt: :class:`RetimeInfeasible` (a PlaybackError, exit 3) saying where on
+   the path (path position, recorded time) and why.
+
+The time parametrisation is toppra's ParametrizeConstAccel: s̈ constant on each grid step,
+Δt = 2Δs/(ṡ_i + ṡ_{i+1}).
 """
 from __future__ import annotations
 
@@ -35,12 +48,33 @@ from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
 from trainer.errors import PlaybackError
 from trainer.playback.limits import LimitModel
-from trainer.playback.prepare import PreparedPath, make_gridpoints
+from trainer.playback.prepare import PreparedPath
 
-TIMINGS = ("optimal", "recorded", "scaled")
-SD_CAP = 100.0        # -, largest path speed ṡ in ``optimal``: where θ' ≈ 0 (a pause, the rest at
+SD_CAP = 100.0        # -, largest path speed ṡ in ``optimal``: where θ' ≈ 0 (a hold, the rest at
                       # the ends) only this bounds ṡ; toppra's seidel solver fails on x = ṡ² ≳ 1e5
+U_MAX = 1e6           # 1/s, largest path acceleration |s̈|: bounds toppra's LP in holds (θ' = 0)
+DENSE = 10            # -, the limit check's points per toppra grid step
 logging.getLogger("toppra").setLevel(logging.ERROR)
+
+
+def _cap_recorded(grid, prepared, time_factor):
+    return np.ones(len(grid))
+
+
+def _cap_scaled(grid, prepared, time_factor):
+    if not time_factor > 0:
+        raise PlaybackError(f"scaled timing needs a positive time factor, got {time_factor}")
+    return np.full(len(grid), 1.0 / time_factor)
+
+
+def _cap_optimal(grid, prepared, time_factor):
+    return np.full(len(grid), SD_CAP)
+
+
+#: timing name → speed cap: (gridpoints (G,), PreparedPath, time_factor) → ṡmax (G,)
+SPEED_CAPS = {"recorded": _cap_recorded, "optimal": _cap_optimal, "scaled": _cap_scaled}
+TIMINGS = tuple(SPEED_CAPS)
+DEFAULT_TIMING = "recorded"
 
 
 class RetimeInfeasible(PlaybackError):
@@ -52,11 +86,12 @@ class RetimeInfeasible(PlaybackError):
 
 
 class _VelocityBound(LinearConstraint):
-    """x = ṡ² ≤ min(min_j (θ̇max_j/|θ'_j|)², ṡmax²) at each gridpoint."""
+    """x = ṡ² ≤ min(min_j (θ̇max_j/|θ'_j|)², ṡmax(s)²) at each gridpoint; |u| ≤ U_MAX."""
 
-    def __init__(self, limits: LimitModel, sd_max: float, shrink: float):
+    def __init__(self, limits: LimitModel, cap, shrink: float, speed_factor: float = 1.0):
         super().__init__()
-        self.limits, self.sd_max, self.shrink = limits, float(sd_max), float(shrink)
+        self.limits, self.cap, self.shrink = limits, cap, float(shrink)
+        self.speed_factor = float(speed_factor)
         self.dof = 5
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
@@ -64,13 +99,16 @@ class _VelocityBound(LinearConstraint):
         vmax = self.limits.vmax(q) * self.shrink
         with np.errstate(divide="ignore"):
             ratio = np.where(np.abs(qs) > 1e-12, vmax / np.abs(qs), np.inf)
-        xmax = np.minimum(np.min(ratio, axis=1) ** 2, self.sd_max**2)
+        cap = np.asarray(self.cap(gridpoints), dtype=float) * self.speed_factor
+        xmax = np.minimum(np.min(ratio, axis=1) ** 2, cap**2)
         xbound = np.stack([np.zeros_like(xmax), xmax], axis=1)
-        return None, None, None, None, None, None, xbound
+        ubound = np.tile([-U_MAX, U_MAX], (len(gridpoints), 1))
+        return None, None, None, None, None, ubound, xbound
 
 
-class _TorqueBound(LinearConstraint):
-    """−1 ≤ (M(θ)·(θ' u + θ'' x))_j / τmax_j ≤ 1, interpolation discretisation."""
+class _AccelerationBound(LinearConstraint):
+    """−1 ≤ a_r·u + b_r·x ≤ 1 for the rows of LimitModel.acceleration_rows, interpolation
+    discretisation (toppra also enforces them at the end of each step with that step's u)."""
 
     def __init__(self, limits: LimitModel, shrink: float):
         super().__init__()
@@ -81,14 +119,16 @@ class _TorqueBound(LinearConstraint):
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         q, qs, qss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
-        M = self.limits.mass_matrix(q)
-        tmax = self.limits.tau_max(q) * self.shrink
-        a = np.einsum("nij,nj->ni", M, qs) / tmax
-        b = np.einsum("nij,nj->ni", M, qss) / tmax
+        a, b = self.limits.acceleration_rows(q, qs, qss)
+        a, b = a / self.shrink, b / self.shrink
+        m = a.shape[1]
         c = np.zeros_like(a)
-        F = np.vstack([np.eye(5), -np.eye(5)])
-        g = np.ones(10)
+        F = np.vstack([np.eye(m), -np.eye(m)])
+        g = np.ones(2 * m)
         return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints, identical=True)
+
+
+_TorqueBound = _AccelerationBound  # the former name
 
 
 @dataclass
@@ -97,8 +137,10 @@ class JointTrajectory:
 
     ``s_grid``, ``sd_grid`` (G,) the grid and toppra's path speeds, ``t_grid`` (G,) the times,
     ``u`` (G−1,) the path accelerations. ``velocity_ratio``/``acceleration_ratio``: largest
-    |θ̇_j|/θ̇max_j and |(M θ̈)_j|/τmax_j found by the check; ``timings``: wall times (s) of the
-    stages and of the raw toppra call (``toppra_s``); ``smoothing_deviation_rad``/``_m``.
+    |θ̇_j|/θ̇max_j and largest acceleration row (torque/τmax, θ̈/tracking limit) found by the
+    dense check; ``timings``: wall times (s) of the stages and of the raw toppra call
+    (``toppra_s``), attempts; ``slowed``: the stretches where the speed cap was not reached
+    (see :func:`slowed_stretches`); ``smoothing_deviation_rad``/``_m``.
     """
 
     path: object
@@ -112,6 +154,7 @@ class JointTrajectory:
     smoothing_deviation_rad: float = 0.0
     smoothing_deviation_m: float = 0.0
     timing: str = "optimal"
+    slowed: list = field(default_factory=list)
 
     @classmethod
     def from_speeds(cls, path, s_grid, sd_grid, **kw) -> "JointTrajectory":
@@ -153,30 +196,41 @@ class JointTrajectory:
                                            timing=self.timing)
 
 
-def step_ratios(traj: JointTrajectory, limits: LimitModel) -> tuple[np.ndarray, np.ndarray]:
-    """Per grid step: largest velocity and torque ratio (G−1,) each (1.0 = at the limit).
+def hold_trajectory(path, duration: float, timing: str = "recorded") -> JointTrajectory:
+    """A trajectory that stands still at ``path(0)`` for ``duration`` s (a stationary program)."""
+    s1 = float(path.path_interval[1])
+    s0 = float(path.path_interval[0])
+    sd = (s1 - s0) / max(duration, 1e-9)
+    traj = JointTrajectory.from_speeds(path, [s0, s1], [sd, sd], timing=timing)
+    traj.velocity_ratio = traj.acceleration_ratio = 0.0
+    traj.timings = {"toppra_s": 0.0, "toppra_total_s": 0.0, "check_s": 0.0, "retime_s": 0.0,
+                    "attempts": 0, "gridpoints": 2, "shrink": 1.0}
+    return traj
 
-    Evaluated at both ends of every step (with that step's s̈) and at its midpoint (in s).
+
+def step_ratios(traj: JointTrajectory, limits: LimitModel, dense: int = DENSE) -> tuple[np.ndarray, np.ndarray]:
+    """Per grid step: largest velocity and acceleration-row ratio (G−1,) each (1.0 = at the limit).
+
+    Evaluated at ``dense`` + 1 points of every step (its two ends with that step's s̈, and
+    evenly in s between): a grid ``dense`` times finer than toppra's.
     """
     s, sd, u = traj.s_grid, traj.sd_grid, traj.u
     m = len(u)
-    s_mid = 0.5 * (s[1:] + s[:-1])
-    sd_mid = np.sqrt(np.maximum(sd[:-1] ** 2 + 2 * u * (s_mid - s[:-1]), 0.0))
-    ss = np.concatenate([s[:-1], s[1:], s_mid])
-    sds = np.concatenate([sd[:-1], sd[1:], sd_mid])
-    us = np.concatenate([u, u, u])
+    f = np.arange(dense + 1) / dense
+    ss = s[:-1, None] + np.diff(s)[:, None] * f[None, :]
+    sds = np.sqrt(np.maximum(sd[:-1, None] ** 2 + 2 * u[:, None] * (ss - s[:-1, None]), 0.0))
+    us = np.repeat(u[:, None], dense + 1, axis=1)
+    ss, sds, us = ss.ravel(), sds.ravel(), us.ravel()
     path = traj.path
     q, qs, qss = path(ss), path(ss, 1), path(ss, 2)
-    dq = qs * sds[:, None]
-    ddq = qss * (sds**2)[:, None] + qs * us[:, None]
-    vr = np.max(np.abs(dq) / limits.vmax(q), axis=1).reshape(3, m).max(axis=0)
-    tau = np.einsum("nij,nj->ni", limits.mass_matrix(q), ddq)
-    ar = np.max(np.abs(tau) / limits.tau_max(q), axis=1).reshape(3, m).max(axis=0)
+    vr = np.max(np.abs(qs * sds[:, None]) / limits.vmax(q), axis=1).reshape(m, dense + 1).max(axis=1)
+    a, b = limits.acceleration_rows(q, qs, qss)
+    ar = np.max(np.abs(a * us[:, None] + b * (sds**2)[:, None]), axis=1).reshape(m, dense + 1).max(axis=1)
     return vr, ar
 
 
 def check_limits(traj: JointTrajectory, limits: LimitModel) -> tuple[float, float]:
-    """Largest velocity and torque ratios of ``traj`` against ``limits`` (see :func:`step_ratios`)."""
+    """Largest velocity and acceleration ratios of ``traj`` against ``limits`` (dense, :func:`step_ratios`)."""
     vr, ar = step_ratios(traj, limits)
     return float(vr.max()), float(ar.max())
 
@@ -194,23 +248,41 @@ def refine_grid(grid: np.ndarray, steps: np.ndarray, factor: int = 4, spread: in
     return np.union1d(grid, extra)
 
 
-def _sd_max(timing: str, time_factor: float) -> float:
-    if timing == "optimal":
-        return SD_CAP
-    if timing == "recorded":
-        return 1.0
-    if timing == "scaled":
-        if not time_factor > 0:
-            raise PlaybackError(f"scaled timing needs a positive time factor, got {time_factor}")
-        return 1.0 / time_factor
-    raise PlaybackError(f"unknown timing {timing!r} (one of {', '.join(TIMINGS)})")
+def slowed_stretches(traj: JointTrajectory, cap: np.ndarray, t0: float = 0.0, below: float = 0.98,
+                     min_lost_s: float = 1e-3) -> list[dict]:
+    """Stretches of the path where ṡ stays below ``below``·cap: a limit (or the rest at the ends)
+    slowed the timing. Each: ``start_s``/``end_s`` (recorded time, s), ``played_start_s`` (time
+    in the playback, s), ``factor`` (smallest ṡ/cap), ``lost_s`` (time added); those adding
+    less than ``min_lost_s`` are left out."""
+    sd, s, t = traj.sd_grid, traj.s_grid, traj.t_grid
+    slow = sd < below * cap
+    out = []
+    if not slow.any():
+        return out
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], slow.astype(int), [0]])))
+    for a, b in zip(edges[0::2], edges[1::2]):
+        i0, i1 = max(a - 1, 0), min(b, len(s) - 1)
+        played = float(t[i1] - t[i0])
+        ds = np.diff(s[i0:i1 + 1])
+        capped = 2.0 * ds / np.maximum(cap[i0:i1][:] + cap[i0 + 1:i1 + 1], 1e-12)
+        lost = played - float(np.sum(capped))
+        if lost < min_lost_s:
+            continue
+        out.append({"start_s": float(t0 + s[i0]), "end_s": float(t0 + s[i1]), "played_start_s": float(t[i0]),
+                    "factor": float(np.min(sd[a:b] / cap[a:b])), "lost_s": lost})
+    return out
 
 
 def run_toppra(prepared: PreparedPath, limits: LimitModel, gridpoints: np.ndarray,
-               sd_max: float, margin: float):
-    """One toppra call: (sd_vec or None, problem data, raw wall time of toppra alone)."""
-    shrink = 1.0 - margin
-    cons = [_VelocityBound(limits, sd_max, shrink), _TorqueBound(limits, shrink)]
+               sd_max, margin: float, shrink: float | None = None):
+    """One toppra call: (sd_vec or None, problem data, raw wall time of toppra alone).
+
+    ``sd_max``: a number or a function gridpoints → ṡmax per gridpoint; toppra gets the limits ×
+    ``shrink`` (default 1 − ``margin``).
+    """
+    shrink = 1.0 - margin if shrink is None else shrink
+    cap = sd_max if callable(sd_max) else (lambda g, v=float(sd_max): np.full(len(g), v))
+    cons = [_VelocityBound(limits, cap, shrink), _AccelerationBound(limits, shrink)]
     t0 = time.perf_counter()
     inst = talgo.TOPPRA(cons, prepared.path, gridpoints=gridpoints, solver_wrapper="seidel")
     _, sd_vec, _ = inst.compute_parameterization(0.0, 0.0)
@@ -232,52 +304,70 @@ def _where_failed(data, gridpoints: np.ndarray) -> float:
     return float(gridpoints[0])
 
 
-def retime(prepared: PreparedPath, limits: LimitModel, timing: str = "optimal",
-           time_factor: float = 1.0, margin: float = 1e-2, max_attempts: int = 3,
-           check_tol: float = 1e-6) -> JointTrajectory:
-    """Time the prepared path (module docstring). Returns a checked :class:`JointTrajectory`.
+def retime(prepared: PreparedPath, limits: LimitModel, timing: str = DEFAULT_TIMING,
+           time_factor: float = 1.0, margin: float = 1e-2, max_attempts: int = 5,
+           check_tol: float = 0.0) -> JointTrajectory:
+    """Time the prepared path (module docstring). Returns a densely checked :class:`JointTrajectory`.
 
-    ``margin``: toppra gets the limits × (1 − margin); ``max_attempts``: grids tried, each
-    with twice the steps of the one before. Raises :class:`RetimeInfeasible` if none works.
+    ``margin``: toppra first gets the limits × (1 − margin); ``max_attempts``: toppra calls in
+    all (the retry sequence of the module docstring). Raises :class:`RetimeInfeasible`.
     """
     t_start = time.perf_counter()
-    sd_max = _sd_max(timing, time_factor)
+    if timing not in SPEED_CAPS:
+        raise PlaybackError(f"unknown timing {timing!r} (one of {', '.join(TIMINGS)})")
+    base_cap = SPEED_CAPS[timing]
+    factor = [1.0]   # the optimal cap's reduction after a toppra failure
+
+    def cap(g):
+        return base_cap(g, prepared, time_factor) * factor[0]
+
+    if not prepared.moving:
+        dur = prepared.path.path_interval[1] / float(cap(np.zeros(1))[0])
+        traj = hold_trajectory(prepared.path, dur, timing)
+        traj.timings["retime_s"] = time.perf_counter() - t_start
+        return traj
     grid = prepared.gridpoints
+    shrink = 1.0 - margin
     raw_total = 0.0
     why = ""
     where = None
+    refined = 0
     for attempt in range(1, max_attempts + 1):
-        sd_vec, data, raw = run_toppra(prepared, limits, grid, sd_max, margin)
+        sd_vec, data, raw = run_toppra(prepared, limits, grid, cap, margin, shrink=shrink)
         raw_total += raw
         if sd_vec is None:
             where = _where_failed(data, grid)
             why = f"toppra: {data.return_code}"
-        else:
-            t_check = time.perf_counter()
-            traj = JointTrajectory.from_speeds(prepared.path, grid, sd_vec, timing=timing,
-                                               smoothing_deviation_rad=prepared.deviation_rad,
-                                               smoothing_deviation_m=prepared.deviation_m)
-            vr_s, ar_s = step_ratios(traj, limits)
-            vr, ar = float(vr_s.max()), float(ar_s.max())
-            traj.velocity_ratio, traj.acceleration_ratio = vr, ar
-            if max(vr, ar) <= 1.0 + check_tol:
-                traj.timings = {"toppra_s": raw, "toppra_total_s": raw_total,
-                                "check_s": time.perf_counter() - t_check,
-                                "retime_s": time.perf_counter() - t_start,
-                                "attempts": attempt, "gridpoints": int(len(grid))}
-                return traj
-            over = np.flatnonzero(np.maximum(vr_s, ar_s) > 1.0 + check_tol)
-            why = (f"the timing found breaks a limit between gridpoints near s = "
-                   f"{grid[over[0]]:.3f} s (velocity ratio {vr:.4f}, torque ratio {ar:.4f})")
-            where = float(grid[over[0]])
-            grid = refine_grid(grid, over)  # denser grid where the limit was broken
+            # a denser grid everywhere and, for ``optimal``, a lower ṡ cap
+            if timing == "optimal":
+                factor[0] /= 4
+            refined += 1
+            grid = prepared.regrid(prepared.grid_factor * 2 ** refined, prepared.grid_err / 4 ** refined)
             continue
-        # toppra failed: a denser grid everywhere and, for ``optimal``, a lower ṡ cap
-        if timing == "optimal":
-            sd_max = sd_max / 4
-        grid = make_gridpoints(prepared.path, prepared.knots, prepared.grid_factor * 2 ** attempt,
-                               prepared.grid_err / 4 ** attempt)
+        t_check = time.perf_counter()
+        traj = JointTrajectory.from_speeds(prepared.path, grid, sd_vec, timing=timing,
+                                           smoothing_deviation_rad=prepared.deviation_rad,
+                                           smoothing_deviation_m=prepared.deviation_m)
+        vr_s, ar_s = step_ratios(traj, limits)
+        vr, ar = float(vr_s.max()), float(ar_s.max())
+        traj.velocity_ratio, traj.acceleration_ratio = vr, ar
+        worst = max(vr, ar)
+        if worst <= 1.0 + check_tol:
+            traj.timings = {"toppra_s": raw, "toppra_total_s": raw_total,
+                            "check_s": time.perf_counter() - t_check,
+                            "retime_s": time.perf_counter() - t_start,
+                            "attempts": attempt, "gridpoints": int(len(grid)), "shrink": shrink,
+                            "speed_cap_factor": factor[0]}
+            traj.slowed = slowed_stretches(traj, cap(grid), prepared.t0)
+            return traj
+        over = np.flatnonzero(np.maximum(vr_s, ar_s) > 1.0 + check_tol)
+        why = (f"the timing found breaks a limit between gridpoints near s = "
+               f"{grid[over[0]]:.3f} s (velocity ratio {vr:.4f}, acceleration ratio {ar:.4f})")
+        where = float(grid[over[0]])
+        grid = refine_grid(grid, over)  # denser where the limit was broken
+        shrink = shrink / worst * (1.0 - 1e-3)  # and tightened by what it broke by
     loc = ""
     if where is not None:
         loc = f" at path position s = {where:.3f} s (recorded time {prepared.t0 + where:.3f} s)"
-    raise RetimeInfeasible(f"no timing within the limits found{loc} after {max_attempts} grids: {why}", where)
+    raise RetimeInfeasible(f"no timing within the limits found{loc} after {max_attempts} toppra "
+                           f"attempts: {why}", where)

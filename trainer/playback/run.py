@@ -6,15 +6,30 @@ e = θ_ref − θ (joint sensors) and a valve feed-forward (the "dynamic modific
 the valve flow for θ̇_ref plus what the preset's inner feedback would remove, see
 :meth:`trainer.engine.control.ServoController.feedforward`, with τ_ref = M(θ_ref)·θ̈_ref).
 
-The executed tool is recorded at the program's rate — truly where the tool was, the robot's
-T·M'·F' with link 3's bending — and compared with the desired path B·C·F_rec: the *path*
-error is the distance of each executed tool point from the desired path (timing aside), the
-axis error the angle between executed and desired tool axes at that point. The executed
-program is written in the frame of the input program (B⁻¹·…), so the two files overlay.
+The run begins with the plan's approach (the move from where the robot is to the program's
+first pose, ``approach_s``), measured apart: the figures below cover the program only.
+
+The executed tool — truly where the tool was, the robot's T·M'·F' with link 3's bending — is
+compared every control period with the desired path B·C·F_rec:
+
+- *path* error (``tool_path_error_*``): the distance from the desired path (geometric, timing
+  aside), and the axis error (``tool_axis_error_*``) against the desired axis there;
+- *along* error (``tool_path_error_along_*``): the distance from the program's point at the
+  same path parameter s(t) (the recorded time the reference is at; linear between samples) —
+  it sees motion along the path that the geometric distance is blind to (overshooting a stop);
+  ``hold_error_max_m``: the along error while s is in a hold (the tool off the stop point);
+- ``arc_length_ratio``: the executed tool's arc length over the program's (both in ≥ 1 mm
+  chords, plan.chord_length);
+- ``tool_tracking_error_*``: against the time reference θ_ref(t).
+
+:func:`verdict` compares them with :class:`Tolerances`: the report's ``ok`` and ``not_ok``
+(the reasons). The executed program is written in the frame of the input program (B⁻¹·…),
+from the end of the approach on, so the two files overlay.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -33,15 +48,69 @@ from trainer.engine.telemetry import col
 _PATH_ERR_COL = col("path_err")
 
 
+@dataclass
+class Tolerances:
+    """What a playback must meet for ``ok`` (assumptions of this project, from issue 13)."""
+
+    path_rms_m: float = 1e-3        # m, geometric tool path error, RMS
+    path_max_m: float = 3e-3        # m, geometric tool path error, largest
+    axis_max_rad: float = 10e-3     # rad, tool axis error, largest
+    arc_length_rel: float = 5e-3    # -, |arc_length_ratio − 1|
+    hold_m: float = 5e-4            # m, the tool off the stop point during a hold
+    smoothing_m: float = 5e-4       # m, smoothing deviation at the tool (prepare.py's tol_m)
+    limit_ratio: float = 1.0        # -, dense joint velocity / acceleration ratios
+
+
+def verdict(report: dict, tol: Tolerances | None = None) -> tuple[bool, list[str]]:
+    """(ok, reasons): every tolerance of ``tol`` the report's figures break, in words."""
+    tol = tol or Tolerances()
+    why = []
+    checks = (
+        ("tool_path_error_rms_m", tol.path_rms_m, "tool path error rms {v:.3g} mm > {t:.3g} mm", 1e3),
+        ("tool_path_error_max_m", tol.path_max_m, "tool path error max {v:.3g} mm > {t:.3g} mm", 1e3),
+        ("tool_axis_error_max_rad", tol.axis_max_rad, "tool axis error max {v:.3g} mrad > {t:.3g} mrad", 1e3),
+        ("hold_error_max_m", tol.hold_m, "the tool left a stop point by {v:.3g} mm > {t:.3g} mm", 1e3),
+        ("smoothing_deviation_m", tol.smoothing_m, "smoothing deviation {v:.3g} mm > {t:.3g} mm", 1e3),
+        ("max_joint_velocity_ratio", tol.limit_ratio, "joint velocity at {v:.4g} of its limit", 1.0),
+        ("max_joint_acceleration_ratio", tol.limit_ratio, "joint acceleration at {v:.4g} of its limit", 1.0),
+    )
+    for key, lim, text, k in checks:
+        v = report.get(key)
+        if v is not None and v > lim * (1 + 1e-9):
+            why.append(text.format(v=v * k, t=lim * k))
+    r = report.get("arc_length_ratio")
+    if r is not None and abs(r - 1.0) > tol.arc_length_rel:
+        why.append(f"arc length ratio {r:.4f} (executed/program) off by more than {tol.arc_length_rel:.2%}")
+    if report.get("stop_reason"):
+        why.append(f"protective stop: {report['stop_reason']}")
+    return not why, why
+
+
 class TrajectoryTracking:
-    """Playback reference: θ_ref(t) from a :class:`trainer.playback.plan.PlaybackPlan`."""
+    """Playback reference: the approach, then θ_ref(t) of a :class:`trainer.playback.plan.PlaybackPlan`."""
 
     def __init__(self, plan, hold_s: float = 0.3):
         self.plan = plan
         self.traj = plan.trajectory
-        self.duration = self.traj.duration + hold_s  # settle at the end before the verdict
-        th0 = np.asarray(self.traj.sample(0.0)[0], dtype=float)
-        self.start_theta = th0
+        self.approach = getattr(plan, "approach", None)
+        self.approach_s = 0.0 if self.approach is None else self.approach.duration
+        self.duration = self.approach_s + self.traj.duration + hold_s  # settle before the verdict
+        first = self.approach if self.approach is not None else self.traj
+        self.start_theta = np.asarray(first.sample(0.0)[0], dtype=float)
+        # the program at path parameter s: positions (N,3) at s_k = t_k − t0, and the holds
+        prep = plan.prepared
+        dt_ = plan.desired_t if getattr(plan, "desired_t", None) is not None else prep.t0 + np.arange(len(plan.desired_poses))
+        self._s_prog = np.asarray(dt_, dtype=float) - prep.t0
+        self._p_prog = plan.desired_poses[:, :3, 3]
+        self._holds = np.asarray(prep.holds, dtype=float).reshape(-1, 2)
+        self._arc = 0.0
+        self._arc_last = self._end = None
+        self._along = (None, False, False)
+        self._sum_ax2 = self._max_along = self._max_hold = 0.0
+        self.program_arc_m = plan.figures.get("program_arc_length_m")
+        if self.program_arc_m is None:
+            from trainer.playback.plan import chord_length
+            self.program_arc_m = chord_length(self._p_prog)
         self.C = None
         self.path_error = 0.0
         self._W_offset = plan.frames.sensor_offset  # sensor frame of tr400.sensor_pose → tool tip
@@ -83,16 +152,34 @@ class TrajectoryTracking:
         blk = self._block
         if blk is None or not 0 <= k - blk[0] < len(blk[1]) or blk[1][k - blk[0]] != t:
             if (k * n_sub) * dt != t:  # off the control grid
-                return self._reference_at(np.asarray([t]), 0)
+                out = self._reference_at(np.asarray([t]), 0)
+                self._along = out[3:]
+                return out[:3]
             tt = (np.arange(k, k + self.BLOCK) * n_sub) * dt
             blk = self._block = (k, tt, *self._reference_at(tt, None))
         i = k - blk[0]
+        self._along = (blk[5][i], blk[6][i], blk[7][i])
         return blk[2][i], blk[3][i], blk[4][i]
 
     def _reference_at(self, tt: np.ndarray, row: int | None):
-        th, dth, ddth = self.traj.sample(tt)
+        """θ_ref, θ̇_ref, τ_ref, and for the measurement: the program's point at s(t) (3,), in a
+        hold (bool), past the approach (bool); per time of ``tt`` (or its row ``row``)."""
+        ta = self.approach_s
+        tp = tt - ta
+        th, dth, ddth = self.traj.sample(tp)
+        if self.approach is not None and np.any(tp < 0):
+            a_th, a_dth, a_ddth = self.approach.sample(tt)
+            pre = (tp < 0)[:, None]
+            th, dth, ddth = np.where(pre, a_th, th), np.where(pre, a_dth, dth), np.where(pre, a_ddth, ddth)
         tau = np.matmul(self.plan.limits.mass_matrix(th), ddth[..., None])[..., 0]
-        return (th, dth, tau) if row is None else (th[row], dth[row], tau[row])
+        s = np.asarray(self.traj.path_state(np.maximum(tp, 0.0))[0], dtype=float)
+        prog = np.stack([np.interp(s, self._s_prog, self._p_prog[:, i]) for i in range(3)], axis=1)
+        hold = np.zeros(len(s), dtype=bool)
+        for a, b in self._holds:
+            hold |= (s >= a) & (s <= b)
+        active = tp >= 0
+        out = (th, dth, tau, prog, hold, active)
+        return out if row is None else tuple(x[row] for x in out)
 
     #: executed tool points measured against the desired path in one vectorised query (a k-d
     #: tree query costs ~27 µs a call, ~1 µs a point in a batch); the telemetry rows written
@@ -114,9 +201,12 @@ class TrajectoryTracking:
         ref = [r0 * wx + r1 * wy + r2 * wz + p
                for r0, r1, r2, p in tr400.pose_rows(th_ref.tolist(), session.cfg.arm, sensor=True)]
         self._tel = session.telemetry
+        prog, hold, active = self._along
+        if not active:  # the approach: not part of the program's figures
+            return
         # this period's telemetry row is the next one committed
         self._pending.append((session.telemetry.total_rows, [X[0][3], X[1][3], X[2][3]],
-                              (X[0][2], X[1][2], X[2][2]), ref))
+                              (X[0][2], X[1][2], X[2][2]), ref, prog.tolist(), bool(hold)))
         if len(self._pending) >= self.PATH_BATCH:
             self._flush_path()
 
@@ -125,12 +215,13 @@ class TrajectoryTracking:
         pend, self._pending = self._pending, []
         if not pend:
             return
-        D, I = self._tree.query(np.array([x for _, x, _, _ in pend]))
+        D, I = self._tree.query(np.array([p[1] for p in pend]))
         tel = self._tel
         committed = tel.total_rows
         rows, vals = [], []
         axes = self._axes
-        for (row, x, ax, ref), d, i in zip(pend, D.tolist(), I.tolist()):
+        step2 = 1e-6  # (1 mm)²: the chord of plan.chord_length
+        for (row, x, ax, ref, prog, hold), d, i in zip(pend, D.tolist(), I.tolist()):
             a = axes[i].tolist()
             c = ax[0] * a[0] + ax[1] * a[1] + ax[2] * a[2]
             axis = math.acos(max(-1.0, min(1.0, c)))
@@ -141,6 +232,20 @@ class TrajectoryTracking:
             self._max_axis = max(self._max_axis, axis)
             self._sum_tr2 += tr * tr
             self._max_tr = max(self._max_tr, tr)
+            self._sum_ax2 += axis * axis
+            al = math.sqrt((prog[0] - x[0]) ** 2 + (prog[1] - x[1]) ** 2 + (prog[2] - x[2]) ** 2)
+            self._max_along = max(self._max_along, al)
+            if hold:
+                self._max_hold = max(self._max_hold, al)
+            last = self._arc_last
+            if last is None:
+                self._arc_last = x
+            else:
+                dd = (x[0] - last[0]) ** 2 + (x[1] - last[1]) ** 2 + (x[2] - last[2]) ** 2
+                if dd >= step2:
+                    self._arc += math.sqrt(dd)
+                    self._arc_last = x
+            self._end = x
             if row < committed:
                 rows.append(row)
                 vals.append(d)
@@ -150,8 +255,17 @@ class TrajectoryTracking:
     def figures(self) -> dict:
         self._flush_path()
         n = max(self._n, 1)
+        arc = self._arc
+        if self._arc_last is not None and self._n:
+            arc += math.dist(self._arc_last, self._end)
+        prog_arc = self.program_arc_m
         return {"tool_path_error_rms_m": math.sqrt(self._sum_e2 / n), "tool_path_error_max_m": self._max_e,
+                "tool_path_error_along_max_m": self._max_along,
                 "tool_axis_error_max_rad": self._max_axis,
+                "tool_axis_error_rms_rad": math.sqrt(self._sum_ax2 / n),
+                "hold_error_max_m": self._max_hold if len(self._holds) else None,
+                "arc_length_m": arc, "program_arc_length_m": prog_arc,
+                "arc_length_ratio": arc / prog_arc if prog_arc > 1e-3 else 1.0,
                 "tool_tracking_error_rms_m": math.sqrt(self._sum_tr2 / n),
                 "tool_tracking_error_max_m": self._max_tr}
 
@@ -192,7 +306,8 @@ def build_playback_session(cfg: Config, plan, rate_hz: float | None = None, faul
     return Session(cfg, ref, recorder, start_theta=ref.start_theta, faults=faults, true_marker=False)
 
 
-def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None) -> RunResult:
+def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None,
+                 tolerances: Tolerances | None = None) -> RunResult:
     session = build_playback_session(cfg, plan, rate_hz=rate_hz, faults=faults)
     try:
         res = session.run(session.reference.duration)
@@ -202,6 +317,7 @@ def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None) -> 
     fig = plan.figures
     rep.update({
         "duration_s": plan.duration,
+        "approach_s": plan.figures.get("approach_s", 0.0),
         "recorded_duration_s": plan.recorded_duration_s,
         "retime_wall_s": fig.get("retime_wall_s"),
         "plan_wall_s": fig.get("plan_wall_s"),
@@ -209,8 +325,18 @@ def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None) -> 
         "max_joint_acceleration_ratio": fig.get("max_joint_acceleration_ratio"),
         "unreachable_samples": fig.get("unreachable_samples", []),
         "smoothing_deviation_m": fig.get("smoothing_deviation_m"),
+        "smoothing_axis_deviation_rad": fig.get("smoothing_axis_deviation_rad"),
+        "smoothing": fig.get("smoothing"),
+        "planned_arc_length_ratio": fig.get("planned_arc_length_ratio"),
+        "holds": fig.get("holds", []),
+        "slowed": fig.get("slowed", []),
+        "retime_attempts": fig.get("retime_attempts"),
         "timing": fig.get("timing"),
     })
+    ok, why = verdict(rep, tolerances)
+    rep["ok"] = ok
+    rep["not_ok"] = why
+    rep["tolerances"] = asdict(tolerances or Tolerances())
     res.program = executed_program(res.program, plan)
     return res
 
@@ -220,8 +346,14 @@ def executed_program(rec: MotionProgram | None, plan) -> MotionProgram | None:
     if rec is None or len(rec) == 0:
         return rec
     Binv = tr400.invert_pose(plan.frames.B)
-    poses = np.einsum("ij,njk->nik", Binv, rec.poses())
-    return MotionProgram.from_poses(rec.t, poses, joints=rec.joints, mode="assisted",
+    keep = np.asarray(rec.t) >= getattr(plan, "approach_s", 0.0) - 1e-9
+    if not keep.any():
+        keep[:] = True
+    t = np.asarray(rec.t)[keep]
+    t = t - t[0]
+    poses = np.einsum("ij,njk->nik", Binv, rec.poses()[keep])
+    joints = None if rec.joints is None else np.asarray(rec.joints)[keep]
+    return MotionProgram.from_poses(t, poses, joints=joints, mode="assisted",
                                     sample_rate_hz=rec.sample_rate_hz, base_frame=plan.frames.B,
                                     tool=plan.frames.F_rec, sensor_mount=plan.frames.M,
                                     meta=dict(rec.meta, executed=True))
