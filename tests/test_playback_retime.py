@@ -16,7 +16,7 @@ ARM = tr400.TR400Params()
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_playback(zigzag_program(12.0, 80), arm=ARM)
+    return plan_playback(zigzag_program(12.0, 80), arm=ARM, timing="optimal")
 
 
 def test_limits_follow_the_hydraulics():
@@ -124,7 +124,7 @@ def test_trajectory_sampling_consistent(plan):
 
 
 def test_velocity_scale_slows_down(plan):
-    slow = plan_playback(zigzag_program(12.0, 80), arm=ARM, velocity_scale=0.5)
+    slow = plan_playback(zigzag_program(12.0, 80), arm=ARM, velocity_scale=0.5, timing="optimal")
     assert slow.duration == pytest.approx(2 * plan.duration, rel=0.03)
     with pytest.raises(ConfigError):
         plan_playback(zigzag_program(1.0, 80), arm=ARM, velocity_scale=1.5)
@@ -133,10 +133,54 @@ def test_velocity_scale_slows_down(plan):
 
 
 def test_toppra_failure_is_reported_with_its_place(plan, monkeypatch):
-    monkeypatch.setattr(rt, "SD_CAP", 1e5)  # far beyond what toppra's seidel solver handles
+    # a timing whose speed cap is undefined: toppra finds no controllable set
+    monkeypatch.setitem(rt.SPEED_CAPS, "undefined", lambda g, prep, f: np.full(len(g), np.nan))
     with pytest.raises(rt.RetimeInfeasible) as exc:
-        rt.retime(plan.prepared, plan.limits, "optimal", max_attempts=1)
+        rt.retime(plan.prepared, plan.limits, "undefined", max_attempts=1)
     assert isinstance(exc.value, PlaybackError) and "path position s =" in str(exc.value)
+
+
+def test_optimal_zigzag_succeeds_at_the_first_attempt_with_the_documented_cap(plan):
+    t = plan.trajectory.timings
+    assert t["attempts"] == 1 and t["speed_cap_factor"] == 1.0
+    assert np.max(plan.trajectory.sd_grid) <= rt.SD_CAP * (1 + 1e-9)
+
+
+def test_a_speed_cap_per_gridpoint_bounds_the_path_speed(plan, monkeypatch):
+    """The hook a new timing uses: ṡ ≤ cap(s) per gridpoint — here the recorded speed in the
+    first half of the path and time-optimal in the second."""
+    half = 0.5 * plan.prepared.path.path_interval[1]
+    monkeypatch.setitem(rt.SPEED_CAPS, "half", lambda g, prep, f: np.where(g < half, 1.0, rt.SD_CAP))
+    traj = rt.retime(plan.prepared, plan.limits, "half")
+    first = traj.s_grid < half
+    assert np.all(traj.sd_grid[first] <= 1.0 + 1e-9)
+    assert traj.sd_grid[~first].max() > 2.0
+    rec = rt.retime(plan.prepared, plan.limits, "recorded")
+    assert plan.duration < traj.duration < rec.duration
+
+
+def test_limits_hold_between_gridpoints(plan):
+    """The reported ratios are those of a grid ten times finer than toppra's; a check at 40
+    points per step finds nothing above 1 either."""
+    traj = plan.trajectory
+    vr, ar = rt.step_ratios(traj, plan.limits, dense=40)
+    assert vr.max() <= 1.0 and ar.max() <= 1.0
+    assert max(vr.max(), ar.max()) == pytest.approx(max(traj.velocity_ratio, traj.acceleration_ratio), abs=2e-3)
+
+
+def test_a_timing_that_breaks_a_limit_between_gridpoints_is_tightened_and_retimed(plan, monkeypatch):
+    """On a coarse grid toppra's timing breaks the torque limit inside steps; the retry tightens
+    and refines until the dense check holds."""
+    prep = plan.prepared
+    grid = np.linspace(0.0, prep.path.path_interval[1], 60)
+    monkeypatch.setattr(prep, "gridpoints", grid)
+    first = rt.run_toppra(prep, plan.limits, grid, rt.SD_CAP, 1e-2)[0]
+    once = rt.JointTrajectory.from_speeds(prep.path, grid, first)
+    assert max(rt.check_limits(once, plan.limits)) > 1.0  # the problem exists on this grid
+    traj = rt.retime(prep, plan.limits, "optimal")
+    assert traj.timings["attempts"] > 1
+    assert max(traj.velocity_ratio, traj.acceleration_ratio) <= 1.0
+    assert max(rt.check_limits(traj, plan.limits)) <= 1.0
 
 
 def test_frame_change_plan_is_within_limits():

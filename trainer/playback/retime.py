@@ -249,7 +249,7 @@ def refine_grid(grid: np.ndarray, steps: np.ndarray, factor: int = 4, spread: in
 
 
 def slowed_stretches(traj: JointTrajectory, cap: np.ndarray, t0: float = 0.0, below: float = 0.98,
-                     min_lost_s: float = 1e-3) -> list[dict]:
+                     min_lost_s: float = 5e-3) -> list[dict]:
     """Stretches of the path where ṡ stays below ``below``·cap: a limit (or the rest at the ends)
     slowed the timing. Each: ``start_s``/``end_s`` (recorded time, s), ``played_start_s`` (time
     in the playback, s), ``factor`` (smallest ṡ/cap), ``lost_s`` (time added); those adding
