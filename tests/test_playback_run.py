@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robot_models import tr400
 from trainer.config import make_config
 from trainer.files.motion_file import load_program, save_program
 from trainer.record.operators import make_operator
@@ -31,7 +32,8 @@ def recorded(tmp_path_factory):
 @pytest.fixture(scope="module")
 def played(recorded):
     cfg = make_config()
-    plan = plan_playback(load_program(recorded), frame=frame_from_flag(FRAME), arm=cfg.arm, hydraulics=cfg.hydraulics)
+    plan = plan_playback(load_program(recorded), frame=frame_from_flag(FRAME), arm=cfg.arm, hydraulics=cfg.hydraulics,
+                         timing="optimal")
     return plan, playback_run(cfg, plan)
 
 
@@ -43,6 +45,95 @@ def test_zigzag_in_a_new_frame_follows_the_program(played):
     assert r["tool_path_error_max_m"] <= 3e-3
     assert r["max_joint_velocity_ratio"] <= 1.0 and r["max_joint_acceleration_ratio"] <= 1.0
     assert r["duration_s"] <= r["recorded_duration_s"]  # optimal is no slower than recorded
+
+
+def test_optimal_zigzag_keeps_the_tool_axis_and_an_honest_verdict(played):
+    """Time-optimal playback of the recorded zigzag in a new frame: the axis within 10 mrad,
+    the path within 1 mm RMS and 3 mm, the executed arc length the program's; every figure of
+    the verdict in the report, and ``ok``."""
+    plan, res = played
+    r = res.report
+    assert r["tool_axis_error_max_rad"] <= 10e-3 and 0 < r["tool_axis_error_rms_rad"] <= r["tool_axis_error_max_rad"]
+    assert r["tool_path_error_along_max_m"] >= r["tool_path_error_max_m"] - 1e-9
+    assert abs(r["arc_length_ratio"] - 1) <= 5e-3
+    assert r["smoothing_deviation_m"] <= 5e-4
+    assert r["ok"] is True and r["not_ok"] == []
+    assert r["duration_s"] < 0.5 * r["recorded_duration_s"]
+
+
+def test_a_broken_tolerance_makes_the_run_not_ok_and_says_why(played):
+    from trainer.playback.run import Tolerances, verdict
+
+    r = dict(played[1].report)
+    ok, why = verdict(r, Tolerances(path_max_m=0.1 * r["tool_path_error_max_m"]))
+    assert not ok and len(why) == 1 and "tool path error max" in why[0]
+    r["arc_length_ratio"] = 1.02
+    ok, why = verdict(r)
+    assert not ok and "arc length ratio" in why[0]
+
+
+def pause_program(rate=80.0):
+    """2 s of the zigzag at 0.3 m/s, the last sample repeated for 2 s (a stop in mid-stroke, as a
+    noise-free motion-capture CSV has it), then 2 s more."""
+    from trainer.files.program import MotionProgram
+    from trainer.playback.synthetic import zigzag_program
+
+    z = zigzag_program(4.0, rate, speed=0.3, ramp_s=0.5)
+    k = int(2.0 * rate)
+    pos = np.vstack([z.position[:k + 1], np.repeat(z.position[k:k + 1], int(2 * rate), axis=0), z.position[k + 1:]])
+    return MotionProgram(t=np.arange(len(pos)) / rate, position=pos, quaternion=np.tile([0, 0, 0, 1.0], (len(pos), 1)),
+                         sample_rate_hz=rate)
+
+
+def test_a_stop_in_mid_stroke_is_played_as_a_stop():
+    cfg = make_config()
+    plan = plan_playback(pause_program(), arm=cfg.arm, hydraulics=cfg.hydraulics)
+    r = playback_run(cfg, plan).report
+    assert r["timing"] == "recorded" and len(r["holds"]) >= 1
+    assert r["arc_length_ratio"] <= 1.005
+    assert r["hold_error_max_m"] <= 5e-4
+    assert r["smoothing_deviation_m"] <= 5e-4
+    assert r["duration_s"] == pytest.approx(plan.recorded_duration_s, abs=0.2)
+    assert r["ok"], r["not_ok"]
+
+
+def test_playback_begins_where_the_robot_is():
+    """From home, a move to the first pose (reported apart); started on the first pose, none."""
+    from trainer.playback.synthetic import zigzag_program
+
+    cfg = make_config()
+    prog = zigzag_program(1.5, 80.0, center_x=0.2)
+    plan = plan_playback(prog, arm=cfg.arm, hydraulics=cfg.hydraulics)
+    assert plan.approach is not None and plan.approach_s > 0
+    th, dq, _ = plan.approach.sample(np.array([0.0, plan.approach.duration]))
+    assert np.allclose(th[0], tr400.home_theta(cfg.arm))
+    assert np.allclose(th[1], plan.trajectory.sample(0.0)[0]) and np.allclose(dq, 0.0)
+    res = playback_run(cfg, plan)
+    assert res.report["approach_s"] == pytest.approx(plan.approach_s)
+    assert res.report["tool_path_error_max_m"] <= 3e-3  # the approach is not measured as path error
+    assert res.program.t[0] == 0.0 and res.program.duration <= plan.duration + 0.35
+    there = plan_playback(prog, arm=cfg.arm, hydraulics=cfg.hydraulics, start=plan.trajectory.sample(0.0)[0])
+    assert there.approach is None and there.figures["approach_s"] == 0.0
+
+
+@pytest.mark.parametrize("rows,words", [
+    (["0,0.0,0.3,1.75,0,0,0,1", "1,0.2,0.35,1.75,0,0,0,1"], "2 samples"),
+    ([f"{k / 80:.4f},0.0,0.3,1.75,0,0,0,1" for k in range(40)], "stationary"),
+    ([f"{k / 80:.4f},{1e-7 * k:.9f},0.3,1.75,0,0,0,1" for k in range(40)], "1e-7 m a sample"),
+])
+def test_tiny_programs_play(tmp_path, rows, words):
+    from trainer.files.motion_file import import_csv
+
+    csv = tmp_path / "tiny.csv"
+    csv.write_text("t,x,y,z,qx,qy,qz,qw\n" + "\n".join(rows) + "\n")
+    prog = tmp_path / "tiny.motion.json"
+    save_program(import_csv(csv), prog)
+    rep = tmp_path / "r.json"
+    res = subprocess.run([sys.executable, "main.py", "playback", str(prog), "--report", str(rep)], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert res.returncode == 0, (words, res.stderr)
+    r = json.loads(rep.read_text())
+    assert r["stop_reason"] is None and r["tool_path_error_max_m"] < 3e-3 and r["ok"], r["not_ok"]
 
 
 def test_every_telemetry_row_has_its_own_path_error(played, monkeypatch):
@@ -74,7 +165,7 @@ def test_executed_program_overlays_the_input_program(recorded, played):
 
 def test_playback_without_the_elastic_link_is_an_order_of_magnitude_better(recorded, played):
     cfg = make_config(["hydraulics.link3_elastic=false"])
-    plan = plan_playback(load_program(recorded), frame=frame_from_flag(FRAME), arm=cfg.arm, hydraulics=cfg.hydraulics)
+    plan = plan_playback(load_program(recorded), frame=frame_from_flag(FRAME), arm=cfg.arm, hydraulics=cfg.hydraulics, timing="optimal")
     rigid = playback_run(cfg, plan).report
     assert rigid["tool_path_error_rms_m"] < played[1].report["tool_path_error_rms_m"] / 2
 
@@ -103,6 +194,18 @@ def test_playback_command_writes_report_and_executed_file(recorded, tmp_path):
         assert key in r, key
     assert r["duration_s"] == pytest.approx(r["recorded_duration_s"], rel=0.02)
     assert len(load_program(out)) > 0
+    assert "recorded timing" in res.stdout and "arc length ratio" in res.stdout
+
+
+def test_playback_timing_defaults_to_recorded(recorded, tmp_path):
+    rep = tmp_path / "r.json"
+    res = subprocess.run([sys.executable, "main.py", "playback", str(recorded), "--report", str(rep)], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    r = json.loads(rep.read_text())
+    assert r["timing"] == "recorded" and r["duration_s"] >= r["recorded_duration_s"] - 1e-6
+    for s in r["slowed"]:
+        assert 0 <= s["factor"] < 1 and s["lost_s"] > 0 and s["start_s"] <= s["end_s"]
 
 
 @pytest.mark.parametrize("args,words", [

@@ -48,12 +48,16 @@ def run(args) -> int:
     report = {"record": r}
     if not args.no_playback and r["stop_reason"] is None:
         frame = "0.1,0.05,-0.1,0,10,0"
-        print(f"2. playback: the program moved to a new frame ({frame}: m, deg), retimed time-optimally")
-        plan = plan_playback(rec.program, frame=frame_from_flag(frame), arm=cfg.arm, hydraulics=cfg.hydraulics)
+        print(f"2. playback: the program moved to a new frame ({frame}: m, deg), at the recorded timing "
+              f"(as the Trallfa systems played back, Section 1.3; slowed only where a limit would break)")
+        plan = plan_playback(rec.program, frame=frame_from_flag(frame), timing="recorded", arm=cfg.arm,
+                             hydraulics=cfg.hydraulics)
         pb = playback_run(cfg, plan).report
-        print(f"   {pb['recorded_duration_s']:.2f} s of program played in {pb['duration_s']:.2f} s "
-              f"(velocity limit ratio {pb['max_joint_velocity_ratio']:.2f}); tool path error rms "
-              f"{pb['tool_path_error_rms_m'] * 1e3:.2f} mm, max {pb['tool_path_error_max_m'] * 1e3:.2f} mm")
+        print(f"   {pb['recorded_duration_s']:.2f} s of program played in {pb['duration_s']:.2f} s at recorded "
+              f"timing, after a {pb['approach_s']:.2f} s move to the start (velocity limit ratio "
+              f"{pb['max_joint_velocity_ratio']:.2f}); tool path error rms {pb['tool_path_error_rms_m'] * 1e3:.2f} mm, "
+              f"max {pb['tool_path_error_max_m'] * 1e3:.2f} mm; axis max {pb['tool_axis_error_max_rad'] * 1e3:.2f} mrad; "
+              f"arc length ratio {pb['arc_length_ratio']:.4f}; {'ok' if pb['ok'] else 'NOT OK: ' + '; '.join(pb['not_ok'])}")
         report["playback"] = pb
     maybe_report(args, report)
     return 0 if r["stop_reason"] is None else 4

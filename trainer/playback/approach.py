@@ -2,7 +2,9 @@
 
 A straight line in joint space θ(s) = θa + s·(θb − θa), s ∈ [0, 1] (a cubic B-spline with
 collinear coefficients, so toppra sees θ'' = 0), timed time-optimally rest to rest under the
-same limits as the program (retime.py, ``optimal``). Nothing to do — None — when the robot is
+program's limits × ``APPROACH_SCALE`` (velocities; torques × its square), then held for
+``SETTLE_S`` so that the servos have settled on the first pose when the program begins (the
+program's first figures are measured from there). Nothing to do — None — when the robot is
 already there (every joint within ``SAME_POSE_RAD``).
 """
 from __future__ import annotations
@@ -16,6 +18,8 @@ from trainer.playback.retime import JointTrajectory, retime
 
 SAME_POSE_RAD = 1e-4   # rad, largest joint difference that counts as "already there"
 APPROACH_STEPS = 60    # -, toppra grid steps of the approach
+APPROACH_SCALE = 0.5   # -, share of the limits the approach uses (assumption: a free move, no hurry)
+SETTLE_S = 0.2         # s, dwell on the first pose after the approach (assumption: a few servo time constants)
 
 
 def plan_approach(theta_from, theta_to, limits: LimitModel) -> JointTrajectory | None:
@@ -33,4 +37,6 @@ def plan_approach(theta_from, theta_to, limits: LimitModel) -> JointTrajectory |
     prep = PreparedPath(s=np.array([0.0, 1.0]), theta=np.stack([a, b]), kept=np.array([0, 1]), t0=0.0,
                         knots=kn[0], gridpoints=grid, path=path, deviation_rad=0.0, deviation_m=0.0,
                         tol_rad=0.0, grid_factor=2, grid_err=1e-4, piece_knots=kn)
-    return retime(prep, limits, "optimal")
+    traj = retime(prep, limits.scaled(limits.scale * APPROACH_SCALE), "optimal")
+    traj.settle_s = SETTLE_S
+    return traj

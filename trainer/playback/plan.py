@@ -68,7 +68,10 @@ class PlaybackPlan:
 
     @property
     def approach_s(self) -> float:
-        return 0.0 if self.approach is None else self.approach.duration
+        """The move to the start and its settling dwell (s); 0 without an approach."""
+        if self.approach is None:
+            return 0.0
+        return self.approach.duration + getattr(self.approach, "settle_s", 0.0)
 
     def tool_pose_error(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(position error m, axis error rad) (N,) of joint angles θ (N,5) against the desired poses."""
@@ -168,7 +171,7 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str = DEFA
         "plan_wall_s": time.perf_counter() - t_all,
         "duration_s": traj.duration,
         "recorded_duration_s": program.duration,
-        "approach_s": 0.0 if appr is None else appr.duration,
+        "approach_s": 0.0 if appr is None else appr.duration + getattr(appr, "settle_s", 0.0),
         "max_joint_velocity_ratio": traj.velocity_ratio,
         "max_joint_acceleration_ratio": traj.acceleration_ratio,
         "limit_check_points_per_step": 10,

@@ -55,6 +55,7 @@ from trainer.playback import ik
 
 END_REFINE = 8   # -, grid refinement of the first and last two knot intervals (rest ends)
 HOLD_STEPS = 4   # -, grid steps across a hold (θ does not move there: nothing to resolve)
+HOLD_EDGE_S = 2e-3  # s, the first and last grid step of a hold, where ṡ leaves or reaches its cap
 
 
 class _Hold:
@@ -347,7 +348,10 @@ def path_gridpoints(path: PiecewisePath, piece_knots: list, grid_factor: int, gr
         if isinstance(piece, BSpline):
             parts.append(make_gridpoints(piece, kn, grid_factor, grid_err))
         else:
-            parts.append(np.linspace(kn[0], kn[-1], HOLD_STEPS + 1))
+            # short steps at both ends: the path speed changes there (s̈ is constant on a step)
+            a, b = kn[0], kn[-1]
+            e = min(HOLD_EDGE_S, 0.25 * (b - a))
+            parts.append(np.concatenate([[a, a + e], np.linspace(a + e, b - e, HOLD_STEPS + 1), [b]]))
     return np.unique(np.concatenate(parts))
 
 

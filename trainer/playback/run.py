@@ -93,7 +93,7 @@ class TrajectoryTracking:
         self.plan = plan
         self.traj = plan.trajectory
         self.approach = getattr(plan, "approach", None)
-        self.approach_s = 0.0 if self.approach is None else self.approach.duration
+        self.approach_s = getattr(plan, "approach_s", 0.0) if self.approach is not None else 0.0
         self.duration = self.approach_s + self.traj.duration + hold_s  # settle before the verdict
         first = self.approach if self.approach is not None else self.traj
         self.start_theta = np.asarray(first.sample(0.0)[0], dtype=float)
