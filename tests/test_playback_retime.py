@@ -93,6 +93,20 @@ def test_shrinking_a_limit_lengthens_the_optimal_timing(plan, which):
     assert max(slower.velocity_ratio, slower.acceleration_ratio) <= 1.0 + 1e-6
 
 
+def test_the_tracking_bandwidth_bounds_the_wrist_acceleration(plan):
+    """A lower wrist bandwidth (joints 4, 5) lengthens the optimal timing, and the timing found
+    keeps every joint's |θ̈| within ω_b·θ̇max on the dense grid."""
+    params = LimitParams(tracking_bandwidth=(100.0, 100.0, 100.0, 3.0, 3.0))
+    lm = LimitModel(None, ARM, params)
+    slower = rt.retime(plan.prepared, lm, "optimal")
+    assert slower.duration > plan.trajectory.duration * 1.01
+    t = np.linspace(0, slower.duration, 4000)
+    th, _, ddq = slower.sample(t)
+    assert np.max(np.abs(ddq) / lm.track_amax(th)) <= 1.0 + 1e-3
+    with pytest.raises(ValueError):
+        LimitModel(None, ARM, LimitParams(tracking_bandwidth=(1.0, 2.0)))
+
+
 def test_recorded_and_scaled_timing(plan):
     rec = rt.retime(plan.prepared, plan.limits, "recorded")
     # the recording (0.3 m/s) is well within the limits: its timing is kept

@@ -61,6 +61,18 @@ def test_optimal_zigzag_keeps_the_tool_axis_and_an_honest_verdict(played):
     assert r["duration_s"] < 0.5 * r["recorded_duration_s"]
 
 
+def test_optimal_lissajous_sweep_with_a_tilting_gun_keeps_the_axis():
+    from trainer.playback.synthetic import lissajous_program
+
+    cfg = make_config()
+    plan = plan_playback(lissajous_program(8.0, tilt_deg=4.0), frame=frame_from_flag(FRAME), arm=cfg.arm,
+                         hydraulics=cfg.hydraulics, timing="optimal")
+    r = playback_run(cfg, plan).report
+    assert r["duration_s"] < 0.3 * r["recorded_duration_s"]
+    assert r["tool_axis_error_max_rad"] <= 10e-3 and r["tool_path_error_max_m"] <= 1e-3
+    assert r["max_joint_velocity_ratio"] <= 1.0 and r["max_joint_acceleration_ratio"] <= 1.0
+
+
 def test_a_broken_tolerance_makes_the_run_not_ok_and_says_why(played):
     from trainer.playback.run import Tolerances, verdict
 

@@ -11,6 +11,11 @@ Every servo moves a displacement D_j(θ) (m³/rad) of oil per radian:
 (A3.14). The acceleration this allows is τmax over the inertia: the plan constrains the torque
 ``τ = M(θ)·θ̈`` with the rigid mass matrix (Coriolis and centrifugal terms neglected, as (7.13));
 :meth:`LimitModel.amax` is the decoupled figure τmax_j / M_jj.
+**Tracking** (bandwidth): a servo reaches its flow-limited speed no faster than in 1/ω_b,
+``|θ̈_j| ≤ ω_b·θ̇max_j`` (:meth:`LimitModel.track_amax`, LimitParams.tracking_bandwidth). For the
+wrist (joints 4, 5) this is the limit that binds: their small vanes give torque for accelerations
+far beyond what the oil flow and the position loop can follow, and a time-optimal timing under
+the pressure limit alone turns the tool axis away from the program.
 
 Both at once are not available: under load the valve passes only q = kv·u·√(1 − p_L/ps)
 ((A3.16), (A3.17) with p1 + p2 = ps). The plan therefore uses fractions f_v of the flow limit and
@@ -44,10 +49,16 @@ class LimitParams:
 
     flow_fraction: float = 0.7       # -, f_v: share of the no-load valve flow kv (A3.21) (assumption)
     pressure_fraction: float = 0.45  # -, f_p: share of the stall torque ps·D (A3.9) (assumption)
+    #: 1/s per joint, ω_b: the servos' tracking bandwidth; |θ̈_j| ≤ ω_b·θ̇max_j — the servo takes
+    #: at least 1/ω_b to reach its flow-limited speed (assumption: the order of the servos' kt,
+    #: ≈ 100 s⁻¹, VaneParams; lower for the wrist, whose vanes are stiff in torque but small in flow)
+    tracking_bandwidth: tuple = (100.0, 100.0, 100.0, 60.0, 60.0)
 
     def validate(self) -> None:
         if not 0 < self.flow_fraction <= 1 or not 0 < self.pressure_fraction <= 1:
             raise ValueError("flow_fraction and pressure_fraction must be in (0, 1]")
+        if len(self.tracking_bandwidth) != 5 or not all(w > 0 for w in self.tracking_bandwidth):
+            raise ValueError("tracking_bandwidth: five positive numbers (1/s)")
 
 
 @dataclass
@@ -135,13 +146,19 @@ class LimitModel:
         """Rows (a, b) (n, m) of the acceleration limits along a path: |a·s̈ + b·ṡ²| ≤ 1.
 
         At θ = q (n,5) with θ' = qs, θ'' = qss (per s): θ̈ = θ'·s̈ + θ''·ṡ², and the rows are the
-        torque M(θ)·θ̈ over τmax (5 rows).
+        torque M(θ)·θ̈ over τmax (5 rows, the pressure limit) and θ̈ over what the servo can
+        track, :meth:`track_amax` (5 rows, the bandwidth).
         """
         M = self.mass_matrix(q)
         tmax = self.tau_max(q)
-        a = np.einsum("nij,nj->ni", M, qs) / tmax
-        b = np.einsum("nij,nj->ni", M, qss) / tmax
+        at = self.track_amax(q)
+        a = np.concatenate([np.einsum("nij,nj->ni", M, qs) / tmax, qs / at], axis=1)
+        b = np.concatenate([np.einsum("nij,nj->ni", M, qss) / tmax, qss / at], axis=1)
         return a, b
+
+    def track_amax(self, theta) -> np.ndarray:
+        """|θ̈| the servos can track (n,5) rad/s²: ω_b·θ̇max (LimitParams.tracking_bandwidth)."""
+        return np.asarray(self.params.tracking_bandwidth, dtype=float) * self.vmax(theta)
 
     def at(self, theta) -> JointLimits:
         """:class:`JointLimits` at the configurations θ (n,5)."""

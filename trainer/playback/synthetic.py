@@ -44,3 +44,34 @@ def zigzag_program(duration: float = 20.0, rate_hz: float = 80.0, speed: float =
     quat = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
     return MotionProgram(t=t, position=pos, quaternion=quat, sample_rate_hz=float(rate_hz),
                          meta={"synthetic": "zigzag", "speed_mps": speed})
+
+
+def lissajous_program(duration: float = 12.0, rate_hz: float = 80.0, speed: float = 0.3,
+                      half_width: float = 0.4, half_height: float = 0.25, y0: float = 0.4, z0: float = 1.75,
+                      tilt_deg: float = 4.0, ramp_s: float = 1.0) -> MotionProgram:
+    """A Lissajous sweep over the panel (x : y frequencies 3 : 2) at about ``speed`` m/s, with the
+    gun tilting ±``tilt_deg`` about the lateral and the vertical axes as it goes (m, s, deg).
+
+    x = A·sin(3φ + π/2), y = y0 + B·sin(2φ), φ(t) from a smooth ramp as :func:`zigzag_program`;
+    the tool axis is +z turned by tilt·sin(2φ) about x, then tilt·cos(3φ) about y.
+    """
+    from scipy.spatial.transform import Rotation
+
+    n = int(round(duration * rate_hz)) + 1
+    t = np.arange(n) / rate_hz
+
+    def smooth(u):
+        u = np.clip(u, 0.0, 1.0)
+        return u * u * (3 - 2 * u)
+    v = smooth(t / ramp_s) * smooth((t[-1] - t) / ramp_s)
+    tau = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    # φ rate so that the mean tool speed is about ``speed``: |d(x, y)/dφ| averages ≈ the ellipse's
+    w = speed / np.sqrt(0.5 * ((3 * half_width) ** 2 + (2 * half_height) ** 2))
+    ph = w * tau
+    x = half_width * np.sin(3 * ph + np.pi / 2)
+    y = y0 + half_height * np.sin(2 * ph)
+    pos = np.stack([x, y, np.full(n, z0)], axis=1)
+    tilt = np.radians(tilt_deg)
+    rot = Rotation.from_euler("xy", np.stack([tilt * np.sin(2 * ph), tilt * np.cos(3 * ph)], axis=1))
+    return MotionProgram(t=t, position=pos, quaternion=rot.as_quat(), sample_rate_hz=float(rate_hz),
+                         meta={"synthetic": "lissajous", "speed_mps": speed, "tilt_deg": tilt_deg})
