@@ -148,7 +148,7 @@ def random_program(seed: int, stops: int, corners: int, dups: int):
     return prog, [(prog.t[i], prog.t[j], p) for i, j, p in marks]
 
 
-@settings(max_examples=int(__import__("os").environ.get("PLAYBACK_PROPERTY_EXAMPLES", "12")), deadline=None,
+@settings(max_examples=int(__import__("os").environ.get("PLAYBACK_PROPERTY_EXAMPLES", "20")), deadline=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000), stops=st.integers(0, 3), corners=st.integers(0, 4), dups=st.integers(0, 6))
 def test_random_programs_keep_their_length_and_their_stops(seed, stops, corners, dups):
@@ -162,3 +162,11 @@ def test_random_programs_keep_their_length_and_their_stops(seed, stops, corners,
         assert np.max(np.linalg.norm(planned_tool(plan, ss) - p, axis=1)) <= 5e-4
     assert plan.figures["smoothing_deviation_m"] <= 5e-4
     assert plan.figures["max_joint_velocity_ratio"] <= 1.0 and plan.figures["max_joint_acceleration_ratio"] <= 1.0
+
+
+def test_the_plan_summary_names_the_move_to_the_start_and_the_holds():
+    from trainer.playback.view import plan_summary
+
+    prog, _, _ = pause_program(1.0)
+    text = plan_summary(plan_playback(prog, arm=ARM))
+    assert "move to the start" in text and "hold(s)" in text and "recorded" in text

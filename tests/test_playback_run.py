@@ -109,6 +109,24 @@ def test_a_stop_in_mid_stroke_is_played_as_a_stop():
     assert r["ok"], r["not_ok"]
 
 
+def test_a_recorded_stop_is_played_as_a_stop(tmp_path):
+    """Record an operator who stops for 2 s in mid-stroke, save, load, play back: the sensor
+    noise of the recording does not hide the stop; the tool holds on it."""
+    src = tmp_path / "operator.motion.json"
+    save_program(pause_program(), src)
+    cfg = make_config()
+    rec = record_run(cfg, make_operator(str(src)), duration=6.0)
+    assert rec.report["stop_reason"] is None
+    path = tmp_path / "recorded.motion.json"
+    save_program(rec.program, path)
+    plan = plan_playback(load_program(path), arm=cfg.arm, hydraulics=cfg.hydraulics)
+    f = plan.figures
+    assert any(h["end_s"] - h["start_s"] > 1.8 for h in f["holds"])
+    r = playback_run(cfg, plan).report
+    assert r["hold_error_max_m"] <= 5e-4 and r["arc_length_ratio"] <= 1.005
+    assert r["smoothing_deviation_m"] <= 5e-4 and r["ok"], r["not_ok"]
+
+
 def test_playback_begins_where_the_robot_is():
     """From home, a move to the first pose (reported apart); started on the first pose, none."""
     from trainer.playback.synthetic import zigzag_program

@@ -6,7 +6,8 @@ recorded time, ``s = t − t_0`` (s), so that the recorded timing is simply ṡ 
 
 1. **Holds.** A stationary interval — a run of samples whose tool points stay within
    ``tol_m``/2 and whose tool axes stay within ``tol_axis_rad``/2 of the run's first sample
-   for at least ``hold_min_s`` (exact repeats are the extreme case) — becomes a *hold*: θ(s)
+   for at least ``hold_min_s`` (exact repeats are the extreme case; a recording's sensor noise
+   stays well inside) — becomes a *hold*: θ(s)
    is constant there (the mean of the run's samples), so the trajectory stops on the spot for
    as long as the timing keeps s inside it (the recorded time under ``recorded``/``scaled``).
    A stationary program is one hold.
@@ -38,7 +39,6 @@ points on the straight tool line between them).
 """
 from __future__ import annotations
 
-import bisect
 import time
 from dataclasses import dataclass, field
 
@@ -199,26 +199,43 @@ def find_holds(t: np.ndarray, p: np.ndarray, z: np.ndarray, tol_m: float, tol_ax
                hold_min_s: float) -> list[tuple[int, int]]:
     """Stationary runs (i, j) of sample indices, i < j (module docstring, 1).
 
-    A run from anchor i reaches as far as the tool's travel (arc length: an upper bound of the
-    distance) and the axis' turning stay within half the tolerances from sample i.
+    A run from anchor i reaches as far as every tool point stays within ``tol_m``/2 and every
+    tool axis within ``tol_axis_rad``/2 of sample i's; it is a hold if it lasts ``hold_min_s``.
+    Only anchors whose sample ``hold_min_s`` later is still that close are followed up (a
+    vectorised pre-selection: a moving program costs one pass).
     """
     n = len(t)
     if n < 2:
         return []
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]).tolist()
-    cz = np.clip(np.einsum("ij,ij->i", z[1:], z[:-1]), -1.0, 1.0)
-    turn = np.concatenate([[0.0], np.cumsum(np.arccos(cz))]).tolist()
-    tt = t.tolist()
+    hp, ha = 0.5 * tol_m, 0.5 * tol_axis_rad
+    cos_ha = np.cos(ha)
+    m = np.searchsorted(t, t + hold_min_s - 1e-12, side="left")
+    ok = m < n
+    mm = np.minimum(m, n - 1)
+    cand = ok & (np.linalg.norm(p[mm] - p, axis=1) <= hp) & (np.einsum("ij,ij->i", z[mm], z) >= cos_ha)
     holds = []
     i = 0
-    hp, ha = 0.5 * tol_m, 0.5 * tol_axis_rad
-    while i < n - 1:
-        j = min(bisect.bisect_right(arc, arc[i] + hp), bisect.bisect_right(turn, turn[i] + ha)) - 1
-        if j > i and tt[j] - tt[i] >= hold_min_s - 1e-12:
+    idx = np.flatnonzero(cand)
+    k = 0
+    while k < len(idx):
+        i = int(idx[k])
+        # how far the run from anchor i reaches, in growing chunks
+        j = i
+        step = 64
+        while j < n - 1:
+            hi = min(n, j + 1 + step)
+            near = (np.linalg.norm(p[j + 1:hi] - p[i], axis=1) <= hp) & (z[j + 1:hi] @ z[i] >= cos_ha)
+            bad = np.flatnonzero(~near)
+            if bad.size:
+                j = j + int(bad[0])
+                break
+            j = hi - 1
+            step *= 2
+        if j > i and t[j] - t[i] >= hold_min_s - 1e-12:
             holds.append((i, j))
-            i = j + 1
+            k = int(np.searchsorted(idx, j + 1))
         else:
-            i += 1
+            k += 1
     return holds
 
 

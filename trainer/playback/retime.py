@@ -17,6 +17,9 @@ interpolation discretisation, at the end of every step too):
   gun is on, SD_CAP where it is off).
 - rest to rest: ṡ(0) = ṡ(end) = 0; the path acceleration |s̈| ≤ ``U_MAX`` (only binding in a
   hold, where θ does not move and no limit bounds s̈).
+- coming to a stop: in the last ``STOP_ZONE_S`` of path before a hold the acceleration rows are
+  held to ``STOP_FRACTION`` of their limits, so that the servos, which lag a sudden deceleration,
+  put the tool on the stop point when the hold begins.
 
 **Verification and the retry sequence.** toppra is handed the limits × ``shrink`` (first
 1 − ``margin``). The result is checked on a grid ``DENSE`` times finer than toppra's (both ends
@@ -54,6 +57,10 @@ SD_CAP = 100.0        # -, largest path speed ṡ in ``optimal``: where θ' ≈ 
                       # the ends) only this bounds ṡ; toppra's seidel solver fails on x = ṡ² ≳ 1e5
 U_MAX = 1e6           # 1/s, largest path acceleration |s̈|: bounds toppra's LP in holds (θ' = 0)
 DENSE = 10            # -, the limit check's points per toppra grid step
+STOP_ZONE_S = 0.15    # s of path (recorded time) before a hold in which the robot comes to rest ...
+STOP_FRACTION = 0.25  # -, ... with this share of the acceleration limits (assumption: the servos lag
+                      # a sudden deceleration by what it asks of the torque, and the tool must arrive
+                      # on the stop point, not pass it or reach it late)
 logging.getLogger("toppra").setLevel(logging.ERROR)
 
 
@@ -110,9 +117,10 @@ class _AccelerationBound(LinearConstraint):
     """−1 ≤ a_r·u + b_r·x ≤ 1 for the rows of LimitModel.acceleration_rows, interpolation
     discretisation (toppra also enforces them at the end of each step with that step's u)."""
 
-    def __init__(self, limits: LimitModel, shrink: float):
+    def __init__(self, limits: LimitModel, shrink: float, holds=()):
         super().__init__()
         self.limits, self.shrink = limits, float(shrink)
+        self.holds = holds
         self.dof = 5
         self.identical = True
         self.discretization_type = DiscretizationType.Interpolation
@@ -120,7 +128,8 @@ class _AccelerationBound(LinearConstraint):
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         q, qs, qss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
         a, b = self.limits.acceleration_rows(q, qs, qss)
-        a, b = a / self.shrink, b / self.shrink
+        k = (self.shrink * stop_scale(gridpoints, self.holds))[:, None]
+        a, b = a / k, b / k
         m = a.shape[1]
         c = np.zeros_like(a)
         F = np.vstack([np.eye(m), -np.eye(m)])
@@ -273,6 +282,15 @@ def slowed_stretches(traj: JointTrajectory, cap: np.ndarray, t0: float = 0.0, be
     return out
 
 
+def stop_scale(s: np.ndarray, holds) -> np.ndarray:
+    """Share of the acceleration limits at path positions ``s``: STOP_FRACTION in the last
+    STOP_ZONE_S before each hold (``holds``: (start, end) in s), 1 elsewhere."""
+    out = np.ones(len(s))
+    for a, _ in holds:
+        out[(s >= a - STOP_ZONE_S) & (s <= a)] = STOP_FRACTION
+    return out
+
+
 def run_toppra(prepared: PreparedPath, limits: LimitModel, gridpoints: np.ndarray,
                sd_max, margin: float, shrink: float | None = None):
     """One toppra call: (sd_vec or None, problem data, raw wall time of toppra alone).
@@ -282,7 +300,8 @@ def run_toppra(prepared: PreparedPath, limits: LimitModel, gridpoints: np.ndarra
     """
     shrink = 1.0 - margin if shrink is None else shrink
     cap = sd_max if callable(sd_max) else (lambda g, v=float(sd_max): np.full(len(g), v))
-    cons = [_VelocityBound(limits, cap, shrink), _AccelerationBound(limits, shrink)]
+    holds = [h for h in getattr(prepared, "holds", []) if h[0] > prepared.path.path_interval[0]]
+    cons = [_VelocityBound(limits, cap, shrink), _AccelerationBound(limits, shrink, holds)]
     t0 = time.perf_counter()
     inst = talgo.TOPPRA(cons, prepared.path, gridpoints=gridpoints, solver_wrapper="seidel")
     _, sd_vec, _ = inst.compute_parameterization(0.0, 0.0)

@@ -6,7 +6,7 @@
 - :func:`plan_tool_path`: where the sensor/dummy frame is programmed to go, (n, 3) m in the
   robot base frame — the ghost line of the 3D view, comparable with the executed tool path of
   the telemetry (``tool_x/y/z`` = position of T·M);
-- :func:`plan_summary`: one line of the plan's figures.
+- :func:`plan_summary`: one line of the plan's figures (with the move to the start, ``approach_s``).
 """
 from __future__ import annotations
 
@@ -50,8 +50,10 @@ def plan_tool_path(plan, max_points: int = 1500, arm=None) -> np.ndarray:
 
 def plan_summary(plan) -> str:
     f = plan.figures
+    holds = len(f.get("holds", []))
     return (f"{f.get('samples', '?')} samples; recorded {plan.recorded_duration_s:.2f} s → "
-            f"{f.get('timing', '')} {plan.duration:.2f} s; peak joint velocity "
+            f"{f.get('timing', '')} {plan.duration:.2f} s after a {f.get('approach_s', 0.0):.2f} s move to the start"
+            f"{f'; {holds} hold(s)' if holds else ''}; peak joint velocity "
             f"{100 * f.get('max_joint_velocity_ratio', float('nan')):.0f} % and torque "
             f"{100 * f.get('max_joint_acceleration_ratio', float('nan')):.0f} % of the limits; "
             f"smoothing ≤ {1e3 * f.get('smoothing_deviation_m', float('nan')):.2f} mm")
