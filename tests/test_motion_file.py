@@ -344,7 +344,8 @@ def test_oversized_file_refused_before_reading(tmp_path):
         fh.truncate(mf.MAX_FILE_BYTES + 1)
     tracemalloc.start()
     for loader in (mf.load_program, mf.import_csv, mf.load_operator_file):
-        with pytest.raises(MotionFileError, match=r"too large \(209715201 bytes; the limit is 209715200 bytes\)"):
+        with pytest.raises(MotionFileError, match=rf"too large \({mf.MAX_FILE_BYTES + 1} bytes; "
+                                                  rf"the limit is {mf.MAX_FILE_BYTES} bytes\)"):
             loader(path)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()

@@ -1,54 +1,80 @@
 """Atomic file writes: temporary file in the same folder, fsync, rename.
 
-A crash at any moment leaves either the old file or the new one, never a mixture. A write
-killed before its rename leaves its temporary file (``.NAME.XXXX.tmp``) behind; the next
-successful write of the same file removes such leftovers once they are clearly abandoned
-(:data:`STALE_TMP_AGE_S`).
+A crash at any moment leaves either the old file or the new one, never a mixture. The
+temporary file is named ``.NAME.tr400-PID-XXXXXXXX.tmp`` (a marker and the writing process's
+pid): the writer removes it itself on any error; a write killed before its rename leaves it
+behind, and the next write of the same file removes such a leftover only when its name matches
+that pattern exactly and its pid is no longer alive (:func:`_remove_stale_tmp`). Nobody else's
+file is ever removed.
 """
 from __future__ import annotations
 
 import json
 import os
-import tempfile
+import re
+import secrets
 from pathlib import Path
 
+TMP_MARKER = "tr400"
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+
+def tmp_name(name: str) -> str:
+    """A fresh temporary-file name for ``name``: ``.NAME.tr400-PID-RANDOM.tmp``."""
+    return f".{name}.{TMP_MARKER}-{os.getpid()}-{secrets.token_hex(4)}.tmp"
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, verify=None) -> None:
+    """Write ``data`` to ``path`` atomically. ``verify(tmp_path)``, if given, is called on the
+    complete, fsynced temporary file *before* it replaces ``path`` (it raises to refuse)."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    tmp = folder / tmp_name(path.name)
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # mode: an ordinary file (umask applies)
     try:
-        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; a saved program is an ordinary file
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        if verify is not None:
+            verify(tmp)
         os.replace(tmp, path)
-        _remove_stale_tmp(folder, path.name)
     except BaseException:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
         raise
+    _remove_stale_tmp(folder, path.name)
     fsync_dir(folder)  # make the rename itself durable
 
 
-#: s: a sibling temporary file older than this belongs to a write that was killed (a live
-#: write renames its file within seconds), so the next write of the same file removes it
-STALE_TMP_AGE_S = 600.0
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return True  # someone else's live process (or not a pid we can judge): not ours to touch
+    return True
 
 
 def _remove_stale_tmp(folder: Path, name: str) -> None:
-    """Delete abandoned ``.NAME.*.tmp`` files of earlier, killed writes (best effort)."""
-    import glob
-    import time
-
-    now = time.time()
-    for p in folder.glob(f".{glob.escape(name)}.*.tmp"):  # a file may be called "run[1].motion.json"
+    """Delete the temporary files of earlier writes of ``name`` that were killed (best effort):
+    only names made by :func:`tmp_name` whose process is gone."""
+    pattern = re.compile(rf"\.{re.escape(name)}\.{TMP_MARKER}-(\d+)-[0-9a-f]{{8}}\.tmp")
+    prefix = f".{name}.{TMP_MARKER}-"
+    try:
+        entries = os.listdir(folder)
+    except OSError:
+        return
+    for entry in entries:
+        if not entry.startswith(prefix):
+            continue
+        m = pattern.fullmatch(entry)
+        if m is None or int(m.group(1)) == os.getpid() or _pid_alive(int(m.group(1))):
+            continue
         try:
-            if now - p.stat().st_mtime > STALE_TMP_AGE_S:
-                p.unlink()
+            os.unlink(folder / entry)
         except OSError:
             pass
 
@@ -65,21 +91,8 @@ def fsync_dir(folder) -> None:
         pass
 
 
-def _read_umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-_UMASK = _read_umask()  # read once, at import: os.umask is process-wide and not thread-safe
-
-
-def _umask() -> int:
-    return _UMASK
-
-
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
+def atomic_write_text(path: str | os.PathLike, text: str, verify=None) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"), verify=verify)
 
 
 def write_json(path: str | os.PathLike, obj) -> None:

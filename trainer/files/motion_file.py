@@ -34,7 +34,7 @@ import reprlib
 
 import numpy as np
 
-from trainer.files.atomic import atomic_write_text, json_default
+from trainer.files.atomic import atomic_write_bytes, atomic_write_text, json_default
 from trainer.errors import MotionFileError
 from trainer.files.program import MODES, MotionProgram
 
@@ -46,7 +46,11 @@ except ImportError:  # pragma: no cover
 FORMAT = "tr400-motion"
 VERSION = 1
 ROBOT = "TR400"
-MAX_FILE_BYTES = 200 * 1024 * 1024  # size limit of motion files, operator CSVs and journals [bytes]
+MAX_FILE_BYTES = 4 * 1024 ** 3  # size limit of motion files, operator CSVs and journals [bytes]
+#: bytes one sample can take in a motion file or journal, at most (14 floats of at most 24
+#: characters, separators, indentation): a recording is refused before it starts when
+#: rate x duration x this would pass MAX_FILE_BYTES / 2 (see max_recording_samples)
+MAX_SAMPLE_BYTES = 480
 QUAT_TOL = 1e-6  # accepted | |q| - 1 | of a stored quaternion (motion files, journals) [-]
 CSV_QUAT_TOL = 1e-3  # accepted | |q| - 1 | in a CSV (other tools print few digits); renormalised [-]
 FRAME_TOL = 1e-6  # accepted max |RᵀR - I| of a 4x4 frame's rotation; bottom row within 1e-9 [-]
@@ -504,6 +508,12 @@ def parse_program_bytes(data: bytes, source="<motion>") -> MotionProgram:
         raise MotionFileError(f"{source}: internal error while reading ({type(exc).__name__}: {exc})") from None
 
 
+def max_recording_samples() -> int:
+    """The most samples a recording may hold: its file stays under half the loader's limit
+    even at :data:`MAX_SAMPLE_BYTES` per sample, so whatever is recorded can be loaded."""
+    return MAX_FILE_BYTES // 2 // MAX_SAMPLE_BYTES
+
+
 def load_program(path) -> MotionProgram:
     """Read and validate a ``*.motion.json`` file (MotionFileError naming file, field, sample)."""
     return parse_program_bytes(read_limited(path, "motion file"), str(path))
@@ -518,20 +528,34 @@ def _same(a, b) -> bool:
 
 
 def save_program(program: MotionProgram, path) -> None:
-    """Save ``program`` to ``path`` atomically (temp file, fsync, rename), then read it back
-    and check it equals ``program`` bit for bit. MotionFileError if invalid or not verified."""
+    """Save ``program`` to ``path`` atomically (temp file, fsync, rename). Before the rename the
+    temporary file is read back with :func:`load_program` and checked to equal ``program`` bit
+    for bit, so an existing file is only ever replaced by one that loads. MotionFileError if
+    invalid, too large to load, or not verified (the old file is then untouched)."""
     text = dumps_program(program, str(path))
+    data = text.encode("utf-8")
+    if len(data) > MAX_FILE_BYTES:
+        raise MotionFileError(f"{path}: not saved: {len(data)} bytes is over the loader's limit of "
+                              f"{MAX_FILE_BYTES} bytes")
+
+    def verify(tmp):
+        try:
+            back = load_program(tmp)
+        except MotionFileError as exc:
+            raise MotionFileError(f"{path}: not saved: the written file does not load "
+                                  f"({str(exc).replace(str(tmp) + ': ', '')})") from None
+        ok = all(_same(getattr(back, k), getattr(program, k))
+                 for k in ("t", "position", "quaternion", "joints", *_FRAMES))
+        ok = ok and back.mode == program.mode and back.sample_rate_hz == float(program.sample_rate_hz)
+        ok = ok and back.meta == json.loads(json.dumps(program.meta, allow_nan=False, default=json_default))
+        if not ok:
+            raise MotionFileError(f"{path}: not saved: the written file does not read back as the program "
+                                  "(verification failed)")
+
     try:
-        atomic_write_text(path, text)
+        atomic_write_bytes(path, data, verify=verify)
     except OSError as exc:
         raise MotionFileError(f"{path}: cannot save: {exc.strerror or exc}") from None
-    back = load_program(path)
-    ok = all(_same(getattr(back, k), getattr(program, k))
-             for k in ("t", "position", "quaternion", "joints", *_FRAMES))
-    ok = ok and back.mode == program.mode and back.sample_rate_hz == float(program.sample_rate_hz)
-    ok = ok and back.meta == json.loads(json.dumps(program.meta, allow_nan=False, default=json_default))
-    if not ok:
-        raise MotionFileError(f"{path}: saved file does not read back as the program (verification failed)")
 
 
 # --------------------------------------------------------------------------- CSV

@@ -87,8 +87,9 @@ def check_outputs(outputs, inputs=(), force: bool = False) -> None:
 
 
 def check_out_dir(flag: str, path, inputs=(), create: bool = True) -> None:
-    """An output folder (``--out-dir``): refused if empty, a file, an input's folder-mate is fine;
-    its parent must exist and be writable (it is created by the caller when ``create``)."""
+    """An output folder (``--out-dir``): refused if the name is empty, names a file or an input;
+    an existing folder must be writable; a new one needs an existing, writable parent (the
+    caller creates it when ``create``). The files it will hold go through :func:`check_outputs`."""
     if path is None:
         return
     path = str(path)
