@@ -272,9 +272,13 @@ def test_commit_saves_then_deletes_the_journal(tmp_path):
 
 def test_existing_journal_is_never_overwritten(tmp_path):
     target = tmp_path / "a.motion.json"
-    JournalWriter(target, {}).close(final=False)
+    w = JournalWriter(target, {})
+    w.append(0.0, [0, 0, 0], [0, 0, 0, 1])
+    w.close(final=False)
+    before = journal_path(target).read_bytes()
     with pytest.raises(MotionFileError, match="recover it with 'python main.py recover"):
         JournalWriter(target, {})
+    assert journal_path(target).read_bytes() == before
 
 
 def test_close_final_keeps_journal_when_target_not_saved(tmp_path):
@@ -347,9 +351,14 @@ def test_bad_journals_raise_motion_file_error(tmp_path, data, words):
 
 
 def test_journal_with_header_only(tmp_path):
-    JournalWriter(tmp_path / "a.motion.json", {}).close(final=False)
+    w = JournalWriter(tmp_path / "a.motion.json", {})
+    head = w.path.read_bytes()
+    w.close(final=False)
+    assert not w.path.exists()  # a journal that never got a sample is removed by its writer
+    w.path.write_bytes(head)  # as a writer killed before its first sample leaves it
     with pytest.raises(MotionFileError, match="holds no sample"):
         recover_journal(tmp_path / "a.motion.json.journal")
+    JournalWriter(tmp_path / "a.motion.json", {}).close(final=False)  # it does not block a new recording
 
 
 def test_append_is_cheap(tmp_path):
