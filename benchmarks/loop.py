@@ -3,7 +3,9 @@
 (a) floor: a bare PyBullet loop on the same URDF and time step — read the joint states, write
     torques, step; (b) the full record loop on the zigzag (physics, hydraulics, sensor, control,
     recording, supervision, telemetry); (c) the same with telemetry subscribers attached (what
-    the GUI does) but no pacing. Prints µs per simulated ms, the real-time factor and full/floor.
+    the GUI does) but no pacing; (d) the full loop writing its crash journal, as ``record --out``
+    does (a write to the OS every 0.25 s of recorded time, an fsync every 0.375 s of wall time).
+    Prints µs per simulated ms, the real-time factor, full/floor and journal/full.
 
     python -m benchmarks.loop [--seconds 4] [--chunk 0.25] [--repeat 3] [--json FILE]
 
@@ -71,12 +73,19 @@ class FloorLoop:
 class FullLoop:
     """The record session on the zigzag, run in chunks (``subscribers``: telemetry callbacks)."""
 
-    def __init__(self, subscribers: int = 0):
+    def __init__(self, subscribers: int = 0, journal: bool = False):
         from trainer.config import make_config
         from trainer.record.operators import make_operator
         from trainer.record.run import build_record_session
 
-        self.s = s = build_record_session(make_config(), make_operator("zigzag"))
+        self.journal = self.tmp = None
+        if journal:
+            from trainer.files.journal import JournalWriter
+
+            self.tmp = tempfile.TemporaryDirectory()
+            self.journal = JournalWriter(os.path.join(self.tmp.name, "bench.motion.json"),
+                                         {"mode": "hand-operated", "sample_rate_hz": 80.0})
+        self.s = s = build_record_session(make_config(), make_operator("zigzag"), journal=self.journal)
         self.seen = []
         for _ in range(subscribers):
             s.telemetry.subscribers.append(lambda row: self.seen.append(row[0]))
@@ -95,29 +104,36 @@ class FullLoop:
 
     def close(self) -> None:
         self.s.close()
+        if self.journal is not None:
+            self.journal.close(final=False)
+            self.tmp.cleanup()
 
 
 def measure(seconds: float, chunk: float, repeat: int) -> dict:
     """Interleaved chunks of floor / full / full+subscribers; per-chunk figures and ratios."""
-    runs = {"floor": [], "full": [], "subs": []}
-    ratios, ratios_subs = [], []
+    runs = {"floor": [], "full": [], "subs": [], "journal": []}
+    ratios, ratios_subs, ratios_journal = [], [], []
     for _ in range(repeat):
-        floor, full, subs = FloorLoop(), FullLoop(), FullLoop(subscribers=3)
+        floor, full, subs, jour = FloorLoop(), FullLoop(), FullLoop(subscribers=3), FullLoop(journal=True)
         try:
             for _ in range(max(1, int(round(seconds / chunk)))):
-                f, b, c = floor.run(chunk), full.run(chunk), subs.run(chunk)
+                f, b, c, d = floor.run(chunk), full.run(chunk), subs.run(chunk), jour.run(chunk)
                 runs["floor"].append(f)
                 runs["full"].append(b)
                 runs["subs"].append(c)
+                runs["journal"].append(d)
                 ratios.append(b[0] / f[0])
                 ratios_subs.append(c[0] / f[0])
+                ratios_journal.append(d[0] / b[0])
         finally:
             floor.close()
             full.close()
             subs.close()
+            jour.close()
     med = {k: (statistics.median(r[0] for r in v), statistics.median(r[1] for r in v)) for k, v in runs.items()}
     cpu_ratio = statistics.median(b[1] / f[1] for b, f in zip(runs["full"], runs["floor"]))
     return {"median": med, "ratio": statistics.median(ratios), "ratio_subs": statistics.median(ratios_subs),
+            "ratio_journal": statistics.median(ratios_journal),
             "ratio_cpu": cpu_ratio, "ratio_quartiles": statistics.quantiles(ratios, n=4) if len(ratios) > 1 else None,
             "runs": runs}
 
@@ -133,6 +149,7 @@ def main(argv=None) -> int:
         ap.error("need 0 < --chunk <= --seconds <= 20 (the zigzag lasts 24.5 s) and --repeat >= 1")
     m = measure(args.seconds, args.chunk, args.repeat)
     (fl, flc), (fu, fuc), (su, suc) = m["median"]["floor"], m["median"]["full"], m["median"]["subs"]
+    ju, juc = m["median"]["journal"]
     from trainer.engine import jit
 
     print(f"compiled kernels: {'on' if jit.enabled() else 'off (TR400_JIT=0 or no Numba)'}")
@@ -140,15 +157,18 @@ def main(argv=None) -> int:
     print(f"(a) floor, bare PyBullet loop      : {fl:8.1f} us per simulated ms ({1000 / fl:6.1f}x real time) | {flc:7.1f} us")
     print(f"(b) full record loop (zigzag)      : {fu:8.1f} us per simulated ms ({1000 / fu:6.1f}x real time) | {fuc:7.1f} us")
     print(f"(c) full loop + 3 telemetry subscr.: {su:8.1f} us per simulated ms ({1000 / su:6.1f}x real time) | {suc:7.1f} us")
+    print(f"(d) full loop + crash journal      : {ju:8.1f} us per simulated ms ({1000 / ju:6.1f}x real time) | {juc:7.1f} us")
     q = m["ratio_quartiles"]
     spread = f" (quartiles {q[0]:.2f}-{q[2]:.2f})" if q else ""
     print(f"ratio full/floor: {m['ratio']:.2f}{spread} wall, {m['ratio_cpu']:.2f} CPU (target <= 2.5); "
           f"with subscribers {m['ratio_subs']:.2f}; median of {len(m['runs']['floor'])} interleaved "
           f"{args.chunk:g} s chunks")
+    print(f"cost of the crash journal: journal/full {m['ratio_journal']:.3f} wall (median of the chunk ratios)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"floor_us_per_ms": fl, "full_us_per_ms": fu, "full_with_subscribers_us_per_ms": su,
                        "ratio": m["ratio"], "ratio_with_subscribers": m["ratio_subs"],
+                       "full_with_journal_us_per_ms": ju, "ratio_journal_to_full": m["ratio_journal"],
                        "real_time_factor": 1000 / fu, "compiled_kernels": jit.enabled(),
                        "cpu": {"floor_us_per_ms": flc, "full_us_per_ms": fuc, "full_with_subscribers_us_per_ms": suc,
                                "ratio": m["ratio_cpu"]},

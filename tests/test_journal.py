@@ -55,7 +55,7 @@ def journal_job(a):
     fd = os.open(a["progress"], os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
     t0, k = time.perf_counter(), 0
     while True:
-        for _ in range(16):
+        for _ in range(4):
             w.append(*sample(k))
             k += 1
         os.write(fd, f"{k - 1} {time.time()!r}\n".encode())  # samples 0..k-1 appended by this time
@@ -184,36 +184,36 @@ def expected_samples(n):
 
 # ----------------------------------------------------------------------------- journal kill test
 
-def test_journal_survives_sigkill_and_recover_rebuilds_it(tmp_path, helper):
-    """5 kills at seeded random moments, recording at 3200 samples/s of wall time (80 Hz at 40x
-    real time): every sample appended up to 1 s before the kill is recovered, exactly."""
+@pytest.mark.parametrize("rate", [3200.0, 8000.0])
+def test_journal_survives_sigkill_and_recover_rebuilds_it(tmp_path, helper, rate):
+    """5 kills at seeded random moments, recording at ``rate`` samples/s of wall time (80 Hz at
+    40x and 100x real time): the recording loses at most 0.5 s of *recorded* time, and what is
+    recovered is exact. The recorded time at the kill is at most that of sample k + 4 when k is
+    the last progress stamp (the writer stamps after every 4 appends)."""
     rng = random.Random(20240905)
-    worst_gap = 0.0
+    worst_rec = 0.0
     for run in range(5):
         target = tmp_path / f"rec{run}.motion.json"
         progress = tmp_path / f"rec{run}.progress"
-        pid = helper.start(job="journal", target=str(target), progress=str(progress), rate=3200.0)
+        pid = helper.start(job="journal", target=str(target), progress=str(progress), rate=rate)
         wait_for(progress)
-        time.sleep(rng.uniform(1.05, 1.8))
-        t_kill = time.time()
+        time.sleep(rng.uniform(0.2, 1.0))
         assert killed_by_sigkill(helper.kill(pid))
         stamps = [tuple(float(v) for v in line.split()) for line in progress.read_text().splitlines()
                   if line.count(" ") == 1 and line.endswith(tuple("0123456789"))]
-        must_have = max((int(k) for k, w in stamps if w <= t_kill - 1.0), default=-1)
-        assert must_have >= 0  # the run lasted long enough to test the bound
+        t_at_kill = (stamps[-1][0] + 4) / 80.0  # no later sample was appended
         program = recover_journal(journal_path(target))
         n = len(program)
-        assert n >= must_have + 1, f"run {run}: {n} samples recovered, sample {must_have} was appended >1 s before the kill"
         t, pos, q = expected_samples(n)
         assert np.array_equal(program.t, t) and np.array_equal(program.position, pos)
         assert np.array_equal(program.quaternion, q)
         assert program.joints.shape == (n, 5) and program.mode == "hand-operated" and program.sample_rate_hz == 80.0
         assert program.meta["operator"] == "kill-test"
-        # sample n (the first lost) was appended after the last stamp of a recovered sample:
-        worst_gap = max(worst_gap, t_kill - max(w for k, w in stamps if k < n))  # loss window, upper bound
+        lost = t_at_kill - program.t[-1]
+        assert lost <= 0.5, f"run {run}: {lost:.3f} s of recording lost at {rate / 80:.0f}x real time"
+        worst_rec = max(worst_rec, lost)
         mf.validate_program(program)
-    print(f"journal kill test: worst loss window {worst_gap:.3f} s of wall time before the kill")
-    assert worst_gap <= 1.0
+    print(f"journal kill test at {rate / 80:.0f}x real time: worst loss {worst_rec:.3f} s of recorded time")
 
 
 def test_recover_command(tmp_path, capsys):

@@ -11,7 +11,7 @@ where CRC is the CRC-32 of PAYLOAD as 8 hex digits:
   "target": ..., "created_unix_s": ..., "host": ..., "pid": ..., "program": {mode,
   sample_rate_hz, base_frame, tool, sensor_mount, meta}}``;
 - then one line per write, a batch: ``{"seq": K, "first": I, "last": J, "wall_unix_s": W,
-  "rows": [...]}`` — batch K (0, 1, 2, ...) holds samples I..J, each row ``[t, x, y, z, qx, qy,
+  "cpu_s": C, "rows": [...]}`` (W, C: wall clock and the process's CPU time at the write) — batch K (0, 1, 2, ...) holds samples I..J, each row ``[t, x, y, z, qx, qy,
   qz, qw]``, or with the five joint angles appended (s, m, unit quaternion scalar-last, rad);
   floats in shortest round-trip form (exact). Version-1 journals (a bare row list per line)
   are still read.
@@ -302,7 +302,7 @@ class JournalWriter:
                 rows = rows[:k]
         if rows:
             batch = {"seq": self._seq, "first": first, "last": first + len(rows) - 1,
-                     "wall_unix_s": round(time.time(), 3)}
+                     "wall_unix_s": round(time.time(), 4), "cpu_s": round(time.process_time(), 6)}
             try:
                 self._write(_line(_dumps_batch(batch, rows)))
             except OSError as exc:  # disk full, I/O error: remembered, raised by the next call
