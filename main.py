@@ -19,8 +19,10 @@ def main(argv=None) -> int:
         return run()
     if argv[0] == "regress" and "--gui-offscreen" in argv:
         _register_regress_gui()
-    from trainer.cli import main as cli_main
-
+    try:
+        from trainer.cli import main as cli_main
+    except KeyboardInterrupt:  # Ctrl-C while the engine is still importing
+        return 130
     return cli_main(argv)
 
 

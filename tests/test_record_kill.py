@@ -86,3 +86,37 @@ def test_sigkill_loses_at_most_half_a_second_of_recording_at_10x_real_time(tmp_p
     if max(speeds) < 10:  # the bound held, but not at the speed the claim is about
         pytest.skip(f"the machine is too busy: the engine ran at {max(speeds):.1f}x real time (the claim is "
                     "about >= 10x; tests/test_journal.py kills a synthetic 40x recording)")
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_saves_the_recording_and_a_burst_of_them_does_no_harm(tmp_path, sig, code):
+    """The first signal ends the run and saves it (meta says so), the journal goes; a burst of
+    further signals while it saves neither tears the file nor prints a traceback."""
+    from trainer.files.motion_file import load_program
+
+    out = tmp_path / "s.motion.json"
+    jpath = journal_path(out)
+    proc = subprocess.Popen([sys.executable, "main.py", "record", "--operator", "hold", "--duration", "3000",
+                             "--out", str(out)], cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while len(_batches(jpath) if jpath.exists() else []) < 2:
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.02)
+        for _ in range(40):  # the first stops the run; the rest land in the save and the exit
+            proc.send_signal(sig)
+            time.sleep(0.005)
+            if proc.poll() is not None:
+                break
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == code, (proc.returncode, stdout, stderr)
+    assert "Traceback" not in stderr, stderr
+    assert f"interrupted by {signal.Signals(sig).name}" in stdout and f"saved to {out}" in stdout
+    program = load_program(out)
+    assert len(program) >= 2 and program.meta["interrupted"]["signal"] == signal.Signals(sig).name
+    assert not jpath.exists()

@@ -11,7 +11,9 @@ import argparse
 import importlib
 import os
 import pkgutil
+import signal
 import sys
+import threading
 
 from trainer.errors import TrainerError
 from robot_models.errors import ModelError
@@ -35,7 +37,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C's KeyboardInterrupt so that every ``finally`` runs (exit 143)."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _quiet_signals() -> None:
+    """Ignore further SIGINT/SIGTERM while the process reports and exits: no second traceback."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            signal.signal(sig, signal.SIG_IGN)
+        except ValueError:  # not the main thread
+            pass
+
+
 def main(argv=None) -> int:
+    """Run one subcommand; its exit status (130 / 143 after SIGINT / SIGTERM, no traceback)."""
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return _main(argv)
+    except KeyboardInterrupt as exc:  # also while the parser imports the subcommands
+        _quiet_signals()
+        code = 143 if isinstance(exc, Terminated) else 130
+        print(f"tr400: {'terminated' if code == 143 else 'interrupted'}", file=sys.stderr)
+        return code
+    finally:  # (a command that ignores further signals on its way out keeps them ignored)
+        if old is not None and signal.getsignal(signal.SIGTERM) is _on_sigterm:
+            signal.signal(signal.SIGTERM, old)
+
+
+def _main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
@@ -49,9 +85,11 @@ def main(argv=None) -> int:
     except ModelError as exc:
         print(f"tr400 {args.command}: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(f"tr400 {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        _quiet_signals()
+        code = 143 if isinstance(exc, Terminated) else 130
+        print(f"tr400 {args.command}: {'terminated' if code == 143 else 'interrupted'}", file=sys.stderr)
+        return code
     except OSError as exc:
         print(f"tr400 {args.command}: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return 2

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import os
+import signal
+import sys
 
 from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
 
@@ -32,11 +34,11 @@ def run(args) -> int:
     journal = None if args.out is None else str(journal_path(args.out))
     check_args_outputs(args, [("--out", args.out), Output("--out's journal", journal, may_exist=True)],
                        [("operator file", operator_file)])
-    with reporting(args) as report:
-        return _run(args, report)
+    with _StopOnSignal() as stop, reporting(args) as report:  # SIGINT/SIGTERM end the run and save it
+        return _run(args, report, stop)
 
 
-def _run(args, report: dict) -> int:
+def _run(args, report: dict, stop) -> int:
     from trainer.errors import ConfigError
     from trainer.engine.faults import parse_fault
     from trainer.record.operators import make_operator
@@ -47,30 +49,93 @@ def _run(args, report: dict) -> int:
         raise ConfigError(f"--duration must be positive, got {args.duration}")
     faults = [parse_fault(f) for f in args.fault]
     operator = make_operator(args.operator, args.speed)
+    rate = args.rate if args.rate is not None else cfg.sim.record_rate_hz
+    _check_size(rate, args.duration if args.duration is not None else operator.duration)
     journal = None
     if args.out:
         from trainer.files.journal import JournalWriter
 
         from robot_models.tr400 import sensor_mount
 
-        rate = args.rate if args.rate is not None else cfg.sim.record_rate_hz
         journal = JournalWriter(args.out, header={
             "mode": args.mode, "sample_rate_hz": rate, "sensor_mount": sensor_mount(cfg.arm).tolist(),
             "operator": args.operator, "preset": cfg.control.preset})
     try:
-        res = record_run(cfg, operator, duration=args.duration, mode=args.mode, rate_hz=args.rate, journal=journal,
-                         faults=faults)
+        res = record_run(cfg, operator, duration=args.duration, mode=args.mode, rate_hz=args.rate,
+                         journal=journal, faults=faults, stop=stop)
         report.update(res.report)
-        if args.out:
-            journal.commit(res.program)
+        if stop.signal:
+            report["interrupted"] = stop.name
+            res.program.meta["interrupted"] = {"signal": stop.name, "sim_time_s": res.report["sim_time_s"]}
+        if args.out and len(res.program):
+            journal.commit(res.program)  # saved (verified) before the journal goes
             report["out"] = args.out
+        elif journal is not None:
+            journal.close(final=False)  # nothing was recorded: the empty journal is removed
     except BaseException:
         if journal is not None:
             journal.close(final=False)  # keep the journal: `recover` rebuilds the program from it
-            report["journal"] = str(journal.path) if hasattr(journal, "path") else args.out + ".journal"
+            if journal.path.exists():
+                report["journal"] = str(journal.path)
+                print(f"tr400 record: what was recorded is kept in {journal.path}; save it with "
+                      f"'python main.py recover {journal.path}'", file=sys.stderr)
         raise
     _print(report)
+    if stop.signal:
+        saved = f"{report.get('samples', 0)} samples saved to {args.out}" if report.get("out") else \
+            ("nothing was recorded" if not report.get("samples") else "not saved (no --out)")
+        print(f"interrupted by {stop.name} at t = {report.get('sim_time_s', 0):.3f} s simulated: {saved}")
+        return 128 + stop.signal
     return 0 if report.get("stop_reason") is None else 4
+
+
+def _check_size(rate_hz: float, duration_s: float) -> None:
+    """Refuse, before it starts, a recording whose file could pass what the loader reads."""
+    import math
+
+    from trainer.errors import ConfigError
+    from trainer.files.motion_file import MAX_SAMPLE_BYTES, max_recording_samples
+
+    n = max_recording_samples()
+    if math.isfinite(duration_s) and rate_hz * duration_s > n:
+        raise ConfigError(f"a recording of {duration_s:g} s at {rate_hz:g} Hz would hold {rate_hz * duration_s:.0f} "
+                          f"samples; at most {n} are recorded (a file of {n * MAX_SAMPLE_BYTES / 2 ** 30:.0f} GiB at "
+                          f"most, half the loader's limit): record less, or at a lower --rate")
+
+
+class _StopOnSignal:
+    """While active, SIGINT and SIGTERM set this flag (``is_set()``) instead of raising: the run
+    ends after its control step and what was recorded is saved. Further signals only set it
+    again, so a second Ctrl-C during the save cannot tear it."""
+
+    def __init__(self):
+        self.signal = 0
+        self._old = {}
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signal).name if self.signal else ""
+
+    def is_set(self) -> bool:
+        return bool(self.signal)
+
+    def _handle(self, signum, frame):
+        if not self.signal:
+            self.signal = signum
+
+    def __enter__(self):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self._old[sig] = signal.signal(sig, self._handle)
+            except ValueError:  # not the main thread: signals stay as they were
+                pass
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            # after a signal the process is on its way out: more of them must not interrupt that
+            signal.signal(sig, signal.SIG_IGN if self.signal else old)
+        return False
 
 
 def _print(rep: dict) -> None:

@@ -2,9 +2,14 @@
 
 ``record_run`` builds the sensor, the tracking reference, the recorder (with its journal) and
 the session from a :class:`trainer.config.Config`, runs it, and saves what was recorded —
-also after a protective stop (the recording up to the stop is kept).
+also after a protective stop (the recording up to the stop is kept), and after a stop asked
+for from outside (``stop``: a signal handler sets it; the run ends after the control step in
+progress, so the recording is whole).
 """
 from __future__ import annotations
+
+import math
+import time
 
 import numpy as np
 
@@ -42,13 +47,35 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
     return Session(cfg, ref, recorder, faults=faults, jit=jit)
 
 
-def record_run(cfg: Config, operator, duration: float | None = None, **kw) -> RunResult:
+def record_run(cfg: Config, operator, duration: float | None = None, stop=None, **kw) -> RunResult:
+    """Record ``operator`` for ``duration`` simulated seconds (default: its whole motion).
+
+    stop: an object with ``is_set()`` (e.g. :class:`threading.Event`), checked after every
+    control step; when set the run ends there and ``report["interrupted"]`` is True."""
     session = build_record_session(cfg, operator, **kw)
+    duration = duration if duration is not None else operator.duration
     try:
-        res = session.run(duration if duration is not None else operator.duration)
+        if stop is None:
+            res = session.run(duration)
+        else:
+            res = _run_until(session, duration, stop)
     finally:
         session.close()
     res.report["tracking_lost"] = res.stop is not None and res.stop.kind == "sensor-range"
     res.report["mode"] = session.recorder.mode
     res.report["operator"] = getattr(operator, "name", "file")
+    return res
+
+
+def _run_until(session: Session, duration: float, stop) -> RunResult:
+    """:meth:`Session.run` that also ends when ``stop.is_set()`` (checked every control step)."""
+    if duration is None or not math.isfinite(duration) or duration <= 0:
+        raise ConfigError("the run needs a positive, finite duration")
+    end_steps = int(round(duration / session.dt))
+    w0 = time.perf_counter()
+    while not stop.is_set() and session.steps < end_steps and session.control_step():
+        pass
+    session.wall_time += time.perf_counter() - w0
+    res = session.result()
+    res.report["interrupted"] = bool(stop.is_set())
     return res
