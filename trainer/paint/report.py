@@ -10,6 +10,7 @@ grid cell and sub-step always come from the configuration.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -39,12 +40,18 @@ def record_film_report(program, operator, params: PaintParams) -> dict:
     return rep
 
 
-def executed_spray(plan, program, t) -> np.ndarray | None:
-    """The trigger during playback at times t (s): the program's trigger at the path position
-    the plan is at (the path parameter is the recorded time, ``trainer.playback.prepare``)."""
+def executed_spray(plan, program, t, rate_hz: float | None = None) -> np.ndarray | None:
+    """The trigger during playback at times t (s) of the executed program: the program's trigger
+    at the path position the plan is at (the path parameter is the recorded time,
+    ``trainer.playback.prepare``). The executed program's time starts at its first sample after
+    the approach (``trainer.playback.run.executed_program``; samples at k/rate_hz)."""
     if program.spray is None:
         return None
-    s = plan.trajectory.path_state(np.asarray(t, dtype=float))[0]
+    t = np.asarray(t, dtype=float)
+    approach = float(getattr(plan, "approach_s", 0.0) or 0.0)
+    if approach > 0 and rate_hz:
+        t = t + (math.ceil((approach - 1e-9) * rate_hz) / rate_hz - approach)
+    s = plan.trajectory.path_state(t)[0]
     tp = plan.prepared.t0 + np.asarray(s, dtype=float)
     i = np.clip(np.searchsorted(program.t, tp + 1e-9, side="right") - 1, 0, len(program.t) - 1)
     return np.asarray(program.spray, dtype=float)[i]
@@ -69,7 +76,7 @@ def paint_playback(plan, program, res, cfg_paint: PaintParams) -> dict:
     exe = res.program
     if exe is None or len(exe) < 2:
         return {}
-    exe.spray = executed_spray(plan, program, exe.t)
+    exe.spray = executed_spray(plan, program, exe.t, exe.sample_rate_hz)
     exe.process = program.process
     return playback_film_report(program, exe, gun_for(program, cfg_paint))
 
