@@ -1,5 +1,7 @@
 """The coat through record and playback: the trigger is recorded, the executed coat matches the
 program's in a moved frame when the recorded speed is kept, and thins when the timing is optimal."""
+import copy
+
 import pytest
 
 from trainer.config import make_config
@@ -34,15 +36,25 @@ def test_the_recorder_records_the_trigger_and_the_report_the_painters_coat(recor
 
 
 @pytest.mark.slow
-def test_played_back_in_a_new_frame_at_the_recorded_speed_the_coat_matches_and_optimal_thins_it(recording):
+def test_played_back_in_a_new_frame_by_default_the_coat_matches_faster_and_optimal_thins_it(recording):
     cfg, res = recording
     prog = res.program
     B = frame_from_flag("0.05,0.05,0,0,0,5")
-    out = {}
-    for timing in ("recorded", "optimal"):
-        plan = plan_playback(prog, frame=B, timing=timing, arm=cfg.arm, hydraulics=cfg.hydraulics)
+    out, plans = {}, {}
+    for timing in (None, "optimal"):  # None: the default, process timing for a program with a trigger
+        plan = plans[timing] = plan_playback(prog, frame=B, timing=timing, arm=cfg.arm, hydraulics=cfg.hydraulics)
         pb = playback_run(cfg, plan)
         out[timing] = paint_playback(plan, prog, pb, cfg.paint)
         assert pb.program.spray is not None
-    assert out["recorded"]["film_diff_rms_rel"] <= 0.05
-    assert out["optimal"]["film_mean_m"] < 0.5 * out["recorded"]["film_program_mean_m"]
+    assert plans[None].figures["timing"] == "process"
+    assert out[None]["film_diff_rms_rel"] <= 0.05
+    assert plans[None].duration < 0.95 * prog.duration  # the turns and the ramps, gun off, run faster
+    assert out["optimal"]["film_mean_m"] < 0.5 * out[None]["film_program_mean_m"]
+
+
+def test_a_program_without_trigger_plays_at_its_recorded_timing_by_default(recording):
+    cfg, res = recording
+    prog = copy.copy(res.program)
+    prog.spray = None
+    plan = plan_playback(prog, arm=cfg.arm, hydraulics=cfg.hydraulics)
+    assert plan.figures["timing"] == "recorded"

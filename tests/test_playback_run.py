@@ -227,9 +227,13 @@ def test_playback_command_writes_report_and_executed_file(recorded, tmp_path):
     assert "recorded timing" in res.stdout and "arc length ratio" in res.stdout
 
 
-def test_playback_timing_defaults_to_recorded(recorded, tmp_path):
+def test_playback_timing_defaults_to_recorded_without_a_trigger(recorded, tmp_path):
+    prog = load_program(recorded)
+    prog.spray, prog.process = None, None  # no trigger: the recorded timing (with one: process, tests/test_paint_run.py)
+    plain = tmp_path / "plain.motion.json"
+    save_program(prog, plain)
     rep = tmp_path / "r.json"
-    res = subprocess.run([sys.executable, "main.py", "playback", str(recorded), "--report", str(rep)], cwd=ROOT,
+    res = subprocess.run([sys.executable, "main.py", "playback", str(plain), "--report", str(rep)], cwd=ROOT,
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     r = json.loads(rep.read_text())

@@ -13,9 +13,11 @@ def register(sub) -> None:
                    help="refer the program to a new frame B: metres and degrees, rotations about base x, y, z")
     p.add_argument("--tool", default=None, metavar="FILE|dx,dy,dz",
                    help="new tool description F: a translation in m, 6 values as --frame, or a JSON file with a 4x4")
-    p.add_argument("--timing", default="recorded", choices=["recorded", "optimal", "scaled"],
-                   help="the recorded timing, slowed only where a limit would break (default); "
-                        "time-optimal (toppra); or scaled (recorded x --time-factor)")
+    p.add_argument("--timing", default=None, choices=["process", "recorded", "optimal", "scaled"],
+                   help="process: the recorded speed where the gun sprays, time-optimal where it is off "
+                        "(default for a program with a trigger); recorded: the recorded timing, slowed only "
+                        "where a limit would break (default otherwise); time-optimal (toppra); or scaled "
+                        "(recorded x --time-factor)")
     p.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity limits x K, K in (0, 1]")
     p.add_argument("--time-factor", type=float, default=1.0,
                    help="for --timing scaled: recorded times x this factor (2 = half speed)")
@@ -108,6 +110,9 @@ def _print(r: dict) -> None:
         worst = min(slowed, key=lambda x: x["factor"])
         print(f"  slowed by a limit in {len(slowed)} stretch(es), {lost:.2f} s in all; slowest at "
               f"{worst['start_s']:.2f}-{worst['end_s']:.2f} s of the program, x{worst['factor']:.2f} of its speed")
+        if r.get("timing") == "process":
+            print(f"  (gun-on stretches: the film there is thicker by up to "
+                  f"{max(x.get('film_gain', 0.0) for x in slowed) * 100:.0f} %)")
     if r.get("ok") is False:
         print("  NOT OK: " + "; ".join(r.get("not_ok", [])))
     elif r.get("ok"):

@@ -112,7 +112,7 @@ def resample_tiny(t: np.ndarray, C: np.ndarray, points: int = TINY_POINTS) -> tu
     return tt, H
 
 
-def plan_playback(program, frame=None, tool=None, mount=None, timing: str = DEFAULT_TIMING,
+def plan_playback(program, frame=None, tool=None, mount=None, timing: str | None = None,
                   velocity_scale: float = 1.0, time_factor: float = 1.0,
                   arm: tr400.TR400Params | None = None, hydraulics=None,
                   limit_params: LimitParams | None = None, start=None,
@@ -121,7 +121,8 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str = DEFA
     """Plan the playback of ``program`` (a MotionProgram).
 
     ``frame`` B, ``tool`` F', ``mount`` M': 4×4 poses or None (see frames.py);
-    ``timing``: ``recorded`` (default) | ``optimal`` | ``scaled`` (retime.SPEED_CAPS);
+    ``timing``: ``process`` | ``recorded`` | ``optimal`` | ``scaled`` (retime.SPEED_CAPS); None
+    (default): ``process`` for a program with a trigger (``spray``), else ``recorded``;
     ``velocity_scale`` K in (0, 1]: joint velocity limits × K, torque limits × K² (all
     timings); ``time_factor``: for ``scaled``, the recorded times × this factor (2 = half
     speed), still slowed where a limit would break; ``arm``: TR400Params; ``hydraulics``:
@@ -136,6 +137,8 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str = DEFA
 
     t_all = time.perf_counter()
     arm = arm or tr400.DEFAULT
+    if timing is None:
+        timing = "process" if getattr(program, "spray", None) is not None else DEFAULT_TIMING
     if timing not in TIMINGS:
         raise ConfigError(f"--timing {timing!r}: expected one of {', '.join(TIMINGS)}")
     if not 0 < velocity_scale <= 1:
@@ -155,7 +158,16 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str = DEFA
 
     prep = prepare_path(t, jp.theta, frames.wrist_to_tool, arm, tol_rad=smooth_tol_rad,
                         tol_m=tol_m, tol_axis_rad=tol_axis_rad)
+    if timing == "process":
+        from trainer.playback.process_timing import spray_on_intervals
+
+        prep.spray_on = spray_on_intervals(program)
     traj = retime(prep, limits, timing, time_factor)
+    if timing == "process":
+        from trainer.playback.process_timing import film_gain
+
+        for st in traj.slowed:
+            st["film_gain"] = film_gain(st)
     home = np.asarray(tr400.home_theta(arm) if start is None else start, dtype=float)
     appr = plan_approach(home, traj.sample(0.0)[0], limits) if approach else None
     # the planned tool path against the program's: arc lengths in ≥ 1 mm chords

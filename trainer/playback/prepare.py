@@ -161,6 +161,7 @@ class PreparedPath:
     tol_axis_rad: float = 2e-3
     smoothing: str = "smoothed"
     piece_knots: list = field(default_factory=list)
+    spray_on: np.ndarray | None = None  # (k, 2) s-intervals where the gun sprays (process timing), None: no trigger
 
     def sample_index(self, s: float, t_samples: np.ndarray) -> int:
         """Index of the input sample nearest to path position ``s``."""

@@ -12,9 +12,10 @@ interpolation discretisation, at the end of every step too):
   ``recorded`` — ṡmax = 1: the recorded timing wherever it is within the limits, slower only
   where a limit would be broken (the default); ``scaled`` — ṡmax = 1/``time_factor``;
   ``optimal`` — ṡmax = ``SD_CAP`` (binding only where the joints barely move: a hold then lasts
-  1/SD_CAP of its recorded time). A new timing is a new entry of :data:`SPEED_CAPS`: a function
-  (gridpoints, prepared path, time_factor) → ṡmax per gridpoint (e.g. ``process``: 1 where the
-  gun is on, SD_CAP where it is off).
+  1/SD_CAP of its recorded time); ``process`` — ṡmax = 1 where the gun is on, SD_CAP where it is
+  off (``trainer.playback.process_timing``; ``PreparedPath.spray_on``). A new timing is a new
+  entry of :data:`SPEED_CAPS`: a function (gridpoints, prepared path, time_factor) → ṡmax per
+  gridpoint.
 - rest to rest: ṡ(0) = ṡ(end) = 0; the path acceleration |s̈| ≤ ``U_MAX`` (only binding in a
   hold, where θ does not move and no limit bounds s̈).
 - coming to a stop: in the last ``STOP_ZONE_S`` of path before a hold the acceleration rows are
@@ -78,8 +79,15 @@ def _cap_optimal(grid, prepared, time_factor):
     return np.full(len(grid), SD_CAP)
 
 
+def _cap_process(grid, prepared, time_factor):
+    from trainer.playback.process_timing import path_speed_bound
+
+    return path_speed_bound(grid, prepared.spray_on, SD_CAP)
+
+
 #: timing name → speed cap: (gridpoints (G,), PreparedPath, time_factor) → ṡmax (G,)
-SPEED_CAPS = {"recorded": _cap_recorded, "optimal": _cap_optimal, "scaled": _cap_scaled}
+SPEED_CAPS = {"recorded": _cap_recorded, "optimal": _cap_optimal, "scaled": _cap_scaled,
+              "process": _cap_process}
 TIMINGS = tuple(SPEED_CAPS)
 DEFAULT_TIMING = "recorded"
 
@@ -335,10 +343,10 @@ def retime(prepared: PreparedPath, limits: LimitModel, timing: str = DEFAULT_TIM
     if timing not in SPEED_CAPS:
         raise PlaybackError(f"unknown timing {timing!r} (one of {', '.join(TIMINGS)})")
     base_cap = SPEED_CAPS[timing]
-    factor = [1.0]   # the optimal cap's reduction after a toppra failure
+    factor = [1.0]   # the reduction of SD_CAP (optimal, process's gun-off stretches) after a toppra failure
 
     def cap(g):
-        return base_cap(g, prepared, time_factor) * factor[0]
+        return np.minimum(base_cap(g, prepared, time_factor), SD_CAP * factor[0])
 
     if not prepared.moving:
         dur = prepared.path.path_interval[1] / float(cap(np.zeros(1))[0])
@@ -358,7 +366,7 @@ def retime(prepared: PreparedPath, limits: LimitModel, timing: str = DEFAULT_TIM
             where = _where_failed(data, grid)
             why = f"toppra: {data.return_code}"
             # a denser grid everywhere and, for ``optimal``, a lower ṡ cap
-            if timing == "optimal":
+            if timing in ("optimal", "process"):
                 factor[0] /= 4
             refined += 1
             grid = prepared.regrid(prepared.grid_factor * 2 ** refined, prepared.grid_err / 4 ** refined)
@@ -377,7 +385,10 @@ def retime(prepared: PreparedPath, limits: LimitModel, timing: str = DEFAULT_TIM
                             "retime_s": time.perf_counter() - t_start,
                             "attempts": attempt, "gridpoints": int(len(grid)), "shrink": shrink,
                             "speed_cap_factor": factor[0]}
-            traj.slowed = slowed_stretches(traj, cap(grid), prepared.t0)
+            reported = cap(grid)
+            if timing == "process":  # only the gun-on stretches, at the recorded speed, can be slowed
+                reported = np.where(reported <= 1.0, reported, 0.0)
+            traj.slowed = slowed_stretches(traj, reported, prepared.t0)
             return traj
         over = np.flatnonzero(np.maximum(vr_s, ar_s) > 1.0 + check_tol)
         why = (f"the timing found breaks a limit between gridpoints near s = "

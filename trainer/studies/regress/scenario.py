@@ -274,8 +274,8 @@ def validate_scenario(obj, source: str, default_name: str = "scenario") -> Scena
             syn = _section(prog, "synthetic", _SYNTH, f"{where}playback.program")
             for k in _SYNTH:
                 _number(syn, k, f"{where}playback.program.synthetic", positive=k not in ("center_x", "y_lo"))
-        _need(pb.get("timing", "optimal") in ("optimal", "recorded", "scaled"), f"{where}playback.timing",
-              "must be optimal, recorded or scaled")
+        _need(pb.get("timing", "optimal") in ("optimal", "recorded", "scaled", "process"), f"{where}playback.timing",
+              "must be optimal, recorded, scaled or process")
         for k in ("frame", "tool"):
             _need(pb.get(k) is None or isinstance(pb.get(k), str), f"{where}playback.{k}",
                   "must be a string like '0.1,0,0,0,10,0'")
