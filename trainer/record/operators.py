@@ -11,8 +11,8 @@ m), the marker's rod (the gun axis) along the frame's z axis. Built-ins:
 
 Speeds ramp up smoothly from rest (and down at the end) so the operator's acceleration is
 finite. ``spray(t)`` is the gun trigger (flow fraction 0…1): the zigzag sprays along its
-strokes while it cruises and not in the turns; line, circle and figure8 spray throughout; step
-and hold do not paint. ``speed`` scales any motion in time. A program file (CSV or motion file) can be
+strokes while it cruises and not in the turns; line, circle and figure8 while they cruise (not
+while starting, stopping or reversing); step and hold do not paint. ``speed`` scales any motion in time. A program file (CSV or motion file) can be
 played as an operator too (:class:`ProgramOperator`).
 """
 from __future__ import annotations
@@ -117,6 +117,11 @@ class _PlanarPath(OperatorMotion):
         H[1, 3] = a[1] + f * (b[1] - a[1])
         H[2, 3] = a[2] + f * (b[2] - a[2])
         return H
+
+    def spray(self, t: float) -> float:
+        """On while the motion cruises, off while it speeds up and stops (a painter triggers the
+        gun in motion: at rest it would pile paint on one spot)."""
+        return 1.0 if RAMP_S <= t <= self.duration - RAMP_S else 0.0
 
 
 def _panel_rotation(normal=PANEL_NORMAL) -> np.ndarray:
@@ -223,6 +228,12 @@ class Line(OperatorMotion):
         self._H[:3, :3] = _panel_rotation()
         self._x = self._H[:3, 0].copy()
         self._start = PANEL_CENTRE - 0.5 * self.length * self._x
+
+    def spray(self, t: float) -> float:
+        """On while a pass cruises, off while it starts and stops (at the reversals)."""
+        k = min(int(max(t, 0.0) // self._pass_time), self.passes - 1)
+        tau = t - k * self._pass_time
+        return 1.0 if RAMP_S <= tau <= self._pass_time - RAMP_S else 0.0
 
     def pose(self, t: float) -> np.ndarray:
         k = min(int(max(t, 0.0) // self._pass_time), self.passes - 1)
