@@ -20,16 +20,22 @@ def _deposit_boxes(film, cell, P, A, weight, i0, i1, j0, j1, tan2, gain, beta):
             dv = (i + 0.5) * cell - py
             hv = ay * dv - az * pz
             rv = dv * dv + pz * pz
+            inside = False
             for j in range(j0[k], j1[k]):
                 du = (j + 0.5) * cell - px
                 h = ax * du + hv
                 if h <= 0.0:
+                    if inside:
+                        break
                     continue
                 ih = 1.0 / h
                 ih2 = ih * ih
                 x = c1 - (du * du + rv) * ih2 * it2
                 if x <= 0.0:
+                    if inside:  # the footprint is convex: a row leaves it once
+                        break
                     continue
+                inside = True
                 if beta == 1.0:
                     s = 1.0
                 elif beta == 2.0:
