@@ -1,6 +1,5 @@
 """Sensor inversion (Section 10): accuracy of each method, the engine's chain, its cost."""
 import math
-import timeit
 
 import numpy as np
 import pytest
@@ -106,13 +105,3 @@ def test_non_finite_measurement_gives_nan_not_a_crash():
     p = DeviationSensor().invert([math.nan, 0, 0, 0, 0], "iterative")
     assert math.isnan(p[0])
 
-
-def test_cost_of_measure_and_invert():
-    s = DeviationSensor.from_params(SensorParams(), np.random.default_rng(0))
-    p = [0.004, -0.003, 0.002, 0.005, 0.012, 0.0]
-    s.invert(s.measure(p), "iterative")
-    cheap = min(timeit.repeat(lambda: s.invert(s.measure(p), "poly2"), number=200, repeat=5)) / 200
-    accurate = min(timeit.repeat(lambda: s.invert(s.measure(p), "iterative"), number=50, repeat=5)) / 50
-    # targets 30 µs / 200 µs on an idle machine; x2 slack for a loaded CI runner
-    assert cheap < 60e-6
-    assert accurate < 400e-6

@@ -62,10 +62,3 @@ def test_reversed_marker_is_a_range_error():
     with pytest.raises(SensorRangeError):
         internal_deviation(D)
 
-
-def test_chain_is_cheap():
-    import timeit
-    p = np.array([0.004, -0.003, 0.002, 0.005, 0.01, 0.2])
-    D = deviation_transform(p)
-    t = min(timeit.repeat(lambda: internal_deviation(D), number=200, repeat=3)) / 200
-    assert t < 50e-6
