@@ -7,7 +7,6 @@ import time
 
 import pytest
 
-from trainer.files import atomic
 from trainer.files.atomic import atomic_write_text
 
 

@@ -71,6 +71,19 @@ def main(argv=None) -> int:
             signal.signal(signal.SIGTERM, old)
 
 
+def _call(args) -> int:
+    """Run the command with numerical warnings off: every input is checked for finite numbers and
+    ranges, and a result that overflows is reported as such; numpy's RuntimeWarning lines on
+    stderr (overflow in an IK step on an absurd pose) would only bury the one-line message."""
+    import warnings
+
+    import numpy as np
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return int(args.func(args) or 0)
+
+
 def _main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -78,7 +91,7 @@ def _main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        return _call(args)
     except TrainerError as exc:
         print(f"tr400 {args.command}: {exc}", file=sys.stderr)
         return exc.exit_code

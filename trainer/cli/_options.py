@@ -37,6 +37,20 @@ def check_args_outputs(args, outputs=(), inputs=()) -> None:
     check_outputs([*outputs, ("--report", report)], inputs, force=bool(getattr(args, "force", False)))
 
 
+#: s: the longest run any command simulates (a week); longer is a typo, not a study
+MAX_DURATION_S = 7 * 24 * 3600.0
+
+
+def check_duration(value, flag: str = "--duration") -> None:
+    """``--duration``: None (the default) or a positive number of simulated seconds up to a week."""
+    from trainer.errors import ConfigError
+
+    if value is None:
+        return
+    if not 0 < value <= MAX_DURATION_S:
+        raise ConfigError(f"{flag} must be in (0, {MAX_DURATION_S:.0f}] s (a week), got {value:g}")
+
+
 PRESET_HELP = "servo controller preset: 1..6 (Table A4.1), zn-p, zn-pi, fb-p, fb-pi (default fb-pi)"
 
 

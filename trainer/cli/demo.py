@@ -5,7 +5,7 @@ import os
 
 import numpy as np
 
-from trainer.cli._options import add_common, check_args_outputs, config_from_args, maybe_report
+from trainer.cli._options import add_common, check_args_outputs, check_duration, config_from_args, maybe_report
 
 NAME = "demo.motion.json"
 
@@ -33,8 +33,7 @@ def run(args) -> int:
 
     from trainer.files.outputs import check_out_dir
 
-    if not args.duration > 0:
-        raise ConfigError(f"--duration must be positive, got {args.duration}")
+    check_duration(args.duration)
     if args.out is not None and args.out_dir is not None:
         raise ConfigError("--out and --out-dir: give one of them")
     if args.out is not None:

@@ -5,7 +5,7 @@ import os
 import signal
 import sys
 
-from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
+from trainer.cli._options import add_common, add_preset, check_args_outputs, check_duration, config_from_args, reporting
 
 
 def register(sub) -> None:
@@ -39,14 +39,12 @@ def run(args) -> int:
 
 
 def _run(args, report: dict, stop) -> int:
-    from trainer.errors import ConfigError
     from trainer.engine.faults import parse_fault
     from trainer.record.operators import make_operator
     from trainer.record.run import record_run
 
     cfg = config_from_args(args)
-    if args.duration is not None and not args.duration > 0:
-        raise ConfigError(f"--duration must be positive, got {args.duration}")
+    check_duration(args.duration)
     faults = [parse_fault(f) for f in args.fault]
     operator = make_operator(args.operator, args.speed)
     rate = args.rate if args.rate is not None else cfg.sim.record_rate_hz

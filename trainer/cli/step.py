@@ -1,7 +1,7 @@
 """``step``: the step experiment of Appendix A4.2 for one servo under a controller preset."""
 from __future__ import annotations
 
-from trainer.cli._options import add_common, check_args_outputs, add_preset, config_from_args, maybe_report
+from trainer.cli._options import add_common, add_preset, check_args_outputs, check_duration, config_from_args, maybe_report
 
 
 def register(sub) -> None:
@@ -21,6 +21,7 @@ def run(args) -> int:
     from trainer.files.outputs import Output
 
     check_args_outputs(args, [Output("--plot", args.plot, image=True)])
+    check_duration(args.duration)
     cfg = config_from_args(args)
     res = run_step(cfg, servo=args.servo, size=args.size_mm * 1e-3, preset=cfg.control.preset,
                    duration=args.duration)

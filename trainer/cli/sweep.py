@@ -1,7 +1,7 @@
 """``sweep``: one run per point of a parameter grid or random sample; one table, one plot."""
 from __future__ import annotations
 
-from trainer.cli._options import add_force, check_args_outputs
+from trainer.cli._options import add_force, check_args_outputs, check_duration
 
 
 def register(sub) -> None:
@@ -37,13 +37,11 @@ def register(sub) -> None:
 
 
 def base_spec(args) -> dict:
-    from trainer.errors import ConfigError
     from trainer.studies.regress.scenario import load_scenario, validate_scenario
 
     if args.scenario:
         return load_scenario(args.scenario).spec
-    if not args.duration > 0:
-        raise ConfigError(f"--duration must be positive, got {args.duration}")
+    check_duration(args.duration)
     obj = {"name": "sweep", "mode": args.mode, "duration": args.duration}
     if args.preset is not None:
         obj["preset"] = args.preset

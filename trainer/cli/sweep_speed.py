@@ -1,7 +1,7 @@
 """``sweep-speed``: the highest operator speed at which tracking holds, by bisection."""
 from __future__ import annotations
 
-from trainer.cli._options import add_common, check_args_outputs, add_preset, config_from_args, maybe_report
+from trainer.cli._options import add_common, add_preset, check_args_outputs, check_duration, config_from_args, maybe_report
 
 
 def register(sub) -> None:
@@ -19,6 +19,7 @@ def run(args) -> int:
     from trainer.studies.speed_limit import highest_speed
 
     check_args_outputs(args, [])
+    check_duration(args.duration)
     cfg = config_from_args(args)
     if not 0 < args.tol < 1:
         raise ConfigError(f"--tol must be in (0, 1), got {args.tol}")

@@ -100,7 +100,11 @@ def _design(hyd: HydraulicsParams, arm: TR400Params, feedback: bool) -> list[tup
     model with the inertia of :func:`servo_linear.joint_inertias` and the same feedback
     multipliers as servo 2 (assumption).
     """
-    crit = servo_linear.critical_values(hyd, arm, feedback=feedback)
+    try:
+        crit = servo_linear.critical_values(hyd, arm, feedback=feedback)
+    except (ValueError, ArithmeticError) as exc:  # the loop has no -180° crossing: parameters out of range
+        raise ConfigError(f"the servo controllers cannot be designed for these hydraulics/arm parameters "
+                          f"({exc}); check the --set values") from None
     gt23, gv23 = servo_linear.feedback_gains(hyd)
     coefs = servo_linear.servo_design_coefficients(hyd, arm)
     out = []

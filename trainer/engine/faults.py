@@ -152,6 +152,8 @@ def parse_fault(text: str) -> Fault:
             opts[k.strip()] = float(v)
         except ValueError:
             raise ConfigError(f"--fault {text!r}: option {k}={v!r} is not a number") from None
+        if not math.isfinite(opts[k.strip()]):
+            raise ConfigError(f"--fault {text!r}: option {k.strip()} must be a finite number, got {v.strip()}")
     if kind in _NEEDS_SERVO:
         s = opts.get("servo")
         if s is None or s != int(s) or not 1 <= s <= 5:

@@ -52,7 +52,12 @@ def record_run(cfg: Config, operator, duration: float | None = None, stop=None, 
 
     stop: an object with ``is_set()`` (e.g. :class:`threading.Event`), checked after every
     control step; when set the run ends there and ``report["interrupted"]`` is True."""
-    session = build_record_session(cfg, operator, **kw)
+    from robot_models.errors import IKError
+
+    try:
+        session = build_record_session(cfg, operator, **kw)
+    except IKError as exc:  # the start pose is the operator's (or the settings'): bad input, not a failure
+        raise ConfigError(f"the operator's first pose cannot be reached by the arm ({exc})") from None
     duration = duration if duration is not None else operator.duration
     try:
         if stop is None:
