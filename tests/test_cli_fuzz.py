@@ -191,9 +191,11 @@ def test_cli_never_crashes_nor_changes_an_input(argv):
                 assert after.get(name) == data, (argv, name, code, err)
         if argv[0] in HEAVY:
             assert wall < 30, (argv, wall)  # refused before any work
+        programs = {os.path.normpath(b) for a, b in zip(argv, argv[1:]) if a == "--out"}
         for name in after:
-            if name.endswith(".motion.json") and name not in before and code in (0, 4, 5):
-                load_program(folder / name)  # whatever was written loads
+            written = name in programs or name.startswith("demo-")
+            if written and name.endswith(".motion.json") and name not in before and code in (0, 4, 5):
+                load_program(folder / name)  # a program written loads
     finally:
         os.chdir(cwd)
         shutil.rmtree(folder, ignore_errors=True)

@@ -135,3 +135,19 @@ def test_policy_helper_on_its_own(tmp_path):
         check_outputs([("--out", a)], [("program", a)], force=True)
     with pytest.raises(OutputError, match="also --out"):
         check_outputs([("--out", tmp_path / "n"), ("--report", tmp_path / "n")], force=True)
+
+
+def test_a_save_that_would_not_load_replaces_nothing(tmp_path, monkeypatch):
+    """The loader reads the temporary file back before the rename: a file over the loader's limit
+    (here made small) is refused and the good file it would have replaced stays as it was."""
+    from trainer.errors import MotionFileError
+    from trainer.files import motion_file as mf
+
+    good = tmp_path / "good.motion.json"
+    save_program(_program(10), good)
+    before = good.read_bytes()
+    monkeypatch.setattr(mf, "MAX_FILE_BYTES", len(before) + 100)
+    with pytest.raises(MotionFileError, match="not saved"):
+        save_program(_program(400), good)
+    assert good.read_bytes() == before and os.listdir(tmp_path) == ["good.motion.json"]
+    assert mf.max_recording_samples() * mf.MAX_SAMPLE_BYTES <= mf.MAX_FILE_BYTES // 2
