@@ -321,6 +321,8 @@ def load_scenario(path) -> Scenario:
             text = fh.read()
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}); a scenario is a JSON file") from None
     try:
         obj = json.loads(text)
     except ValueError as exc:
