@@ -14,6 +14,19 @@ import numpy as np
 from trainer.files.program import MotionProgram
 
 
+def ramped_time(duration: float, rate_hz: float, ramp_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sample times t (s) and the program time τ(t) (s) that starts and ends at rest: its rate
+    rises over ``ramp_s`` (smoothstep), stays 1, and falls over the last ``ramp_s``."""
+    n = int(round(duration * rate_hz)) + 1
+    t = np.arange(n) / rate_hz
+
+    def smooth(u):
+        u = np.clip(u, 0.0, 1.0)
+        return u * u * (3 - 2 * u)
+    v = smooth(t / ramp_s) * smooth((t[-1] - t) / ramp_s)
+    return t, np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+
+
 def zigzag_program(duration: float = 20.0, rate_hz: float = 80.0, speed: float = 0.3,
                    half_width: float = 0.5, y_lo: float = 0.1, y_hi: float = 0.7, z0: float = 1.75,
                    ramp_s: float = 1.0, noise_std: float = 0.0, rng: np.random.Generator | None = None,
@@ -22,14 +35,8 @@ def zigzag_program(duration: float = 20.0, rate_hz: float = 80.0, speed: float =
 
     ``noise_std``: m, Gaussian noise on the sample positions (needs ``rng``), like a recording's.
     """
-    n = int(round(duration * rate_hz)) + 1
-    t = np.arange(n) / rate_hz
-    # speed factor: smoothstep up over ramp_s, 1, smoothstep down over the last ramp_s
-    def smooth(u):
-        u = np.clip(u, 0.0, 1.0)
-        return u * u * (3 - 2 * u)
-    v = smooth(t / ramp_s) * smooth((t[-1] - t) / ramp_s)
-    tau = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    t, tau = ramped_time(duration, rate_hz, ramp_s)
+    n = len(t)
     f = speed / (2 * np.pi * half_width)
     x = center_x + half_width * np.sin(2 * np.pi * f * tau)
     T = tau[-1]
@@ -57,14 +64,8 @@ def lissajous_program(duration: float = 12.0, rate_hz: float = 80.0, speed: floa
     """
     from scipy.spatial.transform import Rotation
 
-    n = int(round(duration * rate_hz)) + 1
-    t = np.arange(n) / rate_hz
-
-    def smooth(u):
-        u = np.clip(u, 0.0, 1.0)
-        return u * u * (3 - 2 * u)
-    v = smooth(t / ramp_s) * smooth((t[-1] - t) / ramp_s)
-    tau = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    t, tau = ramped_time(duration, rate_hz, ramp_s)
+    n = len(t)
     # φ rate so that the mean tool speed is about ``speed``: |d(x, y)/dφ| averages ≈ the ellipse's
     w = speed / np.sqrt(0.5 * ((3 * half_width) ** 2 + (2 * half_height) ** 2))
     ph = w * tau
