@@ -205,3 +205,19 @@ def test_frame_change_plan_is_within_limits():
     assert p.figures["max_joint_acceleration_ratio"] <= 1.0 + 1e-6
     assert np.allclose(p.desired_marker_poses[:, :3, 3], (p.frames.B @ np.c_[zigzag_program(12.0, 80).position,
                                                                            np.ones(961)].T).T[:, :3])
+
+
+def test_recorded_timing_lists_each_stretch_a_limit_slowed():
+    """A program recorded faster than the robot can go (4 m/s strokes) at recorded timing:
+    slowed only where a limit binds, each stretch listed; their lost time is the extra duration."""
+    prog = zigzag_program(6.0, 80, speed=4.0)
+    plan = plan_playback(prog, arm=ARM)
+    f = plan.figures
+    limit = [x for x in f["slowed"] if x["why"] == "limit"]
+    assert limit and all(0 < x["factor"] < 1 and x["lost_s"] > 0 for x in limit)
+    assert plan.duration > prog.duration * 1.05
+    assert sum(x["lost_s"] for x in f["slowed"]) == pytest.approx(plan.duration - prog.duration, rel=0.05, abs=0.02)
+    assert max(f["max_joint_velocity_ratio"], f["max_joint_acceleration_ratio"]) <= 1.0
+    # where no limit binds, the recorded speed: ṡ = 1
+    s = plan.trajectory.sd_grid
+    assert np.mean(np.isclose(s, 1.0, atol=1e-6)) > 0.2

@@ -99,12 +99,14 @@ def _print(r: dict) -> None:
               f"{held * 1e3:.3f} mm" if held is not None else f"  {len(r['holds'])} hold(s)")
     print(f"  limit ratios (dense check): velocity {r['max_joint_velocity_ratio']:.3f}, acceleration "
           f"{r['max_joint_acceleration_ratio']:.3f}")
-    slowed = r.get("slowed") or []
+    slowed = [x for x in r.get("slowed") or [] if x.get("why") == "limit"]
     if slowed and r.get("timing") != "optimal":
         lost = sum(x["lost_s"] for x in slowed)
         worst = min(slowed, key=lambda x: x["factor"])
         print(f"  slowed by a limit in {len(slowed)} stretch(es), {lost:.2f} s in all; slowest at "
               f"{worst['start_s']:.2f}-{worst['end_s']:.2f} s of the program, x{worst['factor']:.2f} of its speed")
+    elif r.get("timing") != "optimal":
+        print("  no limit slowed the timing")
     if r.get("ok") is False:
         print("  NOT OK: " + "; ".join(r.get("not_ok", [])))
     elif r.get("ok"):

@@ -141,7 +141,7 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str = DEFA
     if not 0 < velocity_scale <= 1:
         raise ConfigError(f"--velocity-scale {velocity_scale}: expected a number in (0, 1]")
     if timing == "scaled" and not time_factor > 0:
-        raise ConfigError(f"time factor {time_factor}: expected a positive number")
+        raise ConfigError(f"--time-factor {time_factor}: expected a positive number")
     limits = LimitModel(hydraulics, arm, limit_params, scale=velocity_scale)
 
     frames = ProgramFrames.for_program(program, frame=frame, tool=tool, mount=mount, arm=arm)

@@ -261,8 +261,9 @@ def slowed_stretches(traj: JointTrajectory, cap: np.ndarray, t0: float = 0.0, be
                      min_lost_s: float = 5e-3) -> list[dict]:
     """Stretches of the path where ṡ stays below ``below``·cap: a limit (or the rest at the ends)
     slowed the timing. Each: ``start_s``/``end_s`` (recorded time, s), ``played_start_s`` (time
-    in the playback, s), ``factor`` (smallest ṡ/cap), ``lost_s`` (time added); those adding
-    less than ``min_lost_s`` are left out."""
+    in the playback, s), ``factor`` (smallest ṡ/cap), ``lost_s`` (time added), ``why``
+    ("rest": starting from or coming to rest at an end of the path; "limit": a joint limit);
+    those adding less than ``min_lost_s`` are left out."""
     sd, s, t = traj.sd_grid, traj.s_grid, traj.t_grid
     slow = sd < below * cap
     out = []
@@ -278,7 +279,8 @@ def slowed_stretches(traj: JointTrajectory, cap: np.ndarray, t0: float = 0.0, be
         if lost < min_lost_s:
             continue
         out.append({"start_s": float(t0 + s[i0]), "end_s": float(t0 + s[i1]), "played_start_s": float(t[i0]),
-                    "factor": float(np.min(sd[a:b] / cap[a:b])), "lost_s": lost})
+                    "factor": float(np.min(sd[a:b] / cap[a:b])), "lost_s": lost,
+                    "why": "rest" if a == 0 or b == len(s) else "limit"})
     return out
 
 
