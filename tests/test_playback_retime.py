@@ -221,3 +221,14 @@ def test_recorded_timing_lists_each_stretch_a_limit_slowed():
     # where no limit binds, the recorded speed: ṡ = 1
     s = plan.trajectory.sd_grid
     assert np.mean(np.isclose(s, 1.0, atol=1e-6)) > 0.2
+
+
+def test_the_command_offers_every_timing_and_defaults_to_recorded():
+    import argparse
+
+    from trainer.cli import playback as cli
+
+    sub = argparse.ArgumentParser().add_subparsers()
+    cli.register(sub)
+    act = next(a for a in sub.choices["playback"]._actions if a.dest == "timing")
+    assert set(act.choices) == set(rt.TIMINGS) and act.default == rt.DEFAULT_TIMING == "recorded"

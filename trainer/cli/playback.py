@@ -13,6 +13,7 @@ def register(sub) -> None:
                    help="refer the program to a new frame B: metres and degrees, rotations about base x, y, z")
     p.add_argument("--tool", default=None, metavar="FILE|dx,dy,dz",
                    help="new tool description F: a translation in m, 6 values as --frame, or a JSON file with a 4x4")
+    # the names of trainer.playback.retime.SPEED_CAPS (not imported here: toppra is slow to import)
     p.add_argument("--timing", default="recorded", choices=["recorded", "optimal", "scaled"],
                    help="the recorded timing, slowed only where a limit would break (default); "
                         "time-optimal (toppra); or scaled (recorded x --time-factor)")

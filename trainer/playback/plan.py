@@ -155,6 +155,7 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str = DEFA
 
     prep = prepare_path(t, jp.theta, frames.wrist_to_tool, arm, tol_rad=smooth_tol_rad,
                         tol_m=tol_m, tol_axis_rad=tol_axis_rad)
+    prep.program = program
     traj = retime(prep, limits, timing, time_factor)
     home = np.asarray(tr400.home_theta(arm) if start is None else start, dtype=float)
     appr = plan_approach(home, traj.sample(0.0)[0], limits) if approach else None

@@ -138,7 +138,9 @@ class PreparedPath:
     ``deviation_rad``: largest joint deviation at the samples' own s; ``deviation_m`` /
     ``deviation_axis_rad``: largest geometric deviation at the tool over every input sample;
     ``tol_*``: the tolerances asked for; ``smoothing``: "smoothed", "less smoothing" or
-    "interpolated" (the least smoothing any piece needed); ``prepare_s``: wall time.
+    "interpolated" (the least smoothing any piece needed); ``prepare_s``: wall time;
+    ``program``: the MotionProgram the path came from (set by plan.py; a timing's speed cap may
+    read its columns at the recorded times ``t0 + s``).
     """
 
     s: np.ndarray
@@ -161,6 +163,7 @@ class PreparedPath:
     tol_axis_rad: float = 2e-3
     smoothing: str = "smoothed"
     piece_knots: list = field(default_factory=list)
+    program: object = None  # the MotionProgram (plan.py sets it), for speed caps that read its columns
 
     def sample_index(self, s: float, t_samples: np.ndarray) -> int:
         """Index of the input sample nearest to path position ``s``."""

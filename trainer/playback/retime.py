@@ -13,8 +13,9 @@ interpolation discretisation, at the end of every step too):
   where a limit would be broken (the default); ``scaled`` — ṡmax = 1/``time_factor``;
   ``optimal`` — ṡmax = ``SD_CAP`` (binding only where the joints barely move: a hold then lasts
   1/SD_CAP of its recorded time). A new timing is a new entry of :data:`SPEED_CAPS`: a function
-  (gridpoints, prepared path, time_factor) → ṡmax per gridpoint (e.g. ``process``: 1 where the
-  gun is on, SD_CAP where it is off).
+  (gridpoints, prepared path, time_factor) → ṡmax per gridpoint; the gridpoints are recorded
+  time − ``prepared.t0`` and ``prepared.program`` is the MotionProgram (e.g. ``process``: 1
+  where its gun is on, SD_CAP where it is off). ``TIMINGS`` and the CLI's choices follow.
 - rest to rest: ṡ(0) = ṡ(end) = 0; the path acceleration |s̈| ≤ ``U_MAX`` (only binding in a
   hold, where θ does not move and no limit bounds s̈).
 - coming to a stop: in the last ``STOP_ZONE_S`` of path before a hold the acceleration rows are
