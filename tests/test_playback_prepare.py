@@ -170,3 +170,18 @@ def test_the_plan_summary_names_the_move_to_the_start_and_the_holds():
     prog, _, _ = pause_program(1.0)
     text = plan_summary(plan_playback(prog, arm=ARM))
     assert "move to the start" in text and "hold(s)" in text and "recorded" in text
+
+
+@pytest.mark.slow
+def test_a_random_program_with_stops_corners_and_repeats_executes_its_length_and_its_stops():
+    from trainer.config import make_config
+    from trainer.playback.run import playback_run
+
+    prog, marks = random_program(7, stops=2, corners=3, dups=5)
+    cfg = make_config()
+    plan = plan_playback(prog, arm=cfg.arm, hydraulics=cfg.hydraulics)
+    r = playback_run(cfg, plan).report
+    assert len(marks) == 2 and len(r["holds"]) >= 2
+    assert abs(r["arc_length_ratio"] - 1) <= 5e-3
+    assert r["hold_error_max_m"] <= 5e-4
+    assert r["ok"], r["not_ok"]

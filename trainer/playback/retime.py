@@ -18,9 +18,10 @@ interpolation discretisation, at the end of every step too):
   where its gun is on, SD_CAP where it is off). ``TIMINGS`` and the CLI's choices follow.
 - rest to rest: ṡ(0) = ṡ(end) = 0; the path acceleration |s̈| ≤ ``U_MAX`` (only binding in a
   hold, where θ does not move and no limit bounds s̈).
-- coming to a stop: in the last ``STOP_ZONE_S`` of path before a hold the acceleration rows are
-  held to ``STOP_FRACTION`` of their limits, so that the servos, which lag a sudden deceleration,
-  put the tool on the stop point when the hold begins.
+- coming to a stop: in the last ``STOP_ZONE_S`` of path before a hold every |θ̈_j| ≤
+  ``STOP_ACCEL`` (rows added to the acceleration constraint), so that the servos, which trail a
+  deceleration, put the tool on the stop point when the hold begins (not a limit of the robot:
+  the reported ratios do not include it).
 
 **Verification and the retry sequence.** toppra is handed the limits × ``shrink`` (first
 1 − ``margin``). The result is checked on a grid ``DENSE`` times finer than toppra's (both ends
@@ -59,9 +60,9 @@ SD_CAP = 100.0        # -, largest path speed ṡ in ``optimal``: where θ' ≈ 
 U_MAX = 1e6           # 1/s, largest path acceleration |s̈|: bounds toppra's LP in holds (θ' = 0)
 DENSE = 10            # -, the limit check's points per toppra grid step
 STOP_ZONE_S = 0.15    # s of path (recorded time) before a hold in which the robot comes to rest ...
-STOP_FRACTION = 0.25  # -, ... with this share of the acceleration limits (assumption: the servos lag
-                      # a sudden deceleration by what it asks of the torque, and the tool must arrive
-                      # on the stop point, not pass it or reach it late)
+STOP_ACCEL = 2.0      # rad/s², ... with every |θ̈_j| at most this (assumption: the servos trail a
+                      # deceleration by about θ̈/ω² with ω ≈ 120 s⁻¹; 2 rad/s² at ≈ 1.5 m reach
+                      # leaves the tool ≈ 0.2 mm off the stop point when the hold begins)
 logging.getLogger("toppra").setLevel(logging.ERROR)
 
 
@@ -129,8 +130,10 @@ class _AccelerationBound(LinearConstraint):
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         q, qs, qss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
         a, b = self.limits.acceleration_rows(q, qs, qss)
-        k = (self.shrink * stop_scale(gridpoints, self.holds))[:, None]
-        a, b = a / k, b / k
+        a, b = a / self.shrink, b / self.shrink
+        zone = stop_zone(gridpoints, self.holds)[:, None]  # |θ̈_j| ≤ STOP_ACCEL there, 0 ≤ 1 elsewhere
+        a = np.concatenate([a, np.where(zone, qs / STOP_ACCEL, 0.0)], axis=1)
+        b = np.concatenate([b, np.where(zone, qss / STOP_ACCEL, 0.0)], axis=1)
         m = a.shape[1]
         c = np.zeros_like(a)
         F = np.vstack([np.eye(m), -np.eye(m)])
@@ -285,12 +288,12 @@ def slowed_stretches(traj: JointTrajectory, cap: np.ndarray, t0: float = 0.0, be
     return out
 
 
-def stop_scale(s: np.ndarray, holds) -> np.ndarray:
-    """Share of the acceleration limits at path positions ``s``: STOP_FRACTION in the last
-    STOP_ZONE_S before each hold (``holds``: (start, end) in s), 1 elsewhere."""
-    out = np.ones(len(s))
+def stop_zone(s: np.ndarray, holds) -> np.ndarray:
+    """(len(s),) bool: path positions ``s`` within STOP_ZONE_S before a hold (``holds``:
+    (start, end) pairs in s), where the robot comes to rest."""
+    out = np.zeros(len(s), dtype=bool)
     for a, _ in holds:
-        out[(s >= a - STOP_ZONE_S) & (s <= a)] = STOP_FRACTION
+        out |= (s >= a - STOP_ZONE_S) & (s <= a)
     return out
 
 
