@@ -54,6 +54,9 @@ def test_a_pause_stays_a_stop(pause_s):
     t_in = plan.trajectory.t_grid[(plan.trajectory.s_grid >= a - plan.prepared.t0) &
                                   (plan.trajectory.s_grid <= b - plan.prepared.t0)]
     assert t_in.max() - t_in.min() == pytest.approx(b - a, abs=0.03)
+    # what slowed the recorded timing: the rest at the ends and coming to this stop, no limit
+    assert {x["why"] for x in f["slowed"]} <= {"rest", "stop"}
+    assert any(x["why"] == "stop" and abs(x["end_s"] - a) < 0.02 for x in f["slowed"])
 
 
 def test_stationary_runs_within_the_tolerance_become_holds():

@@ -235,7 +235,7 @@ def test_playback_timing_defaults_to_recorded(recorded, tmp_path):
     r = json.loads(rep.read_text())
     assert r["timing"] == "recorded" and r["duration_s"] >= r["recorded_duration_s"] - 1e-6
     for s in r["slowed"]:
-        assert 0 <= s["factor"] < 1 and s["lost_s"] > 0 and s["start_s"] <= s["end_s"] and s["why"] in ("rest", "limit")
+        assert 0 <= s["factor"] < 1 and s["lost_s"] > 0 and s["start_s"] <= s["end_s"] and s["why"] in ("rest", "stop", "limit")
 
 
 @pytest.mark.parametrize("args,words", [

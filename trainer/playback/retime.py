@@ -262,11 +262,12 @@ def refine_grid(grid: np.ndarray, steps: np.ndarray, factor: int = 4, spread: in
 
 
 def slowed_stretches(traj: JointTrajectory, cap: np.ndarray, t0: float = 0.0, below: float = 0.98,
-                     min_lost_s: float = 5e-3) -> list[dict]:
+                     min_lost_s: float = 5e-3, holds=()) -> list[dict]:
     """Stretches of the path where ṡ stays below ``below``·cap: a limit (or the rest at the ends)
     slowed the timing. Each: ``start_s``/``end_s`` (recorded time, s), ``played_start_s`` (time
     in the playback, s), ``factor`` (smallest ṡ/cap), ``lost_s`` (time added), ``why``
-    ("rest": starting from or coming to rest at an end of the path; "limit": a joint limit);
+    ("rest": starting from or coming to rest at an end of the path; "stop": coming to rest
+    before a hold (``holds``, (start, end) in s), STOP_ACCEL; "limit": a joint limit);
     those adding less than ``min_lost_s`` are left out."""
     sd, s, t = traj.sd_grid, traj.s_grid, traj.t_grid
     slow = sd < below * cap
@@ -284,7 +285,8 @@ def slowed_stretches(traj: JointTrajectory, cap: np.ndarray, t0: float = 0.0, be
             continue
         out.append({"start_s": float(t0 + s[i0]), "end_s": float(t0 + s[i1]), "played_start_s": float(t[i0]),
                     "factor": float(np.min(sd[a:b] / cap[a:b])), "lost_s": lost,
-                    "why": "rest" if a == 0 or b == len(s) else "limit"})
+                    "why": ("rest" if a == 0 or b == len(s) else
+                            "stop" if any(h0 - STOP_ZONE_S - 1e-9 <= s[i1] <= h1 for h0, h1 in holds) else "limit")})
     return out
 
 
@@ -383,7 +385,7 @@ def retime(prepared: PreparedPath, limits: LimitModel, timing: str = DEFAULT_TIM
                             "retime_s": time.perf_counter() - t_start,
                             "attempts": attempt, "gridpoints": int(len(grid)), "shrink": shrink,
                             "speed_cap_factor": factor[0]}
-            traj.slowed = slowed_stretches(traj, cap(grid), prepared.t0)
+            traj.slowed = slowed_stretches(traj, cap(grid), prepared.t0, holds=getattr(prepared, "holds", ()))
             return traj
         over = np.flatnonzero(np.maximum(vr_s, ar_s) > 1.0 + check_tol)
         why = (f"the timing found breaks a limit between gridpoints near s = "
