@@ -122,11 +122,6 @@ class PiecewisePath(AbstractGeometricPath):
         return None
 
 
-#: the former name: a single spline is a one-piece path
-def SplinePath(spline: BSpline, s0: float, s1: float) -> PiecewisePath:
-    return PiecewisePath([s0, s1], [spline])
-
-
 @dataclass
 class PreparedPath:
     """The result of preparation.
@@ -278,15 +273,12 @@ def _lsq(s, theta, interior, start=None, end=None):
 
 def _interp(s, theta, start=None, end=None):
     """Interpolating cubic through the samples; θ' = 0 at a fixed end, natural otherwise."""
-    n = len(s)
     if start is not None:
         theta = np.vstack([start, theta[1:]])
     if end is not None:
         theta = np.vstack([theta[:-1], end])
     bc_l = [(1, np.zeros(5))] if start is not None else [(2, np.zeros(5))]
     bc_r = [(1, np.zeros(5))] if end is not None else [(2, np.zeros(5))]
-    if n == 2 and start is None and end is None:  # a straight joint move (cubic, natural)
-        return make_interp_spline(s, theta, k=3, bc_type=(bc_l, bc_r))
     return make_interp_spline(s, theta, k=3, bc_type=(bc_l, bc_r))
 
 

@@ -141,9 +141,6 @@ class _AccelerationBound(LinearConstraint):
         return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints, identical=True)
 
 
-_TorqueBound = _AccelerationBound  # the former name
-
-
 @dataclass
 class JointTrajectory:
     """θ(t) for 0 ≤ t ≤ duration: the path at s(t), s̈ constant on each grid step.
