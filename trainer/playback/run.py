@@ -50,7 +50,11 @@ _PATH_ERR_COL = col("path_err")
 
 @dataclass
 class Tolerances:
-    """What a playback must meet for ``ok`` (assumptions of this project, from issue 13)."""
+    """What a playback must meet for ``ok`` (assumptions of this project, from issue 13).
+
+    The error at the same path parameter is bounded only in holds (``hold_m``): elsewhere it
+    includes the servos' lag along the path, a matter of timing rather than of where the tool goes.
+    """
 
     path_rms_m: float = 1e-3        # m, geometric tool path error, RMS
     path_max_m: float = 3e-3        # m, geometric tool path error, largest
