@@ -14,6 +14,9 @@ def add_common(parser: argparse.ArgumentParser, report: bool = True) -> None:
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
                         help="override a model parameter, e.g. --set hydraulics.beta=5e8 (repeatable)")
     parser.add_argument("--seed", type=int, default=None, help="seed of every random source (default: sim.seed)")
+    parser.add_argument("--params", default="printed", choices=("printed", "identified"),
+                        help="parameter set: printed (the dissertation's constants, default) or identified "
+                             "(fitted to Appendix A4's experiments; see docs/fidelity.md); --set applies on top")
     if report:
         parser.add_argument("--report", metavar="FILE", help="write the run's figures as JSON (SI units)")
 
@@ -31,7 +34,9 @@ def config_from_args(args):
     from trainer.config import apply_override
     from trainer.errors import ConfigError
 
-    cfg = make_config(args.overrides)
+    from trainer.parameter_sets import overrides as set_overrides
+
+    cfg = make_config(set_overrides(getattr(args, "params", None)) + list(args.overrides))
     preset = getattr(args, "preset", None)
     if preset is not None:
         try:

@@ -1,28 +1,52 @@
-"""``reproduce``: the dissertation's model-derived figures beside this project's models."""
+"""``reproduce``: the dissertation's printed figures beside this project's models; its figures as
+PNG (``--figures DIR``) and the fidelity page (``--fidelity FILE``, docs/fidelity.md)."""
 from __future__ import annotations
+
+import sys
 
 from trainer.cli._options import add_common, config_from_args, maybe_report
 
 
 def register(sub) -> None:
     p = sub.add_parser("reproduce", help="table of the dissertation's figures vs this project's models (SI)")
+    p.add_argument("--figures", metavar="DIR", help="draw the seed's figures from the models as PNG into DIR")
+    p.add_argument("--fidelity", metavar="MD", help="write the fidelity page (Markdown), e.g. docs/fidelity.md")
+    p.add_argument("--force", action="store_true", help="replace existing output files")
     add_common(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from trainer.studies.analysis import reproduce_rows  # noqa: F401  (registers the Section 6.3 rows)
-    from trainer.studies.reproduce import reproduce
+    import os
+
+    from trainer.errors import ConfigError
+    from trainer.studies.fidelity import all_rows
 
     cfg = config_from_args(args)
-    rows = reproduce(cfg)
-    print(f"{'name':<16} {'equation':<24} {'seed':>11} {'model':>11} {'diff':>8}  source")
+    if args.fidelity and os.path.exists(args.fidelity) and not args.force:
+        raise ConfigError(f"--fidelity {args.fidelity} exists; add --force to replace it")
+    if args.figures and os.path.exists(args.figures) and not os.path.isdir(args.figures):
+        raise ConfigError(f"--figures {args.figures} is a file, not a directory")
+    rows = all_rows(cfg)
+    print(f"{'name':<18} {'equation':<26} {'seed':>11} {'model':>11} {'diff':>8}  within  source")
     for r in rows:
         d = "" if r["rel_diff"] is None else f"{100 * r['rel_diff']:+.1f} %"
-        print(f"{r['name']:<16} {r['equation']:<24} {r['seed']:>11.4g} {r['model']:>11.4g} {d:>8}  {r['source']}")
-    worst = max((abs(r["rel_diff"]) for r in rows if r["source"] == "model" and r["rel_diff"] is not None),
-                default=0.0)
-    print(f"largest difference on rows the dissertation computes from its model: {100 * worst:.1f} %"
+        print(f"{r['name']:<18} {r['equation']:<26} {r['seed']:>11.4g} {r['model']:>11.4g} {d:>8}  "
+              f"{'yes' if r['within'] else 'NO ':<6}  {r['source']}")
+    n_in = sum(r["within"] for r in rows)
+    print(f"{len(rows)} rows, {n_in} within tolerance ({100 * n_in / len(rows):.0f} %)"
           " (rows marked 'experiment' come from Table A4.1's experimental gains)")
-    maybe_report(args, {"rows": rows})
+    log = lambda s: print(s, file=sys.stderr)  # noqa: E731
+    if args.figures:
+        from trainer.studies.seed_figures import write_all
+
+        paths = write_all(cfg, args.figures, log)
+        print(f"{len(paths)} figures written to {args.figures}")
+    if args.fidelity:
+        from trainer.files.atomic import atomic_write_text as write_text
+        from trainer.studies.fidelity import page
+
+        write_text(args.fidelity, page(cfg, log))
+        print(f"fidelity page written to {args.fidelity}")
+    maybe_report(args, {"rows": rows, "n_rows": len(rows), "n_within": n_in})
     return 0

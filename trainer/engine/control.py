@@ -65,6 +65,11 @@ class ControlParams:
     E: float = 0.01              # m, sensor range E of (5.14) used for v_P, a_PI (Section 5.2)
     playback_period: float = 1e-3  # s, joint-space positional loop in playback (assumption: no Jacobian or
                                    # sensor to wait for; Table A4.1 presets keep their 5 ms; see playback_run)
+    pressure_period: float = 0.0   # s, Table A4.1 presets: Δp re-read and u re-set every pressure_period
+                                   # between positional samples (A4.1: "a cycle time of 0.5 ms is easily
+                                   # obtained"); 0 = only at the positional sample (the literal reading)
+    ct_scale: float = 1.0          # -, the unit in which Table A4.1's ct acts: ct·ct_scale per Pa of Δp (A4.1),
+                                   # (A4.5); 1 = the printed Pa⁻¹ (identified set: see trainer/parameter_sets)
 
     def validate(self) -> None:
         if self.preset not in PRESET_NAMES:
@@ -75,6 +80,10 @@ class ControlParams:
             raise ValueError("playback_period must be positive")
         if not self.E > 0:
             raise ValueError("E must be positive")
+        if self.pressure_period < 0:
+            raise ValueError("pressure_period must not be negative (0: at the positional sample)")
+        if not self.ct_scale >= 0:
+            raise ValueError("ct_scale must not be negative")
 
 
 @dataclass(frozen=True)
@@ -161,6 +170,16 @@ def _preset_gains(name: str, hyd: HydraulicsParams, arm: TR400Params) -> list[Se
     return out
 
 
+def _pressure_steps(period: float, dt: float) -> int:
+    """Physics steps per ``control.pressure_period`` (0: the period is off)."""
+    if not period:
+        return 0
+    n = period / dt
+    if not (n >= 1 and abs(n - round(n)) < 1e-9):
+        raise ConfigError(f"control.pressure_period {period} s is not a whole multiple of the physics step {dt} s")
+    return int(round(n))
+
+
 class ServoController:
     """The five servo controllers of one preset, stepped by the engine.
 
@@ -184,6 +203,7 @@ class ServoController:
             raise ConfigError(f"control.inner_period {self.params.inner_period} s is not a whole multiple "
                               f"of the physics step {self.dt} s")
         self.n_inner = int(round(inner))
+        self.n_pressure = _pressure_steps(self.params.pressure_period, self.dt)
         self._servos = [make_servo(hydraulics_params.servo_params(j)) for j in range(5)]
         # displacement per servo for the torque estimate τ̂ = Δp·D(θ) (7.37), without a method call
         self._is_cyl = [sv.kind == "cylinder" for sv in self._servos]
@@ -229,7 +249,8 @@ class ServoController:
         self._planned = list(gains)
         self._fb_servos = [(j, g.g_tau, g.g_v, self._disp[j], self._is_cyl[j])
                            for j, g in enumerate(gains) if g.kind == "fb"]
-        self._table_servos = [(j, g.cp, g.cd, g.ct, j < 3) for j, g in enumerate(gains) if g.kind == "table"]
+        cts = self.params.ct_scale
+        self._table_servos = [(j, g.cp, g.cd, g.ct * cts, j < 3) for j, g in enumerate(gains) if g.kind == "table"]
         self._is_fb = [g.kind == "fb" for g in gains]
         self._pos_plan = [(j, g.kind == "table", g.ci, math.isfinite(g.Ti), g.Ti, g.kp,
                            g.scale if g.kind == "scaled" else None,
@@ -302,6 +323,8 @@ class ServoController:
                 tau = (pj[0] - pj[1]) * D
                 u_fb[j] = -g_tau * tau + g_v * (v[j] - dtheta[j])
         held = self._held
+        if self.n_pressure and not self._fresh and k % self.n_pressure == 0:
+            self._table_pressure_update(p_meas)
         if self._fresh:
             self._fresh = False
             e, e_prev, integ = self._e, self._e_prev, self._i
@@ -319,6 +342,15 @@ class ServoController:
             uu[j] = u
             out[j] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
         return out
+
+    def _table_pressure_update(self, p_meas) -> None:
+        """Between positional samples: the table servos' command (A4.1) with the errors of the
+        last sample and this step's Δp (``control.pressure_period``, the 0.5 ms cycle of A4.1)."""
+        held, e, e_prev, integ = self._held, self._e, self._e_prev, self._i
+        for j, cp, cd, ct, uses_dp in self._table_servos:
+            if uses_dp and ct:
+                ej = e[j]
+                held[j] = integ[j] + cp * ej + cd * (ej - e_prev[j]) - ct * (p_meas[j][0] - p_meas[j][1])
 
     def feedforward(self, theta, dtheta_ref, tau_ref=None) -> np.ndarray:
         """Valve feed-forward (5,) for following a joint trajectory (Fig. 2.4, "dynamic modification").

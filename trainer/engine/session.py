@@ -99,7 +99,7 @@ class Session:
         self.bank = ServoBank(cfg.hydraulics, ks=cfg.arm.ks)
         self.bank.reset(self.theta0)
         self.ctrl = ServoController.from_preset(cfg.control.preset, cfg.hydraulics, cfg.arm,
-                                                physics_dt=dt, control_period=Tc)
+                                                physics_dt=dt, control_period=Tc, params=cfg.control)
         self.ctrl.reset(self.theta0)
         self.supply_nominal = self.bank.supply_pressure
         self.supervisor = Supervisor(safety or SafetyParams(), cfg.arm.theta_min, cfg.arm.theta_max,
@@ -122,7 +122,8 @@ class Session:
         #: the compiled servo step (None: the models' Python, see :mod:`trainer.engine.jit`); faults
         #: and probes, given here for the whole run, need the models' own step
         self._fast = None
-        if not (self.faults or self.probes):
+        # (control.pressure_period is not in the compiled step: runs that use it take the Python one)
+        if not (self.faults or self.probes or self.ctrl.n_pressure):
             from trainer.engine.servo_kernel import make_fast_servo_loop
 
             self._fast = make_fast_servo_loop(self.bank, self.ctrl, self.sim, dt, enabled=jit)

@@ -58,6 +58,9 @@ class Row:
     seed: float          # the dissertation's value, SI
     source: str          # "model" or "experiment"
     compute: Callable[[Context], float]
+    tol: float = 0.10    # relative tolerance of "within"
+    abs_tol: float = 0.0  # SI, absolute tolerance also accepted (a printed digit of a small value)
+    note: str = ""       # why a row outside tolerance is (the seed's slip, an unprinted choice)
 
 
 def _crit_rows(suffix: str, eq: str, eq_perf: str, seeds: dict, attr: str) -> list[Row]:
@@ -100,6 +103,13 @@ ROWS: list[Row] = [
 ]
 
 
+#: why a row of the table above sits outside its tolerance
+NOTES = {
+    "a_PI[3]": "the seed's servo-3 pairs (8.1) 78/87 and (8.2) 345/384 have ratios 4.42/4.41 where (8.5) "
+               "fixes 4.83/4.58 for any β or ks: they cannot both come from one model; printed constants kept",
+}
+
+
 def register_rows(rows) -> None:
     """Append rows (e.g. another section's figures) to the table."""
     ROWS.extend(rows)
@@ -111,6 +121,9 @@ def reproduce(cfg: Config, rows=None) -> list[dict]:
     out = []
     for r in ROWS if rows is None else rows:
         model = float(r.compute(ctx))
+        rel = (model - r.seed) / abs(r.seed) if r.seed else None
+        within = (rel is not None and abs(rel) <= r.tol) or abs(model - r.seed) <= r.abs_tol
         out.append({"name": r.name, "equation": r.equation, "seed": r.seed, "model": model,
-                    "rel_diff": (model - r.seed) / abs(r.seed) if r.seed else None, "source": r.source})
+                    "rel_diff": rel, "source": r.source, "within": bool(within),
+                    "note": r.note or NOTES.get(r.name, "")})
     return out

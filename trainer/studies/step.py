@@ -233,3 +233,59 @@ def plot_steps(results: list[StepResult], path: str, title: str | None = None, l
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+class RampReference(StepReference):
+    """Session reference of a ramp: the marker moves as if servo ``servo`` alone turned at a
+    constant rate from θ0 (``rate`` rad/s), so the sensor origin starts moving at ``speed`` m/s
+    (the Section 5.2 tracking example, 10 cm/s). A perfect sensor, as in :class:`StepReference`."""
+
+    def __init__(self, theta0, servo: int, rate: float, arm, duration: float):
+        super().__init__(tr400.sensor_pose(theta0, arm), duration)
+        self.theta0 = np.asarray(theta0, dtype=float)
+        self.servo, self.rate, self.arm = servo, float(rate), arm
+
+    def pose_at(self, t: float) -> np.ndarray:
+        th = self.theta0.copy()
+        th[self.servo - 1] += self.rate * t
+        return tr400.sensor_pose(th, self.arm)
+
+    def error(self, session, t: float, theta):
+        self.C = self.pose_at(t)
+        return super().error(session, t, theta)
+
+
+def run_ramp(cfg: Config, servo: int = 3, speed: float = 0.1, preset: str | None = None,
+             duration: float = 0.6) -> dict:
+    """Track a marker ramp of ``speed`` m/s on servo ``servo``: the tracking error (m) between the
+    sensor origin and the marker, every physics step. Figures: ``rms_error_m`` over the second
+    half of the run (the ramp's steady tracking), ``max_error_m`` and ``stopped``."""
+    from trainer.config import apply_override
+    from trainer.engine.session import Session
+
+    cfg = copy.deepcopy(cfg)
+    if preset is not None:
+        apply_override(cfg, f"control.preset={preset}")
+    arm = cfg.arm
+    theta0 = tr400.home_theta(arm)
+    rate = speed / float(np.linalg.norm(tr400.sensor_jacobian(theta0, arm)[:3, servo - 1]))
+    ref = RampReference(theta0, servo, rate, arm, duration)
+    rows: list = []
+
+    def probe(session) -> None:
+        pos = session.true_sensor_pose()[:3, 3]
+        rows.append((session.t, float(np.linalg.norm(ref.pose_at(session.t)[:3, 3] - pos))))
+
+    session = Session(cfg, ref, start_theta=theta0, probes=[probe], true_marker=False)
+    try:
+        session.run(duration)
+    finally:
+        session.close()
+    t = np.array([r[0] for r in rows])
+    err = np.array([r[1] for r in rows])
+    late = err[t >= duration / 2] if len(t) else err
+    ok = len(late) and np.all(np.isfinite(late))
+    return {"preset": str(cfg.control.preset), "servo": servo, "speed_mps": speed,
+            "rms_error_m": float(np.sqrt(np.mean(late ** 2))) if ok else None,
+            "max_error_m": float(err.max()) if len(err) and np.all(np.isfinite(err)) else None,
+            "stopped": None if session.stop is None else session.stop.reason, "t": t, "error_m": err}
