@@ -33,6 +33,8 @@ def test_row_names_are_the_issue_list(rows):
 
 def test_model_rows_agree_with_the_seed(rows):
     for name, r in rows.items():
+        if name not in NAMES + NAMES_FB + PRESETS:
+            continue  # the other row modules' rows: test_the_whole_table_meets_the_target
         tol = KNOWN.get(name, 0.10)
         assert abs(r["rel_diff"]) <= tol, (name, r)
         assert r["source"] in ("model", "experiment")
@@ -51,6 +53,28 @@ def test_cli_writes_the_json(tmp_path, capsys):
     out = tmp_path / "r.json"
     assert main(["reproduce", "--report", str(out)]) == 0
     data = json.loads(out.read_text())
-    assert set(data["rows"][0]) == {"name", "equation", "seed", "model", "rel_diff", "source"}
+    assert set(data["rows"][0]) == {"name", "equation", "seed", "model", "rel_diff", "source", "within", "note"}
     assert "omega_x[3]_fb" in capsys.readouterr().out
     assert main(["reproduce", "--set", "hydraulics.nothing=1"]) == 2
+
+
+def test_the_whole_table_meets_the_target_and_explains_each_miss():
+    from trainer.studies.fidelity import all_rows
+
+    rows = all_rows(make_config())
+    inside = [r for r in rows if r["within"]]
+    assert len(rows) >= 75 and len(inside) >= 0.9 * len(rows)
+    for r in rows:
+        assert r["within"] or r["note"], r["name"]
+    names = {r["name"] for r in rows}
+    assert {"A5.2 y1(7,0)", "A5.4 y5(x5=46)", "c_r order 4", "Newton 2 it."} <= names
+
+
+def test_the_slips_come_out_of_the_seeds_own_numbers():
+    from trainer.studies.fidelity import slips
+
+    by = {s["where"].split(",")[0]: s for s in slips(make_config())}
+    assert by["Table A5.2"]["printed"].startswith("4 cells")
+    assert float(by["(A3.15)"]["ours"]) == pytest.approx(1.06, abs=0.005)
+    ratio = next(s for s in slips(make_config()) if "factor of 10" in s["where"])
+    assert 7.5 < float(ratio["ours"].split()[0]) < 8.1

@@ -49,8 +49,10 @@ def slips(cfg: Config) -> list[dict]:
                 "evidence": f"a = {cyl.a} m, L = {cyl.L} m (A3.3)"})
     J = tr400.inertia_terms(cfg.arm)
     out.append({"where": "(7.21)-(7.22), ωpf exceeds ωcf \"by a factor of 10 approx.\"", "printed": "10",
-                "ours": f"{math.sqrt(J['J2'] / J['J3']):.2f}",
-                "evidence": f"ωpf/ωcf = (J2/J3)^½ with the seed's own J2 = {J['J2']:.1f}, J3 = {J['J3']:.3f} kg m² (A2.3)"})
+                "ours": f"{math.sqrt(J['J2'] / J['J3']):.2f} (the model's J2, J3); {math.sqrt(29.4 / 0.485):.2f} "
+                        "(the printed J2 = 29.4, J3 = 0.485 kg m²)",
+                "evidence": f"ωpf/ωcf = (J2/J3)^½ by (7.21), (7.22); the model's J2 = {J['J2']:.2f}, "
+                            f"J3 = {J['J3']:.3f} kg m² (A2.3)"})
     out.append({"where": "(8.1), (8.2) servo 3", "printed": "ωx/ωφ 78/87 and 345/384",
                 "ours": "ratios 4.42 (ωx) and 4.41 (ωφ) between the two; (8.5)'s gains fix 4.83 and 4.58",
                 "evidence": "a_PI[3] of (8.3) is the one model row outside 10 %: the printed pairs cannot come "
@@ -92,9 +94,10 @@ def identified_section(log=None) -> list[str]:
             def ms(v):
                 return "—" if v is None else f"{v * 1e3:.1f}"
             os_ = "—" if f["overshoot"] is None else f"{100 * f['overshoot']:.0f}"
+            ramp = "—" if f["ramp_rms_error_m"] is None else f"{f['ramp_rms_error_m'] * 1e3:.2f}"
             lines.append(f"| {p} | {_fmt(f['stable'])} | {ms(f['rise_time_s'])} | {os_} | "
                          f"{ms(f['settling_time_s'])} | {_fmt(f['oscillation_rad_s'])} | "
-                         f"{100 * f['valve_saturated_fraction']:.0f} % | {ms(f['ramp_rms_error_m'])} |")
+                         f"{100 * f['valve_saturated_fraction']:.0f} % | {ramp} |")
         lines += ["", "Constraints: " + ", ".join(f"{k} {'met' if v else '**not met**'}"
                                                   for k, v in ev["constraints"].items()), ""]
     lines += ["### The identified set's departures from the printed constants", "",

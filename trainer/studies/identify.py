@@ -93,9 +93,10 @@ def score(per: dict) -> dict:
     modes = {p: per[p]["oscillation_rad_s"] for p in ("3", "4", "5", "6")}
     mode_ok = all(w is not None and MODE_BAND[0] <= w <= MODE_BAND[1] for w in modes.values())
     rise = {p: (per[p]["rise_time_s"] if per[p]["rise_time_s"] is not None else big) for p in PRESETS}
-    fast_ok = max(rise["5"], rise["6"]) < min(rise[p] for p in ("1", "2", "3", "4"))
+    fast_ok = (per["5"]["stable"] and per["6"]["stable"]
+               and max(rise["5"], rise["6"]) < min(rise[p] for p in ("1", "2", "3", "4")))
     err = {p: (per[p]["ramp_rms_error_m"] if per[p]["ramp_rms_error_m"] is not None else big) for p in PRESETS}
-    best_ok = all(err["6"] < err[p] for p in PRESETS if p != "6")
+    best_ok = per["6"]["stable"] and all(err["6"] < err[p] for p in PRESETS if p != "6")
     order = [err[p] for p in PRESETS]
     # falling from 1 to 6; 4 may tie 3 (within 10 %)
     rank_ok = all(order[i + 1] <= order[i] * (1.1 if i == 2 else 1.0) for i in range(5))
