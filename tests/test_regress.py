@@ -228,3 +228,17 @@ def test_gui_offscreen_without_the_application_is_a_clear_error(tmp_path, capsys
     suite = _write_suite(tmp_path / "s", [_step("st")])
     assert cli(["regress", str(suite), "--gui-offscreen", "--out-dir", str(tmp_path / "o")]) == 2
     assert "needs the desktop application" in capsys.readouterr().err
+
+
+def test_a_scenario_names_its_parameter_set(tmp_path):
+    from trainer import parameter_sets
+    from trainer.errors import ConfigError
+    from trainer.studies.regress.scenario import load_scenario
+
+    f = tmp_path / "s.json"
+    f.write_text('{"mode": "step", "params": "identified", "set": ["hydraulics.beta=7e8"]}')
+    spec = load_scenario(str(f)).spec
+    assert spec["set"] == parameter_sets.overrides("identified") + ["hydraulics.beta=7e8"]
+    f.write_text('{"mode": "step", "params": "fitted"}')
+    with pytest.raises(ConfigError, match="params"):
+        load_scenario(str(f))

@@ -50,6 +50,10 @@ def run(args) -> int:
 
     from trainer.studies.regress.runner import build_config
 
+    from trainer.parameter_sets import overrides as set_overrides
+
+    # --params: the set's overrides on every scenario (after the scenario's own "params"/"set")
+    args.overrides = set_overrides(args.params) + list(args.overrides)
     suites = args.suites or [str(DEFAULT_SUITE)]
     scenarios = select(discover(suites), tags=args.tag, names=args.only)
     unknown = set(args.only) - {s.name for s in scenarios}

@@ -7,6 +7,7 @@ Schema (docs/scenarios.md has the full description)::
      "mode": "record" | "playback" | "step",
      "preset": "fb-pi",                      # control.preset (applied before "set")
      "set": ["hydraulics.beta=5e8"],         # --set overrides, in order
+     "params": "identified",                 # parameter set (trainer.parameter_sets), before "set"
      "seed": 0,                              # sim.seed (optional)
      "faults": ["marker-jump@1.5"],          # --fault texts (record, playback)
      "duration": 3.0,                        # simulated s (record: default the whole motion;
@@ -37,7 +38,7 @@ from trainer.errors import ConfigError
 
 MODES = ("record", "playback", "step")
 BASELINE_NAME = "baseline.json"  # a suite folder's baseline file; never read as a scenario
-_TOP = {"name", "description", "claim", "tags", "mode", "preset", "set", "seed", "faults", "duration",
+_TOP = {"name", "description", "claim", "tags", "mode", "preset", "set", "params", "seed", "faults", "duration",
         "record", "playback", "step", "expect", "track", "_crash"}
 _RECORD = {"operator", "speed", "mode", "rate_hz"}
 _PLAYBACK = {"program", "frame", "tool", "timing", "velocity_scale", "time_factor"}
@@ -226,6 +227,12 @@ def validate_scenario(obj, source: str, default_name: str = "scenario") -> Scena
         _need(isinstance(obj.get(k, ""), str), f"{where}{k}", "must be a string")
     tags = _strings(obj, "tags", where.rstrip())
     sets = _strings(obj, "set", where.rstrip())
+    from trainer import parameter_sets
+
+    params = obj.get("params", "printed")
+    _need(params in parameter_sets.NAMES, f"{where}params",
+          f"must be one of {', '.join(parameter_sets.NAMES)}, got {params!r}")
+    sets = parameter_sets.overrides(params) + sets
     faults = _strings(obj, "faults", where.rstrip())
     preset = obj.get("preset")
     _need(preset is None or isinstance(preset, (str, int)) and not isinstance(preset, bool), f"{where}preset",
