@@ -10,23 +10,21 @@ from trainer.cli._options import maybe_report
 def register(sub) -> None:
     p = sub.add_parser("identify", help="fit the identified parameter set to the A4.2 experiments (scipy.optimize)")
     p.add_argument("--out", metavar="JSON", help="write the parameter set here (default: print it)")
-    p.add_argument("--force", action="store_true", help="replace an existing --out file")
+    p.add_argument("--force", action="store_true", help="replace an existing --out/--report file")
     p.add_argument("--maxfev", type=int, default=40, help="largest number of model evaluations of the fit (default 40)")
     p.add_argument("--report", metavar="FILE", help="write the fit's figures as JSON (SI units)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    import os
-
     from trainer.errors import ConfigError
     from trainer.files.atomic import write_json
+    from trainer.files.outputs import check_outputs
     from trainer.studies import identify
 
     if args.maxfev < 1:
         raise ConfigError(f"--maxfev must be at least 1, got {args.maxfev}")
-    if args.out and os.path.exists(args.out) and not args.force:
-        raise ConfigError(f"--out {args.out} exists; add --force to replace it")
+    check_outputs([("--out", args.out), ("--report", args.report)], force=args.force)
     log = lambda s: print(s, file=sys.stderr)  # noqa: E731
     log("ct in the printed units (ct_scale = 1), β swept:")
     infeasible = identify.printed_units_infeasible()

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import sys
 
-from trainer.cli._options import add_common, config_from_args, maybe_report
+from trainer.cli._options import add_common, check_args_outputs, config_from_args, maybe_report
 
 
 def register(sub) -> None:
     p = sub.add_parser("reproduce", help="table of the dissertation's figures vs this project's models (SI)")
     p.add_argument("--figures", metavar="DIR", help="draw the seed's figures from the models as PNG into DIR")
     p.add_argument("--fidelity", metavar="MD", help="write the fidelity page (Markdown), e.g. docs/fidelity.md")
-    p.add_argument("--force", action="store_true", help="replace existing output files")
     add_common(p)
     p.set_defaults(func=run)
 
@@ -21,12 +20,16 @@ def run(args) -> int:
 
     from trainer.errors import ConfigError
     from trainer.studies.fidelity import all_rows
+    from trainer.studies.seed_figures import FIGURE_FILES
 
+    outputs = [("--fidelity", args.fidelity)]
+    if args.figures:
+        if os.path.exists(args.figures) and not os.path.isdir(args.figures):
+            raise ConfigError(f"--figures {args.figures}: is a file, name a folder")
+        if os.path.isdir(args.figures):
+            outputs += [("--figures", os.path.join(args.figures, f)) for f in FIGURE_FILES]
+    check_args_outputs(args, outputs)
     cfg = config_from_args(args)
-    if args.fidelity and os.path.exists(args.fidelity) and not args.force:
-        raise ConfigError(f"--fidelity {args.fidelity} exists; add --force to replace it")
-    if args.figures and os.path.exists(args.figures) and not os.path.isdir(args.figures):
-        raise ConfigError(f"--figures {args.figures} is a file, not a directory")
     rows = all_rows(cfg)
     print(f"{'name':<18} {'equation':<26} {'seed':>11} {'model':>11} {'diff':>8}  within  source")
     for r in rows:
@@ -43,10 +46,10 @@ def run(args) -> int:
         paths = write_all(cfg, args.figures, log)
         print(f"{len(paths)} figures written to {args.figures}")
     if args.fidelity:
-        from trainer.files.atomic import atomic_write_text as write_text
+        from trainer.files.atomic import atomic_write_text
         from trainer.studies.fidelity import page
 
-        write_text(args.fidelity, page(cfg, log))
+        atomic_write_text(args.fidelity, page(cfg, log))
         print(f"fidelity page written to {args.fidelity}")
     maybe_report(args, {"rows": rows, "n_rows": len(rows), "n_within": n_in})
     return 0

@@ -15,6 +15,12 @@ import numpy as np
 from trainer.config import Config, make_config
 
 
+#: the files :func:`write_all` writes into its folder
+FIGURE_FILES = tuple([f"fig_A4_{k + 2}_system{k + 1}.png" for k in range(6)]
+                     + ["fig_A4_2-7_overview.png", "fig_A3_1_coefficients.png", "table_A5_4_axial.png",
+                        "table_A5_2_grid.png"])
+
+
 def _plt():
     import matplotlib
 
