@@ -72,6 +72,36 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def inversion_section(cfg: Config) -> list[str]:
+    """Markdown lines: Section 10.1's unprinted choices, the ones used and the search's result."""
+    from trainer.studies.inversion_choices import search
+
+    a, g = cfg.analysis, cfg.sensor.geometry
+    s = search(g.a1, g.a2)
+    b = s["poly"]
+    nr = s["newton_range_m"]
+
+    def mm(v):
+        return "none in (0, 12 mm]" if v is None else f"{v * 1e3:.2f} mm"
+
+    return ["## Section 10.1's unprinted choices", "",
+            "The inversion errors depend on choices the seed does not print; they are `analysis.inv_*` "
+            "parameters (trainer/studies/inversion_choices.py). Used above: Newton from "
+            f"`{a.inv_newton_start}` over {a.inv_newton_range * 1e3:g} mm; c_r polynomials weighted "
+            f"`{a.inv_poly_weighting}`, fitted on {a.inv_poly_fit_radius * 1e3:g} mm, error over "
+            f"{a.inv_poly_eval_radius * 1e3:g} mm.", "",
+            f"- Newton, two iterations: the printed 10⁻³ is reached over a range of {mm(nr['c0'])} from c_r(0), "
+            f"{mm(nr['optimal'])} from the optimal constant start.",
+            f"- c_r polynomials: the closest choice over weightings {', '.join(('area', 'position', 'sqrt', 'uniform'))} "
+            "and fit/evaluation radii 4–12 mm is "
+            f"`{b['weighting']}`, fit {b['fit_radius_m'] * 1e3:g} mm, evaluated {b['eval_radius_m'] * 1e3:g} mm: "
+            + ", ".join(f"order {o} {v:.3g} mm ({100 * (v / p - 1):+.0f} %)" for (o, v), p in
+                        zip(b["errors_mm"].items(), (0.3, 0.04, 0.012)))
+            + (" — all within 10 %." if b["all_within_10pct"] else
+               " — no least-squares choice on the model's mapping reproduces all three within 10 %; the seed "
+               "fitted measured data after \"wild point editing\" (Section 10.1)."), ""]
+
+
 def identified_section(log=None) -> list[str]:
     """Markdown lines: Table A4.1's six presets on both parameter sets, and the identified set's
     departures with their justification."""
@@ -134,5 +164,5 @@ def page(cfg: Config, log=None) -> str:
     lines += ["", "## The seed's slips", "", "| where | printed | from its own numbers | evidence |", "|---|---|---|---|"]
     for s in slips(cfg):
         lines.append(f"| {s['where']} | {s['printed']} | {s['ours']} | {s['evidence']} |")
-    lines += [""] + identified_section(log)
+    lines += [""] + inversion_section(cfg) + identified_section(log)
     return "\n".join(lines) + "\n"

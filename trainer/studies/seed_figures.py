@@ -18,7 +18,11 @@ from trainer.config import Config, make_config
 #: the files :func:`write_all` writes into its folder
 FIGURE_FILES = tuple([f"fig_A4_{k + 2}_system{k + 1}.png" for k in range(6)]
                      + ["fig_A4_2-7_overview.png", "fig_A3_1_coefficients.png", "table_A5_4_axial.png",
-                        "table_A5_2_grid.png"])
+                        "table_A5_2_grid.png", "fig_9_3_mapping_9_26.png", "fig_9_4_mapping_9_28.png",
+                        "fig_A5_2-4_radial_mappings.png", "fig_10_1_cr_errors.png", "fig_10_2_A5_7_ca.png",
+                        "table_A5_6_rotation.png"]
+                     + [f"fig_{f.replace('.', '_')}_analysis.png" for f in ("5.3", "5.4", "6.3", "6.4", "6.5",
+                                                                           "8.1", "8.2", "8.3", "8.4")])
 
 
 def _plt():
@@ -174,6 +178,189 @@ def table_a5_2(cfg: Config, outdir: str) -> str:
     return path
 
 
+def _mapping_lines(ax, Y1, Y2, style="-", color="C0", label=None) -> None:
+    """Constant-x1 lines (columns) and constant-x2 lines (rows) of grids Y1[j][i], Y2[j][i]."""
+    Y1 = np.array(Y1, dtype=float)
+    Y2 = np.array(Y2, dtype=float)
+    for i in range(Y1.shape[1]):
+        ax.plot(Y1[:, i], Y2[:, i], style, color=color, lw=0.9, label=label if i == 0 else None)
+    for j in range(Y1.shape[0]):
+        ax.plot(Y1[j, :], Y2[j, :], style, color=color, lw=0.9)
+
+
+def _model_grid(cfg: Config, n: int = 8, **changes):
+    """y1, y2 of the model over x1, x2 = 0…n−1 mm (parallel parts), sensor parameters changed."""
+    from robot_models.sensor import tables
+
+    s = tables._sensor(cfg.sensor, **changes)
+    Y1 = [[0.0] * n for _ in range(n)]
+    Y2 = [[0.0] * n for _ in range(n)]
+    for j in range(n):
+        for i in range(n):
+            y = s.model_list([i * 1e-3, j * 1e-3, i * 1e-3, j * 1e-3, 0.0, 0.0])
+            Y1[j][i], Y2[j][i] = y[0], y[1]
+    return Y1, Y2
+
+
+def radial_mappings(cfg: Config, outdir: str) -> list[str]:
+    """Figs. 9.3 ((9.26): the leakage-corrected reduction), 9.4 ((9.28) with leakage 0.56, reduction
+    (9.25)) and A5.2–A5.4 (measured Table A5.1; synthetic from y1 alone, y2(x1, x2) = y1(x2, x1);
+    the theory (9.28) with leakage and misalignment) as constant-x1 and -x2 lines in y1–y2."""
+    from robot_models.sensor import reference_tables as ref
+
+    plt = _plt()
+    paths = []
+    for fname, title, changes in (
+            ("fig_9_3_mapping_9_26.png", "Fig. 9.3 — Mapping (9.26): constant p1, p2 lines (x = 0…7 mm)",
+             {"reduction": "9.29", "misalignment": 0.0}),
+            ("fig_9_4_mapping_9_28.png", "Fig. 9.4 — Mapping (9.28), relative leakage a1/h0 = 0.56",
+             {"reduction": "9.25", "misalignment": 0.0})):
+        Y1, Y2 = _model_grid(cfg, **changes)
+        fig, ax = plt.subplots(figsize=(6, 6))
+        _mapping_lines(ax, Y1, Y2, label="model")
+        ax.set_aspect("equal")
+        ax.set_xlabel("y1")
+        ax.set_ylabel("y2")
+        ax.grid(True, alpha=0.3)
+        ax.set_title(title, fontsize=10)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = os.path.join(outdir, fname)
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        paths.append(path)
+
+    def grid(T):
+        return [[np.nan if v is None else v * 1e-3 for v in r] for r in T]
+
+    m1, m2 = grid(ref.A5_1_Y1), grid(ref.A5_1_Y2)
+    syn2 = np.array(m1, dtype=float).T.tolist()  # y2(x1, x2) = y1(x2, x1)
+    t1, t2 = _model_grid(cfg, reduction="9.25")
+    fig, axes = plt.subplots(1, 3, figsize=(15, 6.0), sharex=True, sharey=True)
+    _mapping_lines(axes[0], m1, m2, color="k", label="Table A5.1 (measured)")
+    axes[0].set_title("Fig. A5.2 — actual (Table A5.1)", fontsize=10)
+    _mapping_lines(axes[1], m1, syn2, color="C2", label="synthetic: y2(x1,x2) = y1(x2,x1)")
+    axes[1].set_title("Fig. A5.3 — synthetic, from y1 only", fontsize=10)
+    _mapping_lines(axes[2], m1, syn2, color="C2", style=":", label="synthetic (A5.3)")
+    _mapping_lines(axes[2], t1, t2, color="C0", label="model (9.28), leakage 0.56, α = 0.06")
+    axes[2].set_title("Fig. A5.4 — theoretical (9.28) over A5.3", fontsize=10)
+    for ax in axes:
+        ax.set_aspect("equal")
+        ax.set_xlabel("y1")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    axes[0].set_ylabel("y2")
+    fig.suptitle("Figs. A5.2–A5.4 — Radial measurement function, x1, x2 = 0…7 mm")
+    fig.tight_layout()
+    path = os.path.join(outdir, "fig_A5_2-4_radial_mappings.png")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return paths + [path]
+
+
+def inversion_error_figures(cfg: Config, outdir: str) -> list[str]:
+    """Fig. 10.1: the c_r polynomials' position error |p̂ − p| over the radius (orders 0, 2, 4,
+    printed maxima marked); Fig. 10.2 / A5.7: x5/y5 over y5 with the c_a polynomials of order 2, 4
+    and their errors over ±20 mm."""
+    from robot_models.sensor import inversion
+    from robot_models.sensor import reference_tables as ref
+    from robot_models.sensor import tables
+
+    plt = _plt()
+    g = cfg.sensor.geometry
+    radius = tables.SECTION_10_1_RADIUS
+    r = np.linspace(1e-5, 0.011, 300)
+    fig, ax = plt.subplots(figsize=(8, 4.8))
+    K = g.a1 * g.a1 - g.a2 * g.a2
+    yr = 2.0 * g.a1 * r / (K + r * r)  # the radial mapping (9.26) the polynomials invert
+    for k, order in enumerate((0, 2, 4)):
+        coef = inversion.radial_poly(g.a1, g.a2, radius, order)
+        c = sum(cf * yr ** (2 * n) for n, cf in enumerate(coef))
+        err = np.abs(c * yr - r) * 1e3
+        ax.semilogy(r * 1e3, np.maximum(err, 1e-6), color=f"C{k}", label=f"c_r order {order}")
+        ax.axhline(ref.POLY_MAX_ERROR_MM[order], color=f"C{k}", ls="--", lw=0.8,
+                   label=f"printed max {ref.POLY_MAX_ERROR_MM[order]} mm")
+    ax.axvline(radius * 1e3, color="k", lw=0.6, ls=":", label=f"fit radius {radius * 1e3:g} mm")
+    ax.set_xlabel("radial deviation |p| [mm]")
+    ax.set_ylabel("|p̂ − p| [mm]")
+    ax.set_ylim(1e-5, 2)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("Fig. 10.1 — Approximation errors of polynomial expansions of c_r (10.6)", fontsize=10)
+    fig.tight_layout()
+    p1 = os.path.join(outdir, "fig_10_1_cr_errors.png")
+    fig.savefig(p1, dpi=100)
+    plt.close(fig)
+
+    sa = tables._sensor(cfg.sensor, axial_limit=tables.SECTION_10_1_AXIAL_RANGE)
+    x5 = np.linspace(1e-6, tables.SECTION_10_1_AXIAL_RANGE, 200)
+    y5 = np.array([sa.axial.y(v) for v in x5])
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.3))
+    ax1.plot(y5, x5 / y5 * 1e3, "k", label="model x5/y5")
+    for order in (2, 4):
+        A = np.vstack([y5 ** (2 * k) for k in range(order // 2 + 1)]).T
+        coef = np.linalg.lstsq(A * y5[:, None], x5, rcond=None)[0]
+        ax1.plot(y5, A @ coef * 1e3, "--", label=f"c_a order {order}")
+        ax2.plot(x5 * 1e3, np.abs((A @ coef) * y5 - x5) * 1e3, label=f"c_a order {order}")
+        ax2.axhline(ref.AXIAL_POLY_MAX_ERROR_MM[order], ls=":", color="C1" if order == 4 else "C0",
+                    label=f"printed max {ref.AXIAL_POLY_MAX_ERROR_MM[order]} mm")
+    ax1.plot([p[1] * 1e-3 for p in ref.A5_4_X1_0[1:]], [p[0] / p[1] * 1e3 for p in ref.A5_4_X1_0[1:]], "ro",
+             label="Table A5.4 (x1 = 0)")
+    ax1.set_xlabel("y5")
+    ax1.set_ylabel("x5 / y5 = c_a [mm]")
+    ax1.set_title("Fig. A5.7 — x5/y5 over y5", fontsize=10)
+    ax2.set_xlabel("x5 [mm]")
+    ax2.set_ylabel("|x̂5 − x5| [mm]")
+    ax2.set_title("Fig. 10.2 — errors of the c_a polynomials (10.7), ±20 mm", fontsize=10)
+    for ax in (ax1, ax2):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    p2 = os.path.join(outdir, "fig_10_2_A5_7_ca.png")
+    fig.savefig(p2, dpi=100)
+    plt.close(fig)
+    return [p1, p2]
+
+
+def table_a5_6(cfg: Config, outdir: str) -> str:
+    """Table A5.6 as a model-vs-measured grid: y1, y2 at δ1 = 0.1 rad over x1, x2 = 0, 2, 4, 6 mm.
+
+    Reduction (9.25) as in the raw calibration tables; the marker is tilted about its crossing of
+    measurement plane 1 (p1 = x1, p2 = x2 there; p4 − p2 = b·δ1), so plane 1's y1, y2 differ from
+    Table A5.1's only by the rotational coupling (10.9) — as the measured values do."""
+    from robot_models.sensor import reference_tables as ref
+    from robot_models.sensor import tables
+
+    plt = _plt()
+    s = tables._sensor(cfg.sensor, reduction="9.25")
+    tilt = s.geometry.b * ref.A5_6_DELTA1
+    X = ref.A5_6_X
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    for k, (ax, T) in enumerate(zip(axes, (ref.A5_6_Y1, ref.A5_6_Y2))):
+        M = np.zeros((4, 4))
+        for j, x2 in enumerate(X):
+            for i, x1 in enumerate(X):
+                y = s.model_list([x1 * 1e-3, x2 * 1e-3, x1 * 1e-3, x2 * 1e-3 + tilt, 0.0, 0.0])
+                M[j, i] = y[k] * 1e3
+        D = M - np.array(T, dtype=float)
+        im = ax.imshow(D, origin="lower", cmap="coolwarm", vmin=-20, vmax=20)
+        for j in range(4):
+            for i in range(4):
+                ax.text(i, j, f"{M[j, i]:.0f}\n({T[j][i]})", ha="center", va="center", fontsize=8)
+        ax.set_xticks(range(4), [str(x) for x in X])
+        ax.set_yticks(range(4), [str(x) for x in X])
+        ax.set_xlabel("x1 [mm]")
+        ax.set_ylabel("x2 [mm]")
+        ax.set_title(f"y{k + 1}·10³: model (measured); colour model − measured", fontsize=9)
+        fig.colorbar(im, ax=ax, shrink=0.8)
+    fig.suptitle("Table A5.6 — Radial measurements with rotational deviation δ1 = 0.1 rad, model vs measured")
+    fig.tight_layout()
+    path = os.path.join(outdir, "table_A5_6_rotation.png")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def write_all(cfg: Config, outdir: str, log=None) -> list[str]:
     """Every figure above into ``outdir`` (created if missing); returns the paths."""
     os.makedirs(outdir, exist_ok=True)
@@ -181,4 +368,21 @@ def write_all(cfg: Config, outdir: str, log=None) -> list[str]:
     paths.append(fig_a3_1(cfg, outdir))
     paths.append(table_a5_4(cfg, outdir))
     paths.append(table_a5_2(cfg, outdir))
+    paths += radial_mappings(cfg, outdir)
+    paths += inversion_error_figures(cfg, outdir)
+    paths.append(table_a5_6(cfg, outdir))
+    paths += analysis_figures(cfg, outdir)
+    return paths
+
+
+def analysis_figures(cfg: Config, outdir: str) -> list[str]:
+    """The figures ``analyze`` draws (5.3, 5.4, 6.3–6.5, 8.1–8.4), each with its default preset."""
+    from trainer.studies.analysis.figures import FIGURES, compute
+    from trainer.studies.analysis.plot import save
+
+    paths = []
+    for f in FIGURES:
+        path = os.path.join(outdir, f"fig_{f.replace('.', '_')}_analysis.png")
+        save(compute(f, cfg, None), path)
+        paths.append(path)
     return paths

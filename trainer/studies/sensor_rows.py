@@ -32,6 +32,20 @@ def _inv(ctx):
     return _cached(ctx, "inv", tables.inversion_errors)
 
 
+def _poly(ctx, order: int) -> float:
+    from trainer.studies.inversion_choices import poly_error
+
+    a, g = ctx.cfg.analysis, ctx.cfg.sensor.geometry
+    return poly_error(g.a1, g.a2, order, a.inv_poly_fit_radius, a.inv_poly_eval_radius, a.inv_poly_weighting)
+
+
+def _newton(ctx) -> float:
+    from trainer.studies.inversion_choices import newton_error
+
+    a, g = ctx.cfg.analysis, ctx.cfg.sensor.geometry
+    return newton_error(g.a1, g.a2, 2, a.inv_newton_start, a.inv_newton_range)
+
+
 def _rot(ctx):
     return _cached(ctx, "rot", lambda p: tables.rotational_coupling_error(p, methods=("newton",)))
 
@@ -53,16 +67,19 @@ def _rows() -> list[Row]:
                         lambda c, k=k: _a5_4(c)[1][k][1], abs_tol=1e-3))
     for order, mm in ref.POLY_MAX_ERROR_MM.items():
         rows.append(Row(f"c_r order {order}", "(10.6), Sec. 10.1", mm * 1e-3, "model",
-                        lambda c, o=order: _inv(c)["poly_mm"][o] * 1e-3,
-                        note="depends on the fit range and weighting, which the seed does not print"))
+                        lambda c, o=order: _poly(c, o),
+                        note="depends on the fit range, weighting and evaluation range, which the seed does "
+                             "not print (analysis.inv_poly_*); no choice reproduces all three orders within "
+                             "10 % (see 'Section 10.1's unprinted choices')"))
     for order, mm in ref.AXIAL_POLY_MAX_ERROR_MM.items():
         rows.append(Row(f"c_a order {order}", "(10.7), Sec. 10.1", mm * 1e-3, "model",
                         lambda c, o=order: _inv(c)["axial_poly_mm"][o] * 1e-3,
                         note="depends on the fit range and weighting, which the seed does not print"))
     rows.append(Row("Newton 2 it.", "(10.5), Sec. 10.1", ref.NEWTON_REL_ERROR_2IT, "model",
-                    lambda c: _inv(c)["newton_rel"][2],
-                    note="depends on the starting value, which the seed does not print; ours is the "
-                         "exact starting value of newton_start, the seed's 10⁻³ is a bound"))
+                    lambda c: _newton(c),
+                    note="depends on the starting value and range, which the seed does not print "
+                         "(analysis.inv_newton_*: here c_r(0) over E = 1 cm); the printed '~10⁻³' is an "
+                         "order of magnitude, reached at the range the search gives"))
     rows.append(Row("rot. coupling", "(10.9), A5.3", ref.A5_6_COUPLING_ERROR, "model",
                     lambda c: _rot(c)["newton"]))
     return rows

@@ -28,6 +28,13 @@ class AnalysisParams:
     E2: float = 0.3                      # rad, rotational range of the sensor (Sec. 6.3)
     S0: tuple = (15.0, 0.0, 0.0, 15.0)   # 1/s, S0 row by row, Ziegler–Nichols (6.38)
     S1: tuple = (10.0, 0.0, 60.0, 10.0)  # 1/s, S1 row by row, heuristic minimum of (6.35), (6.37)
+    # Section 10.1's inversion errors depend on choices the seed does not print (assumptions; see
+    # trainer/studies/inversion_choices.py, which also searches for the ones that reproduce its numbers)
+    inv_newton_start: str = "c0"         # Newton (10.5) start: "c0" = K/(2 a1), the small-deviation c_r; "optimal"
+    inv_newton_range: float = 0.010      # m, radial range of the Newton error: E = 1 cm (Sections 5, 8)
+    inv_poly_weighting: str = "area"     # c_r (10.6) least squares weight: area (√e·|y|), position (|y|), sqrt (√e), uniform
+    inv_poly_fit_radius: float = 0.0075  # m, disc the c_r polynomials are fitted on (about Table A5.1's grid)
+    inv_poly_eval_radius: float = 0.0075  # m, disc their largest error is taken over
 
     def validate(self) -> None:
         if self.servo not in (2, 3):
@@ -43,5 +50,12 @@ class AnalysisParams:
         for name in ("kp_scale", "gain_sweep", "w_min", "omega0", "a3", "b", "k", "E1", "E2"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive")
+        if self.inv_newton_start not in ("c0", "optimal"):
+            raise ValueError("inv_newton_start must be c0 or optimal")
+        if self.inv_poly_weighting not in ("area", "position", "sqrt", "uniform"):
+            raise ValueError("inv_poly_weighting must be area, position, sqrt or uniform")
+        for name in ("inv_newton_range", "inv_poly_fit_radius", "inv_poly_eval_radius"):
+            if not 0 < getattr(self, name) <= 0.012:
+                raise ValueError(f"{name} must be in (0, 12 mm], the radial range a1 − a2")
         if not self.w_max > self.w_min:
             raise ValueError("w_max must be above w_min")
