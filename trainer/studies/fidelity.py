@@ -17,6 +17,7 @@ def all_rows(cfg: Config) -> list[dict]:
     """The ``reproduce`` table with every row module registered."""
     from trainer.studies.analysis import reproduce_rows  # noqa: F401  (registers the Section 6.3 rows)
     from trainer.studies import sensor_rows  # noqa: F401  (registers the sensor rows)
+    from trainer.studies import extra_rows  # noqa: F401  (registers A2.3, Section 5.2, 10.2, A5.3 rows)
     from trainer.studies.reproduce import reproduce
 
     return reproduce(cfg)
