@@ -74,7 +74,7 @@ def compute(figure: str, cfg: Config, preset: str | None = None) -> dict:
 # ---------------------------------------------------------------- Section 5.2
 def _gains(cfg: Config, preset: str):
     """The preset's continuous-equivalent gains, positional gains × ``analysis.kp_scale``."""
-    return loop_gains(preset, cfg.hydraulics, cfg.arm).scaled(cfg.analysis.kp_scale)
+    return loop_gains(preset, cfg.hydraulics, cfg.arm, cfg.control.ct_scale).scaled(cfg.analysis.kp_scale)
 
 
 def _servo_h(cfg: Config, preset: str):

@@ -90,8 +90,10 @@ class LoopGains:
                 "Ti_s": [None if not math.isfinite(t) else float(t) for t in self.Ti]}
 
 
-def loop_gains(preset: str, hyd: HydraulicsParams | None = None, arm: TR400Params | None = None) -> LoopGains:
-    """Continuous equivalents of preset ``preset`` (one of :data:`trainer.engine.control.PRESET_NAMES`) on servos 2, 3."""
+def loop_gains(preset: str, hyd: HydraulicsParams | None = None, arm: TR400Params | None = None,
+               ct_scale: float = 1.0) -> LoopGains:
+    """Continuous equivalents of preset ``preset`` (one of :data:`trainer.engine.control.PRESET_NAMES`) on servos 2, 3;
+    ``ct_scale``: the unit Table A4.1's ct acts in (``control.ct_scale``)."""
     hyd = hyd or HydraulicsParams()
     arm = arm or TR400Params()
     gains = preset_gains(str(preset), hyd, arm)[1:3]   # raises ConfigError for an unknown name
@@ -102,7 +104,7 @@ def loop_gains(preset: str, hyd: HydraulicsParams | None = None, arm: TR400Param
         lin = servo.linearize(0.0)
         if g.kind == "table":
             gv[i] = T_EXPERIMENT * g.cd                              # (A4.6)
-            gt[i] = g.ct / servo.geometry(0.0)[2]                    # (A4.5), D0 = A a cos 0
+            gt[i] = g.ct * ct_scale / servo.geometry(0.0)[2]         # (A4.5), D0 = A a cos 0
             b[i] = lin.kh / lin.ku + gv[i]
             kp[i] = g.cp / b[i]                                      # (A4.3)
             Ti[i] = T_EXPERIMENT * g.cp / g.ci if g.ci > 0 else math.inf  # (A4.4)
