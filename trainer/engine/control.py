@@ -343,6 +343,12 @@ class ServoController:
             out[j] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
         return out
 
+    @property
+    def needs_pressure_period(self) -> bool:
+        """Whether ``control.pressure_period`` changes this controller's commands (a table servo
+        with pressure feedback): the compiled servo step lacks it, such runs take the Python one."""
+        return bool(self.n_pressure) and any(uses_dp and ct for _, _, _, ct, uses_dp in self._table_servos)
+
     def _table_pressure_update(self, p_meas) -> None:
         """Between positional samples: the table servos' command (A4.1) with the errors of the
         last sample and this step's Δp (``control.pressure_period``, the 0.5 ms cycle of A4.1)."""

@@ -123,7 +123,7 @@ class Session:
         #: and probes, given here for the whole run, need the models' own step
         self._fast = None
         # (control.pressure_period is not in the compiled step: runs that use it take the Python one)
-        if not (self.faults or self.probes or self.ctrl.n_pressure):
+        if not (self.faults or self.probes or self.ctrl.needs_pressure_period):
             from trainer.engine.servo_kernel import make_fast_servo_loop
 
             self._fast = make_fast_servo_loop(self.bank, self.ctrl, self.sim, dt, enabled=jit)
