@@ -25,6 +25,17 @@ FIGURE_FILES = tuple([f"fig_A4_{k + 2}_system{k + 1}.png" for k in range(6)]
                                                                            "8.1", "8.2", "8.3", "8.4")])
 
 
+def _save(fig, outdir: str, name: str) -> str:
+    """Lay out, write ``outdir/name`` (PNG) and close ``fig``; returns the path."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    path = os.path.join(outdir, name)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def _plt():
     import matplotlib
 
@@ -64,10 +75,7 @@ def step_figures(outdir: str, log=None) -> list[str]:
             ax.grid(True, alpha=0.4)
         axes[0].set_ylabel("tool displacement along the step [mm] (clipped)")
         fig.suptitle(f"Fig. A4.{k + 2} — Step response of system {p} (Table A4.1), servo 3, 10 mm")
-        fig.tight_layout()
-        path = os.path.join(outdir, f"fig_A4_{k + 2}_system{p}.png")
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
+        path = _save(fig, outdir, f"fig_A4_{k + 2}_system{p}.png")
         paths.append(path)
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), sharey=True)
     for ax, (name, _) in zip(axes, sets):
@@ -83,10 +91,7 @@ def step_figures(outdir: str, log=None) -> list[str]:
     for ax in axes:
         ax.legend(fontsize=8, ncol=2)
     fig.suptitle("Figs. A4.2–A4.7 — Step responses of systems 1–6, printed vs identified")
-    fig.tight_layout()
-    path = os.path.join(outdir, "fig_A4_2-7_overview.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    path = _save(fig, outdir, "fig_A4_2-7_overview.png")
     return paths + [path]
 
 
@@ -111,10 +116,7 @@ def fig_a3_1(cfg: Config, outdir: str) -> str:
     ax.set_title("Fig. A3.1 — Linearised actuator coefficients kq, kh, kt over θ0 (A3.15)")
     ax.grid(True, alpha=0.4)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = os.path.join(outdir, "fig_A3_1_coefficients.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    path = _save(fig, outdir, "fig_A3_1_coefficients.png")
     return path
 
 
@@ -141,10 +143,7 @@ def table_a5_4(cfg: Config, outdir: str) -> str:
         ax.grid(True, alpha=0.4)
         ax.legend(fontsize=8)
     fig.suptitle("Table A5.4 / Fig. A5.6 — Axial measurement y5, model vs printed calibration")
-    fig.tight_layout()
-    path = os.path.join(outdir, "table_A5_4_axial.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    path = _save(fig, outdir, "table_A5_4_axial.png")
     return path
 
 
@@ -171,10 +170,7 @@ def table_a5_2(cfg: Config, outdir: str) -> str:
     fig.colorbar(im, label="(model − measured)·10³")
     ax.set_title("Table A5.2 — y1 model (9.28) − measured (A5.1), ·10³\n(in brackets: printed A5.2 − A5.1)",
                  fontsize=10)
-    fig.tight_layout()
-    path = os.path.join(outdir, "table_A5_2_grid.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    path = _save(fig, outdir, "table_A5_2_grid.png")
     return path
 
 
@@ -224,10 +220,7 @@ def radial_mappings(cfg: Config, outdir: str) -> list[str]:
         ax.grid(True, alpha=0.3)
         ax.set_title(title, fontsize=10)
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = os.path.join(outdir, fname)
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
+        path = _save(fig, outdir, fname)
         paths.append(path)
 
     def grid(T):
@@ -251,10 +244,7 @@ def radial_mappings(cfg: Config, outdir: str) -> list[str]:
         ax.legend(fontsize=7, loc="upper right")
     axes[0].set_ylabel("y2")
     fig.suptitle("Figs. A5.2–A5.4 — Radial measurement function, x1, x2 = 0…7 mm")
-    fig.tight_layout()
-    path = os.path.join(outdir, "fig_A5_2-4_radial_mappings.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    path = _save(fig, outdir, "fig_A5_2-4_radial_mappings.png")
     return paths + [path]
 
 
@@ -287,10 +277,7 @@ def inversion_error_figures(cfg: Config, outdir: str) -> list[str]:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("Fig. 10.1 — Approximation errors of polynomial expansions of c_r (10.6)", fontsize=10)
-    fig.tight_layout()
-    p1 = os.path.join(outdir, "fig_10_1_cr_errors.png")
-    fig.savefig(p1, dpi=100)
-    plt.close(fig)
+    p1 = _save(fig, outdir, "fig_10_1_cr_errors.png")
 
     sa = tables._sensor(cfg.sensor, axial_limit=tables.SECTION_10_1_AXIAL_RANGE)
     x5 = np.linspace(1e-6, tables.SECTION_10_1_AXIAL_RANGE, 200)
@@ -315,10 +302,7 @@ def inversion_error_figures(cfg: Config, outdir: str) -> list[str]:
     for ax in (ax1, ax2):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    p2 = os.path.join(outdir, "fig_10_2_A5_7_ca.png")
-    fig.savefig(p2, dpi=100)
-    plt.close(fig)
+    p2 = _save(fig, outdir, "fig_10_2_A5_7_ca.png")
     return [p1, p2]
 
 
@@ -354,10 +338,7 @@ def table_a5_6(cfg: Config, outdir: str) -> str:
         ax.set_title(f"y{k + 1}·10³: model (measured); colour model − measured", fontsize=9)
         fig.colorbar(im, ax=ax, shrink=0.8)
     fig.suptitle("Table A5.6 — Radial measurements with rotational deviation δ1 = 0.1 rad, model vs measured")
-    fig.tight_layout()
-    path = os.path.join(outdir, "table_A5_6_rotation.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    path = _save(fig, outdir, "table_A5_6_rotation.png")
     return path
 
 
