@@ -78,3 +78,18 @@ def test_the_slips_come_out_of_the_seeds_own_numbers():
     assert float(by["(A3.15)"]["ours"]) == pytest.approx(1.06, abs=0.005)
     ratio = next(s for s in slips(make_config()) if "factor of 10" in s["where"])
     assert 7.5 < float(ratio["ours"].split()[0]) < 8.1
+
+
+def test_the_checked_in_fidelity_page_has_every_row():
+    import re
+    from pathlib import Path
+
+    from trainer.studies.fidelity import all_rows
+
+    page = (Path(__file__).parent.parent / "docs" / "fidelity.md").read_text(encoding="utf-8")
+    rows = all_rows(make_config())
+    m = re.search(r"\*\*(\d+) printed numbers, (\d+) within tolerance", page)
+    assert m and int(m.group(1)) == len(rows) and int(m.group(2)) == sum(r["within"] for r in rows), \
+        "docs/fidelity.md is stale: python main.py reproduce --fidelity docs/fidelity.md --force"
+    for r in rows:
+        assert f"| {r['name']} |" in page, r["name"]

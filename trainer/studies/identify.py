@@ -131,9 +131,10 @@ def fit(maxfev: int = 40, log=print) -> dict:
         return cache[key]["penalty"]
 
     x0 = np.log10([f[1] for f in FREE])
+    steps = ([0.3, -0.2] + [0.3] * len(FREE))[: len(FREE)]  # decades: ct_scale up, β down, the rest up
+    simplex = np.array([x0] + [x0 + np.eye(len(FREE))[i] * steps[i] for i in range(len(FREE))])
     res = minimize(obj, x0, method="Nelder-Mead",
-                   options={"maxfev": maxfev, "xatol": 0.01, "fatol": 1e-3, "initial_simplex":
-                            np.array([x0, x0 + [0.3, 0.0], x0 + [0.0, -0.2]])})
+                   options={"maxfev": maxfev, "xatol": 0.01, "fatol": 1e-3, "initial_simplex": simplex})
     x = np.clip(res.x, lo, hi)
     ov = _overrides(x)
     return {"overrides": ov, "values": {f[0]: float(10.0 ** v) for f, v in zip(FREE, x)},
