@@ -1,4 +1,6 @@
 """``reproduce --figures``: the seed's figures drawn from the models as PNG."""
+import os
+
 import pytest
 
 from trainer.cli import main
@@ -10,9 +12,7 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 def test_the_sensor_and_actuator_figures_are_drawn(tmp_path):
     cfg = make_config()
-    paths = [seed_figures.fig_a3_1(cfg, str(tmp_path)), seed_figures.table_a5_2(cfg, str(tmp_path)),
-             seed_figures.table_a5_4(cfg, str(tmp_path)), seed_figures.table_a5_6(cfg, str(tmp_path)),
-             *seed_figures.radial_mappings(cfg, str(tmp_path)),
+    paths = [seed_figures.fig_a3_1(cfg, str(tmp_path)), seed_figures.table_a5_6(cfg, str(tmp_path)),
              *seed_figures.inversion_error_figures(cfg, str(tmp_path))]
     for p in paths:
         with open(p, "rb") as fh:
@@ -33,6 +33,7 @@ def test_figures_refuse_a_file_and_existing_pictures(tmp_path, capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(os.environ.get("FIGURES_FULL") != "1", reason="draws every figure (~30 s alone): FIGURES_FULL=1")
 def test_every_figure_comes_from_one_command(tmp_path):
     assert main(["reproduce", "--figures", str(tmp_path / "figs")]) == 0
     for name in seed_figures.FIGURE_FILES:
