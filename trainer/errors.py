@@ -2,11 +2,15 @@
 
 ``exit_code`` is what the CLI returns for each kind: 2 for bad input (flags, values, files),
 3 for a program that cannot be played back, 1 for a failure of the engine itself.
+Every error pickles with its fields (``robot_models.errors.reduce_with_fields``): errors cross
+the GUI's worker-process boundary.
 """
+from robot_models.errors import reduce_with_fields
 
 
 class TrainerError(Exception):
     exit_code = 1
+    __reduce__ = reduce_with_fields
 
 
 class ConfigError(TrainerError):
