@@ -223,3 +223,28 @@ def test_a_run_paced_by_tick_reaches_its_end_and_finishes():
         assert s.t >= op.duration - 0.5 * s.dt
     finally:
         s.close()
+
+
+def test_a_broken_planner_pool_is_replaced(model):
+    """The planner's worker process dies: that plan fails, the next one gets a new worker."""
+    import os
+    import signal
+    from concurrent.futures.process import BrokenProcessPool
+
+    from trainer.files.program import MotionProgram
+    from trainer.record.operators import make_operator
+
+    op = make_operator("line", 1.0)
+    t = np.arange(0.0, op.duration, 1 / 80)
+    prog = MotionProgram.from_poses(t, [op.pose(x) for x in t])
+    assert model.request_plan(prog).result(timeout=120).duration > 0
+    for pid in list(model._planner._processes):
+        os.kill(pid, signal.SIGKILL)
+    import time
+
+    end = time.monotonic() + 30
+    while not model._planner._broken and time.monotonic() < end:  # the pool notices the death
+        time.sleep(0.05)
+    with pytest.raises(BrokenProcessPool):
+        model._planner.submit(int, "1")  # the old pool refuses every job from now on …
+    assert model.request_plan(prog).result(timeout=120).duration > 0  # … the model starts a new one

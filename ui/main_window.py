@@ -30,7 +30,8 @@ import numpy as np
 from PySide6 import QtCore, QtWidgets
 
 from robot_models import tr400
-from trainer.app.model import GAIN_FIELDS, SPEEDS, AppModel, Message, explain, preset_gain_table
+from trainer.app.model import (GAIN_FIELDS, SPEEDS, AppModel, Message, explain, preset_gain_table,
+                               unplayable_lines)
 from trainer.engine.scene import RobotScene
 
 from .analysis_tab import AnalysisTab
@@ -287,14 +288,34 @@ class MainWindow(QtWidgets.QMainWindow):
         try:
             plan, view = fut.result()
         except Exception as exc:
-            self.playback_panel.summary.setText("the program cannot be played with these settings")
-            self.show_message(explain(exc, "planning the playback"))
+            self._plan_failed(exc)
             return
         self._plan = plan
+        self.playback_panel.show_problems(None)
         self._guard("showing the plan", self._show_plan, view)
         if self._run_after_plan:
             self._run_after_plan = False
             self._start_plan()
+
+    def _plan_failed(self, exc: BaseException) -> None:
+        """A refused plan: the old one is gone (profiles, ghost); the panel names the samples
+        that cannot be played and the 3D view draws them red on the wanted path."""
+        self._plan, self._ghost, self._run_after_plan = None, None, False
+        self.playback_panel.profiles.show_profiles(None, None)
+        lines = unplayable_lines(exc)
+        path = getattr(exc, "tool_path", None)
+        self.view3d.set_ghost(path, getattr(exc, "samples", None))
+        if lines:
+            n_bad = len(getattr(exc, "samples", ()))
+            n = len(path) if path is not None else "?"
+            self.playback_panel.summary.setText(
+                f"{n_bad} of {n} samples cannot be played with this frame and tool (red in the 3D view); "
+                "nothing has moved. Change the frame or the tool and preview again.")
+            self.playback_panel.show_problems(lines)
+        else:
+            self.playback_panel.summary.setText("the program cannot be played with these settings")
+            self.playback_panel.show_problems([str(exc)])
+            self.show_message(explain(exc, "planning the playback"))
 
     def _show_plan(self, view) -> None:
         """Show a :class:`trainer.app.model.PlanView` (computed with the plan, off the UI thread)."""

@@ -119,8 +119,21 @@ class PlaybackPanel(QtWidgets.QWidget):
         self.summary = QtWidgets.QLabel("")
         self.summary.setWordWrap(True)
         lay.addWidget(self.summary)
+        self.problems = QtWidgets.QLabel("")
+        self.problems.setWordWrap(True)
+        self.problems.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        self.problems.setStyleSheet("color: #b71c1c;")
+        self.problems.setToolTip("Samples drawn red on the path in the 3D view cannot be played with "
+                                 "this frame and tool")
+        self.problems.hide()
+        lay.addWidget(self.problems)
         self.profiles = VelocityProfiles()
         lay.addWidget(self.profiles, 1)
+
+    def show_problems(self, lines: list[str] | None) -> None:
+        """The reasons a plan was refused, one line per reason (naming the samples), or none."""
+        self.problems.setText("\n".join(lines or []))
+        self.problems.setVisible(bool(lines))
 
     def set_programs(self, names: list[str], current: int | None = None) -> None:
         keep = self.program.currentIndex()

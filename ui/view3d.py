@@ -78,6 +78,29 @@ class _StopBanner(QtWidgets.QLabel):
         self.raise_()
 
 
+GHOST_RGBA = (0.3, 0.3, 0.9, 0.6)      # the program's path in playback
+GHOST_BAD_RGB = (220, 20, 20)          # its samples that cannot be played
+
+
+def ghost_bad_mask(xyz, bad):
+    """Boolean mask (n,) of the ghost's samples listed in ``bad`` (indices), or None."""
+    if xyz is None or bad is None:
+        return None
+    mask = np.zeros(len(xyz), dtype=bool)
+    idx = np.asarray(list(bad), dtype=int)
+    mask[idx[(idx >= 0) & (idx < len(xyz))]] = True
+    return mask
+
+
+def ghost_colours(mask):
+    """Per-vertex colours of the ghost line: blue, red where ``mask``; one colour if no mask."""
+    if mask is None or not mask.any():
+        return GHOST_RGBA
+    c = np.tile(np.array(GHOST_RGBA, dtype=np.float32), (len(mask), 1))
+    c[mask] = (*(np.array(GHOST_BAD_RGB) / 255.0), 1.0)
+    return c
+
+
 def _housing_indices(scene: RobotScene) -> list[int]:
     return [i for i, v in enumerate(scene.visuals) if v.link == 5]
 
@@ -236,7 +259,8 @@ class GLView3D(QtWidgets.QWidget):
                                              antialias=True)
         self.tool_path = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=(0.85, 0.2, 0.1, 1.0), width=2,
                                            antialias=True)
-        self.ghost = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=(0.3, 0.3, 0.9, 0.6), width=3, antialias=True)
+        self.ghost = gl.GLLinePlotItem(pos=np.zeros((2, 3)), color=GHOST_RGBA, width=3, antialias=True)
+        self.ghost_bad = None
         for it in (self.marker_path, self.tool_path, self.ghost):
             it.setGLOptions("translucent")
             it.hide()
@@ -277,12 +301,14 @@ class GLView3D(QtWidgets.QWidget):
                 item.setData(pos=self._gl_points(xyz))
                 item.show()
 
-    def set_ghost(self, xyz=None) -> None:
-        """The program's path in playback (ghost line), base-frame points (n, 3) m, or None."""
+    def set_ghost(self, xyz=None, bad=None) -> None:
+        """The program's path in playback (ghost line), base-frame points (n, 3) m, or None;
+        ``bad``: indices of samples that cannot be played, drawn red."""
+        self.ghost_bad = ghost_bad_mask(xyz, bad)
         if xyz is None or len(xyz) < 2:
             self.ghost.hide()
         else:
-            self.ghost.setData(pos=self._gl_points(xyz))
+            self.ghost.setData(pos=self._gl_points(xyz), color=ghost_colours(self.ghost_bad))
             self.ghost.show()
 
     def set_stop(self, reason: str | None) -> None:
@@ -314,6 +340,7 @@ class SoftwareView3D(QtWidgets.QWidget):
         self._poses = scene.world_poses(scene.link_poses_from_theta(np.zeros(5)), None)
         self._paths = (None, None)
         self._ghost = None
+        self.ghost_bad = None
         self._stop = None
         self._drag = None
         self.banner = _StopBanner(self)
@@ -343,8 +370,10 @@ class SoftwareView3D(QtWidgets.QWidget):
     def set_paths(self, marker_xyz=None, tool_xyz=None) -> None:
         self._paths = (marker_xyz, tool_xyz)
 
-    def set_ghost(self, xyz=None) -> None:
+    def set_ghost(self, xyz=None, bad=None) -> None:
         self._ghost = xyz
+        self.ghost_bad = ghost_bad_mask(xyz, bad)
+        self.update()
 
     def set_stop(self, reason: str | None) -> None:
         self._stop = reason
@@ -407,6 +436,10 @@ class SoftwareView3D(QtWidgets.QWidget):
                 p.setBrush(QColor(c[0], c[1], c[2]))
                 x, y = Xl[k], Yl[k]
                 p.drawPolygon([QPointF(x[0], y[0]), QPointF(x[1], y[1]), QPointF(x[2], y[2])])
+        if self._ghost is not None and self.ghost_bad is not None and self.ghost_bad.any():
+            xs, ys, _ = project(np.asarray(self._ghost)[self.ghost_bad], V, f, cx, cy)
+            p.setPen(QtGui.QPen(QtGui.QColor(*GHOST_BAD_RGB), 4))
+            p.drawPoints(QtGui.QPolygonF([QtCore.QPointF(a, b) for a, b in zip(xs, ys)]))
         for xyz, colour, width in ((self._ghost, QtGui.QColor(70, 70, 230, 150), 3),
                                    (self._paths[0], QtGui.QColor(25, 130, 25), 2),
                                    (self._paths[1], QtGui.QColor(215, 50, 25), 2)):

@@ -243,13 +243,24 @@ class AppModel:
         import concurrent.futures
         import multiprocessing
 
-        if self._planner is None:
-            self._planner = concurrent.futures.ProcessPoolExecutor(
-                max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        from concurrent.futures.process import BrokenProcessPool
+
         kw.setdefault("arm", self.cfg.arm)
         if hasattr(self.cfg, "hydraulics"):
             kw.setdefault("hydraulics", self.cfg.hydraulics)
-        return self._planner.submit(_plan_with_view if with_view else _plan, program, kw)
+        fn = _plan_with_view if with_view else _plan
+        for _attempt in range(2):
+            if self._planner is None or getattr(self._planner, "_broken", False):
+                # a pool whose worker died (a crash, a kill) refuses every later job: replace it
+                if self._planner is not None:
+                    self._planner.shutdown(wait=False, cancel_futures=True)
+                self._planner = concurrent.futures.ProcessPoolExecutor(
+                    max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+            try:
+                return self._planner.submit(fn, program, kw)
+            except BrokenProcessPool:
+                self._planner = None
+        raise TrainerError("the playback planner process cannot be started")
 
     def start_playback(self, plan, preset: str | None = None, overrides=(), background: bool = False) -> None:
         from trainer.playback.run import build_playback_session
@@ -659,9 +670,40 @@ def plan_view(plan) -> PlanView:
 
 
 def _plan_with_view(program, kw):
-    """Worker-process entry of :meth:`AppModel.request_plan` with ``with_view``."""
-    plan = _plan(program, kw)
+    """Worker-process entry of :meth:`AppModel.request_plan` with ``with_view``.
+
+    A program with unplayable samples raises its ``UnplayableSamplesError`` carrying
+    ``tool_path``: the wanted sensor-frame path (n, 3) m in the base frame, which the window
+    draws as the ghost line with the refused samples (``samples``) in red.
+    """
+    from trainer.playback import UnplayableSamplesError
+
+    try:
+        plan = _plan(program, kw)
+    except UnplayableSamplesError as exc:
+        exc.tool_path = wanted_tool_path(program, kw.get("frame"), kw.get("tool"), kw.get("arm"))
+        raise
     return plan, plan_view(plan)
+
+
+def wanted_tool_path(program, frame=None, tool=None, arm=None):
+    """Where the sensor frame would have to go for ``program`` with ``frame`` B and ``tool`` F′:
+    positions (n, 3) m in the base frame, one per sample (B·C·F_rec·F′⁻¹, frames.py)."""
+    import numpy as np
+
+    from trainer.playback.frames import ProgramFrames
+
+    fr = ProgramFrames.for_program(program, frame=frame, tool=tool, arm=arm)
+    P = fr.desired_tool_poses(program.poses())
+    return (P @ np.linalg.inv(fr.F))[:, :3, 3]
+
+
+def unplayable_lines(exc) -> list[str]:
+    """One line per reason of an ``UnplayableSamplesError``: "samples 3–9: out of reach: …"."""
+    from trainer.playback.joint_path import compress_ranges
+
+    problems = getattr(exc, "problems", None) or []
+    return [f"samples {compress_ranges(idx)}: {why}" for why, idx in problems]
 
 
 def _sensor_mount(cfg: Config):
