@@ -248,3 +248,20 @@ def test_a_broken_planner_pool_is_replaced(model):
     with pytest.raises(BrokenProcessPool):
         model._planner.submit(int, "1")  # the old pool refuses every job from now on …
     assert model.request_plan(prog).result(timeout=120).duration > 0  # … the model starts a new one
+
+
+def test_a_stop_is_explained_in_words_with_the_presets_following_speed():
+    from trainer.app.safety_text import explain_stop, preset_follow_speed
+    from trainer.config import make_config
+    from trainer.engine.safety import StopEvent
+
+    cfg = make_config()
+    slow, fast = preset_follow_speed(cfg, "1"), preset_follow_speed(cfg, "fb-pi")
+    assert 0.02 < slow < 0.05 < 0.3 < fast  # v_P = E·kp (5.16): preset 1 ≈ 3.3 cm/s (Section 8.3)
+    words = explain_stop(StopEvent(0.221, "marker left the sensor range: p1 = 12.1 mm", "sensor-range"),
+                         "record", "1", slow)
+    assert words.cause == "The tool left the sensor's range at 0.22 s: preset 1 follows at most ≈ 3 cm/s."
+    assert "fb-pi" in words.fix and "0.22 s" in words.short
+    for kind in ("joint-limit", "singularity", "pressure", "non-finite", "valve", "something new"):
+        w = explain_stop(StopEvent(1.5, "engine words", kind))
+        assert "1.50 s" in w.cause and w.fix and "engine words" not in w.cause

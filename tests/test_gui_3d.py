@@ -54,3 +54,64 @@ def test_opengl_view_draws_the_robot_under_xvfb(xvfb):
     assert parts[1] == "opengl"
     assert int(parts[3]) > 300 and int(parts[4]) > 300
     assert int(parts[6]) > 100  # the robot, the panel and the grid differ from the background
+
+
+BANNER_SCRIPT = textwrap.dedent("""
+    import math, sys, time, tempfile
+    sys.path.insert(0, %r)
+    from ui.app import make_app
+    app = make_app()
+    from ui.main_window import MainWindow
+    from trainer.app.model import AppModel
+    w = MainWindow(AppModel(autosave_dir=tempfile.mkdtemp()))
+    w.resize(1024, 700)
+    w.show()
+    rp = w.record_panel
+    rp.operator.setCurrentText("zigzag")
+    rp.preset.setCurrentText("1")   # a P-type preset: it loses the 0.3 m/s zigzag within a second
+    w.model.set_rate(math.inf)
+    w.start_record()
+    end = time.perf_counter() + 90
+    while time.perf_counter() < end and w.model.state != "finished":
+        app.processEvents(); time.sleep(0.002)
+    for _ in range(30):
+        w.render(); app.processEvents(); time.sleep(0.01)
+    shot = app.primaryScreen().grabWindow(0).toImage()
+    b = w.banner
+    tl = b.mapToGlobal(b.rect().topLeft())
+    red = total = 0
+    for x in range(tl.x() + 2, tl.x() + b.width() - 2, 5):
+        for y in range(tl.y() + 2, tl.y() + b.height() - 2, 3):
+            c = shot.pixelColor(x, y); total += 1
+            red += c.red() > 150 and c.green() < 80 and c.blue() < 80
+    v = w.view3d
+    vtl = v.mapToGlobal(v.rect().topLeft())
+    print("STOP", w.model.status().stop is not None, "VISIBLE", b.isVisible(), "RED", red, total,
+          "ABOVE", tl.y() + b.height() <= vtl.y() + 1, "KIND", v.kind)
+    print("CAUSE", b.cause.text())
+    sb = w.status_safety
+    print("STATUS", sb.text(), "|", sb.toolTip().replace(chr(10), " "))
+    labels = (w.status_time, w.status_rtf, w.status_mode, sb)
+    print("FITS", all(l.fontMetrics().horizontalAdvance(l.text()) <= l.width() for l in labels),
+          "…" not in sb.text(), w.width())
+    w.model.discard_unsaved()
+    w.close()
+""")
+
+
+def test_stop_banner_is_on_the_screen_above_the_opengl_view(xvfb):
+    """The banner's pixels on a *screen* grab (a widget grab would show a banner hidden under GL)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ, DISPLAY=xvfb, QT_QPA_PLATFORM="xcb")
+    r = subprocess.run([sys.executable, "-c", BANNER_SCRIPT % root], env=env, capture_output=True, text=True,
+                       timeout=200, cwd=root)
+    out = {ln.split()[0]: ln for ln in r.stdout.splitlines() if ln.split()}
+    assert r.returncode == 0 and "STOP" in out, r.stderr[-2000:]
+    p = out["STOP"].split()
+    assert p[1] == "True" and p[3] == "True" and p[-1] == "opengl", out["STOP"]
+    red, total = int(p[5]), int(p[6])
+    assert total > 50 and red > 0.6 * total, out["STOP"]   # the screen shows the red banner …
+    assert p[8] == "True"                                  # … above the 3D view, not over it
+    assert "left the sensor's range" in out["CAUSE"] and "preset 1 follows at most" in out["CAUSE"]
+    assert "STOP at" in out["STATUS"] and "fb-pi" in out["STATUS"]  # short text, the cause and fix in the tooltip
+    assert out["FITS"].split()[1:] == ["True", "True", "1024"], out["FITS"]  # the status line fits at 1024 px

@@ -30,6 +30,7 @@ import numpy as np
 from PySide6 import QtCore, QtWidgets
 
 from robot_models import tr400
+from trainer.app.safety_text import explain_stop, preset_follow_speed
 from trainer.app.model import (GAIN_FIELDS, SPEEDS, AppModel, Message, explain, preset_gain_table,
                                unplayable_lines)
 from trainer.engine.scene import RobotScene
@@ -39,6 +40,7 @@ from .cross_section import CrossSection
 from .playback_panel import PlaybackPanel
 from .plots import PlotDock
 from .record_panel import RecordPanel
+from .safety_banner import SafetyBanner
 from .stall import StallMeter
 from .view3d import make_view3d
 
@@ -76,12 +78,19 @@ class MainWindow(QtWidgets.QMainWindow):
         self.cross = CrossSection()
         self.plot_dock = PlotDock()
         self.plots = self.plot_dock.plots
+        self.banner = SafetyBanner()
+        view_box = QtWidgets.QWidget()
+        vb = QtWidgets.QVBoxLayout(view_box)
+        vb.setContentsMargins(0, 0, 0, 0)
+        vb.setSpacing(2)
+        vb.addWidget(self.banner)
+        vb.addWidget(self.view3d, 1)
         left = QtWidgets.QSplitter(QtCore.Qt.Vertical)
-        left.addWidget(self.view3d)
+        left.addWidget(view_box)
         cbox = QtWidgets.QGroupBox("Sensor cross-section (marker in the housing)")
         QtWidgets.QVBoxLayout(cbox).addWidget(self.cross)
         left.addWidget(cbox)
-        self.view3d.setMinimumSize(420, 360)
+        self.view3d.setMinimumSize(300, 240)
         cbox.setMaximumHeight(230)
         left.setStretchFactor(0, 4)
         left.setStretchFactor(1, 1)
@@ -122,7 +131,7 @@ class MainWindow(QtWidgets.QMainWindow):
         dock.setObjectName("control")
         dock.setFeatures(QtWidgets.QDockWidget.DockWidgetMovable | QtWidgets.QDockWidget.DockWidgetFloatable)
         dock.setWidget(dock_w)
-        dock.setMinimumWidth(360)
+        dock.setMinimumWidth(330)
         self.addDockWidget(QtCore.Qt.LeftDockWidgetArea, dock)
 
         # transport toolbar
@@ -150,9 +159,13 @@ class MainWindow(QtWidgets.QMainWindow):
         self.status_rtf = QtWidgets.QLabel()
         self.status_mode = QtWidgets.QLabel()
         self.status_safety = QtWidgets.QLabel()
-        for w in (self.status_time, self.status_rtf, self.status_mode):
-            w.setMinimumWidth(150)
+        for w, tip in ((self.status_time, "simulated time of the run"),
+                       (self.status_rtf, "simulated seconds per wall-clock second, averaged over 1 s"),
+                       (self.status_mode, "what runs and its state")):
+            w.setToolTip(tip)
             sb.addWidget(w)
+        self.status_safety.setMinimumWidth(80)
+        self.status_safety.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Preferred)
         sb.addWidget(self.status_safety, 1)
 
         # wiring
@@ -509,15 +522,22 @@ class MainWindow(QtWidgets.QMainWindow):
         m = self.model
         st = m.status()
         self.view3d.set_stop(st.stop_reason)
-        self.status_time.setText(f"t = {st.t:7.2f} s (simulated)")
+        stop_text = self._stop_text(st)
+        self.banner.show_stop(stop_text)
+        self.plots.mark_stop(None if st.stop is None else st.stop.time_s)
+        self.status_time.setText(f"time {st.t:6.2f} s")
         rtf = st.real_time_factor
-        self.status_rtf.setText("real-time factor —" if rtf is None else f"real-time factor {rtf:5.2f}")
-        self.status_mode.setText(f"{st.mode} · {st.state}")
+        self.status_rtf.setText("speed —" if rtf is None else f"speed {rtf:4.2f}× real time")
+        self.status_mode.setText(f"{'recording' if st.mode == 'record' else 'playback'} · {st.state}")
         if st.safety_ok:
-            text, style = "  SAFETY: OK  ", "background: #2e9d3e; color: white; font-weight: bold;"
+            text, tip = " SAFE ", "No protective stop: the robot follows its commands."
+            style = "background: #2e9d3e; color: white; font-weight: bold;"
         else:
-            text, style = f"  PROTECTIVE STOP: {st.stop_reason}  ", "background: #d22; color: white; font-weight: bold;"
-        self.status_safety.setText(text)
+            text, tip = f" {stop_text.short} ", f"{stop_text.cause}\n{stop_text.fix}\n(engine: {st.stop_reason})"
+            style = "background: #d22; color: white; font-weight: bold;"
+        self.status_safety.setToolTip(tip)
+        fm = self.status_safety.fontMetrics()
+        self.status_safety.setText(fm.elidedText(text, QtCore.Qt.ElideRight, max(40, self.status_safety.width())))
         if self.status_safety.styleSheet() != style:  # re-styling every frame re-polishes the status bar
             self.status_safety.setStyleSheet(style)
         self.pause_action.setText("Resume" if st.state == "paused" else "Pause")
@@ -529,6 +549,20 @@ class MainWindow(QtWidgets.QMainWindow):
         while m.messages:
             self.show_message(m.messages.popleft())
         self.stall_label.setText(f" longest UI stall this run {self.stall.max_stall_s * 1e3:.0f} ms ")
+
+    def _stop_text(self, st):
+        if st.stop is None:
+            return None
+        key = (st.stop.time_s, st.stop.kind, st.mode, st.preset)
+        if getattr(self, "_stop_key", None) != key:
+            follow = None
+            if st.stop.kind == "sensor-range" and st.preset is not None:
+                try:
+                    follow = preset_follow_speed(self.model.cfg, st.preset)
+                except Exception:  # a preset the control module does not know: say less
+                    follow = None
+            self._stop_key, self._stop_words = key, explain_stop(st.stop, st.mode, st.preset, follow)
+        return self._stop_words
 
     # ---- start and close ----
     def showEvent(self, ev):

@@ -252,6 +252,27 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self.max_paint_s = max(self.max_paint_s, self.last_paint_s)
         self.paints += 1
 
+    def mark_stop(self, t_stop: float | None) -> None:
+        """A red vertical line on every plot at the protective stop (simulated s), or none."""
+        if t_stop == getattr(self, "_stop_t", None):
+            return
+        self._stop_t = t_stop
+        for p in (self.dev, self.pres, self.err):
+            line = getattr(p, "_stop_line", None)
+            if line is None:
+                line = p._stop_line = pg.InfiniteLine(angle=90, pen=pg.mkPen((200, 20, 20), width=2))
+                line.setZValue(10)
+                p.addItem(line, ignoreBounds=True)
+            line.setVisible(t_stop is not None)
+        self._place_stop()
+
+    def _place_stop(self) -> None:
+        t_stop = getattr(self, "_stop_t", None)
+        if t_stop is None or getattr(self, "t_now", None) is None:
+            return
+        for p in (self.dev, self.pres, self.err):
+            p._stop_line.setValue(t_stop - self.t_now)
+
     def set_playback(self, on: bool) -> None:
         self.path.setVisible(on)
 
@@ -295,6 +316,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
         for plot in plots:
             if tuple(plot.viewRange()[0]) != x_range:
                 plot.setXRange(*x_range, padding=0)
+        self._place_stop()
         self.points_drawn += len(t_all)
         self.refreshes += 1
 

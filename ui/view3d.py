@@ -3,8 +3,8 @@
 Both draw :class:`trainer.engine.scene.RobotScene` — the URDF's boxes and cylinders posed from the
 simulation's link poses each frame, the tool marker, the paint panel — plus the operator's
 marker path, the robot's tool path and, in playback, the program as a ghost line. Both orbit
-with the left mouse button and zoom with the wheel. A protective stop shows as a red banner
-over the view and a red sensor housing.
+with the left mouse button and zoom with the wheel. A protective stop shows as a red sensor
+housing (and the window's banner above the view, ``ui.safety_banner``).
 
 :func:`make_view3d` picks the OpenGL view when a context can be made, else
 :class:`SoftwareView3D` (a QPainter projection of the same triangles, painter's algorithm with
@@ -56,26 +56,6 @@ def make_view3d(scene: RobotScene, parent=None, prefer_opengl: bool = True):
     if prefer_opengl and opengl_available():
         return GLView3D(scene, parent)
     return SoftwareView3D(scene, parent)
-
-
-class _StopBanner(QtWidgets.QLabel):
-    def __init__(self, parent):
-        super().__init__(parent)
-        self.setStyleSheet("background: rgba(200, 20, 20, 210); color: white; font-weight: bold;"
-                           "padding: 6px; border-radius: 4px;")
-        self.setWordWrap(True)
-        self.hide()
-
-    def show_reason(self, reason: str | None, width: int) -> None:
-        if reason is None:
-            self.hide()
-            return
-        self.setText(f"PROTECTIVE STOP — {reason}")
-        self.setFixedWidth(max(200, width - 20))
-        self.adjustSize()
-        self.move(10, 10)
-        self.show()
-        self.raise_()
 
 
 GHOST_RGBA = (0.3, 0.3, 0.9, 0.6)      # the program's path in playback
@@ -265,7 +245,6 @@ class GLView3D(QtWidgets.QWidget):
             it.setGLOptions("translucent")
             it.hide()
             self.view.addItem(it)
-        self.banner = _StopBanner(self)
         self.frames = 0
 
     def update_scene(self, link_poses, marker_pose=None) -> None:
@@ -321,7 +300,6 @@ class GLView3D(QtWidgets.QWidget):
                 self.items[k].opts["meshdata"].setFaceColors(cols)
                 self.items[k].meshDataChanged()
             self._stopped = stopped
-        self.banner.show_reason(reason, self.width())
 
     def grab_image(self) -> QtGui.QImage:
         return self.view.grabFramebuffer()
@@ -343,7 +321,6 @@ class SoftwareView3D(QtWidgets.QWidget):
         self.ghost_bad = None
         self._stop = None
         self._drag = None
-        self.banner = _StopBanner(self)
         self.frames = 0
         self.min_frame_s = 1.0 / 15
         self._last_paint = 0.0
@@ -376,8 +353,9 @@ class SoftwareView3D(QtWidgets.QWidget):
         self.update()
 
     def set_stop(self, reason: str | None) -> None:
-        self._stop = reason
-        self.banner.show_reason(reason, self.width())
+        if reason != self._stop:
+            self._stop = reason
+            self.update()
 
     def grab_image(self) -> QtGui.QImage:
         return self.grab().toImage()

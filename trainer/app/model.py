@@ -62,6 +62,8 @@ class AppStatus:
     safety_ok: bool
     stop_reason: str | None
     rate: float
+    stop: object = None          # the trainer.engine.safety.StopEvent (time_s, reason, kind), or None
+    preset: str | None = None    # the controller preset of the run
 
 
 @dataclass
@@ -129,6 +131,7 @@ class AppModel:
         self.session = None
         self.operator = None
         self.plan = None
+        self.preset: str | None = None
         self.duration: float | None = None
         self.programs: list[ProgramEntry] = []
         self.messages: collections.deque[Message] = collections.deque()
@@ -193,6 +196,7 @@ class AppModel:
             return session, "record", op.duration
 
         self.operator = op
+        self.preset = cfg.control.preset if hasattr(cfg, "control") else preset
         self._start(build, background)
 
     def _start(self, build, background: bool) -> None:
@@ -277,6 +281,7 @@ class AppModel:
 
         self.plan = plan
         self.operator = None
+        self.preset = cfg.control.preset if hasattr(cfg, "control") else preset
         self._start(build, background)
 
     def _begin(self, session, mode: str, duration) -> None:
@@ -345,7 +350,8 @@ class AppModel:
         stop = None if s is None else s.stop
         return AppStatus(t=0.0 if s is None else s.t, real_time_factor=self.real_time_factor() if self.state == "running" else None,
                          mode=self.mode, state=self.state, safety_ok=stop is None,
-                         stop_reason=None if stop is None else stop.reason, rate=self.rate)
+                         stop_reason=None if stop is None else stop.reason, rate=self.rate,
+                         stop=stop, preset=self.preset)
 
     def snapshot(self, seconds: float):
         """Telemetry of the last ``seconds`` (a ``trainer.engine.telemetry.Snapshot``) or None."""
