@@ -465,8 +465,7 @@ class MainWindow(QtWidgets.QMainWindow):
         run (then here, all of them)."""
         w0 = time.perf_counter()
         m = self.model
-        s = m.session
-        key = (id(s), None if s is None else s.telemetry.total_rows, m.mode)
+        key = m.view.key
         if key != self._drawn_key or force:
             self._drawn_key = key
             self._draw_scene()
@@ -483,29 +482,26 @@ class MainWindow(QtWidgets.QMainWindow):
         """The plot timer: redraw every plot from the latest snapshot when the data changed."""
         w0 = time.perf_counter()
         m = self.model
-        s = m.session
-        if s is None:
+        v = m.view
+        if not v.active:
             return
-        key = (id(s), s.telemetry.total_rows, self.plots.window_s, m.mode, self.plots.width(), self.plots.height())
+        key = (v.key, self.plots.window_s, self.plots.width(), self.plots.height())
         if key == self._plots_key:
             return
-        snap = m.snapshot(self.plots.window_s)
+        snap = v.snapshot(self.plots.window_s)
         if snap is None or not len(snap.data):
             return
-        self.plots.refresh(snap, getattr(s.bank, "supply_pressure", None), playback=m.mode == "playback")
+        self.plots.refresh(snap, v.supply_pressure, playback=m.mode == "playback")
         self._plots_key = key
         cost = time.perf_counter() - w0 + self.plots.last_paint_s
         _retime(self.plot_timer, int(max(PLOT_INTERVAL_MS, min(200.0, 2500.0 * cost))))
 
     def _draw_scene(self) -> None:
         m = self.model
-        s = m.session
-        snap = m.snapshot(PATH_SECONDS) if s is not None else None
-        if s is not None:
-            links = [s.sim.link_pose(i) for i in range(self.scene.n_links)]
-            ref = s.reference
-            C = getattr(ref, "C", None) if hasattr(ref, "marker_pose") else None
-            self.view3d.update_scene(links, C)
+        v = m.view
+        snap = v.snapshot(PATH_SECONDS) if v.active else None
+        if v.active:
+            self.view3d.update_scene(v.link_poses(self.scene.n_links), v.marker_pose())
         else:
             links = self.scene.link_poses_from_theta(self._home)
             self.view3d.update_scene(links, links[5] @ np.eye(4))

@@ -200,6 +200,13 @@ class ServoController:
         return cls(preset_gains(str(name), hyd, arm), hyd, name=str(name), physics_dt=physics_dt,
                    control_period=control_period, params=params)
 
+    def set_gains(self, j: int, gains: ServoGains) -> None:
+        """Replace servo ``j``'s gains (0-based); they act from the next :meth:`set_error`."""
+        if not 0 <= int(j) < len(self.gains):
+            raise ConfigError(f"servo {int(j) + 1}: there are {len(self.gains)} servos")
+        self.gains[int(j)] = gains
+        self._plan()
+
     # ---- state ----
     def reset(self, theta=None) -> None:
         """Zero the integrators and the previous errors; the valves start closed."""
@@ -217,7 +224,7 @@ class ServoController:
 
     def _plan(self) -> None:
         """Per-period and per-step constants from the current gains, rebuilt when a gain is
-        replaced (gains are frozen: :func:`trainer.app.model.apply_gains` swaps them in), so a new
+        replaced (gains are frozen: :meth:`set_gains` swaps them in), so a new
         gain takes effect at the next :meth:`set_error`.
 
         ``_fb_servos``: (j, gτ, gv, A·a or D, is cylinder) of the "fb" servos (8.4);
