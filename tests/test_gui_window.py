@@ -87,12 +87,14 @@ def test_record_save_reopen_and_play_back_with_a_frame_change(window, qtbot, tmp
     assert window.model.state == "finished"
     qtbot.wait(80)
     assert window.plots.refreshes > 0 and len(window.plots.dev_curves[0].getData()[0]) > 0
-    assert window.program_list.count() == 1 and "unsaved" in window.program_list.item(0).text()
+    tree = window.library.tree
+    assert tree.topLevelItemCount() == 1 and "unsaved" in tree.topLevelItem(0).text(6)
     path = window.save_program(0, str(tmp_path / "zz.motion.json"))
     prog = load_program(path)
     assert len(prog) >= 160 and prog.duration >= 1.9  # 80 Hz × 2 s
     i = window.open_program(path)
-    assert window.playback_panel.program.currentIndex() == i
+    assert window.model.library.selected == i and window.library.current() == i  # one selection
+    assert window.playback_panel.program.text() == "zz.motion.json"
     window.tabs.setCurrentIndex(1)
     window.playback_panel.frame.set_values([0.0, -50.0, 0.0, 0.0, 5.0, 0.0])
     assert window.playback_panel.plan_kwargs()["frame"] is not None

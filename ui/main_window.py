@@ -1,23 +1,25 @@
-"""The main window: 3D view, cross-section, live plots, record/playback controls, program list.
+"""The main window: 3D view with its safety banner, cross-section, live plots, the control dock
+(record, playback, the program library), menus, shortcuts and the analysis tab.
 
-The window is a view of :class:`trainer.app.model.AppModel`: buttons call the model's commands;
-three timers drive it:
+The window is a view of :class:`trainer.app.model.AppModel`: buttons, menus and shortcuts call
+the model's commands; it draws from the model's read-only :class:`trainer.app.view.RunView`.
+Three timers drive it:
 
 - the simulation timer calls ``model.tick(elapsed)`` (a bounded time slice, ≤ 12 ms of wall time
   by default); what a slice falls short of or runs past its target by (the engine advances in
   whole 5 ms control steps) is carried to the next, so a run at 1× keeps real time;
-- the render timer (every 33 ms, ~30 fps; 50 ms, 20 fps, while the engine runs at max, which
-  leaves the engine ~15 % more time) redraws the 3D view, the cross-section and the status bar
-  from the session's telemetry snapshot and link poses;
-- the plot timer (every 30 ms) puts new data on every plot at once, so the dock is painted once
-  per refresh (~1.5 ms of data handling and ~4 ms of painting; three partial paints per round,
-  the former scheme, cost more than one whole one).
+- the render timer (~30 fps; 20 fps while the engine runs at max) redraws the 3D view, the
+  cross-section and the status bar;
+- the plot timer puts new data on every plot at once, so the plots are painted once per refresh.
 
 Both drawing timers slow down when drawing is costly (drawing at most ~40 % of the time), and
-change their interval only when it differs (``setInterval`` restarts a timer: done after every
-firing it stretched the 30 ms period to ~35 ms). Errors become dialogs that say what to do (never a
-traceback); unsaved recordings are autosaved and asked about on close; journals and
-autosaves left behind are offered for recovery at start.
+change their interval only when it differs (``setInterval`` restarts a timer). Errors become
+dialogs that say what to do (never a traceback); unsaved recordings are autosaved and asked
+about on close; journals and autosaves left behind are offered for recovery at start.
+
+Layout: below :data:`NARROW_PX` the plots move from beside the 3D view into their own tab of
+the central area, so no plot is squeezed; the window remembers its geometry and docks
+(QSettings).
 """
 from __future__ import annotations
 
@@ -27,16 +29,18 @@ import os
 import time
 
 import numpy as np
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 
 from robot_models import tr400
+from trainer.app.model import (GAIN_FIELDS, SPEEDS, AppModel, Message, RunMode, RunState, explain,
+                               preset_gain_table, unplayable_lines)
 from trainer.app.safety_text import explain_stop, preset_follow_speed
-from trainer.app.model import (GAIN_FIELDS, SPEEDS, AppModel, Message, explain, preset_gain_table,
-                               unplayable_lines)
 from trainer.engine.scene import RobotScene
 
 from .analysis_tab import AnalysisTab
 from .cross_section import CrossSection
+from .dialogs import DiagnosticsDialog, about_text, shortcuts_text
+from .library_panel import LibraryPanel, entry_row
 from .playback_panel import PlaybackPanel
 from .plots import PlotDock
 from .record_panel import RecordPanel
@@ -45,16 +49,18 @@ from .stall import StallMeter
 from .view3d import make_view3d
 
 RENDER_INTERVAL_MS = 33   # ≥ 30 fps: the 3D view, cross-section and status bar
-RENDER_INTERVAL_MAX_MS = 50  # 20 fps while the engine runs flat out: ~6 ms a frame more for the engine
+RENDER_INTERVAL_MAX_MS = 50  # 20 fps while the engine runs flat out: more time for the engine
 PLOT_INTERVAL_MS = 30     # the whole plot dock per firing (one paint): ≥ 30 refreshes/s
 SIM_INTERVAL_MS = 5       # simulation slices at real-time rates (0 = as often as possible at "max")
 PATH_SECONDS = 10.0       # s of marker/tool path drawn in 3D
+NARROW_PX = 1280          # below this window width the plots get their own tab
+RECENT_MAX = 8            # files in File → Open Recent
+PROGRAM_FILES = "Programs (*.motion.json *.json *.csv);;Motion files (*.motion.json *.json);;CSV (*.csv)"
 
 
 def _retime(timer: QtCore.QTimer, interval_ms: int) -> None:
     """Change a running timer's interval only if it differs: ``setInterval`` restarts the timer,
-    so calling it after every firing would add the firing's own work to every period (a 30 ms
-    timer then fires every ~35 ms)."""
+    so calling it after every firing would add the firing's own work to every period."""
     if timer.interval() != interval_ms:
         timer.setInterval(interval_ms)
 
@@ -63,19 +69,56 @@ def _speed_label(s: float) -> str:
     return "max" if math.isinf(s) else f"{s:g} × real time"
 
 
+def settings_store() -> QtCore.QSettings:
+    """Where the window keeps its layout and recent files (``TR400_SETTINGS``: an ini file)."""
+    path = os.environ.get("TR400_SETTINGS")
+    if path:
+        return QtCore.QSettings(path, QtCore.QSettings.IniFormat)
+    return QtCore.QSettings("tr400-trainer", "trainer")
+
+
 class MainWindow(QtWidgets.QMainWindow):
-    def __init__(self, model: AppModel | None = None, prefer_opengl: bool = True, autosave_interval_s: float = 30.0):
+    def __init__(self, model: AppModel | None = None, prefer_opengl: bool = True,
+                 autosave_interval_s: float = 30.0, settings: QtCore.QSettings | None = None):
         super().__init__()
         self.model = model or AppModel()
+        self.settings = settings if settings is not None else settings_store()
         self.setWindowTitle("TR400 direct-training simulator")
         self.shown_messages: list[Message] = []
         self._gain_cache: dict = {}
         self.scene = RobotScene(self.model.cfg.arm)
         self._home = tr400.home_theta(self.model.cfg.arm)
+        self._plan = self._plan_key = self._plan_future = self._ghost = None
+        self._run_after_plan = False
+        self._recovery_offered = self._closing_ok = False
+        self._drawn_key = self._plots_key = None
+        self.render_wall_max_s = 0.0
+        self._build_centre(prefer_opengl)
+        self._build_controls()
+        self._build_actions()
+        self._build_toolbar()
+        self._build_menus()
+        self._build_status()
+        self._wire()
+        self._start_timers(autosave_interval_s)
+        self.diagnostics = DiagnosticsDialog(self)
+        self.setAcceptDrops(True)
+        self.resize(1600, 1000)
+        self._restore_layout()
+        self.render()
+        # what exists now (modules, Qt wrappers, the scene) lives as long as the window: keep it
+        # out of the garbage collector's full passes, which otherwise pause the UI thread
+        gc.collect()
+        gc.freeze()
 
-        # centre: 3D view and cross-section | plots
+    # ---- building ----
+    def _build_centre(self, prefer_opengl: bool) -> None:
+        """3D view (banner above it) and cross-section | plots, in a tab beside the analysis."""
         self.view3d = make_view3d(self.scene, prefer_opengl=prefer_opengl)
+        self.view3d.setToolTip("The robot as simulated. Drag to orbit, wheel to zoom. Green: the "
+                               "operator's marker path; red: the robot's tool path; blue: the program in playback.")
         self.cross = CrossSection()
+        self.cross.setToolTip("The marker inside the sensor housing: the robot keeps it centred while it tracks")
         self.plot_dock = PlotDock()
         self.plots = self.plot_dock.plots
         self.banner = SafetyBanner()
@@ -85,7 +128,8 @@ class MainWindow(QtWidgets.QMainWindow):
         vb.setSpacing(2)
         vb.addWidget(self.banner)
         vb.addWidget(self.view3d, 1)
-        left = QtWidgets.QSplitter(QtCore.Qt.Vertical)
+        self.left_split = left = QtWidgets.QSplitter(QtCore.Qt.Vertical)
+        left.setObjectName("left_split")
         left.addWidget(view_box)
         cbox = QtWidgets.QGroupBox("Sensor cross-section (marker in the housing)")
         QtWidgets.QVBoxLayout(cbox).addWidget(self.cross)
@@ -95,65 +139,111 @@ class MainWindow(QtWidgets.QMainWindow):
         left.setStretchFactor(0, 4)
         left.setStretchFactor(1, 1)
         left.setSizes([720, 200])
-        centre = QtWidgets.QSplitter(QtCore.Qt.Horizontal)
-        centre.addWidget(left)
-        centre.addWidget(self.plot_dock)
-        centre.setStretchFactor(0, 3)
-        centre.setStretchFactor(1, 2)
-        self.setCentralWidget(centre)
+        self.live_split = QtWidgets.QSplitter(QtCore.Qt.Horizontal)
+        self.live_split.setObjectName("live_split")
+        self.live_split.addWidget(left)
+        self.live_split.addWidget(self.plot_dock)
+        self.live_split.setStretchFactor(0, 3)
+        self.live_split.setStretchFactor(1, 2)
+        self.centre_tabs = QtWidgets.QTabWidget()
+        self.centre_tabs.addTab(self.live_split, "Robot and plots")
+        self.analysis_tab = AnalysisTab(self.model.cfg)
+        self.centre_tabs.addTab(self.analysis_tab, "Analysis")
+        self.centre_tabs.setTabToolTip(1, "The dissertation's control-analysis figures for the gains being tried")
+        self.setCentralWidget(self.centre_tabs)
 
-        # control dock
+    def _build_controls(self) -> None:
+        """The control dock: Record and Playback tabs above the program library."""
         self.record_panel = RecordPanel()
         self.playback_panel = PlaybackPanel()
         self.tabs = QtWidgets.QTabWidget()
         self.tabs.addTab(self._scrolled(self.record_panel), "Record")
         self.tabs.addTab(self._scrolled(self.playback_panel), "Playback")
-        self.analysis_tab = AnalysisTab(self.model.cfg)
-        self.tabs.addTab(self._scrolled(self.analysis_tab), "Analysis")
+        self.library = LibraryPanel()
         progs = QtWidgets.QGroupBox("Programs")
-        pl = QtWidgets.QVBoxLayout(progs)
-        self.program_list = QtWidgets.QListWidget()
-        self.program_list.setMaximumHeight(110)
-        pl.addWidget(self.program_list)
-        pr = QtWidgets.QHBoxLayout()
-        for text, slot in (("Save…", self._save_clicked), ("Open…", self._open_clicked),
-                           ("Export CSV…", self._export_clicked)):
-            b = QtWidgets.QPushButton(text)
-            b.clicked.connect(slot)
-            pr.addWidget(b)
-        pl.addLayout(pr)
-        dock_w = QtWidgets.QWidget()
-        dl = QtWidgets.QVBoxLayout(dock_w)
-        dl.setContentsMargins(2, 2, 2, 2)
-        dl.addWidget(self.tabs, 1)
-        dl.addWidget(progs)
+        QtWidgets.QVBoxLayout(progs).addWidget(self.library)
+        split = QtWidgets.QSplitter(QtCore.Qt.Vertical)
+        split.setObjectName("control_split")
+        split.addWidget(self.tabs)
+        split.addWidget(progs)
+        split.setStretchFactor(0, 3)
+        split.setStretchFactor(1, 1)
+        self.control_split = split
         dock = QtWidgets.QDockWidget("Control", self)
         dock.setObjectName("control")
         dock.setFeatures(QtWidgets.QDockWidget.DockWidgetMovable | QtWidgets.QDockWidget.DockWidgetFloatable)
-        dock.setWidget(dock_w)
+        dock.setWidget(split)
         dock.setMinimumWidth(330)
         self.addDockWidget(QtCore.Qt.LeftDockWidgetArea, dock)
+        self.control_dock = dock
 
-        # transport toolbar
+    def _action(self, text: str, slot, shortcut=None, tip: str = "") -> QtGui.QAction:
+        a = QtGui.QAction(text, self)
+        if shortcut is not None:
+            a.setShortcut(QtGui.QKeySequence(shortcut))
+        a.setToolTip(tip or text)
+        a.setStatusTip(tip or text)
+        a.triggered.connect(slot)
+        self.addAction(a)  # shortcuts work wherever the focus is in the window
+        return a
+
+    def _build_actions(self) -> None:
+        K = QtGui.QKeySequence
+        self.open_action = self._action("&Open…", self._open_clicked, K.Open, "Open a motion file or a CSV (Ctrl+O)")
+        self.save_action = self._action("&Save", self._save_clicked, K.Save, "Save the highlighted program (Ctrl+S)")
+        self.save_as_action = self._action("Save &As…", self._save_as_clicked, K.SaveAs,
+                                           "Save the highlighted program to a new file")
+        self.export_action = self._action("&Export CSV…", self._export_clicked, None,
+                                          "Write the highlighted program's samples as CSV")
+        self.quit_action = self._action("&Quit", self.close, K.Quit, "Close the application (asks about unsaved work)")
+        self.start_action = self._action("Start &recording", self._start_stop_clicked, "Ctrl+R",
+                                         "Start recording with the Record tab's settings; while a run goes: stop it")
+        self.pause_action = self._action("Pause", self._pause_clicked, "Space", "Pause or resume the run (Space)")
+        self.stop_action = self._action("Stop", self._stop_clicked, "Esc",
+                                        "Stop the run now and keep what it recorded (Esc)")
+        self.diag_action = self._action("&Diagnostics…", lambda: self.diagnostics.show(), None,
+                                        "Developer figures: event-loop stalls, engine slices, drawing times")
+        self.reset_layout_action = self._action("Reset &layout", self.reset_layout, None, "Back to the default layout")
+        self.shortcuts_action = self._action("&Keyboard shortcuts", self._show_shortcuts, K.HelpContents,
+                                             "The keyboard shortcuts")
+        self.about_action = self._action("&About", self._show_about, None, "Version and the dissertation it is built from")
+
+    def _build_toolbar(self) -> None:
         tb = self.addToolBar("Run")
         tb.setObjectName("run")
-        self.pause_action = tb.addAction("Pause")
-        self.pause_action.triggered.connect(self._pause_clicked)
-        self.stop_action = tb.addAction("Stop")
-        self.stop_action.triggered.connect(self._stop_clicked)
+        tb.addAction(self.pause_action)
+        tb.addAction(self.stop_action)
         tb.addSeparator()
         tb.addWidget(QtWidgets.QLabel(" speed "))
         self.speed = QtWidgets.QComboBox()
         for s in SPEEDS:
             self.speed.addItem(_speed_label(s), s)
         self.speed.setCurrentIndex(SPEEDS.index(1.0))
-        self.speed.currentIndexChanged.connect(self._speed_changed)
+        self.speed.setToolTip("How fast the simulation runs against the wall clock; max: as fast as it can")
         tb.addWidget(self.speed)
-        self.stall_label = QtWidgets.QLabel("")
-        tb.addSeparator()
-        tb.addWidget(self.stall_label)
 
-        # status bar
+    def _build_menus(self) -> None:
+        mb = self.menuBar()
+        f = mb.addMenu("&File")
+        f.addAction(self.open_action)
+        self.recent_menu = f.addMenu("Open &Recent")
+        f.addSeparator()
+        for a in (self.save_action, self.save_as_action, self.export_action):
+            f.addAction(a)
+        f.addSeparator()
+        f.addAction(self.quit_action)
+        r = mb.addMenu("&Run")
+        for a in (self.start_action, self.pause_action, self.stop_action):
+            r.addAction(a)
+        v = mb.addMenu("&View")
+        v.addAction(self.diag_action)
+        v.addAction(self.reset_layout_action)
+        h = mb.addMenu("&Help")
+        h.addAction(self.shortcuts_action)
+        h.addAction(self.about_action)
+        self._fill_recent()
+
+    def _build_status(self) -> None:
         sb = self.statusBar()
         self.status_time = QtWidgets.QLabel()
         self.status_rtf = QtWidgets.QLabel()
@@ -166,18 +256,27 @@ class MainWindow(QtWidgets.QMainWindow):
             sb.addWidget(w)
         self.status_safety.setMinimumWidth(80)
         self.status_safety.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Preferred)
-        sb.addWidget(self.status_safety, 1)
+        sb.addPermanentWidget(self.status_safety, 1)  # never hidden by a passing status message
 
-        # wiring
-        self.record_panel.start_requested.connect(self.start_record)
-        self.record_panel.preset_changed.connect(self._show_gains)
-        self.record_panel.target_changed.connect(self._target_changed)
-        self.playback_panel.open_requested.connect(self._open_clicked)
-        self.playback_panel.preview_requested.connect(self.preview_playback)
-        self.playback_panel.run_requested.connect(self.run_playback)
-        self._show_gains(self.record_panel.preset.currentText())
+    def _wire(self) -> None:
+        rp, pp, lib = self.record_panel, self.playback_panel, self.library
+        rp.start_requested.connect(self._start_stop_clicked)
+        rp.preset_changed.connect(self._show_gains)
+        rp.target_changed.connect(self._target_changed)
+        pp.open_requested.connect(self._open_clicked)
+        pp.preview_requested.connect(self.preview_playback)
+        pp.run_requested.connect(self._run_stop_clicked)
+        lib.selected.connect(self._library_selected)
+        lib.open_requested.connect(self._open_clicked)
+        lib.save_requested.connect(self._save_clicked)
+        lib.save_as_requested.connect(self._save_as_clicked)
+        lib.export_requested.connect(self._export_clicked)
+        lib.rename_requested.connect(self._rename)
+        lib.delete_requested.connect(self.delete_program)
+        self.speed.currentIndexChanged.connect(self._speed_changed)
+        self._show_gains(rp.preset.currentText())
 
-        # timers
+    def _start_timers(self, autosave_interval_s: float) -> None:
         self._last_tick = time.perf_counter()
         self._owed_s = 0.0  # wall s of simulation the last tick fell short (> 0) or ran ahead (see _sim_tick)
         self.sim_timer = self._start_timer(self._sim_tick, SIM_INTERVAL_MS, precise=True)
@@ -186,23 +285,6 @@ class MainWindow(QtWidgets.QMainWindow):
         self.autosave_timer = self._start_timer(self._autosave, int(autosave_interval_s * 1000))
         self.stall = StallMeter(5, self)
         self.stall.start()
-        self.render_wall_max_s = 0.0
-        self._plan = None
-        self._plan_key = None
-        self._plan_future = None
-        self._run_after_plan = False
-        self._ghost = None
-        self._recovery_offered = False
-        self._closing_ok = False
-        self.resize(1600, 1000)
-        self._drawn_key = None
-        self._plots_key = None  # the data the plots show: (session, telemetry rows, window, mode, size)
-        self.render()
-        # what exists now (modules, Qt wrappers, the scene) lives as long as the window: keep it
-        # out of the garbage collector's full passes, which otherwise pause the UI thread
-        # (~80 ms at maximum speed, where the engine's allocations trigger them every few seconds)
-        gc.collect()
-        gc.freeze()
 
     @staticmethod
     def _scrolled(w):
@@ -211,6 +293,59 @@ class MainWindow(QtWidgets.QMainWindow):
         sa.setFrameShape(QtWidgets.QFrame.NoFrame)
         sa.setWidget(w)
         return sa
+
+    # ---- layout ----
+    @property
+    def narrow(self) -> bool:
+        """The plots sit in their own tab (the window is narrower than :data:`NARROW_PX`)."""
+        return self.centre_tabs.indexOf(self.plot_dock) >= 0
+
+    def _apply_layout(self) -> None:
+        want_narrow = self.width() < NARROW_PX
+        if want_narrow == self.narrow:
+            return
+        if want_narrow:
+            self.centre_tabs.insertTab(1, self.plot_dock, "Plots")
+            self.centre_tabs.setTabText(0, "Robot")
+        else:
+            self.centre_tabs.removeTab(self.centre_tabs.indexOf(self.plot_dock))
+            self.live_split.addWidget(self.plot_dock)
+            self.centre_tabs.setTabText(0, "Robot and plots")
+            self.live_split.setSizes([3 * self.width() // 5, 2 * self.width() // 5])
+        self.plot_dock.show()
+
+    def resizeEvent(self, ev):
+        super().resizeEvent(ev)
+        self._apply_layout()
+
+    def _restore_layout(self) -> None:
+        st = self.settings
+        geo, state = st.value("window/geometry"), st.value("window/state")
+        if geo is not None:
+            self.restoreGeometry(geo)
+        if state is not None:
+            self.restoreState(state)
+        for sp in (self.left_split, self.live_split, self.control_split):
+            v = st.value(f"window/{sp.objectName()}")
+            if v is not None:
+                sp.restoreState(v)
+        self._apply_layout()
+
+    def save_layout(self) -> None:
+        st = self.settings
+        st.setValue("window/geometry", self.saveGeometry())
+        st.setValue("window/state", self.saveState())
+        for sp in (self.left_split, self.live_split, self.control_split):
+            st.setValue(f"window/{sp.objectName()}", sp.saveState())
+        st.sync()
+
+    def reset_layout(self) -> None:
+        for k in self.settings.allKeys():
+            if k.startswith("window/"):
+                self.settings.remove(k)
+        self.addDockWidget(QtCore.Qt.LeftDockWidgetArea, self.control_dock)
+        self.control_dock.setFloating(False)
+        self.resize(1600, 1000)
 
     # ---- messages ----
     def show_message(self, msg: Message) -> None:
@@ -232,6 +367,12 @@ class MainWindow(QtWidgets.QMainWindow):
             self.show_message(explain(exc, doing))
             return None
 
+    def _show_about(self) -> None:
+        QtWidgets.QMessageBox.about(self, "About tr400-trainer", about_text())
+
+    def _show_shortcuts(self) -> None:
+        QtWidgets.QMessageBox.information(self, "Keyboard shortcuts", shortcuts_text(self))
+
     # ---- record ----
     def _show_gains(self, preset: str) -> None:
         try:
@@ -242,6 +383,17 @@ class MainWindow(QtWidgets.QMainWindow):
             self.record_panel.gains.setToolTip(str(exc))
             return
         self.record_panel.gains.show_gains(rows, GAIN_FIELDS)
+        try:
+            self.record_panel.set_follow_speed(preset_follow_speed(self.model.cfg, preset))
+        except Exception:
+            self.record_panel.set_follow_speed(None)
+
+    def _start_stop_clicked(self, *_):
+        """The Start button (and Ctrl+R): start recording, or stop the run that goes."""
+        if self.model.running:
+            self._stop_clicked()
+            return False
+        return self.start_record()
 
     def start_record(self, _settings=None) -> bool:
         def go():
@@ -258,7 +410,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
         ok = self._guard("starting the recording", go)
         if ok:
-            self.stall.reset()  # the toolbar shows the longest stall of the current run
+            self.stall.reset()  # the diagnostics show the longest stall of the current run
             self.plots.clear_data()
             self.plots.set_playback(False)
             self.view3d.set_ghost(None)
@@ -270,12 +422,154 @@ class MainWindow(QtWidgets.QMainWindow):
         if op is not None and hasattr(op, "set_target"):
             op.set_target(**target)
 
+    # ---- the program library ----
+    def _refresh_programs(self) -> None:
+        lib = self.model.library
+        rows = [entry_row(e.info(), e.name) for e in lib.entries]
+        self.library.show_entries(rows, lib.selected)
+        try:
+            name = lib.current().name
+        except Exception:
+            name = None
+        self.playback_panel.set_program_name(name)
+
+    def _library_selected(self, i: int) -> None:
+        self.model.library.select(i if i >= 0 else None)
+        self._refresh_programs()
+
+    def _rename(self, i: int, name: str) -> None:
+        self._guard("renaming the program", self.model.library.rename, i, name)
+        self._refresh_programs()
+
+    def ask_delete(self, name: str, saved: bool) -> bool:
+        """Confirm a delete (the tests replace this)."""
+        note = "Its file on disk stays." if saved else "It is not saved: the recording is lost."
+        r = QtWidgets.QMessageBox.question(self, "Delete program", f"Remove “{name}” from the list?\n{note}",
+                                           QtWidgets.QMessageBox.Yes | QtWidgets.QMessageBox.No,
+                                           QtWidgets.QMessageBox.No)
+        return r == QtWidgets.QMessageBox.Yes
+
+    def delete_program(self, i: int) -> bool:
+        lib = self.model.library
+        if not 0 <= i < len(lib.entries):
+            return False
+        e = lib.entries[i]
+        if not self.ask_delete(e.name, e.saved):
+            return False
+        self._guard("deleting the program", lib.delete, i)
+        self._plan = None
+        self._refresh_programs()
+        return True
+
+    def save_program(self, index: int, path: str) -> str | None:
+        out = self._guard("saving the program", self.model.save, index, path)
+        if out is not None:
+            self._add_recent(out)
+            self.statusBar().showMessage(f"Saved {os.path.basename(out)}", 5000)
+            self._refresh_programs()
+        return out
+
+    def open_program(self, path: str) -> int | None:
+        i = self._guard("opening the program", self.model.open, path)
+        if i is not None:
+            self._add_recent(str(path))
+            self._refresh_programs()
+        return i
+
+    def _selected_entry(self, doing: str):
+        try:
+            return self.model.library.current()
+        except Exception as exc:
+            self.show_message(Message(f"Nothing to {doing}", str(exc).capitalize() + ".",
+                                      "Record a program or open one (File → Open…), then highlight it in "
+                                      "the Programs list.", "info"))
+            return None
+
+    def _save_clicked(self) -> None:
+        e = self._selected_entry("save")
+        if e is None:
+            return
+        if e.saved and e.path:
+            self.statusBar().showMessage(f"{e.name} is saved in {e.path}", 5000)
+        elif e.path:
+            self.save_program(self.model.library.selected, e.path)
+        else:
+            self._save_as_clicked()
+
+    def _save_as_clicked(self) -> None:
+        e = self._selected_entry("save")
+        if e is None:
+            return
+        base = "".join(c if c.isalnum() or c in "-_." else "_" for c in e.name.split(" (")[0])
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Save program", base + ".motion.json",
+                                                        "Motion files (*.motion.json)")
+        if path:
+            self.save_program(self.model.library.selected, path)
+
+    def _open_clicked(self) -> None:
+        path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Open program", "", PROGRAM_FILES)
+        if path:
+            self.open_program(path)
+
+    def export_program(self, index: int, path: str) -> str | None:
+        out = self._guard("exporting the samples", self.model.library.export_csv, index, path)
+        if out is not None:
+            n = len(self.model.programs[index].program)
+            self.statusBar().showMessage(f"Exported {n} samples to {os.path.basename(out)}", 6000)
+        return out
+
+    def _export_clicked(self) -> None:
+        e = self._selected_entry("export")
+        if e is None:
+            return
+        base = "".join(c if c.isalnum() or c in "-_." else "_" for c in e.name.split(" (")[0])
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Export samples", base.replace(".motion.json", "")
+                                                        + ".csv", "CSV (*.csv)")
+        if path:
+            self.export_program(self.model.library.selected, path)
+
+    def _add_recent(self, path: str) -> None:
+        path = os.path.abspath(path)
+        recent = [p for p in (self.settings.value("recent") or []) if p != path]
+        self.settings.setValue("recent", [path] + recent[:RECENT_MAX - 1])
+        self._fill_recent()
+
+    def _fill_recent(self) -> None:
+        self.recent_menu.clear()
+        recent = self.settings.value("recent") or []
+        if isinstance(recent, str):
+            recent = [recent]
+        for p in recent:
+            a = self.recent_menu.addAction(os.path.basename(p))
+            a.setToolTip(p)
+            a.triggered.connect(lambda _=False, p=p: self.open_program(p))
+        self.recent_menu.setEnabled(bool(recent))
+
+    # drag and drop of program files onto the window
+    @staticmethod
+    def _dropped_files(ev) -> list[str]:
+        md = ev.mimeData()
+        if not md.hasUrls():
+            return []
+        return [u.toLocalFile() for u in md.urls()
+                if u.isLocalFile() and u.toLocalFile().lower().endswith((".json", ".csv"))]
+
+    def dragEnterEvent(self, ev):
+        if self._dropped_files(ev):
+            ev.acceptProposedAction()
+        else:
+            ev.ignore()
+
+    def dropEvent(self, ev):
+        files = self._dropped_files(ev)
+        for p in files:
+            self.open_program(p)
+        if files:
+            ev.acceptProposedAction()
+
     # ---- playback ----
     def _selected_program(self):
-        i = self.playback_panel.program.currentIndex()
-        if not 0 <= i < len(self.model.programs):
-            raise ValueError("no program selected: record one or open a motion file first")
-        return self.model.programs[i].program
+        return self.model.library.current().program
 
     def preview_playback(self, run_after: bool = False) -> bool:
         """Plan the selected program with the panel's settings (in the background); show it when done."""
@@ -287,6 +581,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self._plan_future = self.model.request_plan(prog, with_view=True, **kw)
             self._run_after_plan = run_after
             self.playback_panel.summary.setText("planning…")
+            self.playback_panel.show_problems(None)
             self.playback_panel.preview.setEnabled(False)
             return True
 
@@ -331,7 +626,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self.show_message(explain(exc, "planning the playback"))
 
     def _show_plan(self, view) -> None:
-        """Show a :class:`trainer.app.model.PlanView` (computed with the plan, off the UI thread)."""
+        """Show a :class:`trainer.app.planner.PlanView` (computed with the plan, off the UI thread)."""
         self.playback_panel.profiles.show_profiles(view.original, view.retimed)
         self.playback_panel.summary.setText(view.summary)
         self._ghost = view.tool_path
@@ -340,9 +635,16 @@ class MainWindow(QtWidgets.QMainWindow):
     def _current_plan_key(self):
         try:
             prog = self._selected_program()
-        except ValueError:
+        except Exception:
             return None
         return (id(prog), repr(self.playback_panel.plan_kwargs()))
+
+    def _run_stop_clicked(self) -> bool:
+        """The Run playback button: run, or stop the run that goes."""
+        if self.model.running:
+            self._stop_clicked()
+            return False
+        return self.run_playback()
 
     def run_playback(self) -> bool:
         """Run the previewed plan; plan first (then run) if the settings changed since the preview."""
@@ -353,7 +655,7 @@ class MainWindow(QtWidgets.QMainWindow):
     def _start_plan(self) -> bool:
         self._guard("starting the playback", self.model.start_playback, self._plan,
                     preset=self.record_panel.preset.currentText(), background=True)
-        if self.model.state in ("starting", "running"):
+        if self.model.state in (RunState.STARTING, RunState.RUNNING):
             self.stall.reset()
             self.plots.clear_data()
             self.plots.set_playback(True)
@@ -364,10 +666,9 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # ---- transport ----
     def _pause_clicked(self) -> None:
-        if self.model.state == "running":
-            self.model.pause()
-        elif self.model.state == "paused":
-            self.model.resume()
+        was_paused = self.model.state == RunState.PAUSED
+        self.model.toggle_pause()
+        if was_paused:
             self._last_tick = time.perf_counter()
 
     def _stop_clicked(self) -> None:
@@ -377,53 +678,6 @@ class MainWindow(QtWidgets.QMainWindow):
         rate = self.speed.itemData(i)
         self.model.set_rate(rate)
         self.sim_timer.setInterval(0 if math.isinf(rate) else SIM_INTERVAL_MS)
-
-    # ---- programs ----
-    def _refresh_programs(self) -> None:
-        names = [e.name + ("" if e.saved else "  ● unsaved") for e in self.model.programs]
-        if [self.program_list.item(i).text() for i in range(self.program_list.count())] != names:
-            cur = self.program_list.currentRow()
-            self.program_list.clear()
-            self.program_list.addItems(names)
-            self.program_list.setCurrentRow(min(max(cur, len(names) - 1 if cur < 0 else cur), len(names) - 1))
-            self.playback_panel.set_programs([e.name for e in self.model.programs], len(names) - 1)
-
-    def save_program(self, index: int, path: str) -> str | None:
-        return self._guard("saving the program", self.model.save, index, path)
-
-    def open_program(self, path: str) -> int | None:
-        i = self._guard("opening the program", self.model.open, path)
-        if i is not None:
-            self._refresh_programs()
-            self.playback_panel.program.setCurrentIndex(i)
-        return i
-
-    def _save_clicked(self) -> None:
-        i = self.program_list.currentRow()
-        if i < 0:
-            self.show_message(Message("Nothing to save", "No program is selected.",
-                                      "Record a program first, then select it in the list.", "info"))
-            return
-        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Save program", "program.motion.json",
-                                                        "Motion files (*.motion.json)")
-        if path:
-            self.save_program(i, path)
-            self._refresh_programs()
-
-    def _open_clicked(self) -> None:
-        path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Open program", "", "Motion files (*.motion.json *.json)")
-        if path:
-            self.open_program(path)
-
-    def _export_clicked(self) -> None:
-        i = self.program_list.currentRow()
-        if i < 0:
-            return
-        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, "Export samples", "program.csv", "CSV (*.csv)")
-        if path:
-            from trainer.files.motion_file import export_csv
-
-            self._guard("exporting the samples", export_csv, self.model.programs[i].program, path)
 
     def _autosave(self) -> None:
         self._guard("autosaving", self.model.autosave)
@@ -447,7 +701,7 @@ class MainWindow(QtWidgets.QMainWindow):
     def _advance(self, elapsed: float) -> None:
         """One simulation slice for ``elapsed`` s of wall time (plus what the last one owed)."""
         m = self.model
-        if m.state != "running" or not math.isfinite(m.rate):
+        if m.state != RunState.RUNNING or not math.isfinite(m.rate):
             self._owed_s = 0.0
             m.tick(elapsed)
             return
@@ -469,7 +723,7 @@ class MainWindow(QtWidgets.QMainWindow):
         if key != self._drawn_key or force:
             self._drawn_key = key
             self._draw_scene()
-        if m.state != "running":
+        if m.state != RunState.RUNNING:
             self.refresh_plots()
         self._draw_status()
         dt = time.perf_counter() - w0
@@ -491,7 +745,7 @@ class MainWindow(QtWidgets.QMainWindow):
         snap = v.snapshot(self.plots.window_s)
         if snap is None or not len(snap.data):
             return
-        self.plots.refresh(snap, v.supply_pressure, playback=m.mode == "playback")
+        self.plots.refresh(snap, v.supply_pressure, playback=m.mode == RunMode.PLAYBACK)
         self._plots_key = key
         cost = time.perf_counter() - w0 + self.plots.last_paint_s
         _retime(self.plot_timer, int(max(PLOT_INTERVAL_MS, min(200.0, 2500.0 * cost))))
@@ -509,7 +763,7 @@ class MainWindow(QtWidgets.QMainWindow):
             k = max(1, len(snap.data) // 500)
             tool = np.column_stack([snap["tool_x"], snap["tool_y"], snap["tool_z"]])[::k]
             marker = np.column_stack([snap["marker_x"], snap["marker_y"], snap["marker_z"]])[::k]
-            if m.mode == "playback" or not np.any(marker):
+            if m.mode == RunMode.PLAYBACK or not np.any(marker):
                 marker = None
             self.view3d.set_paths(marker, tool)
             self.cross.set_deviation(snap.latest[1:6])
@@ -524,27 +778,51 @@ class MainWindow(QtWidgets.QMainWindow):
         self.status_time.setText(f"time {st.t:6.2f} s")
         rtf = st.real_time_factor
         self.status_rtf.setText("speed —" if rtf is None else f"speed {rtf:4.2f}× real time")
-        self.status_mode.setText(f"{'recording' if st.mode == 'record' else 'playback'} · {st.state}")
+        self.status_mode.setText(f"{'recording' if st.mode == RunMode.RECORD else 'playback'} · {st.state}")
         if st.safety_ok:
             text, tip = " SAFE ", "No protective stop: the robot follows its commands."
             style = "background: #2e9d3e; color: white; font-weight: bold;"
         else:
             text, tip = f" {stop_text.short} ", f"{stop_text.cause}\n{stop_text.fix}\n(engine: {st.stop_reason})"
             style = "background: #d22; color: white; font-weight: bold;"
-        self.status_safety.setToolTip(tip)
+        if self.status_safety.toolTip() != tip:
+            self.status_safety.setToolTip(tip)
         fm = self.status_safety.fontMetrics()
         self.status_safety.setText(fm.elidedText(text, QtCore.Qt.ElideRight, max(40, self.status_safety.width())))
         if self.status_safety.styleSheet() != style:  # re-styling every frame re-polishes the status bar
             self.status_safety.setStyleSheet(style)
-        self.pause_action.setText("Resume" if st.state == "paused" else "Pause")
-        self.pause_action.setEnabled(st.state in ("running", "paused"))
-        self.record_panel.start.setEnabled(st.state != "starting")
-        self.stop_action.setEnabled(st.state in ("running", "paused"))
+        self._draw_run_controls(st)
         self._refresh_programs()
         self._poll_plan()
         while m.messages:
             self.show_message(m.messages.popleft())
-        self.stall_label.setText(f" longest UI stall this run {self.stall.max_stall_s * 1e3:.0f} ms ")
+        if self.diagnostics.isVisible():
+            self.diagnostics.show_figures(self.diagnostic_figures())
+
+    def _draw_run_controls(self, st) -> None:
+        """Start becomes Stop while a run goes; Pause/Resume; playback's Run likewise."""
+        active = st.state in (RunState.STARTING, RunState.RUNNING, RunState.PAUSED)
+        recording = active and st.mode == RunMode.RECORD and self.model.operator is not None
+        playing = active and not recording
+        rp, pp = self.record_panel, self.playback_panel
+        rp.set_running(recording, enabled=not playing)
+        pp.set_running(playing, enabled=not recording)
+        self.start_action.setText("Stop &recording" if recording else "Start &recording")
+        self.start_action.setEnabled(not playing)
+        self.pause_action.setText("Resume" if st.state == RunState.PAUSED else "Pause")
+        self.pause_action.setEnabled(st.state in (RunState.RUNNING, RunState.PAUSED))
+        self.stop_action.setEnabled(active)
+
+    def diagnostic_figures(self) -> dict:
+        """Developer figures for the diagnostics dialog (ms)."""
+        m = self.model
+        return {"longest event-loop stall this run (ms)": self.stall.max_stall_s * 1e3,
+                "longest engine slice (ms)": m.max_tick_wall_s * 1e3,
+                "longest redraw (ms)": self.render_wall_max_s * 1e3,
+                "plot refreshes": self.plots.refreshes,
+                "3D view": self.view3d.kind,
+                "render interval (ms)": self.render_timer.interval(),
+                "plot interval (ms)": self.plot_timer.interval()}
 
     def _stop_text(self, st):
         if st.stop is None:
@@ -557,7 +835,7 @@ class MainWindow(QtWidgets.QMainWindow):
                     follow = preset_follow_speed(self.model.cfg, st.preset)
                 except Exception:  # a preset the control module does not know: say less
                     follow = None
-            self._stop_key, self._stop_words = key, explain_stop(st.stop, st.mode, st.preset, follow)
+            self._stop_key, self._stop_words = key, explain_stop(st.stop, str(st.mode), st.preset, follow)
         return self._stop_words
 
     # ---- start and close ----
@@ -628,8 +906,10 @@ class MainWindow(QtWidgets.QMainWindow):
                     return
             elif answer == "discard":
                 self.model.discard_unsaved()
+        self._guard("saving the window layout", self.save_layout)
         for t in (self.sim_timer, self.render_timer, self.plot_timer, self.autosave_timer):
             t.stop()
         self.stall.stop()
+        self.analysis_tab.shutdown()
         self.model.shutdown()
         super().closeEvent(ev)

@@ -18,6 +18,14 @@ try:
 except ImportError:  # pragma: no cover
     TIMING_MODES = ("optimal", "recorded", "scaled")
 
+#: What each timing mode does, in words (``trainer.playback.retime``).
+TIMING_HELP = {
+    "optimal": "optimal: as fast as the joints' velocity and torque limits allow (toppra), "
+               "whatever the recording's pace.",
+    "recorded": "recorded: the operator's own pace, slowed only where it would break a limit.",
+    "scaled": "scaled: the recorded pace stretched by a time factor, still slowed where a limit would break.",
+}
+
 
 def _spin(lo, hi, step, suffix, decimals=1):
     s = QtWidgets.QDoubleSpinBox()
@@ -37,13 +45,16 @@ class PoseFields(QtWidgets.QWidget):
         grid.setContentsMargins(0, 0, 0, 0)
         grid.setHorizontalSpacing(4)
         self.fields = []
+        axes = {"x": "x (lateral)", "y": "y (up)", "z": "z (along the reach)"}
         for i, name in enumerate(("x", "y", "z")):
             s = _spin(-2000, 2000, 10, " mm")
+            s.setToolTip(f"shift along the base {axes[name]} axis, mm")
             grid.addWidget(QtWidgets.QLabel(f"d{name}"), 0, 2 * i)
             grid.addWidget(s, 0, 2 * i + 1)
             self.fields.append(s)
         for i, name in enumerate(("x", "y", "z")):
             s = _spin(-180, 180, 1, "°")
+            s.setToolTip(f"rotation about the base {axes[name]} axis, degrees (R = Rz·Ry·Rx)")
             grid.addWidget(QtWidgets.QLabel(f"r{name}"), 1, 2 * i)
             grid.addWidget(s, 1, 2 * i + 1)
             self.fields.append(s)
@@ -76,11 +87,14 @@ class PlaybackPanel(QtWidgets.QWidget):
         lay = QtWidgets.QVBoxLayout(self)
         row = QtWidgets.QHBoxLayout()
         row.addWidget(QtWidgets.QLabel("program"))
-        self.program = QtWidgets.QComboBox()
-        self.program.setSizeAdjustPolicy(QtWidgets.QComboBox.AdjustToMinimumContentsLengthWithIcon)
-        self.program.setMinimumContentsLength(16)
+        self.program = QtWidgets.QLabel("—")
+        self.program.setToolTip("The program highlighted in the Programs list below: what Preview and Run use")
+        self.program.setStyleSheet("font-weight: bold;")
+        self.program.setMinimumWidth(60)
+        self.program.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Preferred)
         row.addWidget(self.program, 1)
         openb = QtWidgets.QPushButton("Open…")
+        openb.setToolTip("Open a motion file or a CSV into the Programs list (Ctrl+O)")
         openb.clicked.connect(self.open_requested.emit)
         row.addWidget(openb)
         lay.addLayout(row)
@@ -92,6 +106,7 @@ class PlaybackPanel(QtWidgets.QWidget):
         tl = QtWidgets.QVBoxLayout(tbox)
         self.tool_as_recorded = QtWidgets.QCheckBox("as recorded")
         self.tool_as_recorded.setChecked(True)
+        self.tool_as_recorded.setToolTip("Play back with the tool of the recording; untick to give another tool F′")
         tl.addWidget(self.tool_as_recorded)
         self.tool = PoseFields()
         self.tool.setVisible(False)  # shown when "as recorded" is unticked (room for the profiles)
@@ -100,18 +115,28 @@ class PlaybackPanel(QtWidgets.QWidget):
         lay.addWidget(tbox)
         form = QtWidgets.QFormLayout()
         self.timing = QtWidgets.QComboBox()
-        self.timing.addItems(list(TIMING_MODES))
+        for mode in TIMING_MODES:
+            self.timing.addItem(mode, mode)
+            self.timing.setItemData(self.timing.count() - 1, TIMING_HELP.get(mode, ""), QtCore.Qt.ToolTipRole)
+        self.timing_help = QtWidgets.QLabel()
+        self.timing_help.setWordWrap(True)
+        self.timing_help.setStyleSheet("color: #555;")
+        self.timing.currentTextChanged.connect(self._timing_changed)
         form.addRow("timing", self.timing)
+        form.addRow(self.timing_help)
         self.vscale = _spin(0.05, 1.0, 0.05, " ×", 2)
         self.vscale.setValue(1.0)
         self.vscale.setToolTip("fraction of the robot's velocity/acceleration limits the retiming may use")
         form.addRow("velocity scale", self.vscale)
         lay.addLayout(form)
+        self._timing_changed(self.timing.currentText())
         btns = QtWidgets.QHBoxLayout()
         self.preview = QtWidgets.QPushButton("Preview")
+        self.preview.setToolTip("Plan the playback with these settings and show the path and the velocity profiles")
         self.preview.clicked.connect(self.preview_requested.emit)
         self.run = QtWidgets.QPushButton("Run playback")
         self.run.setStyleSheet("font-weight: bold;")
+        self.run.setToolTip("Play the program back (plans first if the settings changed); while it plays: stop it")
         self.run.clicked.connect(self.run_requested.emit)
         btns.addWidget(self.preview)
         btns.addWidget(self.run)
@@ -130,23 +155,29 @@ class PlaybackPanel(QtWidgets.QWidget):
         self.profiles = VelocityProfiles()
         lay.addWidget(self.profiles, 1)
 
+    def _timing_changed(self, mode: str) -> None:
+        self.timing_help.setText(TIMING_HELP.get(mode, ""))
+
+    def set_program_name(self, name: str | None) -> None:
+        text = name or "— (record or open one)"
+        if self.program.text() != text:
+            self.program.setText(text)
+            self.program.setToolTip(f"{text}: the program highlighted in the Programs list")
+
+    def set_running(self, running: bool, enabled: bool = True) -> None:
+        """While a playback runs its button stops it; disabled while a recording runs."""
+        text = "Stop playback" if running else "Run playback"
+        if self.run.text() != text:
+            self.run.setText(text)
+        self.run.setEnabled(enabled)
+
     def show_problems(self, lines: list[str] | None) -> None:
         """The reasons a plan was refused, one line per reason (naming the samples), or none."""
         self.problems.setText("\n".join(lines or []))
         self.problems.setVisible(bool(lines))
 
-    def set_programs(self, names: list[str], current: int | None = None) -> None:
-        keep = self.program.currentIndex()
-        self.program.blockSignals(True)
-        self.program.clear()
-        self.program.addItems(names)
-        idx = current if current is not None else keep
-        if 0 <= idx < len(names):
-            self.program.setCurrentIndex(idx)
-        self.program.blockSignals(False)
-
     def plan_kwargs(self) -> dict:
         """Keywords of ``plan_playback``: frame (4×4 or None), tool (4×4 or None), timing, velocity_scale."""
         return {"frame": None if self.frame.is_identity() else self.frame.pose(),
                 "tool": None if self.tool_as_recorded.isChecked() else self.tool.pose(),
-                "timing": self.timing.currentText(), "velocity_scale": self.vscale.value()}
+                "timing": self.timing.currentData(), "velocity_scale": self.vscale.value()}

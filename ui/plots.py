@@ -241,6 +241,12 @@ class LivePlots(pg.GraphicsLayoutWidget):
 
         self.path = _plot(self, 3, "Tool path error (playback)", "path error (mm)", "mm")
         self.path_curve = _curve(self.path, _pen(COLOURS[3]), "|programmed − executed|")
+        # before any run: the axes a run will use (a window of past time, the supply's range)
+        self.pres.setYRange(-5.0, 80.0, padding=0)
+        self.err.setYRange(-1.0, 1.0, padding=0)
+        self.path.setYRange(0.0, 2.0, padding=0)
+        for p in (self.dev, self.pres, self.err, self.path):
+            p.setXRange(-self.window_s, 0.0, padding=0)
         self.set_playback(False)
 
     def paintEvent(self, ev):
@@ -274,7 +280,9 @@ class LivePlots(pg.GraphicsLayoutWidget):
             p._stop_line.setValue(t_stop - self.t_now)
 
     def set_playback(self, on: bool) -> None:
+        """Playback shows the tool path error in place of the sensor deviation (no operator, no marker)."""
         self.path.setVisible(on)
+        self.dev.setVisible(not on)
 
     def clear_data(self) -> None:
         """Empty every curve (a new run). Not ``clear``: GraphicsLayoutWidget binds ``self.clear`` to

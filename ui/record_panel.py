@@ -11,6 +11,7 @@ import math
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
+from trainer.errors import ConfigError
 from trainer.record.operators import BUILTINS
 from trainer.record.operator_interactive import InteractiveLimits
 
@@ -21,6 +22,23 @@ except ImportError:  # pragma: no cover - the control module is part of the engi
 
 INTERACTIVE = "interactive (pad)"
 FROM_FILE = "from file…"
+
+
+_SPEEDS: dict = {}
+
+
+def builtin_speed(name: str, factor: float) -> float | None:
+    """m/s the built-in operator ``name`` moves its marker at with the speed ``factor``
+    (None for motions without a path speed: a step, a hold)."""
+    key = (name, round(float(factor), 3))
+    if key not in _SPEEDS:
+        from trainer.record.operators import make_operator
+
+        try:
+            _SPEEDS[key] = getattr(make_operator(name, float(factor)), "speed", None)
+        except Exception:
+            _SPEEDS[key] = None
+    return _SPEEDS[key]
 
 
 class OperatorPad(QtWidgets.QWidget):
@@ -114,7 +132,7 @@ class GainsTable(QtWidgets.QTableWidget):
         self.blockSignals(False)
 
     def gains(self) -> list[dict]:
-        """The table's values (raises ValueError naming a cell that is not a number)."""
+        """The table's values (raises ConfigError naming a cell that is not a number)."""
         out = []
         for j, r in enumerate(self._rows):
             d = {"kind": r["kind"]}
@@ -124,7 +142,7 @@ class GainsTable(QtWidgets.QTableWidget):
                     try:
                         d[n] = float(text)
                     except ValueError:
-                        raise ValueError(f"servo {j + 1}, {n}: {text!r} is not a number") from None
+                        raise ConfigError(f"gain table, servo {j + 1}, {n}: {text!r} is not a number") from None
             out.append(d)
         return out
 
@@ -150,14 +168,18 @@ class RecordPanel(QtWidgets.QWidget):
         form.setFieldGrowthPolicy(QtWidgets.QFormLayout.AllNonFixedFieldsGrow)
         self.operator = QtWidgets.QComboBox()
         self.operator.addItems(list(BUILTINS) + [INTERACTIVE, FROM_FILE])
+        self.operator.setToolTip("How the operator moves the marker: a built-in stroke pattern, the pad "
+                                 "(you move it with the mouse) or a motion file")
         form.addRow("operator motion", self.operator)
         self.file_row = QtWidgets.QWidget()
         fr = QtWidgets.QHBoxLayout(self.file_row)
         fr.setContentsMargins(0, 0, 0, 0)
         self.file_edit = QtWidgets.QLineEdit()
         self.file_edit.setPlaceholderText("*.motion.json or *.csv")
+        self.file_edit.setToolTip("The operator's motion: a motion file or a CSV of samples (t, x, y, z, qx, qy, qz, qw)")
         browse = QtWidgets.QPushButton("…")
         browse.setFixedWidth(28)
+        browse.setToolTip("Choose the operator's motion file")
         browse.clicked.connect(self._browse)
         fr.addWidget(self.file_edit)
         fr.addWidget(browse)
@@ -167,24 +189,35 @@ class RecordPanel(QtWidgets.QWidget):
         self.speed.setSingleStep(0.1)
         self.speed.setValue(1.0)
         self.speed.setSuffix(" ×")
-        self.speed.setToolTip("operator speed factor (zigzag: 1 × = 0.3 m/s)")
+        self.speed.setToolTip("The operator's speed as a factor of the pattern's own (zigzag: 1 × = 0.3 m/s)")
         form.addRow("operator speed", self.speed)
         self.config = QtWidgets.QComboBox()
         self.config.addItems(["hand-operated", "assisted"])
+        self.config.setToolTip("hand-operated: the sensor is on the robot and the operator moves the marker "
+                               "(2.11); assisted: the operator moves the tool itself (4.1)")
         form.addRow("configuration", self.config)
         self.preset = QtWidgets.QComboBox()
         self.preset.addItems(list(PRESET_NAMES))
         self.preset.setCurrentText("fb-pi")
+        self.preset.setToolTip("The servo controllers: 1–6 Table A4.1, zn-* Ziegler–Nichols, fb-* with "
+                               "pressure and velocity feedback (8.4; fb-pi follows the fastest strokes)")
         form.addRow("controller preset", self.preset)
         self.rate = QtWidgets.QDoubleSpinBox()
         self.rate.setRange(1.0, 1000.0)
         self.rate.setValue(80.0)
         self.rate.setSuffix(" Hz")
+        self.rate.setToolTip("Samples per second written to the program")
         form.addRow("recording rate", self.rate)
         self.gains = GainsTable()
+        self.gains.setToolTip("The preset's gains per servo; edit a cell to try another value (applied at Start)")
+        self.speed_warning = QtWidgets.QLabel()
+        self.speed_warning.setWordWrap(True)
+        self.speed_warning.setStyleSheet("color: #8a4b00; background: #fff3cd; padding: 4px;")
+        self.speed_warning.hide()
         self.start = QtWidgets.QPushButton("Start recording")
         self.start.setStyleSheet("font-weight: bold;")
         self.start.clicked.connect(self._start)
+        self.start.setToolTip("Start recording with these settings (Ctrl+R); while recording: stop (Esc)")
 
         self.pad_box = QtWidgets.QGroupBox("Interactive operator")
         pb = QtWidgets.QVBoxLayout(self.pad_box)
@@ -197,6 +230,7 @@ class RecordPanel(QtWidgets.QWidget):
         for s, name in ((self.tilt_x, "tilt about x"), (self.tilt_y, "tilt about y")):
             s.setRange(-int(math.degrees(lim.tilt_rad)), int(math.degrees(lim.tilt_rad)))
             s.valueChanged.connect(self._emit_target)
+            s.setToolTip(f"Tilt the marker {name[5:]} (degrees), within ±{math.degrees(lim.tilt_rad):.0f}°")
             tl.addRow(f"{name} (deg)", s)
         pb.addLayout(tl)
         self.pad.moved.connect(lambda *a: self._emit_target())
@@ -205,17 +239,20 @@ class RecordPanel(QtWidgets.QWidget):
         lay.addLayout(form)
         lay.addWidget(QtWidgets.QLabel("gains (editable; applied at start)"))
         lay.addWidget(self.gains)
+        lay.addWidget(self.speed_warning)
         lay.addWidget(self.start)
         lay.addWidget(self.pad_box)
         lay.addStretch(1)
         self.operator.currentTextChanged.connect(self._operator_changed)
         self.preset.currentTextChanged.connect(self.preset_changed.emit)
+        self.speed.valueChanged.connect(lambda *_: self._check_speed())
         self._operator_changed(self.operator.currentText())
 
     def _operator_changed(self, text: str) -> None:
         self._form.setRowVisible(self.file_row, text == FROM_FILE)
         self.pad_box.setVisible(text == INTERACTIVE)
         self.speed.setEnabled(text != INTERACTIVE)
+        self._check_speed()
 
     def _browse(self) -> None:
         path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Operator motion file", "",
@@ -233,10 +270,44 @@ class RecordPanel(QtWidgets.QWidget):
         if op == FROM_FILE:
             op = self.file_edit.text().strip()
             if not op:
-                raise ValueError("choose an operator file first (the … button)")
+                raise ConfigError("operator file: none chosen (the … button picks one)")
         return {"operator": op, "interactive": op == INTERACTIVE, "speed": self.speed.value(),
                 "mode": self.config.currentText(), "preset": self.preset.currentText(),
                 "rate_hz": self.rate.value(), "gains": self.gains.gains() if self.gains.edited() else None}
+
+    def set_running(self, running: bool, enabled: bool = True) -> None:
+        """While a recording runs, Start is Stop; disabled while a playback runs."""
+        text = "Stop recording" if running else "Start recording"
+        if self.start.text() != text:
+            self.start.setText(text)
+            self.start.setStyleSheet("font-weight: bold;" + (" background: #c62828; color: white;" if running else ""))
+        self.start.setEnabled(enabled)
+
+    def set_follow_speed(self, v_mps: float | None) -> None:
+        """The preset's following speed v_P (m/s, ``trainer.app.safety_text``): warn when the
+        operator or the pad asks for more."""
+        self._follow = v_mps
+        self._check_speed()
+
+    def _check_speed(self) -> None:
+        v = getattr(self, "_follow", None)
+        want = self.asked_speed()
+        if v is not None and want is not None and want > v:
+            self.speed_warning.setText(f"⚠ preset {self.preset.currentText()} follows at most ≈ "
+                                       f"{v * 100:.0f} cm/s; this motion asks up to {want * 100:.0f} cm/s — "
+                                       "the tool will leave the sensor. Choose fb-pi or slow down.")
+            self.speed_warning.show()
+        else:
+            self.speed_warning.hide()
+
+    def asked_speed(self) -> float | None:
+        """m/s the chosen operator motion moves at (the pad: its fastest target speed)."""
+        op = self.operator.currentText()
+        if op == INTERACTIVE:
+            return float(self.pad.lim.speed_mps) if hasattr(self.pad.lim, "speed_mps") else None
+        if op in BUILTINS:
+            return builtin_speed(op, self.speed.value())
+        return None
 
     def _start(self) -> None:
         self.start_requested.emit({})
