@@ -1,16 +1,16 @@
 """The "Analysis" tab: the dissertation's control-analysis figures, live, for the gains being tried.
 
 Pick a figure (5.3 … 8.4) and a preset; move the positional-gain slider or the oil bulk
-modulus, or (Section 6.3) ω0 and S1's coupling term; the matplotlib figure is recomputed from
-the models (in a worker thread: :func:`trainer.studies.analysis.figures.compute`) and redrawn on a
-FigureCanvasQTAgg. Stable/unstable is said in words and colour. The tab works on a copy of the
+modulus, or (Section 6.3) ω0 and S1's coupling term. The figure is computed *and drawn* in a
+worker process (:func:`trainer.app.analysis_job.render`: the models, then matplotlib's Agg
+canvas to pixels); the tab only shows the pixels, so a slider drag never stalls the window.
+While one picture is made, further changes are merged into the next. Stable/unstable is said
+in words and colour above the figure, always in view. The tab works on a copy of the
 application's configuration: nothing here changes the running simulation.
 """
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 
 from trainer.config import Config, apply_override, clone
 from trainer.engine.control import PRESET_NAMES
@@ -27,76 +27,93 @@ FIGURE_TEXT = {
     "8.4": "8.4  poles/zeros, PI, internal feedback",
 }
 DEFAULT_PRESET = "(the figure's own)"
-#: Figures whose compact (narrow) form stacks panels and needs a tall canvas.
-FIGS_TALL = ("5.3", "6.5", "8.1", "8.2", "8.3", "8.4")
+DEBOUNCE_MS = 120
+
+
+def _pool():
+    import concurrent.futures
+    import multiprocessing
+
+    return concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
 
 
 class AnalysisTab(QtWidgets.QWidget):
-    """Figure picker, gain/parameter controls, a verdict line and the figure."""
+    """Controls and verdict on the left, the figure (pixels from the worker) filling the rest."""
 
-    redrawn = QtCore.Signal(bool)   # emitted after each redraw with the verdict (True = stable)
+    redrawn = QtCore.Signal(bool)   # emitted after each new picture with the verdict (True = stable)
 
     def __init__(self, cfg: Config | None = None, parent=None):
         super().__init__(parent)
-        from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
-        from matplotlib.figure import Figure
-
         self._base = clone(cfg) if cfg is not None else Config()
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="analysis")
-        self._future = None
-        self._gen = 0
+        self._pool = None
+        self._future = None      # (request, Future) being made
+        self._wanted = None      # the request the controls ask for now
+        self._shown = None       # the request of the picture on screen
         self.report = None
         self.stable = None
+        self.image: QtGui.QImage | None = None
+        self._build()
+        self._debounce = QtCore.QTimer(self, singleShot=True, interval=DEBOUNCE_MS)
+        self._debounce.timeout.connect(self._submit)
+        self._poll = QtCore.QTimer(self, interval=30)
+        self._poll.timeout.connect(self._check)
+        for sig in (self.figure_box.currentIndexChanged, self.preset_box.currentIndexChanged,
+                    self.kp_slider.valueChanged, self.beta.valueChanged, self.omega0.valueChanged,
+                    self.s1_coupling.valueChanged):
+            sig.connect(self.schedule)
+        self._update_enabled()
 
+    def _build(self) -> None:
         form = QtWidgets.QFormLayout()
         self.figure_box = QtWidgets.QComboBox()
         for k, text in FIGURE_TEXT.items():
             self.figure_box.addItem(text, k)
         self.figure_box.setCurrentIndex(list(FIGURE_TEXT).index("8.4"))
+        self.figure_box.setToolTip("Which figure of the dissertation to compute from the models")
         form.addRow("Figure", self.figure_box)
         self.preset_box = QtWidgets.QComboBox()
         self.preset_box.addItems([DEFAULT_PRESET, *PRESET_NAMES])
+        self.preset_box.setToolTip("The controller preset whose gains the figure uses")
         form.addRow("Preset", self.preset_box)
         self.kp_slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
         self.kp_slider.setRange(5, 300)            # kp × 0.05 … 3.00
         self.kp_slider.setValue(100)
+        self.kp_slider.setToolTip("The positional gain kp as a multiple of the preset's")
         self.kp_label = QtWidgets.QLabel()
         row = QtWidgets.QHBoxLayout()
         row.addWidget(self.kp_slider, 1)
         row.addWidget(self.kp_label)
         form.addRow("kp × preset", row)
         self.beta = self._spin(0.1, 3.0, 0.05, self._base.hydraulics.beta / 1e9, 2)
+        self.beta.setToolTip("The oil's bulk modulus β (GPa): stiffer oil, higher hydraulic resonance")
         form.addRow("oil β [GPa]", self.beta)
         self.omega0 = self._spin(2.0, 200.0, 1.0, self._base.analysis.omega0, 1)
+        self.omega0.setToolTip("ω0 of (6.31): the bandwidth the Section 6.3 analysis assumes (rad/s)")
         form.addRow("ω0 (6.31) [rad/s]", self.omega0)
         self.s1_coupling = self._spin(0.0, 120.0, 1.0, self._base.analysis.S1[2], 1)
+        self.s1_coupling.setToolTip("The lower-left coupling term of S1 (1/s), Section 6.3")
         form.addRow("S1 lower-left [1/s]", self.s1_coupling)
         self.verdict = QtWidgets.QLabel("—")
         self.verdict.setWordWrap(True)
-        self.window_button = QtWidgets.QPushButton("Show in a window")
-        self.window_button.clicked.connect(self._show_window)
-
-        self.fig = Figure(figsize=(6, 5), layout="constrained")
-        self.canvas = FigureCanvasQTAgg(self.fig)
-        self.canvas.setMinimumHeight(420)
-        self._window = None
-
-        lay = QtWidgets.QVBoxLayout(self)
-        lay.addLayout(form)
-        lay.addWidget(self.verdict)
-        lay.addWidget(self.canvas, 1)
-        lay.addWidget(self.window_button)
-
-        self._debounce = QtCore.QTimer(self, singleShot=True, interval=200)
-        self._debounce.timeout.connect(self._start)
-        self._poll = QtCore.QTimer(self, interval=50)
-        self._poll.timeout.connect(self._check)
-        for sig in (self.figure_box.currentIndexChanged, self.preset_box.currentIndexChanged,
-                    self.kp_slider.valueChanged, self.beta.valueChanged, self.omega0.valueChanged,
-                    self.s1_coupling.valueChanged):
-            sig.connect(self.schedule)
-        self._dirty = True            # computed when first shown: no work while the tab is hidden
-        self._update_enabled()
+        self.verdict.setMinimumHeight(40)
+        self.verdict.setToolTip("What the figure says about stability, in words")
+        side = QtWidgets.QWidget()
+        sl = QtWidgets.QVBoxLayout(side)
+        sl.setContentsMargins(0, 0, 0, 0)
+        sl.addLayout(form)
+        sl.addStretch(1)
+        side.setMaximumWidth(330)
+        self.picture = QtWidgets.QLabel()
+        self.picture.setAlignment(QtCore.Qt.AlignCenter)
+        self.picture.setMinimumSize(320, 240)
+        self.picture.setSizePolicy(QtWidgets.QSizePolicy.Ignored, QtWidgets.QSizePolicy.Ignored)
+        self.picture.setStyleSheet("background: white;")
+        right = QtWidgets.QVBoxLayout()
+        right.addWidget(self.verdict)
+        right.addWidget(self.picture, 1)
+        lay = QtWidgets.QHBoxLayout(self)
+        lay.addWidget(side)
+        lay.addLayout(right, 1)
 
     @staticmethod
     def _spin(lo, hi, step, value, decimals):
@@ -134,123 +151,105 @@ class AnalysisTab(QtWidgets.QWidget):
             w.setEnabled(six)
         self.kp_label.setText(f"{self.kp_slider.value() / 100:.2f}")
 
+    def _request(self):
+        """What the controls ask for now: (figure, preset, settings, picture size)."""
+        return (self.figure(), self.preset(), self.kp_slider.value(), self.beta.value(), self.omega0.value(),
+                self.s1_coupling.value(), self.picture.width(), self.picture.height())
+
     # ---- recompute / redraw ----
     def schedule(self, *_):
-        """Recompute soon (changes within 200 ms are merged); later if the tab is hidden."""
+        """A new picture soon (changes within the debounce are merged); later if the tab is hidden."""
         self._update_enabled()
-        if not self.isVisible():
-            self._dirty = True
-            return
-        self._dirty = False
-        self._debounce.start()
+        if self.isVisible():
+            self._debounce.start()
 
     def showEvent(self, ev):
         super().showEvent(ev)
-        if self._dirty:
-            self.schedule()
+        if self._shown != self._request():
+            self._debounce.start()
 
-    def _start(self) -> None:
-        from trainer.studies.analysis.figures import compute
+    def resizeEvent(self, ev):
+        super().resizeEvent(ev)
+        if self.isVisible() and self._shown is not None:
+            self._debounce.start()
 
-        self._gen += 1
+    def _submit(self) -> None:
+        from trainer.app.analysis_job import render
+
+        req = self._request()
+        self._wanted = req
+        if self._future is not None:
+            return  # one picture at a time: the newest request goes when this one is done
+        if req == self._shown:
+            return
         try:
             cfg = self.config()
         except Exception as exc:                      # a bad value: say so, keep the last figure
             self._say(False, f"cannot compute: {exc}")
             return
-        self._future = (self._gen, self._pool.submit(compute, self.figure(), cfg, self.preset()))
-        self.verdict.setText("computing …")
+        if self._pool is None:
+            self._pool = _pool()
+        dpr = self.devicePixelRatioF()
+        self._future = (req, self._pool.submit(render, req[0], cfg, req[1], req[6] * dpr, req[7] * dpr, 96.0 * dpr))
+        if self.report is None:
+            self.verdict.setText("computing …")
         self._poll.start()
 
     def _check(self) -> None:
         if self._future is None:
             self._poll.stop()
             return
-        gen, fut = self._future
+        req, fut = self._future
         if not fut.done():
             return
-        self._poll.stop()
         self._future = None
-        if gen != self._gen:
-            return
         try:
-            rep = fut.result()
+            pic = fut.result()
         except Exception as exc:                      # AnalysisError, ConfigError: in words
+            if type(exc).__name__ == "BrokenProcessPool":
+                self._pool = None
+            self._shown = req
             self._say(False, f"cannot compute: {exc}")
-            return
-        self.show_report(rep)
+        else:
+            self._shown = req
+            self._show(pic)
+        if self._wanted is not None and self._wanted != self._shown:
+            self._submit()
+        else:
+            self._poll.stop()
 
-    def wait(self, timeout_ms: int = 30000) -> bool:
-        """Finish the pending computation now (tests, screenshots); True if a report is shown."""
-        if self._dirty or self._debounce.isActive():
-            self._dirty = False
+    def _show(self, pic) -> None:
+        self.report = pic.report
+        img = QtGui.QImage(pic.rgba, pic.width, pic.height, 4 * pic.width, QtGui.QImage.Format_RGBA8888).copy()
+        img.setDevicePixelRatio(self.devicePixelRatioF())
+        self.image = img
+        self.picture.setPixmap(QtGui.QPixmap.fromImage(img))
+        self._say(pic.stable, ("STABLE — " if pic.stable else "UNSTABLE — ") + pic.verdict)
+        self.redrawn.emit(pic.stable)
+
+    def wait(self, timeout_ms: int = 60000) -> bool:
+        """Finish the pending picture now (tests, screenshots); True if a report is shown."""
+        if self._debounce.isActive() or self._shown != self._request():
             self._debounce.stop()
-            self._start()
-        if self._future is not None:
+            self._submit()
+        while self._future is not None:
             self._future[1].result(timeout=timeout_ms / 1000)
             self._check()
         return self.report is not None
-
-    def show_report(self, rep: dict) -> None:
-        from trainer.studies.analysis.figures import verdict
-        from trainer.studies.analysis.plot import draw
-
-        self.report = rep
-        self._draw_here()
-        if self._window is not None and self._window.isVisible():
-            draw(rep, self._window_fig)
-            self._window_canvas.draw_idle()
-        ok, text = verdict(rep)
-        self._say(ok, ("STABLE — " if ok else "UNSTABLE — ") + text)
-        self.redrawn.emit(ok)
-
-    def _compact(self) -> bool:
-        return self.canvas.width() < 700
-
-    def _draw_here(self) -> None:
-        from trainer.studies.analysis.plot import draw
-
-        self._drawn_compact = self._compact()
-        # stacked panels need height; the tab sits in a scroll area
-        self.canvas.setMinimumHeight(820 if self._drawn_compact and self.report["figure"] in FIGS_TALL else 420)
-        draw(self.report, self.fig, compact=self._drawn_compact)
-        self.canvas.draw_idle()
-
-    def resizeEvent(self, ev):
-        super().resizeEvent(ev)
-        if self.report is not None and self._compact() != getattr(self, "_drawn_compact", None):
-            self._draw_here()
 
     def _say(self, ok: bool, text: str) -> None:
         self.stable = ok
         col = "#1a7f37" if ok else "#c62828"
         self.verdict.setText(text)
-        self.verdict.setStyleSheet(f"color: {col}; font-weight: bold;")
-
-    def _show_window(self) -> None:
-        from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
-        from matplotlib.figure import Figure
-
-        from trainer.studies.analysis.plot import draw
-
-        if self._window is None:
-            self._window = QtWidgets.QWidget(self, QtCore.Qt.Window)
-            self._window.setWindowTitle("Control analysis")
-            self._window_fig = Figure(figsize=(12, 6.5), layout="constrained")
-            self._window_canvas = FigureCanvasQTAgg(self._window_fig)
-            QtWidgets.QVBoxLayout(self._window).addWidget(self._window_canvas)
-            self._window.resize(1300, 720)
-        if self.report is not None:
-            draw(self.report, self._window_fig)
-            self._window_canvas.draw_idle()
-        self._window.show()
-        self._window.raise_()
+        self.verdict.setStyleSheet(f"color: {col}; font-weight: bold; font-size: 11pt;")
 
     def shutdown(self) -> None:
         """Stop the timers and the worker (call before the widget goes away)."""
         self._debounce.stop()
         self._poll.stop()
-        self._pool.shutdown(wait=True, cancel_futures=True)
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
 
     def closeEvent(self, ev):
         self.shutdown()

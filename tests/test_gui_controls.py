@@ -1,0 +1,146 @@
+"""The window's run controls, menus and program library, driven by keys and clicks (offscreen)."""
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pytestqt")
+
+from PySide6 import QtCore  # noqa: E402
+
+from trainer.app.model import AppModel, RunState  # noqa: E402
+
+pytestmark = pytest.mark.gui
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    from ui.app import make_app
+    from ui.main_window import MainWindow
+
+    make_app()
+    settings = QtCore.QSettings(str(tmp_path / "gui.ini"), QtCore.QSettings.IniFormat)
+    w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")), settings=settings)
+    qtbot.addWidget(w)
+    w.ask_unsaved = lambda n: "discard"
+    w.show()
+    qtbot.waitExposed(w)
+    yield w
+    w.model.discard_unsaved()
+    w.close()
+
+
+def _program_file(path, n_s=1.0):
+    from trainer.files.motion_file import save_program
+    from trainer.files.program import MotionProgram
+    from trainer.record.operators import make_operator
+
+    op = make_operator("line", 1.0)
+    t = np.arange(0.0, min(op.duration, n_s), 1 / 80)
+    prog = MotionProgram.from_poses(t, [op.pose(x) for x in t])
+    save_program(prog, str(path))
+    return prog
+
+
+def test_start_becomes_stop_and_space_pauses_escape_stops(window, qtbot):
+    rp = window.record_panel
+    window.model.set_rate(math.inf)
+    assert rp.start.text() == "Start recording"
+    qtbot.mouseClick(rp.start, QtCore.Qt.LeftButton)
+    qtbot.waitUntil(lambda: window.model.state == RunState.RUNNING, timeout=30000)
+    window.render()
+    assert rp.start.text() == "Stop recording" and rp.start.isEnabled()
+    assert not window.playback_panel.run.isEnabled()  # no playback while recording
+    window.activateWindow()
+    qtbot.keyClick(window.centre_tabs, QtCore.Qt.Key_Space)
+    assert window.model.state == RunState.PAUSED
+    window.render()
+    assert window.pause_action.text() == "Resume"
+    t_paused = window.model.session.t
+    qtbot.wait(100)
+    assert window.model.session.t == t_paused  # paused: the simulation does not advance
+    qtbot.keyClick(window.centre_tabs, QtCore.Qt.Key_Space)
+    assert window.model.state == RunState.RUNNING
+    qtbot.keyClick(window.centre_tabs, QtCore.Qt.Key_Escape)
+    assert window.model.state == RunState.FINISHED and len(window.model.programs) == 1
+    window.render()
+    assert rp.start.text() == "Start recording"
+    # pressing Start while a run goes stops it (never silently starts another)
+    qtbot.mouseClick(rp.start, QtCore.Qt.LeftButton)
+    qtbot.waitUntil(lambda: window.model.state == RunState.RUNNING, timeout=30000)
+    window.render()
+    qtbot.mouseClick(rp.start, QtCore.Qt.LeftButton)
+    assert window.model.state == RunState.FINISHED and len(window.model.programs) == 2
+
+
+def test_menus_hold_the_file_commands_and_help(window):
+    menus = {m.title().replace("&", ""): m for m in (a.menu() for a in window.menuBar().actions()) if m}
+    assert set(menus) >= {"File", "Run", "View", "Help"}
+    file_items = [a.text().replace("&", "") for a in menus["File"].actions() if a.text()]
+    assert file_items == ["Open…", "Open Recent", "Save", "Save As…", "Export CSV…", "Quit"]
+    assert window.save_action.shortcut().toString() == "Ctrl+S"
+    assert window.open_action.shortcut().toString() == "Ctrl+O"
+    from ui.dialogs import about_text, shortcuts_text
+
+    about = about_text()
+    assert "Dessen" in about and "1988" in about and "0." in about  # the version and the dissertation
+    keys = shortcuts_text(window)
+    assert "Space" in keys and "Esc" in keys and "Ctrl+S" in keys
+    assert not any("stall" in w.text().lower() for w in window.findChildren(type(window.status_time)))
+
+
+def test_library_one_selection_rename_delete_csv_and_drop(window, qtbot, tmp_path):
+    from PySide6 import QtGui
+
+    from trainer.files.motion_file import export_csv
+
+    prog = _program_file(tmp_path / "a.motion.json")
+    export_csv(prog, str(tmp_path / "b.csv"))
+    assert window.open_program(str(tmp_path / "a.motion.json")) == 0
+    # a CSV dropped on the window opens like a motion file
+    md = QtCore.QMimeData()
+    md.setUrls([QtCore.QUrl.fromLocalFile(str(tmp_path / "b.csv"))])
+    drop = QtGui.QDropEvent(QtCore.QPointF(50, 50), QtCore.Qt.CopyAction, md, QtCore.Qt.LeftButton,
+                            QtCore.Qt.NoModifier)
+    window.dropEvent(drop)
+    window.render()
+    lib, tree = window.model.library, window.library.tree
+    assert tree.topLevelItemCount() == 2 and lib.selected == 1
+    row = [tree.topLevelItem(1).text(c) for c in range(7)]
+    assert row[0] == "b.csv" and row[2] == str(len(prog)) and row[3] == "80 Hz" and row[6] == "saved"
+    # one selection: the tree's row is the library's, the playback panel's and Save/Export's
+    tree.setCurrentItem(tree.topLevelItem(0))
+    assert lib.selected == 0 and window.playback_panel.program.text() == "a.motion.json"
+    assert window.export_program(lib.selected, str(tmp_path / "out.csv"))
+    assert "Exported" in window.statusBar().currentMessage()
+    window._rename(0, "stroke A")
+    window.render()
+    assert lib.entries[0].name == "stroke A" and tree.topLevelItem(0).text(0) == "stroke A"
+    asked = []
+    window.ask_delete = lambda name, saved: asked.append(name) or False
+    assert not window.delete_program(0) and len(lib.entries) == 2  # declined: kept
+    window.ask_delete = lambda name, saved: True
+    assert window.delete_program(0) and asked == ["stroke A"]
+    window.render()
+    assert [e.name for e in lib.entries] == ["b.csv"] and tree.topLevelItemCount() == 1
+    assert (tmp_path / "a.motion.json").exists()  # the file on disk stays
+    recent = window.settings.value("recent")
+    assert str(tmp_path / "b.csv") in recent
+
+
+def test_wrong_input_gets_the_right_words(window, tmp_path):
+    rp = window.record_panel
+    rp.gains.item(0, 0).setText("abc")
+    assert not window.start_record()
+    m = window.shown_messages[-1]
+    assert m.title == "Invalid setting" and "servo 1" in m.text and "'abc' is not a number" in m.text
+    _program_file(tmp_path / "a.motion.json")
+    window.open_program(str(tmp_path / "a.motion.json"))
+    assert window.save_program(0, str(tmp_path / "no such folder" / "x.motion.json")) is None
+    m = window.shown_messages[-1]
+    assert m.title.startswith("Cannot save") and "Unexpected" not in m.title
+    window.model.library.select(None)
+    window._save_clicked()
+    assert window.shown_messages[-1].title == "Nothing to save"
+    window._export_clicked()
+    assert window.shown_messages[-1].title == "Nothing to export"
