@@ -193,6 +193,12 @@ def test_stall_meter_and_sampler_catch_a_blocked_event_loop(qtbot):
     from ui.stall import StallMeter, StallSampler
 
     make_app()
+    # windows of earlier tests are deleted later; let that happen before measuring
+    import gc
+
+    QtCore.QCoreApplication.sendPostedEvents(None, QtCore.QEvent.DeferredDelete)
+    gc.collect()
+    qtbot.wait(100)
     meter = StallMeter(5)
     meter.start()
     sampler = StallSampler(meter, threshold_s=0.03).start()

@@ -49,7 +49,8 @@ class LibraryPanel(QtWidgets.QWidget):
         self.tree.currentItemChanged.connect(self._current_changed)
         self.tree.itemChanged.connect(self._item_changed)
         lay.addWidget(self.tree, 1)
-        row = QtWidgets.QHBoxLayout()
+        row = QtWidgets.QGridLayout()
+        row.setSpacing(4)
         self.buttons = {}
         for key, text, tip, sig in (
                 ("open", "Open…", "Open a motion file (*.motion.json) or a CSV of samples (Ctrl+O)", self.open_requested),
@@ -62,7 +63,8 @@ class LibraryPanel(QtWidgets.QWidget):
             b.setToolTip(tip)
             if sig is not None:
                 b.clicked.connect(sig.emit)
-            row.addWidget(b)
+            k = len(self.buttons)
+            row.addWidget(b, k // 3, k % 3)
             self.buttons[key] = b
         self.buttons["delete"].clicked.connect(lambda: self.delete_requested.emit(self.current()))
         lay.addLayout(row)

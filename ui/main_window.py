@@ -54,6 +54,8 @@ PLOT_INTERVAL_MS = 30     # the whole plot dock per firing (one paint): ≥ 30 r
 SIM_INTERVAL_MS = 5       # simulation slices at real-time rates (0 = as often as possible at "max")
 PATH_SECONDS = 10.0       # s of marker/tool path drawn in 3D
 NARROW_PX = 1280          # below this window width the plots get their own tab
+PLOTS_MIN_PX = 380        # the plots' share of the centre beside the 3D view (each plot ≥ 300 px)
+CONTROL_DOCK_PX = 340     # the control dock's width by default
 RECENT_MAX = 8            # files in File → Open Recent
 PROGRAM_FILES = "Programs (*.motion.json *.json *.csv);;Motion files (*.motion.json *.json);;CSV (*.csv)"
 
@@ -311,30 +313,46 @@ class MainWindow(QtWidgets.QMainWindow):
             self.centre_tabs.removeTab(self.centre_tabs.indexOf(self.plot_dock))
             self.live_split.addWidget(self.plot_dock)
             self.centre_tabs.setTabText(0, "Robot and plots")
-            self.live_split.setSizes([3 * self.width() // 5, 2 * self.width() // 5])
-        self.plot_dock.show()
+            self.plot_dock.show()  # (a tab page's visibility was the tab widget's to decide)
+            self._size_live_split()
+
+    def _size_live_split(self) -> None:
+        """The plots get 2/5 of the centre, never less than :data:`PLOTS_MIN_PX`."""
+        total = max(1, sum(self.live_split.sizes()) or self.centralWidget().width())
+        plots = min(max(PLOTS_MIN_PX, 2 * total // 5), total - 320)
+        self.live_split.setSizes([total - plots, plots])
 
     def resizeEvent(self, ev):
         super().resizeEvent(ev)
         self._apply_layout()
+        if not self.narrow and self.live_split.sizes()[-1] < PLOTS_MIN_PX:
+            self._size_live_split()
 
     def _restore_layout(self) -> None:
         st = self.settings
-        geo, state = st.value("window/geometry"), st.value("window/state")
+        self.resizeDocks([self.control_dock], [CONTROL_DOCK_PX], QtCore.Qt.Horizontal)
+        geo, state, size = st.value("window/geometry"), st.value("window/state"), st.value("window/size")
         if geo is not None:
             self.restoreGeometry(geo)
+        if size is not None:  # (some platforms restore the position but not the size)
+            self.resize(QtCore.QSize(size))
         if state is not None:
             self.restoreState(state)
+        self._apply_layout()
+
+    def _restore_splitters(self) -> None:
+        """The splitters' sizes once the window has its size (restored earlier they would be
+        scaled to the first, provisional size)."""
         for sp in (self.left_split, self.live_split, self.control_split):
-            v = st.value(f"window/{sp.objectName()}")
+            v = self.settings.value(f"window/{sp.objectName()}")
             if v is not None:
                 sp.restoreState(v)
-        self._apply_layout()
 
     def save_layout(self) -> None:
         st = self.settings
         st.setValue("window/geometry", self.saveGeometry())
         st.setValue("window/state", self.saveState())
+        st.setValue("window/size", self.size())
         for sp in (self.left_split, self.live_split, self.control_split):
             st.setValue(f"window/{sp.objectName()}", sp.saveState())
         st.sync()
@@ -842,6 +860,7 @@ class MainWindow(QtWidgets.QMainWindow):
     def showEvent(self, ev):
         super().showEvent(ev)
         if not self._recovery_offered:
+            self._restore_splitters()
             self._recovery_offered = True
             QtCore.QTimer.singleShot(0, self.offer_recovery)
 

@@ -330,7 +330,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
 
 
 class VelocityProfiles(pg.GraphicsLayoutWidget):
-    """Original and retimed joint velocity profiles side by side (deg/s over s), before a playback runs.
+    """Original and retimed joint velocity profiles, one above the other (deg/s over s), before a playback runs.
 
     Both plots share one y range (the larger of the two profiles), so the retiming's speed-up
     reads at a glance; each has its own time axis (the retimed program is shorter or longer).
@@ -341,8 +341,8 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
         self.setBackground("w")
         self.plots = []
         self.curves = []  # per plot, the five joints' curves
-        for col, title in enumerate(("Original timing", "Retimed")):
-            p = self.addPlot(row=0, col=col)
+        for row, title in enumerate(("Original timing", "Retimed")):
+            p = self.addPlot(row=row, col=0)  # stacked: each as wide as the panel
             p.setTitle(title, size="9pt")
             _label_axes(p, "joint velocity (deg/s)", "t (s)")
             p.showGrid(x=True, y=True, alpha=0.25)
@@ -352,12 +352,12 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
             p.disableAutoRange()
             self.plots.append(p)
             self.curves.append([p.plot(pen=_pen(COLOURS[i]), name=f"θ{i + 1}") for i in range(5)])
-        self.setMinimumHeight(240)
+        self.setMinimumHeight(340)
 
     def sizeHint(self):
         """Small preferred height: the panel's scroll area sizes its word-wrapped content by the
         preferred heights; this lets the profiles fill what is left instead of scrolling."""
-        return QtCore.QSize(400, 250)
+        return QtCore.QSize(400, 360)
 
     def show_profiles(self, original, retimed) -> None:
         """``original``/``retimed``: (t (n,) s, dθ (n, 5) rad/s) or None.

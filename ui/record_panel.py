@@ -96,15 +96,38 @@ class OperatorPad(QtWidgets.QWidget):
         p.end()
 
 
+EXACT_ROLE = QtCore.Qt.UserRole + 1
+
+
+def gain_text(v: float) -> str:
+    """A gain in at most ~7 characters: 3 significant digits, a short exponent ("5.51e-4")."""
+    if math.isinf(v):
+        return "inf"
+    t = f"{v:.3g}"
+    if "e" in t:
+        m, e = t.split("e")
+        t = f"{m}e{int(e)}"
+    return t
+
+
+#: Short row names of the gain table (the full name and unit are the row's tooltip).
+GAIN_SYMBOLS = {"g_tau": "gτ", "g_v": "gv"}
+
+
 class GainsTable(QtWidgets.QTableWidget):
     """The preset's gains per servo, editable; ``gains()`` returns a list of 5 dicts."""
 
     def __init__(self, parent=None):
         super().__init__(0, 5, parent)
-        self.setHorizontalHeaderLabels([f"servo {j + 1}" for j in range(5)])
+        self.setHorizontalHeaderLabels([f"S{j + 1}" for j in range(5)])
+        for j in range(5):
+            self.horizontalHeaderItem(j).setToolTip(f"servo {j + 1}")
         self.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
         self.verticalHeader().setDefaultSectionSize(20)
         self.setMaximumHeight(130)
+        f = self.font()
+        f.setPointSizeF(max(7.0, f.pointSizeF() - 1))  # five servos' values side by side in the dock
+        self.setFont(f)
         self._rows: list[dict] = []
         self._names: list[str] = []
 
@@ -119,12 +142,17 @@ class GainsTable(QtWidgets.QTableWidget):
         self._names = [n for n, _ in names]
         self.blockSignals(True)
         self.setRowCount(len(names))
-        self.setVerticalHeaderLabels([lab for _, lab in names])
+        for i, (n, lab) in enumerate(names):  # short row names (the columns need the width); units in the tooltip
+            head = QtWidgets.QTableWidgetItem(GAIN_SYMBOLS.get(n, n))
+            head.setToolTip(lab)
+            self.setVerticalHeaderItem(i, head)
         for j, r in enumerate(rows):
             for i, n in enumerate(self._names):
                 if n in r:
                     v = r[n]
-                    item = QtWidgets.QTableWidgetItem("inf" if math.isinf(v) else f"{v:.4g}")
+                    item = QtWidgets.QTableWidgetItem(gain_text(v))
+                    item.setData(EXACT_ROLE, (item.text(), v))  # the shown text stands for the exact value
+                    item.setToolTip(f"{v!r}")
                 else:
                     item = QtWidgets.QTableWidgetItem("—")
                     item.setFlags(QtCore.Qt.ItemIsEnabled)
@@ -138,7 +166,12 @@ class GainsTable(QtWidgets.QTableWidget):
             d = {"kind": r["kind"]}
             for i, n in enumerate(self._names):
                 if n in r:
-                    text = self.item(i, j).text().strip()
+                    item = self.item(i, j)
+                    text = item.text().strip()
+                    exact = item.data(EXACT_ROLE)
+                    if exact is not None and exact[0] == text:  # not edited: the preset's own value
+                        d[n] = float(exact[1])
+                        continue
                     try:
                         d[n] = float(text)
                     except ValueError:
