@@ -104,7 +104,7 @@ class AnalysisTab(QtWidgets.QWidget):
         sl.setContentsMargins(0, 0, 0, 0)
         sl.addLayout(form)
         sl.addStretch(1)
-        side.setMaximumWidth(300)
+        side.setMaximumWidth(260)
         self.picture = QtWidgets.QLabel()
         self.picture.setAlignment(QtCore.Qt.AlignCenter)
         self.picture.setMinimumSize(240, 200)

@@ -40,7 +40,9 @@ class LibraryPanel(QtWidgets.QWidget):
         self.tree.setEditTriggers(QtWidgets.QAbstractItemView.EditKeyPressed
                                   | QtWidgets.QAbstractItemView.DoubleClicked)
         self.tree.header().setStretchLastSection(False)
-        self.tree.header().setSectionResizeMode(0, QtWidgets.QHeaderView.Stretch)
+        self.tree.header().setSectionResizeMode(0, QtWidgets.QHeaderView.Interactive)
+        self.tree.header().setMinimumSectionSize(36)
+        self.tree.setColumnWidth(0, 150)
         for c in range(1, len(COLUMNS)):
             self.tree.header().setSectionResizeMode(c, QtWidgets.QHeaderView.ResizeToContents)
         self.tree.setToolTip("Recorded and opened programs. The highlighted one is what Save, Export "

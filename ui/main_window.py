@@ -330,7 +330,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _restore_layout(self) -> None:
         st = self.settings
-        self.resizeDocks([self.control_dock], [CONTROL_DOCK_PX], QtCore.Qt.Horizontal)
+        self.resizeDocks([self.control_dock], [max(CONTROL_DOCK_PX, self.width() // 5)], QtCore.Qt.Horizontal)
         geo, state, size = st.value("window/geometry"), st.value("window/state"), st.value("window/size")
         if geo is not None:
             self.restoreGeometry(geo)
@@ -342,7 +342,9 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _restore_splitters(self) -> None:
         """The splitters' sizes once the window has its size (restored earlier they would be
-        scaled to the first, provisional size)."""
+        scaled to the first, provisional size); without a saved layout, the dock's default width."""
+        if self.settings.value("window/state") is None:
+            self.resizeDocks([self.control_dock], [max(CONTROL_DOCK_PX, self.width() // 5)], QtCore.Qt.Horizontal)
         for sp in (self.left_split, self.live_split, self.control_split):
             v = self.settings.value(f"window/{sp.objectName()}")
             if v is not None:

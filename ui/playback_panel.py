@@ -46,18 +46,21 @@ class PoseFields(QtWidgets.QWidget):
         grid.setHorizontalSpacing(4)
         self.fields = []
         axes = {"x": "x (lateral)", "y": "y (up)", "z": "z (along the reach)"}
+        # one row per axis: the shift and the rotation side by side (fits the dock's width)
         for i, name in enumerate(("x", "y", "z")):
             s = _spin(-2000, 2000, 10, " mm")
             s.setToolTip(f"shift along the base {axes[name]} axis, mm")
-            grid.addWidget(QtWidgets.QLabel(f"d{name}"), 0, 2 * i)
-            grid.addWidget(s, 0, 2 * i + 1)
+            grid.addWidget(QtWidgets.QLabel(f"d{name}"), i, 0)
+            grid.addWidget(s, i, 1)
             self.fields.append(s)
         for i, name in enumerate(("x", "y", "z")):
             s = _spin(-180, 180, 1, "°")
             s.setToolTip(f"rotation about the base {axes[name]} axis, degrees (R = Rz·Ry·Rx)")
-            grid.addWidget(QtWidgets.QLabel(f"r{name}"), 1, 2 * i)
-            grid.addWidget(s, 1, 2 * i + 1)
+            grid.addWidget(QtWidgets.QLabel(f"r{name}"), i, 2)
+            grid.addWidget(s, i, 3)
             self.fields.append(s)
+        grid.setColumnStretch(1, 1)
+        grid.setColumnStretch(3, 1)
 
     def values(self) -> list[float]:
         return [f.value() for f in self.fields]

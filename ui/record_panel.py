@@ -103,7 +103,7 @@ def gain_text(v: float) -> str:
     """A gain in at most ~7 characters: 3 significant digits, a short exponent ("5.51e-4")."""
     if math.isinf(v):
         return "inf"
-    t = f"{v:.3g}"
+    t = f"{v:.3g}" if v == 0 or 0.01 <= abs(v) < 1e5 else f"{v:.2e}"
     if "e" in t:
         m, e = t.split("e")
         t = f"{m}e{int(e)}"

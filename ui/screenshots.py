@@ -1,11 +1,10 @@
-"""Screenshots of the running window, record mode and playback mode (for the README).
+"""Screenshots of the running window in every state, at several sizes (for the README).
 
-    python -m ui.screenshots [--out docs]
+    python -m ui.screenshots [--out docs] [--size 1024x700 --size 1920x1080]
 
-Runs the real application: records the zigzag (at maximum speed), grabs the window mid-zigzag
-(``docs/screenshot_record.png``), lets the recording run to the zigzag's end, then previews
-(original and retimed joint velocity profiles) and runs a playback of the recording with a
-frame change and grabs it mid-playback (``docs/screenshot_playback.png``).
+Runs the real application at each size: records the zigzag (at maximum speed) and grabs it
+mid-run, a refused preview (unreachable samples red), a playback in a changed frame, the
+Analysis tab and a protective stop; ``docs/screenshot_<state>_<W>x<H>.png``.
 Without a display it starts ``Xvfb`` on a free display number and reruns itself there, so
 the 3D view uses OpenGL (Mesa). Prints the longest event-loop stall of each run
 (``TR400_PROFILE_STALLS=1``: and where the UI thread was in the longest ones).
@@ -101,79 +100,99 @@ def _settle_and_grab(app, win, path: str) -> None:
     grab_window(app, win).save(path)
 
 
-def open_window(prefix: str = "tr400-window-"):
-    """The application and its main window, shown at 1600 × 1000 with autosave in a new temporary
-    folder, after a second of events (shaders, the arm). Returns (app, window, temporary folder)."""
+def open_window(prefix: str = "tr400-window-", size=(1600, 1000)):
+    """The application and its main window, shown at ``size`` with autosave and settings in a new
+    temporary folder, after a second of events (shaders, the arm). Returns (app, window, folder)."""
     from trainer.app.model import AppModel
 
     from .app import make_app
     from .main_window import MainWindow
 
+    from PySide6 import QtCore
+
     app = make_app()
     tmp = tempfile.mkdtemp(prefix=prefix)
-    win = MainWindow(AppModel(autosave_dir=os.path.join(tmp, "autosave")))
-    win.resize(1600, 1000)
+    settings = QtCore.QSettings(os.path.join(tmp, "gui.ini"), QtCore.QSettings.IniFormat)
+    win = MainWindow(AppModel(autosave_dir=os.path.join(tmp, "autosave")), settings=settings)
+    win.resize(*size)
     win.show()
     _pump(app, 1.0)
     return app, win, tmp
 
 
-def take(out_dir: str, record_s: float = 9.0, playback_fraction: float = 0.55) -> dict:
-    """Take both screenshots into ``out_dir``; returns figures (paths, view kind, stall, run facts).
+def _shot(app, win, out_dir: str, name: str, out: dict) -> None:
+    w, h = win.width(), win.height()
+    path = os.path.join(out_dir, f"screenshot_{name}_{w}x{h}.png")
+    win.render()
+    _pump(app, 0.3)
+    grab_window(app, win).save(path)
+    out.setdefault("shots", []).append(path)
 
-    Record: the zigzag at maximum speed, grabbed mid-run at ``record_s`` simulated seconds;
-    the recording then runs to the end of the zigzag (it is not stopped early). Playback: that
-    recording, previewed (original and retimed velocity profiles) and run in a changed frame,
-    grabbed at ``playback_fraction`` of the playback with the program's ghost line in 3D.
+
+def take(out_dir: str, record_s: float = 6.0, playback_fraction: float = 0.55, size=(1600, 1000)) -> dict:
+    """Screenshots of every state into ``out_dir`` at ``size``; returns figures (paths, stalls).
+
+    Record (the zigzag, grabbed mid-run at ``record_s`` simulated seconds; below 1280 px also
+    the plots' own tab), a refused preview (dz = 1000 mm: the unreachable samples red), a
+    playback in a changed frame (grabbed at ``playback_fraction`` of it, the ghost line in 3D),
+    the Analysis tab, and a protective stop (preset 1 loses the zigzag) with its banner.
     """
-    app, win, tmp = open_window("tr400-shots-")
+    app, win, tmp = open_window("tr400-shots-", size)
+    os.makedirs(out_dir, exist_ok=True)
+    out = {"view": win.view3d.kind}
     win.stall.reset()  # the first frames compile shaders and load the arm: not counted
-    from .stall import StallSampler
-
-    sampler = StallSampler(win.stall).start() if os.environ.get("TR400_PROFILE_STALLS") else None
     top = win.speed.count() - 1
+    rp, pp = win.record_panel, win.playback_panel
+    # 1. recording
     win.speed.setCurrentIndex(top)  # max
-    win.record_panel.operator.setCurrentText("zigzag")
-    phases = {"record": time.perf_counter()}
+    rp.operator.setCurrentText("zigzag")
     win.start_record()
     _run_until(app, win, record_s)
-    os.makedirs(out_dir, exist_ok=True)
-    rec = os.path.join(out_dir, "screenshot_record.png")
-    _settle_and_grab(app, win, rec)
-    out = {"record": rec, "view": win.view3d.kind, "record_grab_t_s": round(win.model.session.t, 2),
-           "record_run_max_stall_ms": round(win.stall.max_stall_s * 1e3, 1)}
-    win.speed.setCurrentIndex(top)
-    _wait_for(app, lambda: win.model.state not in ("running", "starting"), timeout_s=180.0)
-    res = win.model.last_result
-    out["recording"] = {"state": win.model.state, "sim_time_s": round(win.model.session.t, 2),
-                        "operator_duration_s": round(win.model.duration or math.nan, 2),
-                        "stop_reason": None if res is None else res.report.get("stop_reason")}
-    path = os.path.join(tmp, "zigzag.motion.json")
-    phases["save+preview"] = time.perf_counter()
-    win.save_program(0, path)
-    win._refresh_programs()
+    win.speed.setCurrentIndex(3)  # 1 × real time: the status bar shows a real-time factor
+    _pump(app, 0.5)
+    _shot(app, win, out_dir, "record", out)
+    if win.narrow:
+        win.centre_tabs.setCurrentIndex(1)
+        _pump(app, 0.3)
+        _shot(app, win, out_dir, "plots", out)
+        win.centre_tabs.setCurrentIndex(0)
+    out["record_run_max_stall_ms"] = round(win.stall.max_stall_s * 1e3, 1)
+    win.model.stop()
+    _pump(app, 0.2)
+    # 2. a refused preview
     win.tabs.setCurrentIndex(1)
-    pp = win.playback_panel
-    pp.program.setCurrentIndex(0)
+    pp.frame.set_values([0.0, 0.0, 1000.0, 0.0, 0.0, 0.0])
+    if win.preview_playback():
+        _wait_for(app, lambda: win._plan_future is None, 120.0)
+        _shot(app, win, out_dir, "refused", out)
+    # 3. a playback in a changed frame
     pp.frame.set_values([0.0, -100.0, 0.0, 0.0, 10.0, 0.0])
     win.speed.setCurrentIndex(top)
-    if win.preview_playback() and _wait_for(app, lambda: win._plan is not None or bool(win.shown_messages), 120.0) \
-            and win._plan is not None:
+    if win.preview_playback() and _wait_for(app, lambda: win._plan_future is None, 120.0) and win._plan is not None:
         dur = float(getattr(win._plan, "duration", 1.0))
-        phases["playback"] = time.perf_counter()
         if win.run_playback() and _wait_for(app, lambda: win.model.mode == "playback" or bool(win.shown_messages)):
             _run_until(app, win, playback_fraction * dur)
-            pb = os.path.join(out_dir, "screenshot_playback.png")
-            _settle_and_grab(app, win, pb)
-            out["playback"] = pb
-            out["playback_grab_t_s"] = round(win.model.session.t, 2)
+            win.speed.setCurrentIndex(3)
+            _pump(app, 0.5)
+            _shot(app, win, out_dir, "playback", out)
             out["playback_run_max_stall_ms"] = round(win.stall.max_stall_s * 1e3, 1)
-            out["plan_duration_s"] = round(dur, 2)
+        win.model.stop()
+    # 4. the analysis tab
+    win.centre_tabs.setCurrentWidget(win.analysis_tab)
+    _pump(app, 0.3)
+    win.analysis_tab.wait()
+    _pump(app, 0.3)
+    _shot(app, win, out_dir, "analysis", out)
+    win.centre_tabs.setCurrentIndex(0)
+    # 5. a protective stop: preset 1 cannot follow the 0.3 m/s zigzag
+    win.tabs.setCurrentIndex(0)
+    rp.preset.setCurrentText("1")
+    win.speed.setCurrentIndex(top)
+    win.start_record()
+    _wait_for(app, lambda: win.model.state not in ("running", "starting"), 120.0)
+    _pump(app, 0.3)
+    _shot(app, win, out_dir, "stop", out)
     out["messages"] = [f"{m.title}: {m.text}" for m in win.shown_messages]
-    if sampler is not None:
-        sampler.stop()
-        out["phases"] = {k: round(v, 2) for k, v in phases.items()}
-        out["stall_stacks"] = "\n" + sampler.report(6, 3)
     win.model.stop()
     win.model.discard_unsaved()
     win.close()
@@ -183,23 +202,36 @@ def take(out_dir: str, record_s: float = 9.0, playback_fraction: float = 0.55) -
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="docs")
-    ap.add_argument("--record-seconds", type=float, default=9.0, help="simulated s of the record screenshot")
+    ap.add_argument("--record-seconds", type=float, default=6.0, help="simulated s of the record screenshot")
+    ap.add_argument("--size", action="append", default=None,
+                    help="window size WxH (repeatable; default 1024x700 and 1920x1080)")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
-    if not a.child and not os.environ.get("DISPLAY"):
-        proc, disp = start_xvfb()
+    sizes = a.size or ["1024x700", "1920x1080"]
+    if not a.child:  # one process per size: one window per process, as the application has
+        proc = disp = None
+        if not os.environ.get("DISPLAY"):
+            proc, disp = start_xvfb("2560x1440x24")
         try:
-            env = dict(os.environ, DISPLAY=disp, QT_QPA_PLATFORM="xcb")
-            return subprocess.call([sys.executable, "-m", "ui.screenshots", "--child", "--out", a.out,
-                                    "--record-seconds", str(a.record_seconds)], env=env)
+            env = dict(os.environ, QT_QPA_PLATFORM="xcb", **({"DISPLAY": disp} if disp else {}))
+            rc = 0
+            for size in sizes:
+                rc |= subprocess.call([sys.executable, "-m", "ui.screenshots", "--child", "--out", a.out,
+                                       "--record-seconds", str(a.record_seconds), "--size", size], env=env)
+            return rc
         finally:
-            proc.terminate()
-            proc.wait(5)
+            if proc is not None:
+                proc.terminate()
+                proc.wait(5)
     os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
-    res = take(a.out, a.record_seconds)
-    for k, v in res.items():
-        print(f"{k}: {v}")
-    return 0 if "record" in res else 1
+    ok = True
+    for size in sizes:
+        w, h = (int(v) for v in size.lower().split("x"))
+        res = take(a.out, a.record_seconds, size=(w, h))
+        for k, v in res.items():
+            print(f"{size} {k}: {v}")
+        ok = ok and len(res.get("shots", [])) >= 4
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
