@@ -55,7 +55,7 @@ SIM_INTERVAL_MS = 5       # simulation slices at real-time rates (0 = as often a
 PATH_SECONDS = 10.0       # s of marker/tool path drawn in 3D
 NARROW_PX = 1280          # below this window width the plots get their own tab
 PLOTS_MIN_PX = 380        # the plots' share of the centre beside the 3D view (each plot ≥ 300 px)
-CONTROL_DOCK_PX = 340     # the control dock's width by default
+CONTROL_DOCK_PX = 356     # the control dock's width by default
 RECENT_MAX = 8            # files in File → Open Recent
 PROGRAM_FILES = "Programs (*.motion.json *.json *.csv);;Motion files (*.motion.json *.json);;CSV (*.csv)"
 
