@@ -1,6 +1,10 @@
 """Desktop-application benchmark: plot refresh rate and event-loop stalls while the engine runs.
 
-    python -m benchmarks.gui [--seconds 8] [--offscreen] [--json FILE] [--profile]
+    python -m benchmarks.gui [--seconds 8] [--offscreen] [--json FILE] [--profile] [--startup]
+
+**Start-up** first (``--startup``: only that): seconds from launching a process to the first
+paint of the window with the robot drawn (``ui.startup``) and to the usable main window, against
+a bare PySide6 window's first paint in the same run (best of three, alternating).
 
 Opens the real window (:class:`ui.main_window.MainWindow`), records a slow zigzag (operator speed
 0.2 ×, so the run outlasts the measurement even at maximum speed) with every live
@@ -146,12 +150,74 @@ def _print(res: dict) -> None:
             print("    " + ph["stalls"].replace("\n", "\n    "))
 
 
+STARTUP_CHILD = r"""
+import sys, time
+t0 = time.perf_counter()
+from PySide6 import QtCore, QtWidgets
+kind = sys.argv[1]
+app = QtWidgets.QApplication([])
+if kind == "bare":
+    w = QtWidgets.QMainWindow()
+    w.setCentralWidget(QtWidgets.QLabel("a bare PySide6 window"))
+    w.resize(1600, 1000)
+    lab = w.centralWidget()
+    class F(QtCore.QObject):
+        def eventFilter(self, o, e):
+            if e.type() == QtCore.QEvent.Paint:
+                QtCore.QTimer.singleShot(0, lambda: (print("PAINTED", time.perf_counter() - t0, flush=True), app.quit()))
+            return False
+    f = F(); lab.installEventFilter(f)
+    w.show()
+else:
+    from ui.startup import open_main_window
+    ready = {}
+    def on_ready(win):
+        ready["t"] = time.perf_counter() - t0
+        QtCore.QTimer.singleShot(0, lambda: (print("USABLE", time.perf_counter() - t0, flush=True), app.quit()))
+    s = open_main_window(app, on_ready=on_ready)
+    def first():
+        if s.painted_at is not None:
+            print("PAINTED", s.painted_at - t0, flush=True)
+        else:
+            QtCore.QTimer.singleShot(5, first)
+    QtCore.QTimer.singleShot(0, first)
+app.exec()
+"""
+
+
+def startup(repeats: int = 3) -> dict:
+    """Seconds from launching a process to (a) the first paint and (b) a usable window, for a
+    bare PySide6 window and for the application (robot drawn; main window shown), best of
+    ``repeats``, run alternately in one session so that the ratio is fair."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ, PYTHONPATH=root + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    best: dict = {}
+    for _ in range(repeats):
+        for kind in ("bare", "app"):
+            t0 = time.perf_counter()
+            r = subprocess.run([sys.executable, "-c", STARTUP_CHILD, kind], env=env, capture_output=True,
+                               text=True, timeout=300, cwd=root)
+            wall = time.perf_counter() - t0
+            got = {ln.split()[0]: float(ln.split()[1]) for ln in r.stdout.splitlines() if ln[:1].isupper()}
+            got["process_s"] = wall
+            for k, v in got.items():
+                best.setdefault(kind, {})
+                best[kind][k] = min(v, best[kind].get(k, float("inf")))
+    bare, app = best["bare"], best["app"]
+    return {"bare_first_paint_s": round(bare["PAINTED"], 3), "app_first_paint_s": round(app["PAINTED"], 3),
+            "app_usable_s": round(app.get("USABLE", float("nan")), 3),
+            "first_paint_ratio": round(app["PAINTED"] / bare["PAINTED"], 2),
+            "usable_ratio": round(app.get("USABLE", float("nan")) / bare["PAINTED"], 2)}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=8.0, help="wall seconds measured per speed")
     ap.add_argument("--offscreen", action="store_true", help="Qt offscreen platform (no X server, software 3D)")
     ap.add_argument("--json", metavar="FILE", help="write the figures as JSON")
     ap.add_argument("--profile", action="store_true", help="print where the UI thread was in the longest stalls")
+    ap.add_argument("--startup", action="store_true",
+                    help="only the start-up time: first paint and usable window against a bare PySide6 window")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.offscreen:
@@ -167,6 +233,7 @@ def main(argv=None) -> int:
         try:
             env = dict(os.environ, DISPLAY=disp, QT_QPA_PLATFORM="xcb")
             args = [sys.executable, "-m", "benchmarks.gui", "--child", "--seconds", str(a.seconds)]
+            args += ["--startup"] if a.startup else []
             args += (["--json", a.json] if a.json else []) + (["--profile"] if a.profile else [])
             return subprocess.call(args, env=env)
         finally:
@@ -174,7 +241,14 @@ def main(argv=None) -> int:
             proc.wait(5)
     else:
         os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
+    st = startup()
+    print(f"start-up: first paint (the robot drawn) {st['app_first_paint_s']:.2f} s, usable main window "
+          f"{st['app_usable_s']:.2f} s; a bare PySide6 window {st['bare_first_paint_s']:.2f} s "
+          f"(ratios {st['first_paint_ratio']} and {st['usable_ratio']})")
+    if a.startup:
+        return 0
     res = run(a.seconds, a.profile)
+    res["startup"] = st
     _print(res)
     if a.json:
         from trainer.files.atomic import write_json

@@ -144,3 +144,25 @@ def test_wrong_input_gets_the_right_words(window, tmp_path):
     assert window.shown_messages[-1].title == "Nothing to save"
     window._export_clicked()
     assert window.shown_messages[-1].title == "Nothing to export"
+
+
+def test_startup_draws_the_robot_first_then_opens_the_main_window(qtbot, tmp_path, monkeypatch):
+    from ui.app import make_app
+    from ui.main_window import MainWindow
+    from ui.startup import StartupWindow, open_main_window
+
+    monkeypatch.setenv("TR400_AUTOSAVE_DIR", str(tmp_path / "autosave"))
+    app = make_app()
+    start = StartupWindow()
+    qtbot.addWidget(start)
+    got = []
+    open_main_window(app, start, on_ready=got.append)
+    qtbot.waitUntil(lambda: start.painted_at is not None, timeout=20000)
+    img = start.view.grab().toImage()
+    bg = img.pixelColor(2, 2)
+    assert sum(img.pixelColor(x, y) != bg for x in range(0, img.width(), 9) for y in range(0, img.height(), 9)) > 100
+    qtbot.waitUntil(lambda: bool(got), timeout=60000)
+    win = got[0]
+    assert isinstance(win, MainWindow) and win.isVisible() and not start.isVisible()
+    win.ask_unsaved = lambda n: "discard"
+    win.close()

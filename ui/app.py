@@ -11,12 +11,7 @@ import traceback
 
 
 def make_app(argv=None):
-    from PySide6 import QtWidgets
-
-    import pyqtgraph as pg
-
-    pg.setConfigOptions(antialias=False, foreground="k", background="w")
-    from PySide6 import QtCore
+    from PySide6 import QtCore, QtWidgets
 
     # the OpenGL view is a native child window; keep its siblings (the plots) ordinary widgets
     QtCore.QCoreApplication.setAttribute(QtCore.Qt.AA_DontCreateNativeWidgetSiblings, True)
@@ -65,11 +60,10 @@ def run(argv=None) -> int:
     # window opens, so that the first run starts at once
     warm = jit.warm_up_in_background()
     app = make_app(argv)
-    from .main_window import MainWindow
+    from .startup import open_main_window
 
-    win = MainWindow()
-    install_excepthook(win)
-    win.show()
+    # the robot is drawn at once; the engine and the plots load behind it (ui.startup)
+    keep = open_main_window(app, on_ready=install_excepthook)  # noqa: F841  (alive while the loop runs)
     try:
         return app.exec()
     finally:

@@ -35,6 +35,8 @@ from PySide6 import QtCore, QtWidgets
 
 from trainer.app.decimate import peak_decimate
 
+pg.setConfigOptions(antialias=False, foreground="k", background="w")  # (set before any plot is made)
+
 RADIAL_RANGE_MM = 12.0   # a1 − a2 = 17 − 5 mm (A5.1, 4.3)
 AXIAL_RANGE_MM = 33.0    # b/2 = 66/2 mm (A5.1, 4.4)
 COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
