@@ -158,15 +158,17 @@ def test_interactive_operator_driven_by_dragging_the_pad(window, qtbot):
     tool0 = np.array([snap0.latest[col(c)] for c in ("tool_x", "tool_y", "tool_z")])
 
     pad = rp.pad
-    pad.resize(max(pad.width(), 240), max(pad.height(), 160))
-    w, h = pad.width() // 4 * 4, pad.height() // 4 * 4  # multiples of 4: exact quarter points
+    pad.resize(max(pad.width(), 240), max(pad.height(), 200))
+    r = pad.plane_rect()  # the stroke plane as drawn, in its true proportions
+    assert r.width() / r.height() == pytest.approx(op.lim.u_m / op.lim.v_m, rel=0.01)
+    cx, cy, w, h = r.center().x(), r.center().y(), r.width(), r.height()
 
     # press at the centre, drag in steps to 3/4 width (right) and 1/4 height (up), release
-    qtbot.mousePress(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(w // 2, h // 2))
+    qtbot.mousePress(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(round(cx), round(cy)))
     for k in range(1, 11):
-        qtbot.mouseMove(pad, QtCore.QPoint(w // 2 + k * w // 40, h // 2 - k * h // 40))
+        qtbot.mouseMove(pad, QtCore.QPoint(round(cx + k * w / 40), round(cy - k * h / 40)))
         qtbot.wait(5)
-    qtbot.mouseRelease(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(w // 2 + w // 4, h // 2 - h // 4))
+    qtbot.mouseRelease(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(round(cx + w / 4), round(cy - h / 4)))
     u, v = op.target[:2]
     assert u == pytest.approx(0.5 * op.lim.u_m, rel=0.05) and v == pytest.approx(0.5 * op.lim.v_m, rel=0.05)
     t_drag = window.model.session.t

@@ -42,21 +42,38 @@ def builtin_speed(name: str, factor: float) -> float | None:
 
 
 class OperatorPad(QtWidgets.QWidget):
-    """A 2D pad: the target (u, v) in the stroke plane; wheel = depth w. Emits ``moved(u, v, w)`` in m."""
+    """A 2D pad: the target (u, v) in the stroke plane; wheel = depth w. Emits ``moved(u, v, w)`` in m.
+
+    The stroke plane is drawn in its true proportions (``2·u_m`` by ``2·v_m``) with a mm scale,
+    inside a margin so the cursor is never cut at the edges; ``tilt`` (rad, about x and y) is
+    shown with the position and depth.
+    """
 
     moved = QtCore.Signal(float, float, float)
+    MARGIN = 22  # px around the plane: the cursor and the scale's labels
 
     def __init__(self, limits: InteractiveLimits | None = None, parent=None):
         super().__init__(parent)
         self.lim = limits or InteractiveLimits()
         self.u = self.v = self.w = 0.0
-        self.setMinimumSize(200, 140)
+        self.tilt = (0.0, 0.0)
+        self.setMinimumSize(220, 190)
         self.setCursor(QtCore.Qt.CrossCursor)
-        self.setToolTip("Drag to move the marker in the stroke plane; wheel to move it along the gun axis")
+        self.setToolTip("Drag to move the marker in the stroke plane (true proportions, mm); the wheel moves "
+                        "it along the gun axis (depth)")
+
+    def plane_rect(self) -> QtCore.QRectF:
+        """Where the stroke plane is drawn: the largest rectangle of its proportions inside the margin."""
+        m = self.MARGIN
+        W, H = max(1, self.width() - 2 * m), max(1, self.height() - 2 * m - 16)
+        aspect = self.lim.u_m / self.lim.v_m
+        w, h = (W, W / aspect) if W / aspect <= H else (H * aspect, H)
+        return QtCore.QRectF(m + (W - w) / 2, m + (H - h) / 2, w, h)
 
     def _to_uv(self, pos: QtCore.QPointF):
-        fx = pos.x() / max(1, self.width())
-        fy = pos.y() / max(1, self.height())
+        r = self.plane_rect()
+        fx = (pos.x() - r.left()) / r.width()
+        fy = (pos.y() - r.top()) / r.height()
         u = (2 * fx - 1) * self.lim.u_m
         v = (1 - 2 * fy) * self.lim.v_m
         return max(-self.lim.u_m, min(self.lim.u_m, u)), max(-self.lim.v_m, min(self.lim.v_m, v))
@@ -64,6 +81,10 @@ class OperatorPad(QtWidgets.QWidget):
     def set_uv(self, u: float, v: float) -> None:
         self.u, self.v = u, v
         self.moved.emit(self.u, self.v, self.w)
+        self.update()
+
+    def set_tilt(self, tx: float, ty: float) -> None:
+        self.tilt = (tx, ty)
         self.update()
 
     def mousePressEvent(self, ev):
@@ -81,18 +102,41 @@ class OperatorPad(QtWidgets.QWidget):
     def paintEvent(self, ev):
         p = QtGui.QPainter(self)
         p.setRenderHint(QtGui.QPainter.Antialiasing, True)
-        p.fillRect(self.rect(), QtGui.QColor(245, 245, 238))
+        p.fillRect(self.rect(), QtGui.QColor(250, 250, 247))
+        r = self.plane_rect()
+        p.fillRect(r, QtGui.QColor(240, 240, 228))
+        p.setPen(QtGui.QPen(QtGui.QColor(150, 150, 140), 1))
+        p.drawRect(r)
+        # mm scale: a tick every 100 mm, labelled every 200 mm, on the bottom and left edges
+        p.setFont(QtGui.QFont(p.font().family(), 7))
+        sx, sy = r.width() / (2e3 * self.lim.u_m), r.height() / (2e3 * self.lim.v_m)  # px per mm
+        for mm in range(-int(self.lim.u_m * 1e3) // 100 * 100, int(self.lim.u_m * 1e3) + 1, 100):
+            x = r.center().x() + mm * sx
+            p.drawLine(QtCore.QPointF(x, r.bottom()), QtCore.QPointF(x, r.bottom() + 4))
+            if mm % 200 == 0:
+                p.drawText(QtCore.QRectF(x - 20, r.bottom() + 4, 40, 12), QtCore.Qt.AlignCenter, f"{mm}")
+        for mm in range(-int(self.lim.v_m * 1e3) // 100 * 100, int(self.lim.v_m * 1e3) + 1, 100):
+            y = r.center().y() - mm * sy
+            p.drawLine(QtCore.QPointF(r.left() - 4, y), QtCore.QPointF(r.left(), y))
+            if mm % 200 == 0:
+                p.drawText(QtCore.QRectF(0, y - 6, r.left() - 5, 12), QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter,
+                           f"{mm}")
         p.setPen(QtGui.QPen(QtGui.QColor(170, 170, 160), 1, QtCore.Qt.DashLine))
-        p.drawLine(self.width() // 2, 0, self.width() // 2, self.height())
-        p.drawLine(0, self.height() // 2, self.width(), self.height() // 2)
-        x = (self.u / self.lim.u_m + 1) * 0.5 * self.width()
-        y = (1 - self.v / self.lim.v_m) * 0.5 * self.height()
-        r = 6 + 30 * (self.w - self.lim.w_min_m) / (self.lim.w_max_m - self.lim.w_min_m)
+        p.drawLine(QtCore.QPointF(r.center().x(), r.top()), QtCore.QPointF(r.center().x(), r.bottom()))
+        p.drawLine(QtCore.QPointF(r.left(), r.center().y()), QtCore.QPointF(r.right(), r.center().y()))
+        x = r.left() + (self.u / self.lim.u_m + 1) * 0.5 * r.width()
+        y = r.top() + (1 - self.v / self.lim.v_m) * 0.5 * r.height()
+        rad = 5 + 14 * (self.w - self.lim.w_min_m) / (self.lim.w_max_m - self.lim.w_min_m)
         p.setPen(QtGui.QPen(QtGui.QColor(20, 110, 20), 2))
         p.setBrush(QtGui.QColor(60, 170, 60, 90))
-        p.drawEllipse(QtCore.QPointF(x, y), r, r)
-        p.setPen(QtGui.QColor(80, 80, 80))
-        p.drawText(6, 14, f"u {self.u * 1e3:+.0f} mm, v {self.v * 1e3:+.0f} mm, depth {self.w * 1e3:+.0f} mm")
+        p.drawEllipse(QtCore.QPointF(x, y), rad, rad)
+        p.setPen(QtGui.QColor(60, 60, 60))
+        p.setFont(QtGui.QFont(p.font().family(), 8))
+        tx, ty = (math.degrees(a) for a in self.tilt)
+        p.drawText(QtCore.QRectF(4, self.height() - 16, self.width() - 8, 14), QtCore.Qt.AlignLeft,
+                   f"u {self.u * 1e3:+.0f} mm  v {self.v * 1e3:+.0f} mm  depth {self.w * 1e3:+.0f} mm  "
+                   f"tilt {tx:+.0f}°/{ty:+.0f}°")
+        p.drawText(QtCore.QRectF(4, 2, self.width() - 8, 14), QtCore.Qt.AlignRight, "mm")
         p.end()
 
 
@@ -294,6 +338,7 @@ class RecordPanel(QtWidgets.QWidget):
             self.file_edit.setText(path)
 
     def _emit_target(self) -> None:
+        self.pad.set_tilt(math.radians(self.tilt_x.value()), math.radians(self.tilt_y.value()))
         self.target_changed.emit({"u": self.pad.u, "v": self.pad.v, "w": self.pad.w,
                                   "tilt_x": math.radians(self.tilt_x.value()),
                                   "tilt_y": math.radians(self.tilt_y.value())})
