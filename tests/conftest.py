@@ -12,3 +12,23 @@ os.environ.setdefault("TR400_SETTINGS", os.path.join(tempfile.mkdtemp(prefix="tr
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    """The application's main window (offscreen), with autosave and settings in ``tmp_path``."""
+    from PySide6 import QtCore
+
+    from trainer.app.model import AppModel
+    from ui.app import make_app
+    from ui.main_window import MainWindow
+
+    make_app()
+    settings = QtCore.QSettings(str(tmp_path / "gui.ini"), QtCore.QSettings.IniFormat)
+    w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")), settings=settings)
+    qtbot.addWidget(w)
+    w.ask_unsaved = lambda n: "discard"  # the close prompt of the test's own window
+    w.show()
+    yield w
+    w.model.discard_unsaved()
+    w.close()

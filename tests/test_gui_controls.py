@@ -8,26 +8,11 @@ pytest.importorskip("pytestqt")
 
 from PySide6 import QtCore  # noqa: E402
 
-from trainer.app.model import AppModel, RunState  # noqa: E402
+from trainer.app.model import RunState  # noqa: E402
 
 pytestmark = pytest.mark.gui
 
 
-@pytest.fixture
-def window(qtbot, tmp_path):
-    from ui.app import make_app
-    from ui.main_window import MainWindow
-
-    make_app()
-    settings = QtCore.QSettings(str(tmp_path / "gui.ini"), QtCore.QSettings.IniFormat)
-    w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")), settings=settings)
-    qtbot.addWidget(w)
-    w.ask_unsaved = lambda n: "discard"
-    w.show()
-    qtbot.waitExposed(w)
-    yield w
-    w.model.discard_unsaved()
-    w.close()
 
 
 def _program_file(path, n_s=1.0):

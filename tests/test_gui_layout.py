@@ -10,18 +10,6 @@ from trainer.app.model import AppModel  # noqa: E402
 pytestmark = pytest.mark.gui
 
 
-@pytest.fixture
-def window(qtbot, tmp_path):
-    from ui.app import make_app
-    from ui.main_window import MainWindow
-
-    make_app()
-    settings = QtCore.QSettings(str(tmp_path / "gui.ini"), QtCore.QSettings.IniFormat)
-    w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")), settings=settings)
-    qtbot.addWidget(w)
-    w.show()
-    yield w
-    w.close()
 
 
 def _plot_items(window):

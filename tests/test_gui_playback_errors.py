@@ -4,23 +4,11 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from trainer.app.model import AppModel  # noqa: E402
+
 
 pytestmark = pytest.mark.gui
 
 
-@pytest.fixture
-def window(qtbot, tmp_path):
-    from ui.app import make_app
-    from ui.main_window import MainWindow
-
-    make_app()
-    w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")))
-    qtbot.addWidget(w)
-    w.ask_unsaved = lambda n: "discard"
-    w.show()
-    yield w
-    w.close()
 
 
 def _line_program(path):

@@ -7,25 +7,12 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from trainer.app.model import AppModel  # noqa: E402
+
 from trainer.engine.telemetry import Telemetry, col, cols  # noqa: E402
 
 pytestmark = pytest.mark.gui
 
 
-@pytest.fixture
-def window(qtbot, tmp_path):
-    from ui.app import make_app
-    from ui.main_window import MainWindow
-
-    make_app()
-    w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")))
-    qtbot.addWidget(w)
-    w.ask_unsaved = lambda n: "discard"  # the close prompt of the test's own window
-    w.show()
-    yield w
-    w.model.discard_unsaved()
-    w.close()
 
 
 def test_plots_and_cross_section_draw_a_real_telemetry(window):

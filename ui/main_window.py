@@ -262,20 +262,15 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _wire(self) -> None:
         rp, pp, lib = self.record_panel, self.playback_panel, self.library
-        rp.start_requested.connect(self._start_stop_clicked)
-        rp.preset_changed.connect(self._show_gains)
-        rp.target_changed.connect(self._target_changed)
-        pp.open_requested.connect(self._open_clicked)
-        pp.preview_requested.connect(self.preview_playback)
-        pp.run_requested.connect(self._run_stop_clicked)
-        lib.selected.connect(self._library_selected)
-        lib.open_requested.connect(self._open_clicked)
-        lib.save_requested.connect(self._save_clicked)
-        lib.save_as_requested.connect(self._save_as_clicked)
-        lib.export_requested.connect(self._export_clicked)
-        lib.rename_requested.connect(self._rename)
-        lib.delete_requested.connect(self.delete_program)
-        self.speed.currentIndexChanged.connect(self._speed_changed)
+        for signal, slot in ((rp.start_requested, self._start_stop_clicked), (rp.preset_changed, self._show_gains),
+                             (rp.target_changed, self._target_changed), (pp.open_requested, self._open_clicked),
+                             (pp.preview_requested, self.preview_playback), (pp.run_requested, self._run_stop_clicked),
+                             (lib.selected, self._library_selected), (lib.open_requested, self._open_clicked),
+                             (lib.save_requested, self._save_clicked), (lib.save_as_requested, self._save_as_clicked),
+                             (lib.export_requested, self._export_clicked), (lib.rename_requested, self._rename),
+                             (lib.delete_requested, self.delete_program),
+                             (self.speed.currentIndexChanged, self._speed_changed)):
+            signal.connect(slot)
         self._show_gains(rp.preset.currentText())
 
     def _start_timers(self, autosave_interval_s: float) -> None:

@@ -6,7 +6,7 @@ a banner drawn over the view is on a widget grab but never on the screen).
 """
 from __future__ import annotations
 
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtWidgets
 
 BANNER_RGB = (198, 24, 24)
 

@@ -12,7 +12,6 @@ the 3D view uses OpenGL (Mesa). Prints the longest event-loop stall of each run
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import shutil
 import subprocess
