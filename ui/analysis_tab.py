@@ -46,6 +46,7 @@ class AnalysisTab(QtWidgets.QWidget):
         super().__init__(parent)
         self._base = clone(cfg) if cfg is not None else Config()
         self._pool = None
+        self._base_bytes = None  # the base configuration, pickled once
         self._future = None      # (request, Future) being made
         self._wanted = None      # the request the controls ask for now
         self._shown = None       # the request of the picture on screen
@@ -135,13 +136,17 @@ class AnalysisTab(QtWidgets.QWidget):
         p = self.preset_box.currentText()
         return None if p == DEFAULT_PRESET else p
 
+    def overrides(self) -> list[str]:
+        """The tab's settings as ``--set`` overrides of the configuration."""
+        S1 = list(self._base.analysis.S1)
+        S1[2] = self.s1_coupling.value()
+        return [f"analysis.kp_scale={self.kp_slider.value() / 100:g}", f"hydraulics.beta={self.beta.value() * 1e9:g}",
+                f"analysis.omega0={self.omega0.value():g}", "analysis.S1=" + ",".join(f"{v:g}" for v in S1)]
+
     def config(self) -> Config:
         """A copy of the configuration with the tab's settings applied."""
         cfg = clone(self._base)
-        S1 = list(cfg.analysis.S1)
-        S1[2] = self.s1_coupling.value()
-        for a in (f"analysis.kp_scale={self.kp_slider.value() / 100:g}", f"hydraulics.beta={self.beta.value() * 1e9:g}",
-                  f"analysis.omega0={self.omega0.value():g}", "analysis.S1=" + ",".join(f"{v:g}" for v in S1)):
+        for a in self.overrides():
             apply_override(cfg, a)
         return cfg
 
@@ -176,7 +181,9 @@ class AnalysisTab(QtWidgets.QWidget):
             self._debounce.start()
 
     def _submit(self) -> None:
-        from trainer.app.analysis_job import render
+        import pickle
+
+        from trainer.app.analysis_job import render_with
 
         req = self._request()
         self._wanted = req
@@ -184,15 +191,13 @@ class AnalysisTab(QtWidgets.QWidget):
             return  # one picture at a time: the newest request goes when this one is done
         if req == self._shown:
             return
-        try:
-            cfg = self.config()
-        except Exception as exc:                      # a bad value: say so, keep the last figure
-            self._say(False, f"cannot compute: {exc}")
-            return
         if self._pool is None:
             self._pool = _pool()
+        if self._base_bytes is None:
+            self._base_bytes = pickle.dumps(self._base)
         dpr = self.devicePixelRatioF()
-        self._future = (req, self._pool.submit(render, req[0], cfg, req[1], req[6] * dpr, req[7] * dpr, 96.0 * dpr))
+        self._future = (req, self._pool.submit(render_with, req[0], self._base_bytes, self.overrides(), req[1],
+                                               req[6] * dpr, req[7] * dpr, 96.0 * dpr))
         if self.report is None:
             self.verdict.setText("computing …")
         self._poll.start()
@@ -207,7 +212,7 @@ class AnalysisTab(QtWidgets.QWidget):
         self._future = None
         try:
             pic = fut.result()
-        except Exception as exc:                      # AnalysisError, ConfigError: in words
+        except Exception as exc:                      # AnalysisError, ConfigError (a bad value): in words
             if type(exc).__name__ == "BrokenProcessPool":
                 self._pool = None
             self._shown = req

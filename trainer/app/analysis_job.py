@@ -42,3 +42,17 @@ def render(figure: str, cfg, preset: str | None, width_px: int, height_px: int, 
     canvas.draw()
     buf = canvas.buffer_rgba()
     return Picture(rep, bool(ok), text, bytes(buf), int(buf.shape[1]), int(buf.shape[0]))
+
+
+def render_with(figure: str, base_cfg: bytes, overrides: list[str], preset: str | None, width_px: int,
+                height_px: int, dpi: float = 96.0) -> Picture:
+    """:func:`render` for the pickled configuration ``base_cfg`` with ``--set`` style ``overrides``
+    applied here, in the worker: the UI thread pickles the base once and sends only a few words."""
+    import pickle
+
+    from trainer.config import apply_override
+
+    cfg = pickle.loads(base_cfg)
+    for a in overrides:
+        apply_override(cfg, a)
+    return render(figure, cfg, preset, width_px, height_px, dpi)

@@ -116,10 +116,10 @@ class ProgramLibrary:
         return path
 
     def open(self, path) -> int:
-        """A motion file or a CSV (``load_operator_file`` reads both) into the list, selected."""
-        from trainer.files.motion_file import load_operator_file
+        """A motion file or a CSV (told apart by content, as an operator file is) into the list, selected."""
+        from trainer.files.motion_file import parse_operator_bytes, read_limited
 
-        program = load_operator_file(str(path))
+        program = parse_operator_bytes(read_limited(str(path), "program file"), str(path))
         return self.add(ProgramEntry(Path(path).name, program, path=str(path), saved=True))
 
     def export_csv(self, index: int, path) -> str:
