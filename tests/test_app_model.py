@@ -265,3 +265,48 @@ def test_a_stop_is_explained_in_words_with_the_presets_following_speed():
     for kind in ("joint-limit", "singularity", "pressure", "non-finite", "valve", "something new"):
         w = explain_stop(StopEvent(1.5, "engine words", kind))
         assert "1.50 s" in w.cause and w.fix and "engine words" not in w.cause
+
+
+def test_the_library_keeps_one_selection_through_add_rename_and_delete(tmp_path):
+    from trainer.app.library import ProgramEntry, ProgramLibrary
+    from trainer.errors import ConfigError
+    from trainer.files.program import MotionProgram
+
+    lib = ProgramLibrary(str(tmp_path / "autosave"))
+    t = np.arange(0.0, 1.0, 0.0125)
+    progs = [MotionProgram.from_poses(t, np.tile(np.eye(4), (len(t), 1, 1)), sample_rate_hz=80.0) for _ in range(3)]
+    for k, p in enumerate(progs):
+        lib.add(ProgramEntry(f"p{k}", p, preset="fb-pi"))
+    assert lib.selected == 2 and lib.current().name == "p2"  # the newest is selected
+    lib.select(0)
+    info = lib.current().info()
+    assert info == {"duration_s": pytest.approx(0.9875), "samples": 80, "rate_hz": 80.0, "mode": "hand-operated",
+                    "preset": "fb-pi", "saved": False, "path": None}
+    lib.rename(0, "  stroke A ")
+    assert lib.entries[0].name == "stroke A"
+    with pytest.raises(ConfigError):
+        lib.rename(0, "   ")
+    lib.autosave()
+    auto = lib.entries[1].autosave_path
+    lib.select(2)
+    lib.delete(1)  # below the selection: the selection follows its program
+    assert lib.current().name == "p2" and not os.path.exists(auto)
+    lib.delete(1)  # the selected one: the selection moves to a neighbour
+    assert lib.selected == 0 and lib.current().name == "stroke A"
+    lib.delete(0)
+    assert lib.selected is None
+    with pytest.raises(ConfigError, match="no program selected"):
+        lib.current()
+
+
+def test_the_window_view_is_read_only(model):
+    model.start_record("zigzag")
+    model.tick(0.02)
+    v = model.view
+    assert v.active and v.t > 0.0 and v.stop is None and v.supply_pressure > 0
+    assert len(v.link_poses(6)) == 6 and v.marker_pose().shape == (4, 4)
+    with pytest.raises(AttributeError):
+        v.t = 1.0
+    with pytest.raises(AttributeError):
+        v.session  # noqa: B018  (the view does not hand out the session)
+    model.stop()
