@@ -223,3 +223,90 @@ def test_a_run_paced_by_tick_reaches_its_end_and_finishes():
         assert s.t >= op.duration - 0.5 * s.dt
     finally:
         s.close()
+
+
+def test_a_broken_planner_pool_is_replaced(model):
+    """The planner's worker process dies: that plan fails, the next one gets a new worker."""
+    import os
+    import signal
+    from concurrent.futures.process import BrokenProcessPool
+
+    from trainer.files.program import MotionProgram
+    from trainer.record.operators import make_operator
+
+    op = make_operator("line", 1.0)
+    t = np.arange(0.0, op.duration, 1 / 80)
+    prog = MotionProgram.from_poses(t, [op.pose(x) for x in t])
+    assert model.request_plan(prog).result(timeout=120).duration > 0
+    for pid in list(model._planner._processes):
+        os.kill(pid, signal.SIGKILL)
+    import time
+
+    end = time.monotonic() + 30
+    while not model._planner._broken and time.monotonic() < end:  # the pool notices the death
+        time.sleep(0.05)
+    with pytest.raises(BrokenProcessPool):
+        model._planner.submit(int, "1")  # the old pool refuses every job from now on …
+    assert model.request_plan(prog).result(timeout=120).duration > 0  # … the model starts a new one
+
+
+def test_a_stop_is_explained_in_words_with_the_presets_following_speed():
+    from trainer.app.safety_text import explain_stop, preset_follow_speed
+    from trainer.config import make_config
+    from trainer.engine.safety import StopEvent
+
+    cfg = make_config()
+    slow, fast = preset_follow_speed(cfg, "1"), preset_follow_speed(cfg, "fb-pi")
+    assert 0.02 < slow < 0.05 < 0.3 < fast  # v_P = E·kp (5.16): preset 1 ≈ 3.3 cm/s (Section 8.3)
+    words = explain_stop(StopEvent(0.221, "marker left the sensor range: p1 = 12.1 mm", "sensor-range"),
+                         "record", "1", slow)
+    assert words.cause == "The tool left the sensor's range at 0.22 s: preset 1 follows at most ≈ 3 cm/s."
+    assert "fb-pi" in words.fix and "0.22 s" in words.short
+    for kind in ("joint-limit", "singularity", "pressure", "non-finite", "valve", "something new"):
+        w = explain_stop(StopEvent(1.5, "engine words", kind))
+        assert "1.50 s" in w.cause and w.fix and "engine words" not in w.cause
+
+
+def test_the_library_keeps_one_selection_through_add_rename_and_delete(tmp_path):
+    from trainer.app.library import ProgramEntry, ProgramLibrary
+    from trainer.errors import ConfigError
+    from trainer.files.program import MotionProgram
+
+    lib = ProgramLibrary(str(tmp_path / "autosave"))
+    t = np.arange(0.0, 1.0, 0.0125)
+    progs = [MotionProgram.from_poses(t, np.tile(np.eye(4), (len(t), 1, 1)), sample_rate_hz=80.0) for _ in range(3)]
+    for k, p in enumerate(progs):
+        lib.add(ProgramEntry(f"p{k}", p, preset="fb-pi"))
+    assert lib.selected == 2 and lib.current().name == "p2"  # the newest is selected
+    lib.select(0)
+    info = lib.current().info()
+    assert info == {"duration_s": pytest.approx(0.9875), "samples": 80, "rate_hz": 80.0, "mode": "hand-operated",
+                    "preset": "fb-pi", "saved": False, "path": None}
+    lib.rename(0, "  stroke A ")
+    assert lib.entries[0].name == "stroke A"
+    with pytest.raises(ConfigError):
+        lib.rename(0, "   ")
+    lib.autosave()
+    auto = lib.entries[1].autosave_path
+    lib.select(2)
+    lib.delete(1)  # below the selection: the selection follows its program
+    assert lib.current().name == "p2" and not os.path.exists(auto)
+    lib.delete(1)  # the selected one: the selection moves to a neighbour
+    assert lib.selected == 0 and lib.current().name == "stroke A"
+    lib.delete(0)
+    assert lib.selected is None
+    with pytest.raises(ConfigError, match="no program selected"):
+        lib.current()
+
+
+def test_the_window_view_is_read_only(model):
+    model.start_record("zigzag")
+    model.tick(0.02)
+    v = model.view
+    assert v.active and v.t > 0.0 and v.stop is None and v.supply_pressure > 0
+    assert len(v.link_poses(6)) == 6 and v.marker_pose().shape == (4, 4)
+    with pytest.raises(AttributeError):
+        v.t = 1.0
+    with pytest.raises(AttributeError):
+        v.session  # noqa: B018  (the view does not hand out the session)
+    model.stop()

@@ -205,3 +205,30 @@ def test_frame_change_plan_is_within_limits():
     assert p.figures["max_joint_acceleration_ratio"] <= 1.0 + 1e-6
     assert np.allclose(p.desired_marker_poses[:, :3, 3], (p.frames.B @ np.c_[zigzag_program(12.0, 80).position,
                                                                            np.ones(961)].T).T[:, :3])
+
+
+def test_recorded_timing_lists_each_stretch_a_limit_slowed():
+    """A program recorded faster than the robot can go (4 m/s strokes) at recorded timing:
+    slowed only where a limit binds, each stretch listed; their lost time is the extra duration."""
+    prog = zigzag_program(6.0, 80, speed=4.0)
+    plan = plan_playback(prog, arm=ARM)
+    f = plan.figures
+    limit = [x for x in f["slowed"] if x["why"] == "limit"]
+    assert limit and all(0 < x["factor"] < 1 and x["lost_s"] > 0 for x in limit)
+    assert plan.duration > prog.duration * 1.05
+    assert sum(x["lost_s"] for x in f["slowed"]) == pytest.approx(plan.duration - prog.duration, rel=0.05, abs=0.02)
+    assert max(f["max_joint_velocity_ratio"], f["max_joint_acceleration_ratio"]) <= 1.0
+    # where no limit binds, the recorded speed: ṡ = 1
+    s = plan.trajectory.sd_grid
+    assert np.mean(np.isclose(s, 1.0, atol=1e-6)) > 0.2
+
+
+def test_the_command_offers_every_timing_and_defaults_to_recorded():
+    import argparse
+
+    from trainer.cli import playback as cli
+
+    sub = argparse.ArgumentParser().add_subparsers()
+    cli.register(sub)
+    act = next(a for a in sub.choices["playback"]._actions if a.dest == "timing")
+    assert set(act.choices) == set(rt.TIMINGS) and act.default == rt.DEFAULT_TIMING == "recorded"

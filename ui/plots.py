@@ -35,6 +35,8 @@ from PySide6 import QtCore, QtWidgets
 
 from trainer.app.decimate import peak_decimate
 
+pg.setConfigOptions(antialias=False, foreground="k", background="w")  # (set before any plot is made)
+
 RADIAL_RANGE_MM = 12.0   # a1 − a2 = 17 − 5 mm (A5.1, 4.3)
 AXIAL_RANGE_MM = 33.0    # b/2 = 66/2 mm (A5.1, 4.4)
 COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
@@ -241,6 +243,12 @@ class LivePlots(pg.GraphicsLayoutWidget):
 
         self.path = _plot(self, 3, "Tool path error (playback)", "path error (mm)", "mm")
         self.path_curve = _curve(self.path, _pen(COLOURS[3]), "|programmed − executed|")
+        # before any run: the axes a run will use (a window of past time, the supply's range)
+        self.pres.setYRange(-5.0, 80.0, padding=0)
+        self.err.setYRange(-1.0, 1.0, padding=0)
+        self.path.setYRange(0.0, 2.0, padding=0)
+        for p in (self.dev, self.pres, self.err, self.path):
+            p.setXRange(-self.window_s, 0.0, padding=0)
         self.set_playback(False)
 
     def paintEvent(self, ev):
@@ -252,8 +260,31 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self.max_paint_s = max(self.max_paint_s, self.last_paint_s)
         self.paints += 1
 
+    def mark_stop(self, t_stop: float | None) -> None:
+        """A red vertical line on every plot at the protective stop (simulated s), or none."""
+        if t_stop == getattr(self, "_stop_t", None):
+            return
+        self._stop_t = t_stop
+        for p in (self.dev, self.pres, self.err):
+            line = getattr(p, "_stop_line", None)
+            if line is None:
+                line = p._stop_line = pg.InfiniteLine(angle=90, pen=pg.mkPen((200, 20, 20), width=2))
+                line.setZValue(10)
+                p.addItem(line, ignoreBounds=True)
+            line.setVisible(t_stop is not None)
+        self._place_stop()
+
+    def _place_stop(self) -> None:
+        t_stop = getattr(self, "_stop_t", None)
+        if t_stop is None or getattr(self, "t_now", None) is None:
+            return
+        for p in (self.dev, self.pres, self.err):
+            p._stop_line.setValue(t_stop - self.t_now)
+
     def set_playback(self, on: bool) -> None:
+        """Playback shows the tool path error in place of the sensor deviation (no operator, no marker)."""
         self.path.setVisible(on)
+        self.dev.setVisible(not on)
 
     def clear_data(self) -> None:
         """Empty every curve (a new run). Not ``clear``: GraphicsLayoutWidget binds ``self.clear`` to
@@ -295,12 +326,13 @@ class LivePlots(pg.GraphicsLayoutWidget):
         for plot in plots:
             if tuple(plot.viewRange()[0]) != x_range:
                 plot.setXRange(*x_range, padding=0)
+        self._place_stop()
         self.points_drawn += len(t_all)
         self.refreshes += 1
 
 
 class VelocityProfiles(pg.GraphicsLayoutWidget):
-    """Original and retimed joint velocity profiles side by side (deg/s over s), before a playback runs.
+    """Original and retimed joint velocity profiles, one above the other (deg/s over s), before a playback runs.
 
     Both plots share one y range (the larger of the two profiles), so the retiming's speed-up
     reads at a glance; each has its own time axis (the retimed program is shorter or longer).
@@ -311,8 +343,8 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
         self.setBackground("w")
         self.plots = []
         self.curves = []  # per plot, the five joints' curves
-        for col, title in enumerate(("Original timing", "Retimed")):
-            p = self.addPlot(row=0, col=col)
+        for row, title in enumerate(("Original timing", "Retimed")):
+            p = self.addPlot(row=row, col=0)  # stacked: each as wide as the panel
             p.setTitle(title, size="9pt")
             _label_axes(p, "joint velocity (deg/s)", "t (s)")
             p.showGrid(x=True, y=True, alpha=0.25)
@@ -322,12 +354,12 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
             p.disableAutoRange()
             self.plots.append(p)
             self.curves.append([p.plot(pen=_pen(COLOURS[i]), name=f"θ{i + 1}") for i in range(5)])
-        self.setMinimumHeight(240)
+        self.setMinimumHeight(340)
 
     def sizeHint(self):
         """Small preferred height: the panel's scroll area sizes its word-wrapped content by the
         preferred heights; this lets the profiles fill what is left instead of scrolling."""
-        return QtCore.QSize(400, 250)
+        return QtCore.QSize(400, 360)
 
     def show_profiles(self, original, retimed) -> None:
         """``original``/``retimed``: (t (n,) s, dθ (n, 5) rad/s) or None.
