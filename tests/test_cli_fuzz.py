@@ -40,7 +40,7 @@ SETS = ["hydraulics.beta=5e8", "hydraulics.beta=1e308", "sim.dt=0", "sim.seed=-1
 FAULTS = ["sensor-dropout@0.01", "valve-stuck@0.01:servo=2", "pressure-sensor-bias@0:servo=2,bias=nan",
           "supply-loss@-1", "nope@1", "marker-jump@x", "valve-stuck@0:servo=9"]
 PRESETS = ["1", "fb-pi", "zn-p", "9", ""]
-HEAVY = {"analyze", "reproduce", "sensor-table", "sweep", "sweep-speed", "regress"}
+HEAVY = {"analyze", "reproduce", "sensor-table", "sweep", "sweep-speed", "regress", "identify"}
 
 
 _SEED: dict = {}
@@ -98,6 +98,7 @@ COMMANDS = {
     "demo": [_opt("--out", OUTPUTS), _opt("--out-dir", OUTPUTS + ["newdir"])],
     "analyze": [_opt("--out", OUTPUTS), _opt("--preset", PRESETS)],
     "reproduce": [],
+    "identify": [_opt("--out", OUTPUTS), _num("--maxfev", ["1"])],
     "sensor-table": [],
     "sweep-speed": [_opt("--operator", ["line", "nope"] + INPUTS), _num("--tol", ["0.5"]), _opt("--preset", PRESETS)],
     "sweep": [_opt("--grid", ["duration=0.02", "hydraulics.beta=5e8,1e9", "x=1", "nope"]),
