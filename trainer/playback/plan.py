@@ -144,7 +144,7 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str | None
     if not 0 < velocity_scale <= 1:
         raise ConfigError(f"--velocity-scale {velocity_scale}: expected a number in (0, 1]")
     if timing == "scaled" and not time_factor > 0:
-        raise ConfigError(f"time factor {time_factor}: expected a positive number")
+        raise ConfigError(f"--time-factor {time_factor}: expected a positive number")
     limits = LimitModel(hydraulics, arm, limit_params, scale=velocity_scale)
 
     frames = ProgramFrames.for_program(program, frame=frame, tool=tool, mount=mount, arm=arm)
@@ -158,10 +158,7 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str | None
 
     prep = prepare_path(t, jp.theta, frames.wrist_to_tool, arm, tol_rad=smooth_tol_rad,
                         tol_m=tol_m, tol_axis_rad=tol_axis_rad)
-    if timing == "process":
-        from trainer.playback.process_timing import spray_on_intervals
-
-        prep.spray_on = spray_on_intervals(program)
+    prep.program = program
     traj = retime(prep, limits, timing, time_factor)
     if timing == "process":
         from trainer.playback.process_timing import film_gain
