@@ -223,7 +223,7 @@ def test_recorded_timing_lists_each_stretch_a_limit_slowed():
     assert np.mean(np.isclose(s, 1.0, atol=1e-6)) > 0.2
 
 
-def test_the_command_offers_every_timing_and_defaults_to_recorded():
+def test_the_command_offers_every_timing_and_defaults_by_the_program():
     import argparse
 
     from trainer.cli import playback as cli
@@ -231,4 +231,6 @@ def test_the_command_offers_every_timing_and_defaults_to_recorded():
     sub = argparse.ArgumentParser().add_subparsers()
     cli.register(sub)
     act = next(a for a in sub.choices["playback"]._actions if a.dest == "timing")
-    assert set(act.choices) == set(rt.TIMINGS) and act.default == rt.DEFAULT_TIMING == "recorded"
+    # no default on the command line: plan_playback picks process for a program with a trigger,
+    # else DEFAULT_TIMING (tests/test_paint_run.py)
+    assert set(act.choices) == set(rt.TIMINGS) and act.default is None and rt.DEFAULT_TIMING == "recorded"
