@@ -25,3 +25,10 @@ class PlaybackError(TrainerError):
     """A program that cannot be played back (unreachable samples, singularities, infeasible timing)."""
 
     exit_code = 3
+
+
+class ExchangeFileError(TrainerError):
+    """A file of another tool (MCAP, ROS 2 bag, trajectory YAML) that cannot be read as asked; the
+    message names the file and, where it applies, the topic and message."""
+
+    exit_code = 2

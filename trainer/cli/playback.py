@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 
 from trainer.cli._options import add_common, add_preset, config_from_args, reporting
+from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
 def register(sub) -> None:
@@ -23,6 +24,7 @@ def register(sub) -> None:
                    help="inject a fault (see 'record --help'); repeatable")
     p.add_argument("--out", default=None, metavar="FILE", help="write the executed program here")
     add_common(p)
+    add_mcap(p)
     p.set_defaults(func=run)
 
 
@@ -63,6 +65,7 @@ def _run(args, report: dict) -> int:
     faults = [parse_fault(f) for f in args.fault]
     B = frame_from_flag(args.frame) if args.frame is not None else None
     F = _tool(args.tool) if args.tool is not None else None
+    mcap_observers(args, inputs=[args.program, args.tool, args.out], check_only=True)
     program = load_program(args.program)
     try:
         plan = plan_playback(program, frame=B, tool=F, timing=args.timing, velocity_scale=args.velocity_scale,
@@ -72,8 +75,11 @@ def _run(args, report: dict) -> int:
         if unreachable is not None:
             report["unreachable_samples"] = [int(i) for i in unreachable]
         raise
-    res = playback_run(cfg, plan, faults=faults)
+    observers = mcap_observers(args, inputs=[args.program, args.tool, args.out], program_path=plan.desired_poses)
+    res = playback_run(cfg, plan, faults=faults, observers=observers)
     report.update(res.report)
+    if args.mcap:
+        report["mcap"] = args.mcap
     if args.out and res.program is not None:
         save_program(res.program, args.out)
         report["out"] = args.out
@@ -92,3 +98,5 @@ def _print(r: dict) -> None:
         print(f"  PROTECTIVE STOP at {r['stop_time_s']:.3f} s: {r['stop_reason']}")
     if r.get("out"):
         print(f"  executed program written to {r['out']}")
+    if r.get("mcap"):
+        print(f"  MCAP log written to {r['mcap']}")

@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 
 from trainer.cli._options import add_common, add_preset, config_from_args, reporting
+from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
 def register(sub) -> None:
@@ -21,6 +22,7 @@ def register(sub) -> None:
                         "valve-stuck (servo=N), pressure-sensor-bias (servo=N,bias=PA), supply-loss; repeatable")
     p.add_argument("--out", default=None, metavar="FILE", help="write the program here (*.motion.json)")
     add_common(p)
+    add_mcap(p)
     p.set_defaults(func=run)
 
 
@@ -41,6 +43,7 @@ def _run(args, report: dict) -> int:
     if args.out is not None and os.path.isdir(args.out):
         raise ConfigError(f"--out {args.out}: is a folder, name a file")
     faults = [parse_fault(f) for f in args.fault]
+    observers = mcap_observers(args, inputs=[args.operator, args.out])
     operator = make_operator(args.operator, args.speed)
     journal = None
     if args.out:
@@ -54,8 +57,10 @@ def _run(args, report: dict) -> int:
             "operator": args.operator, "preset": cfg.control.preset})
     try:
         res = record_run(cfg, operator, duration=args.duration, mode=args.mode, rate_hz=args.rate, journal=journal,
-                         faults=faults)
+                         faults=faults, observers=observers)
         report.update(res.report)
+        if args.mcap:
+            report["mcap"] = args.mcap
         if args.out:
             journal.commit(res.program)
             report["out"] = args.out
@@ -85,3 +90,5 @@ def _print(rep: dict) -> None:
         print(f"  PROTECTIVE STOP at {rep['stop_time_s']:.3f} s: {rep['stop_reason']}")
     if rep.get("out"):
         print(f"  program written to {rep['out']}")
+    if rep.get("mcap"):
+        print(f"  MCAP log written to {rep['mcap']}")

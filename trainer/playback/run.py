@@ -192,8 +192,11 @@ def build_playback_session(cfg: Config, plan, rate_hz: float | None = None, faul
     return Session(cfg, ref, recorder, start_theta=ref.start_theta, faults=faults, true_marker=False)
 
 
-def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None) -> RunResult:
+def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None, observers=()) -> RunResult:
+    """``observers``: ``attach(session)`` before the run, ``finish(result)`` after (see record_run)."""
     session = build_playback_session(cfg, plan, rate_hz=rate_hz, faults=faults)
+    for ob in observers:
+        ob.attach(session)
     try:
         res = session.run(session.reference.duration)
     finally:
@@ -212,6 +215,8 @@ def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None) -> 
         "timing": fig.get("timing"),
     })
     res.program = executed_program(res.program, plan)
+    for ob in observers:
+        ob.finish(res)
     return res
 
 

@@ -42,8 +42,12 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
     return Session(cfg, ref, recorder, faults=faults, jit=jit)
 
 
-def record_run(cfg: Config, operator, duration: float | None = None, **kw) -> RunResult:
+def record_run(cfg: Config, operator, duration: float | None = None, observers=(), **kw) -> RunResult:
+    """``observers``: objects with ``attach(session)`` (before the run) and ``finish(result)``
+    (after it), e.g. :class:`trainer.files.mcap_log.McapRunLog`."""
     session = build_record_session(cfg, operator, **kw)
+    for ob in observers:
+        ob.attach(session)
     try:
         res = session.run(duration if duration is not None else operator.duration)
     finally:
@@ -51,4 +55,6 @@ def record_run(cfg: Config, operator, duration: float | None = None, **kw) -> Ru
     res.report["tracking_lost"] = res.stop is not None and res.stop.kind == "sensor-range"
     res.report["mode"] = session.recorder.mode
     res.report["operator"] = getattr(operator, "name", "file")
+    for ob in observers:
+        ob.finish(res)
     return res

@@ -1,0 +1,86 @@
+"""A run written as MCAP (record --mcap) reads back with mcap's own reader: the channels, one
+telemetry message per row with the row's values, poses at the recording rate."""
+import json
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from trainer.config import make_config
+from trainer.engine.telemetry import N_COLUMNS
+from trainer.files.mcap_log import TELEMETRY_FIELDS, McapRunLog
+from trainer.record.operators import make_operator
+from trainer.record.run import record_run
+from trainer.cli import main
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    path = tmp_path_factory.mktemp("mcap") / "run.mcap"
+    log = McapRunLog(path)
+    # a run long enough for the writer's in-loop batches (its lag and batch are 200 + 256 rows)
+    res = record_run(make_config(), make_operator("circle"), duration=3.0, observers=[log])
+    with open(path, "rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        msgs = {}
+        for schema, channel, message in reader.iter_messages():
+            msgs.setdefault(channel.topic, []).append((schema, channel, message))
+    return res, summary, msgs, path
+
+
+def test_record_mcap_has_the_channels_and_one_telemetry_message_per_row(recorded):
+    res, summary, msgs, _ = recorded
+    topics = {c.topic for c in summary.channels.values()}
+    assert len(topics) >= 8
+    assert {"/telemetry", "/tf", "/tf_static", "/program/path", "/log", "/safety", "/report",
+            "/robot_description"} <= topics
+    assert len(msgs["/telemetry"]) == res.telemetry.total_rows
+    assert summary.statistics.channel_message_counts[
+        next(k for k, c in summary.channels.items() if c.topic == "/telemetry")] == res.telemetry.total_rows
+
+
+def test_telemetry_messages_carry_the_rows_exactly(recorded):
+    res, _, msgs, _ = recorded
+    snap = res.telemetry.snapshot()
+    assert snap.total_rows == len(snap.data)  # the ring kept every row of this short run
+    decoded = np.array([np.frombuffer(m.data[4:], dtype="<f8") for _, _, m in msgs["/telemetry"]])
+    schema = msgs["/telemetry"][0][0]
+    assert schema.encoding == "ros2msg" and schema.data.decode().split("\n")[0] == "float64 t_s"
+    assert decoded.shape == (len(snap.data), len(TELEMETRY_FIELDS))
+    np.testing.assert_array_equal(decoded[:, :N_COLUMNS], snap.data)
+    pa, pb = snap.block("pa", 5), snap.block("pb", 5)
+    np.testing.assert_array_equal(decoded[:, N_COLUMNS:], pa - pb)
+    times = [m.log_time for _, _, m in msgs["/telemetry"]]
+    assert times == [int(round(t * 1e9)) for t in snap["t"]]
+
+
+def test_poses_come_at_the_recording_rate_and_match_the_program(recorded):
+    res, _, msgs, _ = recorded
+    tf = [json.loads(m.data) for _, _, m in msgs["/tf"]]
+    assert len(tf) == len(res.program)
+    dt = np.diff([m.log_time for _, _, m in msgs["/tf"]]) * 1e-9
+    assert np.allclose(dt, 1.0 / res.program.sample_rate_hz, atol=1.5e-3)
+    children = [[x["child_frame_id"] for x in m["transforms"]] for m in tf]
+    assert sum(c == ["tool", "sensor", "marker"] for c in children) >= len(tf) - 2
+    k = len(tf) // 2
+    tool = tf[k]["transforms"][0]
+    assert [tool["translation"][a] for a in "xyz"] == res.program.position[k].tolist()
+    q = np.array([tool["rotation"][a] for a in "xyzw"])
+    assert abs(abs(q @ res.program.quaternion[k]) - 1.0) < 1e-12
+    path = json.loads(msgs["/program/path"][0][2].data)
+    assert len(path["poses"]) == len(res.program)
+
+
+def test_mcap_info_lists_channels_and_refuses_to_overwrite(recorded, tmp_path, capsys):
+    _, summary, msgs, path = recorded
+    assert main(["mcap-info", "--json", str(path)]) == 0
+    listed = {c["topic"]: c["messages"] for c in json.loads(capsys.readouterr().out)}
+    assert listed == {t: len(m) for t, m in msgs.items()}
+    out = tmp_path / "r.mcap"
+    out.write_bytes(b"keep")
+    assert main(["record", "--operator", "hold", "--duration", "0.1", "--mcap", str(out)]) == 2
+    assert out.read_bytes() == b"keep"
+    assert "--mcap" in capsys.readouterr().err
+    assert main(["mcap-info", str(out)]) == 2
+    assert "not a readable MCAP" in capsys.readouterr().err
