@@ -1,0 +1,68 @@
+"""ROS 2 interop: a program → bag → program round trip is exact, and the bag's JointTrajectory
+reads back by rosbags as the retimed plan's trajectory."""
+import numpy as np
+import pytest
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_typestore
+
+from trainer.cli import main
+from trainer.files import ros2
+from trainer.files.motion_file import load_program, save_program
+from trainer.playback import plan_playback
+from trainer.playback.synthetic import zigzag_program
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ros2")
+    prog = zigzag_program(duration=2.0)
+    src = d / "p.motion.json"
+    save_program(prog, src)
+    prog = load_program(src)
+    assert main(["export", str(src), "--format", "ros2-bag", "--out", str(d / "bag")]) == 0
+    return d, prog
+
+
+def test_program_to_bag_to_program_is_exact(exported, capsys):
+    d, prog = exported
+    assert main(["import", str(d / "bag"), "--out", str(d / "back.motion.json")]) == 0
+    back = load_program(d / "back.motion.json")
+    np.testing.assert_array_equal(back.position, prog.position)
+    np.testing.assert_array_equal(back.quaternion, prog.quaternion)
+    np.testing.assert_array_equal(back.t, prog.t)
+
+
+def test_bag_joint_trajectory_reads_back_as_the_retimed_plan(exported):
+    d, prog = exported
+    plan = plan_playback(prog)
+    want = ros2.sample_plan(plan, prog.sample_rate_hz)
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    with Reader(d / "bag") as r:
+        conns = [c for c in r.connections if c.topic == ros2.TRAJECTORY_TOPIC]
+        assert conns and conns[0].msgtype == "trajectory_msgs/msg/JointTrajectory"
+        (conn, _, raw), = list(r.messages(connections=conns))
+        m = ts.deserialize_cdr(raw, conn.msgtype)
+    assert list(m.joint_names) == list(ros2.JOINT_NAMES)
+    np.testing.assert_array_equal(np.array([p.positions for p in m.points]), want["q"])
+    np.testing.assert_array_equal(np.array([p.velocities for p in m.points]), want["dq"])
+    np.testing.assert_array_equal(np.array([p.accelerations for p in m.points]), want["ddq"])
+    t = np.array([p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec for p in m.points])
+    np.testing.assert_array_equal(t, np.round(want["t"] * 1e9).astype(np.int64))
+    assert want["t"][-1] == pytest.approx(plan.duration)
+    # the URDF joints: joint3 = θ3 − θ2 of the plan
+    th = np.asarray(plan.trajectory.sample(want["t"])[0])
+    np.testing.assert_allclose(want["q"][:, 2], th[:, 2] - th[:, 1], atol=1e-15)
+
+
+def test_import_of_the_joint_trajectory_and_bad_topics(exported, capsys):
+    d, prog = exported
+    out = d / "jt.motion.json"
+    assert main(["import", str(d / "bag"), "--topic", ros2.TRAJECTORY_TOPIC, "--out", str(out)]) == 0
+    jt = load_program(out)
+    assert jt.joints.shape == (len(jt), 5)
+    capsys.readouterr()
+    assert main(["import", str(d / "bag"), "--topic", "/nope", "--out", str(d / "x.motion.json")]) == 2
+    assert "no topic /nope" in capsys.readouterr().err
+    assert main(["import", str(d / "bag"), "--out", str(out)]) == 2  # exists
+    assert main(["import", str(d / "p.motion.json"), "--out", str(d / "y.motion.json")]) == 2
+    assert "not a readable ROS 2 bag" in capsys.readouterr().err
