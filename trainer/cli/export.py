@@ -6,8 +6,7 @@ Formats: ``ros2-bag`` (a ROS 2 bag folder via rosbags: JointTrajectory + PoseSta
 """
 from __future__ import annotations
 
-from trainer.cli._options import add_common, config_from_args
-from trainer.cli._output_check import add_force, check_outputs
+from trainer.cli._options import add_common, check_args_outputs, config_from_args
 
 FORMATS = ("ros2-bag", "joint-trajectory-yaml", "csv-joints")
 
@@ -22,7 +21,6 @@ def register(sub) -> None:
     p.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity limits x K, K in (0, 1]")
     p.add_argument("--rate", type=float, default=None, help="trajectory points per second (default: the program's rate)")
     add_common(p, report=False)
-    add_force(p)
     p.set_defaults(func=run)
 
 
@@ -35,7 +33,10 @@ def run(args) -> int:
     from trainer.files.motion_file import load_program
     from trainer.playback import plan_playback
 
-    if args.format == "ros2-bag":
+    if args.format == "ros2-bag":  # a folder: the policy's file checks do not apply
+        from trainer.files.outputs import check_out_dir
+
+        check_out_dir("--out", args.out, [("program", args.program)])
         if os.path.exists(args.out) and not os.path.isdir(args.out):
             raise ConfigError(f"--out {args.out}: a ROS 2 bag is a folder; this is a file")
         if os.path.isdir(args.out) and not args.force:
@@ -45,7 +46,7 @@ def run(args) -> int:
         if os.path.abspath(args.program).startswith(os.path.abspath(args.out) + os.sep):
             raise ConfigError(f"--out {args.out}: holds the input program; not replaced")
     else:
-        check_outputs(args, {"--out": args.out}, inputs=[args.program])
+        check_args_outputs(args, [("--out", args.out)], [("program", args.program)])
     if args.rate is not None and not args.rate > 0:
         raise ConfigError(f"--rate must be positive, got {args.rate}")
     cfg = config_from_args(args)

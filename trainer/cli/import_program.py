@@ -4,7 +4,7 @@ The module is not called ``import.py`` (a keyword); it registers the command ``i
 """
 from __future__ import annotations
 
-from trainer.cli._output_check import add_force, check_outputs
+from trainer.cli._options import add_force, check_args_outputs
 
 
 def register(sub) -> None:
@@ -23,7 +23,7 @@ def run(args) -> int:
     from trainer.files.motion_file import save_program
     from trainer.files.ros2 import read_program
 
-    check_outputs(args, {"--out": args.out}, inputs=[args.bag])
+    check_args_outputs(args, [("--out", args.out)], [("bag", args.bag)])
     if os.path.abspath(args.out).startswith(os.path.abspath(args.bag) + os.sep):
         from trainer.errors import ConfigError
 

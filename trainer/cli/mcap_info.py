@@ -2,7 +2,6 @@
 ``--mcap FILE`` flag that ``record`` and ``playback`` share."""
 from __future__ import annotations
 
-from trainer.cli._output_check import add_force, check_output
 
 
 def register(sub) -> None:
@@ -15,16 +14,12 @@ def register(sub) -> None:
 def add_mcap(parser) -> None:
     parser.add_argument("--mcap", default=None, metavar="FILE",
                         help="also write the run as MCAP (telemetry, poses, paths, log) for Foxglove/PlotJuggler")
-    add_force(parser)
 
 
-def mcap_observers(args, inputs=(), program_path=None, check_only: bool = False) -> list:
-    """``[McapRunLog]`` for ``--mcap`` (after checking the file may be written), else ``[]``."""
+def mcap_observers(args, program_path=None) -> list:
+    """``[McapRunLog]`` for ``--mcap`` (the command checked the file with its other outputs), else ``[]``."""
     path = getattr(args, "mcap", None)
     if path is None:
-        return []
-    check_output(path, "--mcap", getattr(args, "force", False), inputs)
-    if check_only:
         return []
     from trainer.files.mcap_log import McapRunLog
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from trainer.cli._options import add_common, add_preset, config_from_args, reporting
+from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
 from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
@@ -50,6 +50,9 @@ def _tool(text):
 
 
 def run(args) -> int:
+    tool_file = args.tool if args.tool is not None and os.path.isfile(args.tool) else None
+    check_args_outputs(args, [("--out", args.out), ("--mcap", args.mcap)],
+                       [("program", args.program), ("tool file", tool_file)])
     with reporting(args) as report:
         report["program"] = args.program
         return _run(args, report)
@@ -65,7 +68,6 @@ def _run(args, report: dict) -> int:
     faults = [parse_fault(f) for f in args.fault]
     B = frame_from_flag(args.frame) if args.frame is not None else None
     F = _tool(args.tool) if args.tool is not None else None
-    mcap_observers(args, inputs=[args.program, args.tool, args.out], check_only=True)
     program = load_program(args.program)
     try:
         plan = plan_playback(program, frame=B, tool=F, timing=args.timing, velocity_scale=args.velocity_scale,
@@ -75,7 +77,7 @@ def _run(args, report: dict) -> int:
         if unreachable is not None:
             report["unreachable_samples"] = [int(i) for i in unreachable]
         raise
-    observers = mcap_observers(args, inputs=[args.program, args.tool, args.out], program_path=plan.desired_poses)
+    observers = mcap_observers(args, program_path=plan.desired_poses)
     res = playback_run(cfg, plan, faults=faults, observers=observers)
     report.update(res.report)
     if args.mcap:

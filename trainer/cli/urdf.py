@@ -7,8 +7,7 @@ the tool marker as a floating body, both placed in the same base frame.
 """
 from __future__ import annotations
 
-from trainer.cli._options import add_common, config_from_args
-from trainer.cli._output_check import add_force, check_outputs
+from trainer.cli._options import add_common, check_args_outputs, config_from_args
 
 
 def register(sub) -> None:
@@ -16,7 +15,6 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, metavar="FILE", help="the arm's URDF, e.g. tr400.urdf")
     p.add_argument("--scene", default=None, metavar="FILE", help="also write the panel and the tool marker as a URDF")
     add_common(p, report=False)
-    add_force(p)
     p.set_defaults(func=run)
 
 
@@ -53,7 +51,7 @@ def run(args) -> int:
     from robot_models.urdf import robot_urdf
     from trainer.files.atomic import atomic_write_bytes
 
-    check_outputs(args, {"--out": args.out, "--scene": args.scene})
+    check_args_outputs(args, [("--out", args.out), ("--scene", args.scene)])
     cfg = config_from_args(args)
     atomic_write_bytes(args.out, robot_urdf(cfg.arm).encode())
     print(f"TR400 URDF written to {args.out} (base frame: y up, z along the reach; URDF joint 3 = θ3 − θ2)")
