@@ -52,3 +52,12 @@ def test_urdf_refuses_to_overwrite_without_force(tmp_path, capsys):
     assert out.read_text() == "mine" and "--force" in capsys.readouterr().err
     assert main(["urdf", "--out", str(out), "--force"]) == 0
     assert out.read_text().startswith("<")
+
+
+def test_version_flag_prints_the_package_version(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"tr400 {version('tr400-trainer')}"
