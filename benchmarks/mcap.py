@@ -8,7 +8,8 @@ its telemetry (interleaved so that the shared machine's changing speed falls on 
 The in-loop cost is the ratio of the summed chunk times (a chunk may or may not hold one of the
 writer's batches, so a median of chunks would miss them); the end-of-run cost (the last rows,
 the poses, paths, the atomic save) is timed once per repeat, as a fraction of the plain loop's
-time for the same simulated seconds.
+time for the same simulated seconds. The writer also times itself (``write_wall_s``: its
+batches and finish), a figure that the machine's noise touches less.
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from benchmarks.loop import FullLoop
 def measure(seconds: float, chunk: float, repeat: int, compression: str = "lz4") -> dict:
     ratios, finish_frac, walls = [], [], {"plain": [], "mcap": []}
     sums = {"plain": 0.0, "mcap": 0.0}
+    self_timed = []
     from trainer.files.mcap_log import McapRunLog
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -44,10 +46,11 @@ def measure(seconds: float, chunk: float, repeat: int, compression: str = "lz4")
                 t0 = time.perf_counter()
                 log.finish(logged.s.result())
                 finish_frac.append((time.perf_counter() - t0) / plain_total)
+                self_timed.append(log.write_wall_s / plain_total)
             finally:
                 plain.close()
                 logged.close()
-    return {"ratio": sums["mcap"] / sums["plain"], "median_chunk_ratio": statistics.median(ratios), "finish_fraction": statistics.median(finish_frac),
+    return {"self_timed": statistics.median(self_timed), "ratio": sums["mcap"] / sums["plain"], "median_chunk_ratio": statistics.median(ratios), "finish_fraction": statistics.median(finish_frac),
             "plain_us_per_ms": statistics.median(walls["plain"]), "mcap_us_per_ms": statistics.median(walls["mcap"])}
 
 
@@ -68,6 +71,8 @@ def main(argv=None) -> int:
     print(f"in-loop cost            : {100 * (m['ratio'] - 1):+6.2f} % (summed chunks; median chunk ratio {m['median_chunk_ratio']:.4f})")
     print(f"end-of-run cost         : {100 * m['finish_fraction']:6.2f} % of the plain loop's time")
     print(f"MCAP cost, total        : {100 * total:+6.2f} % of the loop (target <= 5 %)")
+    print(f"MCAP writer, self-timed : {100 * m['self_timed']:6.2f} % of the plain loop's time "
+          "(its batches and finish, timed inside the writer)")
     return 0
 
 

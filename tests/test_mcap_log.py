@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from rosbags.typesys import Stores, get_typestore
 
 from trainer.config import make_config
 from trainer.engine.telemetry import N_COLUMNS
@@ -57,19 +58,27 @@ def test_telemetry_messages_carry_the_rows_exactly(recorded):
 
 def test_poses_come_at_the_recording_rate_and_match_the_program(recorded):
     res, _, msgs, _ = recorded
-    tf = [json.loads(m.data) for _, _, m in msgs["/tf"]]
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    schema = msgs["/tf"][0][0]
+    assert (schema.name, schema.encoding) == ("tf2_msgs/msg/TFMessage", "ros2msg")
+    tf = [ts.deserialize_cdr(m.data, "tf2_msgs/msg/TFMessage") for _, _, m in msgs["/tf"]]
     assert len(tf) == len(res.program)
     dt = np.diff([m.log_time for _, _, m in msgs["/tf"]]) * 1e-9
     assert np.allclose(dt, 1.0 / res.program.sample_rate_hz, atol=1.5e-3)
-    children = [[x["child_frame_id"] for x in m["transforms"]] for m in tf]
+    children = [[x.child_frame_id for x in m.transforms] for m in tf]
     assert sum(c == ["tool", "sensor", "marker"] for c in children) >= len(tf) - 2
+    assert {x.header.frame_id for m in tf for x in m.transforms} == {"tr400_base"}
     k = len(tf) // 2
-    tool = tf[k]["transforms"][0]
-    assert [tool["translation"][a] for a in "xyz"] == res.program.position[k].tolist()
-    q = np.array([tool["rotation"][a] for a in "xyzw"])
+    tool = tf[k].transforms[0].transform
+    assert [tool.translation.x, tool.translation.y, tool.translation.z] == res.program.position[k].tolist()
+    q = np.array([tool.rotation.x, tool.rotation.y, tool.rotation.z, tool.rotation.w])
     assert abs(abs(q @ res.program.quaternion[k]) - 1.0) < 1e-12
-    path = json.loads(msgs["/program/path"][0][2].data)
-    assert len(path["poses"]) == len(res.program)
+    # the sensor at that sample is where the marker is held, within the tracking deviation
+    sensor, marker = tf[k].transforms[1].transform.translation, tf[k].transforms[2].transform.translation
+    assert np.hypot(sensor.x - marker.x, sensor.y - marker.y) < 0.05
+    path = ts.deserialize_cdr(msgs["/program/path"][0][2].data, "geometry_msgs/msg/PoseArray")
+    assert len(path.poses) == len(res.program)
+    assert path.poses[k].position.z == res.program.position[k][2]
 
 
 def test_mcap_info_lists_channels_and_refuses_to_overwrite(recorded, tmp_path, capsys):

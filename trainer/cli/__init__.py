@@ -53,6 +53,17 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
+        if getattr(args, "report", None) == "-":  # stdout holds the JSON report alone
+            import contextlib
+
+            from trainer.cli import _options
+
+            _options.REPORT_STDOUT = sys.stdout
+            try:
+                with contextlib.redirect_stdout(sys.stderr):
+                    return int(args.func(args) or 0)
+            finally:
+                _options.REPORT_STDOUT = None
         return int(args.func(args) or 0)
     except TrainerError as exc:
         print(f"tr400 {args.command}: {exc}", file=sys.stderr)

@@ -62,8 +62,22 @@ def config_from_args(args):
     return cfg
 
 
+#: where ``--report -`` writes its JSON (set by the CLI entry, which sends the command's own
+#: lines to stderr meanwhile, so that stdout holds the JSON alone)
+REPORT_STDOUT = None
+
+
 def maybe_report(args, report: dict) -> None:
-    if getattr(args, "report", None):
+    if getattr(args, "report", None) == "-":
+        import json
+        import sys
+
+        from trainer.files.atomic import json_default
+
+        out = REPORT_STDOUT or sys.stdout
+        out.write(json.dumps(report, indent=2, allow_nan=False, default=json_default) + "\n")
+        out.flush()
+    elif getattr(args, "report", None):
         write_json(args.report, report)
 
 

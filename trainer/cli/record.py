@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 
 from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
+from trainer.cli._progress import RunProgress, add_quiet
 from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
@@ -23,6 +24,7 @@ def register(sub) -> None:
     p.add_argument("--out", default=None, metavar="FILE", help="write the program here (*.motion.json)")
     add_common(p)
     add_mcap(p)
+    add_quiet(p)
     p.set_defaults(func=run)
 
 
@@ -48,8 +50,8 @@ def _run(args, report: dict) -> int:
     if args.duration is not None and not args.duration > 0:
         raise ConfigError(f"--duration must be positive, got {args.duration}")
     faults = [parse_fault(f) for f in args.fault]
-    observers = mcap_observers(args)
     operator = make_operator(args.operator, args.speed)
+    observers = mcap_observers(args) + [RunProgress(args.duration or operator.duration, args)]
     journal = None
     if args.out:
         from trainer.files.journal import JournalWriter

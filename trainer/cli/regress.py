@@ -30,6 +30,9 @@ def register(sub) -> None:
                    help="also run each scenario through the application's window (QT_QPA_PLATFORM=offscreen) "
                         "and save its plots as PNG in --out-dir (needs the desktop application: run via main.py)")
     add_common(p, report=False)
+    from trainer.cli._progress import add_quiet
+
+    add_quiet(p)
     p.set_defaults(func=run)
 
 
@@ -99,16 +102,24 @@ def run(args) -> int:
     n = len(scenarios)
     print(f"regress: {n} scenario{'s' if n != 1 else ''} from {', '.join(suites)}", flush=True)
     done = [0]
+    from trainer.cli._progress import bar
+
+    pbar = bar(n, "regress", args, unit="scenario")
 
     def progress(o):
         done[0] += 1
+        pbar.update(1)
         wall = o.answer.get("wall_s")
-        print(f"  [{done[0]}/{n}] {o.scenario.name}: {o.status}"
-              + (f" ({wall:.1f} s)" if isinstance(wall, float) else ""), flush=True)
+        line = (f"  [{done[0]}/{n}] {o.scenario.name}: {o.status}"
+                + (f" ({wall:.1f} s)" if isinstance(wall, float) else ""))
+        pbar.write(line) if not pbar.disable else print(line, flush=True)
 
-    with make_backend(jobs, args.scheduler) as backend:
-        result = run_suite(scenarios, backend, overrides=args.overrides, seed=args.seed, baseline=baseline,
-                           on_done=progress, keep_programs=bool(args.out_dir))
+    try:
+        with make_backend(jobs, args.scheduler) as backend:
+            result = run_suite(scenarios, backend, overrides=args.overrides, seed=args.seed, baseline=baseline,
+                               on_done=progress, keep_programs=bool(args.out_dir))
+    finally:
+        pbar.close()
     print()
     print(format_table(result))
     if args.out_dir:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from trainer.cli._options import add_force, check_args_outputs
+from trainer.cli._progress import add_quiet, bar
 
 
 def register(sub) -> None:
@@ -33,6 +34,7 @@ def register(sub) -> None:
     p.add_argument("--plot-x", default=None, help="x of the plot (an axis or a metric)")
     p.add_argument("--plot-y", default=None, help="y of the plot (a metric)")
     add_force(p)
+    add_quiet(p)
     p.set_defaults(func=run)
 
 
@@ -72,16 +74,21 @@ def run(args) -> int:
     jobs = args.jobs if args.jobs is not None else default_jobs()
     print(f"sweep: {n} run{'s' if n != 1 else ''} of {base['mode']}", flush=True)
     done = [0]
+    pbar = bar(n, "sweep", args)
 
     def progress(i, ans):
         done[0] += 1
+        pbar.update(1)
         if ans.get("status") != "ok":
-            print(f"  [{done[0]}/{n}] point {i}: FAILED: {(ans.get('error') or '').strip().splitlines()[0]}",
-                  flush=True)
+            line = f"  [{done[0]}/{n}] point {i}: FAILED: {(ans.get('error') or '').strip().splitlines()[0]}"
+            pbar.write(line) if not pbar.disable else print(line, flush=True)
 
-    with make_backend(jobs, args.scheduler) as backend:
-        res = run_sweep(base, axes, backend, sample=args.sample, seed=args.seed, overrides=args.overrides,
-                        metrics=args.metric or None, on_done=progress)
+    try:
+        with make_backend(jobs, args.scheduler) as backend:
+            res = run_sweep(base, axes, backend, sample=args.sample, seed=args.seed, overrides=args.overrides,
+                            metrics=args.metric or None, on_done=progress)
+    finally:
+        pbar.close()
     print(format_rows(res))
     print(f"{len(res.points)} runs ({res.failed} failed) in {res.wall_s:.1f} s on {res.backend.get('name')}: "
           f"{len(res.points) / res.wall_s:.2f} runs/s")

@@ -11,15 +11,17 @@ Encodings, chosen per channel for what reads it and for what it costs the loop:
   stored in the file (no ROS needed) and plot ``/telemetry.theta2`` and the like. CDR of a
   struct of doubles is the 4-byte encapsulation header and the row's bytes, so a whole batch is
   encoded by numpy; JSON or protobuf cost tens of µs a row in Python — most of the loop's budget.
-* poses, paths and messages — Foxglove's well-known JSON schemas: ``/tf`` (``FrameTransforms``:
-  one per program sample: the tool — the recorded or executed pose C — and the sensor and, in
-  record, the marker as they were at that sample), ``/tf_static`` (``world`` z-up →
-  ``tr400_base`` y-up, as the simulation places it), ``/program/path`` and ``/executed/path``
-  (``PosesInFrame``), ``/log`` (``Log``: start, the stop reason, end) and ``/safety`` (state at
-  start and at a protective stop), ``/report`` (the run's figures, as ``--report`` writes
-  them); ``/robot_description`` carries the URDF (``{"data": …}``).
-  JSON rather than protobuf: no generated code or protobuf runtime, readable with a few lines of
-  Python, and these messages are few.
+* ``/tf`` (``tf2_msgs/msg/TFMessage``, CDR): one per program sample — the tool (the recorded or
+  executed pose C) and the sensor and, in record, the marker as they were at that sample —
+  and ``/tf_static`` (``world`` z-up → ``tr400_base`` y-up, as the simulation places it);
+  ``/program/path`` and ``/executed/path`` (``geometry_msgs/msg/PoseArray``, CDR). These are the
+  ROS 2 messages Foxglove's 3D panel and PlotJuggler know; their layout is fixed, so they too are
+  encoded by numpy (:mod:`trainer.files.cdr_batch`, checked against ``rosbags``' serializer).
+* ``/log`` (``foxglove.Log``: start, the protective-stop reason, end), ``/safety`` (state at
+  start and at a stop), ``/report`` (the run's figures, as ``--report`` writes them) and
+  ``/robot_description`` (the URDF, ``{"data": …}``) — JSON with JSON schemas (Foxglove's own
+  for the log). JSON rather than protobuf: no generated code or protobuf runtime, readable
+  with a few lines of Python; these messages are few, so their encoding costs nothing that counts.
 
 Times are simulated time, ns from the run's start. The writer subscribes to the session's
 telemetry (:attr:`Telemetry.subscribers`); in the loop it only counts rows and, at recording
@@ -31,10 +33,12 @@ from __future__ import annotations
 
 import io
 import json
+import time
 
 import numpy as np
 
 from trainer.engine.telemetry import COLUMNS, cols
+from trainer.files.cdr_batch import pose_array, tf_messages
 
 try:  # orjson is a dependency; the standard library does the same, slower
     import orjson
@@ -63,23 +67,10 @@ _CDR_HEADER = b"\x00\x01\x00\x00"
 _PA, _PB = cols("pa", 5), cols("pb", 5)
 
 _TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
-_VEC3 = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}}
-_QUAT = {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}}
-_POSE = {"type": "object", "properties": {"position": _VEC3, "orientation": _QUAT}}
-_TRANSFORM = {"title": "foxglove.FrameTransform", "type": "object",
-              "properties": {"timestamp": _TIME, "parent_frame_id": {"type": "string"},
-                             "child_frame_id": {"type": "string"}, "translation": _VEC3, "rotation": _QUAT}}
 
-#: Foxglove's well-known schemas (https://docs.foxglove.dev/docs/visualization/message-schemas), JSON form
+#: JSON schemas of the JSON channels; foxglove.Log is Foxglove's well-known schema
+#: (https://docs.foxglove.dev/docs/visualization/message-schemas/log)
 JSON_SCHEMAS = {
-    "foxglove.FrameTransform": _TRANSFORM,
-    "foxglove.FrameTransforms": {
-        "title": "foxglove.FrameTransforms", "type": "object",
-        "properties": {"transforms": {"type": "array", "items": _TRANSFORM}}},
-    "foxglove.PosesInFrame": {
-        "title": "foxglove.PosesInFrame", "type": "object",
-        "properties": {"timestamp": _TIME, "frame_id": {"type": "string"},
-                       "poses": {"type": "array", "items": _POSE}}},
     "foxglove.Log": {
         "title": "foxglove.Log", "type": "object",
         "properties": {"timestamp": _TIME, "level": {"type": "integer", "description": "1 debug … 4 error, 5 fatal"},
@@ -96,11 +87,23 @@ JSON_SCHEMAS = {
         "title": "tr400.RobotDescription", "type": "object",
         "properties": {"data": {"type": "string", "description": "URDF (robot_models.urdf)"}}},
 }
-#: topic → schema name (JSON channels)
-JSON_TOPICS = {"/tf": "foxglove.FrameTransforms",
-               "/tf_static": "foxglove.FrameTransform", "/program/path": "foxglove.PosesInFrame",
-               "/executed/path": "foxglove.PosesInFrame", "/log": "foxglove.Log", "/safety": "tr400.Safety",
-               "/robot_description": "tr400.RobotDescription", "/report": "tr400.Report"}
+TF_TYPE = "tf2_msgs/msg/TFMessage"
+POSES_TYPE = "geometry_msgs/msg/PoseArray"
+#: topic → schema name; JSON unless in ROS2_TYPES
+TOPICS = {"/telemetry": TELEMETRY_TYPE, "/tf": TF_TYPE, "/tf_static": TF_TYPE, "/program/path": POSES_TYPE,
+          "/executed/path": POSES_TYPE, "/log": "foxglove.Log", "/safety": "tr400.Safety",
+          "/report": "tr400.Report", "/robot_description": "tr400.RobotDescription"}
+ROS2_TYPES = (TELEMETRY_TYPE, TF_TYPE, POSES_TYPE)
+
+
+def _msgdef(name: str) -> str:
+    """The ros2msg text of a message type (its dependencies appended, as ROS 2 writes MCAP)."""
+    if name == TELEMETRY_TYPE:
+        return TELEMETRY_MSGDEF
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_HUMBLE).generate_msgdef(name, ros_version=2)[0]
+
 
 LOG_INFO, LOG_ERROR = 2, 4
 
@@ -124,16 +127,6 @@ def _quats(R: np.ndarray) -> list:
     return Rotation.from_matrix(np.asarray(R, dtype=float)[..., :3, :3]).as_quat().tolist()
 
 
-def _transform(stamp, parent, child, p, q) -> dict:
-    return {"timestamp": stamp, "parent_frame_id": parent, "child_frame_id": child,
-            "translation": {"x": p[0], "y": p[1], "z": p[2]}, "rotation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}}
-
-
-def _pose_msgs(positions, quats) -> list[dict]:
-    return [{"position": {"x": p[0], "y": p[1], "z": p[2]}, "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}}
-            for p, q in zip(np.asarray(positions).tolist(), np.asarray(quats).tolist())]
-
-
 def telemetry_cdr(rows: np.ndarray) -> list[bytes]:
     """The /telemetry messages of telemetry rows (n, N_COLUMNS): CDR of TELEMETRY_FIELDS."""
     rows = np.asarray(rows, dtype=float)
@@ -149,7 +142,7 @@ def telemetry_cdr(rows: np.ndarray) -> list[bytes]:
 def program_in_base(program) -> tuple[np.ndarray, np.ndarray, list]:
     """A program's samples in the TR400 base frame: t (s), positions (m), quaternions (x, y, z, w)."""
     H = np.einsum("ij,njk->nik", np.asarray(program.base_frame, dtype=float), program.poses())
-    return np.asarray(program.t, dtype=float), H[:, :3, 3], _quats(H)
+    return np.asarray(program.t, dtype=float), H[:, :3, 3], np.array(_quats(H))
 
 
 class McapRunLog:
@@ -178,15 +171,19 @@ class McapRunLog:
         self._encoded = 0     # telemetry rows written to the file
         self._n_rec = 0       # recorder samples seen
         self._poses = []      # (sample index, t, sensor rows, marker rows or None) at recording instants
+        #: s of wall-clock time spent encoding and writing (batches and finish; benchmarks/mcap.py)
+        self.write_wall_s = 0.0
 
     # ---- channels ----
     def _channel_id(self, topic) -> int:
         cid = self._channels.get(topic)
         if cid is None:
-            if topic == "/telemetry":
-                name, enc, data, msg_enc = TELEMETRY_TYPE, "ros2msg", TELEMETRY_MSGDEF.encode(), "cdr"
+            name = TOPICS[topic]
+            if name in ROS2_TYPES:
+                enc, msg_enc = "ros2msg", "cdr"
+                data = _msgdef(name).encode() if name not in self._schemas else b""
             else:
-                name, enc, msg_enc = JSON_TOPICS[topic], "jsonschema", "json"
+                enc, msg_enc = "jsonschema", "json"
                 data = json.dumps(JSON_SCHEMAS[name]).encode()
             if name not in self._schemas:
                 self._schemas[name] = self._w.register_schema(name=name, encoding=enc, data=data)
@@ -217,14 +214,14 @@ class McapRunLog:
         session.telemetry.subscribers.append(self._on_row)
         t0 = session.t
         self._put("/robot_description", t0, {"data": robot_urdf(session.cfg.arm)})
-        q = _quats(_BASE_TO_WORLD)
-        self._put("/tf_static", t0, _transform(_stamp(t0), WORLD_FRAME, BASE_FRAME, [0.0, 0.0, 0.0], q))
+        q = np.array(_quats(_BASE_TO_WORLD))
+        self._put("/tf_static", t0, tf_messages(WORLD_FRAME, (BASE_FRAME,), np.array([[_ns(t0)]]),
+                                                np.zeros((1, 1, 3)), q.reshape(1, 1, 4))[0])
         self._put("/safety", t0, {"t_s": t0, "state": "running", "stop_kind": None, "reason": None})
         self._log(t0, LOG_INFO, f"run started (preset {session.cfg.control.preset})")
         if self._program_path is not None:
             P = np.asarray(self._program_path, dtype=float)
-            self._put("/program/path", t0, {"timestamp": _stamp(t0), "frame_id": BASE_FRAME,
-                                            "poses": _pose_msgs(P[:, :3, 3], _quats(P))})
+            self._put("/program/path", t0, pose_array(BASE_FRAME, _ns(t0), P[:, :3, 3], np.array(_quats(P))))
 
     def _on_row(self, row) -> None:
         """Telemetry subscriber: at a recording instant keep the sensor/marker pose rows; encode
@@ -236,7 +233,9 @@ class McapRunLog:
             C = getattr(s.reference, "C", None) if s.true_marker else None  # playback: no marker
             self._poses.append((self._n_rec - 1, row[0], s.true_sensor_rows(), None if C is None else C[:3].tolist()))
         if self._tel.total_rows - self._encoded >= _LAG_ROWS + _BATCH_ROWS:
+            w0 = time.perf_counter()
             self._flush(self._tel.total_rows - _LAG_ROWS)
+            self.write_wall_s += time.perf_counter() - w0
 
     def _flush(self, upto: int) -> None:
         tel = self._tel
@@ -255,40 +254,57 @@ class McapRunLog:
             self.counts["/telemetry"] = k + n
             self._encoded = upto
 
-    def _write_tf(self, tt, pos, quat) -> None:
-        """``/tf``: one ``FrameTransforms`` per program sample — the tool (the sample's pose C),
-        and the sensor and marker as they were when the sample was taken (stamped then)."""
-        caught = {k: (t, S, C) for k, t, S, C in self._poses}
-        S_all = [c[1] for c in caught.values()]
-        qs = iter(_quats(np.array(S_all)) if S_all else [])
-        C_all = [c[2] for c in caught.values() if c[2] is not None]
-        qc = iter(_quats(np.array(C_all)) if C_all else [])
-        put = self._put
-        for k, (t, p, q) in enumerate(zip(tt, pos, quat)):
-            tfs = [_transform(_stamp(t), BASE_FRAME, "tool", p, q)]
-            c = caught.get(k)
-            if c is not None:
-                tc, S, C = c
-                st = _stamp(tc)
-                tfs.append(_transform(st, BASE_FRAME, "sensor", (S[0][3], S[1][3], S[2][3]), next(qs)))
-                if C is not None:
-                    tfs.append(_transform(st, BASE_FRAME, "marker", (C[0][3], C[1][3], C[2][3]), next(qc)))
-            put("/tf", t, {"transforms": tfs})
+    def _write_tf(self, tt: np.ndarray, pos: np.ndarray, quat: np.ndarray) -> None:
+        """``/tf``: one ``TFMessage`` per program sample — the tool (the sample's pose C), and the
+        sensor and marker as they were when the sample was taken (stamped then)."""
+        n = len(tt)
+        caught = {k: (t, S, C) for k, t, S, C in self._poses if k < n}
+        stamps = np.tile(np.round(np.asarray(tt) * 1e9).astype(np.int64)[:, None], (1, 3))
+        xyz = np.zeros((n, 3, 3))
+        q = np.zeros((n, 3, 4))
+        q[:, :, 3] = 1.0
+        xyz[:, 0], q[:, 0] = pos, quat
+        kinds = np.zeros(n, dtype=int)  # 0: tool; 1: tool, sensor; 2: tool, sensor, marker
+        if caught:
+            ks = np.array(sorted(caught))
+            S = np.array([caught[k][1] for k in ks])
+            stamps[ks, 1] = stamps[ks, 2] = np.round(np.array([caught[k][0] for k in ks]) * 1e9).astype(np.int64)
+            xyz[ks, 1], q[ks, 1] = S[:, :, 3], _quats(S)
+            kinds[ks] = 1
+            km = np.array([k for k in ks if caught[k][2] is not None], dtype=int)
+            if len(km):
+                C = np.array([caught[k][2] for k in km])
+                xyz[km, 2], q[km, 2] = C[:, :, 3], _quats(C)
+                kinds[km] = 2
+        data = [None] * n
+        for kind, children in enumerate((("tool",), ("tool", "sensor"), ("tool", "sensor", "marker"))):
+            idx = np.flatnonzero(kinds == kind)
+            if len(idx):
+                k = len(children)
+                for i, b in zip(idx, tf_messages(BASE_FRAME, children, stamps[idx, :k], xyz[idx, :k], q[idx, :k])):
+                    data[i] = b
+        cid = self._channel_id("/tf")
+        c0 = self.counts["/tf"]
+        add = self._w.add_message
+        for i, (ns, b) in enumerate(zip(stamps[:, 0].tolist(), data)):
+            add(channel_id=cid, log_time=ns, publish_time=ns, sequence=c0 + i, data=b)
+        self.counts["/tf"] = c0 + n
         self._poses.clear()
 
     def finish(self, result) -> None:
         """Write the rest (rows, tool poses, paths, the stop) and save the file atomically."""
         from trainer.files.atomic import atomic_write_bytes
 
+        w0 = time.perf_counter()
         if self._tel is not None:
             self._flush(self._tel.total_rows)
         t_end = self._session.t if self._session is not None else 0.0
         program = getattr(result, "program", None)
         if program is not None and len(program):
             tt, pos, quat = program_in_base(program)
-            self._write_tf(tt.tolist(), pos.tolist(), quat)
+            self._write_tf(tt, pos, quat)
             topic = "/executed/path" if self._program_path is not None else "/program/path"
-            self._put(topic, t_end, {"timestamp": _stamp(t_end), "frame_id": BASE_FRAME, "poses": _pose_msgs(pos, quat)})
+            self._put(topic, t_end, pose_array(BASE_FRAME, _ns(t_end), pos, quat))
         stop = getattr(result, "stop", None)
         if stop is not None:
             self._put("/safety", stop.time_s, {"t_s": stop.time_s, "state": "protective-stop",
@@ -301,6 +317,7 @@ class McapRunLog:
         self._w.finish()
         atomic_write_bytes(self.path, self._buf.getvalue())
         self._buf = None
+        self.write_wall_s += time.perf_counter() - w0
 
 
 def read_channels(path) -> list[dict]:
