@@ -8,8 +8,8 @@ its telemetry (interleaved so that the shared machine's changing speed falls on 
 The in-loop cost is the ratio of the summed chunk times (a chunk may or may not hold one of the
 writer's batches, so a median of chunks would miss them); the end-of-run cost (the last rows,
 the poses, paths, the atomic save) is timed once per repeat, as a fraction of the plain loop's
-time for the same simulated seconds. The writer also times itself (``write_wall_s``: its
-batches and finish), a figure that the machine's noise touches less.
+time for the same simulated seconds. The writer also times itself (``write_wall_s``: the loop
+process's time spent on the MCAP), a figure that the machine's noise touches less.
 """
 from __future__ import annotations
 
@@ -30,8 +30,8 @@ def measure(seconds: float, chunk: float, repeat: int, compression: str = "lz4")
 
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(repeat):
-            plain, logged = FullLoop(), FullLoop()
             log = McapRunLog(os.path.join(tmp, f"run{r}.mcap"), compression=compression)
+            plain, logged = FullLoop(), FullLoop()
             log.attach(logged.s)
             plain_total = 0.0
             try:
@@ -72,7 +72,7 @@ def main(argv=None) -> int:
     print(f"end-of-run cost         : {100 * m['finish_fraction']:6.2f} % of the plain loop's time")
     print(f"MCAP cost, total        : {100 * total:+6.2f} % of the loop (target <= 5 %)")
     print(f"MCAP writer, self-timed : {100 * m['self_timed']:6.2f} % of the plain loop's time "
-          "(its batches and finish, timed inside the writer)")
+          "(timed inside the writer: its batches and finish)")
     return 0
 
 

@@ -93,3 +93,51 @@ def test_mcap_info_lists_channels_and_refuses_to_overwrite(recorded, tmp_path, c
     assert "--mcap" in capsys.readouterr().err
     assert main(["mcap-info", str(out)]) == 2
     assert "not a readable MCAP" in capsys.readouterr().err
+
+
+def _read(path):
+    with open(path, "rb") as fh:
+        out = {}
+        for schema, channel, message in make_reader(fh).iter_messages():
+            out.setdefault(channel.topic, []).append(message)
+    return out
+
+
+def test_a_protective_stop_is_logged_with_its_reason(tmp_path):
+    from trainer.engine.faults import parse_fault
+
+    path = tmp_path / "stop.mcap"
+    res = record_run(make_config(), make_operator("circle"), duration=1.0, faults=[parse_fault("supply-loss@0.2")],
+                     observers=[McapRunLog(path)])
+    assert res.stop is not None
+    msgs = _read(path)
+    states = [json.loads(m.data) for m in msgs["/safety"]]
+    assert [s["state"] for s in states] == ["running", "protective-stop"]
+    assert states[1]["reason"] == res.stop.reason
+    errors = [json.loads(m.data) for m in msgs["/log"] if json.loads(m.data)["level"] == 4]
+    assert len(errors) == 1 and res.stop.reason in errors[0]["message"]
+    assert msgs["/safety"][1].log_time == int(round(res.stop.time_s * 1e9))
+
+
+def test_playback_mcap_has_the_desired_and_executed_paths(tmp_path):
+    from trainer.playback import plan_playback
+    from trainer.playback.run import playback_run
+    from trainer.playback.synthetic import zigzag_program
+
+    plan = plan_playback(zigzag_program(duration=1.0))
+    path = tmp_path / "pb.mcap"
+    res = playback_run(make_config(), plan, observers=[McapRunLog(path, program_path=plan.desired_poses)])
+    msgs = _read(path)
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    desired = ts.deserialize_cdr(msgs["/program/path"][0].data, "geometry_msgs/msg/PoseArray")
+    executed = ts.deserialize_cdr(msgs["/executed/path"][0].data, "geometry_msgs/msg/PoseArray")
+    assert len(desired.poses) == len(plan.desired_poses) and len(executed.poses) == len(res.program)
+    assert desired.poses[-1].position.z == plan.desired_poses[-1, 2, 3]
+    assert len(msgs["/telemetry"]) == res.telemetry.total_rows
+    # the path error measured for a row after it was committed is in the file as the ring has it
+    decoded = np.array([np.frombuffer(m.data[4:], dtype="<f8") for m in msgs["/telemetry"]])
+    snap = res.telemetry.snapshot()
+    assert snap.total_rows == len(snap.data) and np.any(snap["path_err"] > 0)
+    np.testing.assert_array_equal(decoded[:, :N_COLUMNS], snap.data)
+    tf = [ts.deserialize_cdr(m.data, "tf2_msgs/msg/TFMessage") for m in msgs["/tf"]]
+    assert {tuple(x.child_frame_id for x in m.transforms) for m in tf} <= {("tool",), ("tool", "sensor")}

@@ -25,9 +25,11 @@ Encodings, chosen per channel for what reads it and for what it costs the loop:
 
 Times are simulated time, ns from the run's start. The writer subscribes to the session's
 telemetry (:attr:`Telemetry.subscribers`); in the loop it only counts rows and, at recording
-instants, keeps the sensor and marker pose rows. Rows are encoded in batches read back from the
+instants, keeps the sensor and marker pose rows. Rows go out in batches read back from the
 telemetry ring a little behind the loop, because playback measures ``path_err`` for a row after
 the row is committed (``Telemetry.set_column``). The file is built in memory and saved atomically.
+(A writer process of its own was tried: on this shared 2-core machine its start-up and the
+lack of a free core made the run slower, not faster.)
 """
 from __future__ import annotations
 
@@ -145,18 +147,13 @@ def program_in_base(program) -> tuple[np.ndarray, np.ndarray, list]:
     return np.asarray(program.t, dtype=float), H[:, :3, 3], np.array(_quats(H))
 
 
-class McapRunLog:
-    """Writes one run to ``path``. ``attach(session)`` before the run, ``finish(result)`` after.
+class McapFile:
+    """The MCAP being built, in memory: channels registered when first used (so a file lists
+    only what the run has), messages added per kind, ``save`` writes it atomically."""
 
-    ``program_path``: (N, 4, 4) poses of the program's path in the base frame (playback: the
-    desired tool path); for a record run the recorded program is written as the path instead.
-    Channels are registered when first used, so a file lists only what the run has.
-    """
-
-    def __init__(self, path, program_path: np.ndarray | None = None, name: str = "tr400", compression: str = "lz4"):
+    def __init__(self, compression: str = "lz4", name: str = "tr400"):
         from mcap.writer import CompressionType, Writer
 
-        self.path = str(path)
         self.name = name
         self._buf = io.BytesIO()
         self._w = Writer(self._buf, compression=CompressionType[compression.upper()])
@@ -164,101 +161,51 @@ class McapRunLog:
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self.counts: dict[str, int] = {}
-        self._program_path = program_path
-        self._session = None
-        self._tel = None
-        self._rec = None
-        self._encoded = 0     # telemetry rows written to the file
-        self._n_rec = 0       # recorder samples seen
-        self._poses = []      # (sample index, t, sensor rows, marker rows or None) at recording instants
-        #: s of wall-clock time spent encoding and writing (batches and finish; benchmarks/mcap.py)
-        self.write_wall_s = 0.0
 
-    # ---- channels ----
     def _channel_id(self, topic) -> int:
         cid = self._channels.get(topic)
         if cid is None:
             name = TOPICS[topic]
-            if name in ROS2_TYPES:
-                enc, msg_enc = "ros2msg", "cdr"
-                data = _msgdef(name).encode() if name not in self._schemas else b""
-            else:
-                enc, msg_enc = "jsonschema", "json"
-                data = json.dumps(JSON_SCHEMAS[name]).encode()
             if name not in self._schemas:
+                if name in ROS2_TYPES:
+                    enc, data = "ros2msg", _msgdef(name).encode()
+                else:
+                    enc, data = "jsonschema", json.dumps(JSON_SCHEMAS[name]).encode()
                 self._schemas[name] = self._w.register_schema(name=name, encoding=enc, data=data)
-            cid = self._channels[topic] = self._w.register_channel(topic=topic, message_encoding=msg_enc,
-                                                                   schema_id=self._schemas[name])
+            cid = self._channels[topic] = self._w.register_channel(
+                topic=topic, message_encoding="cdr" if name in ROS2_TYPES else "json", schema_id=self._schemas[name])
             self.counts[topic] = 0
         return cid
 
-    def _put(self, topic, t, msg) -> None:
+    def _add_all(self, topic, log_ns, datas) -> None:
         cid = self._channel_id(topic)
-        ns = _ns(t)
-        self._w.add_message(channel_id=cid, log_time=ns, publish_time=ns, sequence=self.counts[topic],
-                            data=msg if isinstance(msg, bytes) else _dumps(msg))
-        self.counts[topic] += 1
+        k = self.counts[topic]
+        add = self._w.add_message
+        for i, (ns, data) in enumerate(zip(log_ns, datas)):
+            add(channel_id=cid, log_time=ns, publish_time=ns, sequence=k + i, data=data)
+        self.counts[topic] = k + len(datas)
 
-    def _log(self, t, level, message) -> None:
-        self._put("/log", t, {"timestamp": _stamp(t), "level": level, "message": message, "name": self.name,
-                              "file": "", "line": 0})
+    def message(self, topic, t, msg) -> None:
+        """One message: ``bytes`` as they are, else JSON of ``msg``."""
+        self._add_all(topic, [_ns(t)], [msg if isinstance(msg, bytes) else _dumps(msg)])
 
-    # ---- the run ----
-    def attach(self, session) -> None:
-        """Subscribe to ``session``'s telemetry; write what is known at the start."""
-        from robot_models.urdf import robot_urdf
+    def log(self, t, level, text) -> None:
+        self.message("/log", t, {"timestamp": _stamp(t), "level": level, "message": text, "name": self.name,
+                                 "file": "", "line": 0})
 
-        self._session = session
-        self._tel = session.telemetry
-        self._rec = session.recorder
-        session.telemetry.subscribers.append(self._on_row)
-        t0 = session.t
-        self._put("/robot_description", t0, {"data": robot_urdf(session.cfg.arm)})
-        q = np.array(_quats(_BASE_TO_WORLD))
-        self._put("/tf_static", t0, tf_messages(WORLD_FRAME, (BASE_FRAME,), np.array([[_ns(t0)]]),
-                                                np.zeros((1, 1, 3)), q.reshape(1, 1, 4))[0])
-        self._put("/safety", t0, {"t_s": t0, "state": "running", "stop_kind": None, "reason": None})
-        self._log(t0, LOG_INFO, f"run started (preset {session.cfg.control.preset})")
-        if self._program_path is not None:
-            P = np.asarray(self._program_path, dtype=float)
-            self._put("/program/path", t0, pose_array(BASE_FRAME, _ns(t0), P[:, :3, 3], np.array(_quats(P))))
+    def telemetry(self, rows: np.ndarray) -> None:
+        """``/telemetry``: one message per telemetry row."""
+        self._add_all("/telemetry", np.round(rows[:, 0] * 1e9).astype(np.int64).tolist(), telemetry_cdr(rows))
 
-    def _on_row(self, row) -> None:
-        """Telemetry subscriber: at a recording instant keep the sensor/marker pose rows; encode
-        the rows that are final in batches."""
-        rec = self._rec
-        if rec is not None and len(rec) != self._n_rec:
-            self._n_rec = len(rec)
-            s = self._session
-            C = getattr(s.reference, "C", None) if s.true_marker else None  # playback: no marker
-            self._poses.append((self._n_rec - 1, row[0], s.true_sensor_rows(), None if C is None else C[:3].tolist()))
-        if self._tel.total_rows - self._encoded >= _LAG_ROWS + _BATCH_ROWS:
-            w0 = time.perf_counter()
-            self._flush(self._tel.total_rows - _LAG_ROWS)
-            self.write_wall_s += time.perf_counter() - w0
+    def poses(self, topic, t, positions, quats) -> None:
+        self.message(topic, t, pose_array(BASE_FRAME, _ns(t), positions, quats))
 
-    def _flush(self, upto: int) -> None:
-        tel = self._tel
-        n = upto - self._encoded
-        behind = tel.total_rows - self._encoded
-        if n > 0:
-            if behind > len(tel):  # cannot happen while the subscriber runs; a guard for direct use
-                raise RuntimeError("telemetry rows left the ring before they were written to the MCAP")
-            rows = tel.snapshot(last=behind).data[:n]
-            cid = self._channel_id("/telemetry")
-            k = self.counts["/telemetry"]
-            add = self._w.add_message
-            for i, (t, data) in enumerate(zip(rows[:, 0].tolist(), telemetry_cdr(rows))):
-                ns = int(round(t * 1e9))
-                add(channel_id=cid, log_time=ns, publish_time=ns, sequence=k + i, data=data)
-            self.counts["/telemetry"] = k + n
-            self._encoded = upto
-
-    def _write_tf(self, tt: np.ndarray, pos: np.ndarray, quat: np.ndarray) -> None:
+    def tf(self, tt: np.ndarray, pos: np.ndarray, quat: np.ndarray, caught: list) -> None:
         """``/tf``: one ``TFMessage`` per program sample — the tool (the sample's pose C), and the
-        sensor and marker as they were when the sample was taken (stamped then)."""
+        sensor and marker as they were when the sample was taken (stamped then). ``caught``:
+        (sample index, t, sensor rows, marker rows or None)."""
         n = len(tt)
-        caught = {k: (t, S, C) for k, t, S, C in self._poses if k < n}
+        caught = {k: (t, S, C) for k, t, S, C in caught if k < n}
         stamps = np.tile(np.round(np.asarray(tt) * 1e9).astype(np.int64)[:, None], (1, 3))
         xyz = np.zeros((n, 3, 3))
         q = np.zeros((n, 3, 4))
@@ -283,40 +230,109 @@ class McapRunLog:
                 k = len(children)
                 for i, b in zip(idx, tf_messages(BASE_FRAME, children, stamps[idx, :k], xyz[idx, :k], q[idx, :k])):
                     data[i] = b
-        cid = self._channel_id("/tf")
-        c0 = self.counts["/tf"]
-        add = self._w.add_message
-        for i, (ns, b) in enumerate(zip(stamps[:, 0].tolist(), data)):
-            add(channel_id=cid, log_time=ns, publish_time=ns, sequence=c0 + i, data=b)
-        self.counts["/tf"] = c0 + n
-        self._poses.clear()
+        self._add_all("/tf", stamps[:, 0].tolist(), data)
+
+    def save(self, path) -> dict:
+        """Finish the file and write it to ``path`` atomically; the message counts per topic."""
+        from trainer.files.atomic import atomic_write_bytes
+
+        self._w.finish()
+        atomic_write_bytes(path, self._buf.getvalue())
+        self._buf = None
+        return dict(self.counts)
+
+
+class McapRunLog:
+    """Writes one run to ``path``. ``attach(session)`` before the run, ``finish(result)`` after.
+
+    ``program_path``: (N, 4, 4) poses of the program's path in the base frame (playback: the
+    desired tool path); for a record run the recorded program is written as the path instead.
+    """
+
+    def __init__(self, path, program_path: np.ndarray | None = None, name: str = "tr400", compression: str = "lz4"):
+        self.path = str(path)
+        self.name = name
+        self._file = McapFile(compression, name)
+        self.counts: dict[str, int] = {}
+        self._program_path = program_path
+        self._session = None
+        self._tel = None
+        self._rec = None
+        self._encoded = 0     # telemetry rows handed to the file
+        self._n_rec = 0       # recorder samples seen
+        self._poses = []      # (sample index, t, sensor rows, marker rows or None) at recording instants
+        #: s of this process's wall-clock time spent on the MCAP (batches, finish; benchmarks/mcap.py)
+        self.write_wall_s = 0.0
+
+    def attach(self, session) -> None:
+        """Subscribe to ``session``'s telemetry; write what is known at the start."""
+        from robot_models.urdf import robot_urdf
+
+        self._session = session
+        self._tel = session.telemetry
+        self._rec = session.recorder
+        session.telemetry.subscribers.append(self._on_row)
+        t0 = session.t
+        f = self._file
+        f.message("/robot_description", t0, {"data": robot_urdf(session.cfg.arm)})
+        q = np.array(_quats(_BASE_TO_WORLD))
+        f.message("/tf_static", t0, tf_messages(WORLD_FRAME, (BASE_FRAME,), np.array([[_ns(t0)]]),
+                                                np.zeros((1, 1, 3)), q.reshape(1, 1, 4))[0])
+        f.message("/safety", t0, {"t_s": t0, "state": "running", "stop_kind": None, "reason": None})
+        f.log(t0, LOG_INFO, f"run started (preset {session.cfg.control.preset})")
+        if self._program_path is not None:
+            P = np.asarray(self._program_path, dtype=float)
+            f.poses("/program/path", t0, P[:, :3, 3], np.array(_quats(P)))
+
+    def _on_row(self, row) -> None:
+        """Telemetry subscriber: at a recording instant keep the sensor/marker pose rows; hand
+        the rows that are final over in batches."""
+        rec = self._rec
+        if rec is not None and len(rec) != self._n_rec:
+            self._n_rec = len(rec)
+            s = self._session
+            C = getattr(s.reference, "C", None) if s.true_marker else None  # playback: no marker
+            self._poses.append((self._n_rec - 1, row[0], s.true_sensor_rows(), None if C is None else C[:3].tolist()))
+        if self._tel.total_rows - self._encoded >= _LAG_ROWS + _BATCH_ROWS:
+            w0 = time.perf_counter()
+            self._flush(self._tel.total_rows - _LAG_ROWS)
+            self.write_wall_s += time.perf_counter() - w0
+
+    def _flush(self, upto: int) -> None:
+        tel = self._tel
+        n = upto - self._encoded
+        behind = tel.total_rows - self._encoded
+        if n > 0:
+            if behind > len(tel):  # cannot happen while the subscriber runs; a guard for direct use
+                raise RuntimeError("telemetry rows left the ring before they were written to the MCAP")
+            self._file.telemetry(tel.snapshot(last=behind).data[:n])
+            self._encoded = upto
 
     def finish(self, result) -> None:
         """Write the rest (rows, tool poses, paths, the stop) and save the file atomically."""
-        from trainer.files.atomic import atomic_write_bytes
-
         w0 = time.perf_counter()
+        f = self._file
         if self._tel is not None:
             self._flush(self._tel.total_rows)
         t_end = self._session.t if self._session is not None else 0.0
         program = getattr(result, "program", None)
         if program is not None and len(program):
             tt, pos, quat = program_in_base(program)
-            self._write_tf(tt, pos, quat)
-            topic = "/executed/path" if self._program_path is not None else "/program/path"
-            self._put(topic, t_end, pose_array(BASE_FRAME, _ns(t_end), pos, quat))
+            f.tf(tt, pos, quat, self._poses)
+            f.poses("/executed/path" if self._program_path is not None else "/program/path", t_end, pos, quat)
+        self._poses = []
         stop = getattr(result, "stop", None)
         if stop is not None:
-            self._put("/safety", stop.time_s, {"t_s": stop.time_s, "state": "protective-stop",
+            f.message("/safety", stop.time_s, {"t_s": stop.time_s, "state": "protective-stop",
                                                "stop_kind": stop.kind, "reason": stop.reason})
-            self._log(stop.time_s, LOG_ERROR, f"PROTECTIVE STOP ({stop.kind}): {stop.reason}")
+            f.log(stop.time_s, LOG_ERROR, f"PROTECTIVE STOP ({stop.kind}): {stop.reason}")
         report = getattr(result, "report", None)
         if report is not None:
-            self._put("/report", t_end, json.dumps(report, default=float).encode())
-        self._log(t_end, LOG_INFO, f"run ended at {t_end:.3f} s")
-        self._w.finish()
-        atomic_write_bytes(self.path, self._buf.getvalue())
-        self._buf = None
+            from trainer.files.atomic import json_default
+
+            f.message("/report", t_end, json.dumps(report, default=json_default).encode())
+        f.log(t_end, LOG_INFO, f"run ended at {t_end:.3f} s")
+        self.counts = f.save(self.path)
         self.write_wall_s += time.perf_counter() - w0
 
 
