@@ -16,8 +16,8 @@ def register(sub) -> None:
     p.add_argument("program", help="the program (*.motion.json)")
     p.add_argument("--format", required=True, choices=FORMATS)
     p.add_argument("--out", required=True, metavar="PATH", help="output file (a folder for ros2-bag)")
-    p.add_argument("--timing", default="optimal", choices=["optimal", "recorded", "scaled"],
-                   help="as for playback (default optimal)")
+    p.add_argument("--timing", default=None, choices=["recorded", "optimal", "scaled"],
+                   help="as for playback (default: playback's, trainer.playback.retime.DEFAULT_TIMING)")
     p.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity limits x K, K in (0, 1]")
     p.add_argument("--rate", type=float, default=None, help="trajectory points per second (default: the program's rate)")
     add_common(p, report=False)
@@ -49,9 +49,12 @@ def run(args) -> int:
         check_args_outputs(args, [("--out", args.out)], [("program", args.program)])
     if args.rate is not None and not args.rate > 0:
         raise ConfigError(f"--rate must be positive, got {args.rate}")
+    from trainer.playback.retime import DEFAULT_TIMING
+
     cfg = config_from_args(args)
     program = load_program(args.program)
-    plan = plan_playback(program, timing=args.timing, velocity_scale=args.velocity_scale, arm=cfg.arm,
+    timing = args.timing or DEFAULT_TIMING
+    plan = plan_playback(program, timing=timing, velocity_scale=args.velocity_scale, arm=cfg.arm,
                          hydraulics=cfg.hydraulics)
     traj = ros2.sample_plan(plan, args.rate or program.sample_rate_hz)
     if args.format == "ros2-bag":
@@ -61,5 +64,5 @@ def run(args) -> int:
     else:
         atomic_write_bytes(args.out, ros2.joints_csv(traj).encode())
     print(f"{args.format}: {len(traj['t'])} trajectory points over {plan.duration:.3f} s "
-          f"({args.timing} timing), {len(program)} tool poses -> {args.out}")
+          f"({timing} timing), {len(program)} tool poses -> {args.out}")
     return 0
