@@ -1,4 +1,4 @@
-"""Progress bars: on a terminal's stderr, none when stderr is a pipe or with --quiet."""
+"""What a command-line user expects: progress bars on a terminal's stderr only, --quiet, --report -."""
 import os
 import pty
 import subprocess
@@ -65,3 +65,13 @@ def test_quiet_turns_the_bar_off_even_on_a_terminal():
 
     assert enabled(None, Tty()) is (os.environ.get("TR400_NO_PROGRESS", "") in ("", "0"))
     assert enabled(Args(), Tty()) is False
+
+
+def test_report_dash_puts_the_json_alone_on_stdout(capsys):
+    import json
+
+    assert main(["record", "--operator", "hold", "--duration", "0.1", "--report", "-"]) == 0
+    cap = capsys.readouterr()
+    rep = json.loads(cap.out)
+    assert rep["ok"] is True and rep["samples"] > 0
+    assert "recorded" in cap.err  # the command's own lines went to stderr
