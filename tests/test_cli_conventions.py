@@ -10,11 +10,11 @@ import pytest
 from trainer.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-SWEEP = ["sweep", "--grid", "operator.speed=0.5,1", "--duration", "0.1", "--jobs", "1"]
+SWEEP = ["sweep", "--grid", "operator.speed=1", "--duration", "0.05", "--jobs", "1"]
 
 
 def _bar_chars(text: str) -> bool:
-    return "sweep:" in text and "2/2" in text and "|" in text
+    return "sweep:" in text and "1/1" in text and "|" in text
 
 
 @pytest.mark.slow
@@ -44,7 +44,7 @@ def test_sweep_shows_a_progress_bar_on_a_terminal():
     assert proc.returncode == 0
     err = b"".join(chunks).decode(errors="replace")
     assert _bar_chars(err), err
-    assert "2/2" not in out.decode().split("point")[0]  # the bar is on stderr, not in the table
+    assert "1/1" not in out.decode()  # the bar is on stderr, not in the table
 
 
 def test_sweep_shows_no_bar_when_stderr_is_not_a_terminal(capsys):

@@ -40,7 +40,7 @@ import time
 import numpy as np
 
 from trainer.engine.telemetry import COLUMNS, cols
-from trainer.files.cdr_batch import pose_array, tf_messages
+from trainer.files.cdr_batch import HEADER as _CDR_HEADER, pose_array, tf_messages
 
 try:  # orjson is a dependency; the standard library does the same, slower
     import orjson
@@ -64,8 +64,6 @@ TELEMETRY_FIELDS = ["t_s"] + list(COLUMNS[1:]) + [f"pl{i + 1}" for i in range(5)
 TELEMETRY_TYPE = "tr400_msgs/msg/Telemetry"
 #: the ros2msg definition (units: see trainer.engine.telemetry.COLUMNS; pl = pa − pb in Pa)
 TELEMETRY_MSGDEF = "".join(f"float64 {f}\n" for f in TELEMETRY_FIELDS)
-#: CDR encapsulation header: little-endian plain CDR
-_CDR_HEADER = b"\x00\x01\x00\x00"
 _PA, _PB = cols("pa", 5), cols("pb", 5)
 
 _TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
@@ -108,9 +106,6 @@ def _msgdef(name: str) -> str:
 
 
 LOG_INFO, LOG_ERROR = 2, 4
-
-#: the simulation's placement of the base frame in its z-up world (trainer.engine.sim.BASE_TO_WORLD)
-_BASE_TO_WORLD = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
 def _ns(t: float) -> int:
@@ -267,6 +262,7 @@ class McapRunLog:
     def attach(self, session) -> None:
         """Subscribe to ``session``'s telemetry; write what is known at the start."""
         from robot_models.urdf import robot_urdf
+        from trainer.engine.sim import BASE_TO_WORLD  # where the simulation places the base frame
 
         self._session = session
         self._tel = session.telemetry
@@ -275,7 +271,7 @@ class McapRunLog:
         t0 = session.t
         f = self._file
         f.message("/robot_description", t0, {"data": robot_urdf(session.cfg.arm)})
-        q = np.array(_quats(_BASE_TO_WORLD))
+        q = np.array(_quats(BASE_TO_WORLD))
         f.message("/tf_static", t0, tf_messages(WORLD_FRAME, (BASE_FRAME,), np.array([[_ns(t0)]]),
                                                 np.zeros((1, 1, 3)), q.reshape(1, 1, 4))[0])
         f.message("/safety", t0, {"t_s": t0, "state": "running", "stop_kind": None, "reason": None})
