@@ -14,7 +14,10 @@ SWEEP = ["sweep", "--grid", "operator.speed=1", "--duration", "0.05", "--jobs", 
 
 
 def _bar_chars(text: str) -> bool:
-    return "sweep:" in text and "1/1" in text and "|" in text
+    """A tqdm bar of the sweep's one point (drawn at 0/1 at least; it is cleared when done)."""
+    import re
+
+    return re.search(r"sweep:\s+\d+%\|.*\| [01]/1 \[", text) is not None
 
 
 @pytest.mark.slow
@@ -44,7 +47,7 @@ def test_sweep_shows_a_progress_bar_on_a_terminal():
     assert proc.returncode == 0
     err = b"".join(chunks).decode(errors="replace")
     assert _bar_chars(err), err
-    assert "1/1" not in out.decode()  # the bar is on stderr, not in the table
+    assert not _bar_chars(out.decode())  # the bar is on stderr, not with the table
 
 
 def test_sweep_shows_no_bar_when_stderr_is_not_a_terminal(capsys):
