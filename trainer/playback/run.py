@@ -311,8 +311,11 @@ def build_playback_session(cfg: Config, plan, rate_hz: float | None = None, faul
 
 
 def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None,
-                 tolerances: Tolerances | None = None) -> RunResult:
+                 tolerances: Tolerances | None = None, observers=()) -> RunResult:
+    """``observers``: ``attach(session)`` before the run, ``finish(result)`` after (see record_run)."""
     session = build_playback_session(cfg, plan, rate_hz=rate_hz, faults=faults)
+    for ob in observers:
+        ob.attach(session)
     try:
         res = session.run(session.reference.duration)
     finally:
@@ -342,6 +345,8 @@ def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None,
     rep["not_ok"] = why
     rep["tolerances"] = asdict(tolerances or Tolerances())
     res.program = executed_program(res.program, plan)
+    for ob in observers:
+        ob.finish(res)
     return res
 
 

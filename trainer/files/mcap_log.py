@@ -1,0 +1,358 @@
+"""A run as an MCAP file (``record``/``playback --mcap run.mcap``) for Foxglove and PlotJuggler.
+
+Encodings, chosen per channel for what reads it and for what it costs the loop:
+
+* ``/telemetry`` — one message per telemetry row (every control period): all the columns of
+  :data:`trainer.engine.telemetry.COLUMNS` (deviation p1–p6 and the measured d1–d6, joint
+  errors e1–e5, angles θ1–θ5, speeds, chamber pressures pa/pb, valve commands u1–u5, marker and
+  tool positions, path error, radial deviation) plus the load pressures pl = pa − pb, as named
+  ``float64`` fields of the message definition ``tr400_msgs/msg/Telemetry`` (schema encoding
+  ``ros2msg``, message encoding ``cdr``). Foxglove and PlotJuggler decode it from the definition
+  stored in the file (no ROS needed) and plot ``/telemetry.theta2`` and the like. CDR of a
+  struct of doubles is the 4-byte encapsulation header and the row's bytes, so a whole batch is
+  encoded by numpy; JSON or protobuf cost tens of µs a row in Python — most of the loop's budget.
+* ``/tf`` (``tf2_msgs/msg/TFMessage``, CDR): one per program sample — the tool (the recorded or
+  executed pose C) and the sensor and, in record, the marker as they were at that sample —
+  and ``/tf_static`` (``world`` z-up → ``tr400_base`` y-up, as the simulation places it);
+  ``/program/path`` and ``/executed/path`` (``geometry_msgs/msg/PoseArray``, CDR). These are the
+  ROS 2 messages Foxglove's 3D panel and PlotJuggler know; their layout is fixed, so they too are
+  encoded by numpy (:mod:`trainer.files.cdr_batch`, checked against ``rosbags``' serializer).
+* ``/log`` (``foxglove.Log``: start, the protective-stop reason, end), ``/safety`` (state at
+  start and at a stop), ``/report`` (the run's figures, as ``--report`` writes them) and
+  ``/robot_description`` (the URDF, ``{"data": …}``) — JSON with JSON schemas (Foxglove's own
+  for the log). JSON rather than protobuf: no generated code or protobuf runtime, readable
+  with a few lines of Python; these messages are few, so their encoding costs nothing that counts.
+
+Times are simulated time, ns from the run's start. The writer subscribes to the session's
+telemetry (:attr:`Telemetry.subscribers`); in the loop it only counts rows and, at recording
+instants, keeps the sensor and marker pose rows. Rows go out in batches read back from the
+telemetry ring a little behind the loop, because playback measures ``path_err`` for a row after
+the row is committed (``Telemetry.set_column``). The file is built in memory and saved atomically.
+(A writer process of its own was tried: on this shared 2-core machine its start-up and the
+lack of a free core made the run slower, not faster.)
+"""
+from __future__ import annotations
+
+import io
+import json
+import time
+
+import numpy as np
+
+from trainer.engine.telemetry import COLUMNS, cols
+from trainer.files.cdr_batch import HEADER as _CDR_HEADER, pose_array, tf_messages
+
+try:  # orjson is a dependency; the standard library does the same, slower
+    import orjson
+
+    def _dumps(obj) -> bytes:
+        return orjson.dumps(obj)
+except ImportError:  # pragma: no cover
+    def _dumps(obj) -> bytes:
+        return json.dumps(obj, separators=(",", ":")).encode()
+
+BASE_FRAME = "tr400_base"
+WORLD_FRAME = "world"
+
+#: rows kept back from encoding: playback writes a row's path error a few recording periods late
+_LAG_ROWS = 200
+#: rows encoded per batch
+_BATCH_ROWS = 256
+
+#: the /telemetry message's fields, in order: the telemetry columns (``t`` as ``t_s``), then pl1–pl5
+TELEMETRY_FIELDS = ["t_s"] + list(COLUMNS[1:]) + [f"pl{i + 1}" for i in range(5)]
+TELEMETRY_TYPE = "tr400_msgs/msg/Telemetry"
+#: the ros2msg definition (units: see trainer.engine.telemetry.COLUMNS; pl = pa − pb in Pa)
+TELEMETRY_MSGDEF = "".join(f"float64 {f}\n" for f in TELEMETRY_FIELDS)
+_PA, _PB = cols("pa", 5), cols("pb", 5)
+
+_TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
+
+#: JSON schemas of the JSON channels; foxglove.Log is Foxglove's well-known schema
+#: (https://docs.foxglove.dev/docs/visualization/message-schemas/log)
+JSON_SCHEMAS = {
+    "foxglove.Log": {
+        "title": "foxglove.Log", "type": "object",
+        "properties": {"timestamp": _TIME, "level": {"type": "integer", "description": "1 debug … 4 error, 5 fatal"},
+                       "message": {"type": "string"}, "name": {"type": "string"},
+                       "file": {"type": "string"}, "line": {"type": "integer"}}},
+    "tr400.Safety": {
+        "title": "tr400.Safety", "type": "object",
+        "properties": {"t_s": {"type": "number"}, "state": {"type": "string"},
+                       "stop_kind": {"type": ["string", "null"]}, "reason": {"type": ["string", "null"]}}},
+    "tr400.Report": {
+        "title": "tr400.Report", "type": "object",
+        "description": "the run's figures, as --report writes them (SI units; keys end in the unit)"},
+    "tr400.RobotDescription": {
+        "title": "tr400.RobotDescription", "type": "object",
+        "properties": {"data": {"type": "string", "description": "URDF (robot_models.urdf)"}}},
+}
+TF_TYPE = "tf2_msgs/msg/TFMessage"
+POSES_TYPE = "geometry_msgs/msg/PoseArray"
+#: topic → schema name; JSON unless in ROS2_TYPES
+TOPICS = {"/telemetry": TELEMETRY_TYPE, "/tf": TF_TYPE, "/tf_static": TF_TYPE, "/program/path": POSES_TYPE,
+          "/executed/path": POSES_TYPE, "/log": "foxglove.Log", "/safety": "tr400.Safety",
+          "/report": "tr400.Report", "/robot_description": "tr400.RobotDescription"}
+ROS2_TYPES = (TELEMETRY_TYPE, TF_TYPE, POSES_TYPE)
+
+
+def _msgdef(name: str) -> str:
+    """The ros2msg text of a message type (its dependencies appended, as ROS 2 writes MCAP)."""
+    if name == TELEMETRY_TYPE:
+        return TELEMETRY_MSGDEF
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_HUMBLE).generate_msgdef(name, ros_version=2)[0]
+
+
+LOG_INFO, LOG_ERROR = 2, 4
+
+
+def _ns(t: float) -> int:
+    return int(round(t * 1e9))
+
+
+def _stamp(t: float) -> dict:
+    ns = _ns(t)
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def _quats(R: np.ndarray) -> list:
+    """Unit quaternions (x, y, z, w) of rotations (..., 3, ≥3)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(np.asarray(R, dtype=float)[..., :3, :3]).as_quat().tolist()
+
+
+def telemetry_cdr(rows: np.ndarray) -> list[bytes]:
+    """The /telemetry messages of telemetry rows (n, N_COLUMNS): CDR of TELEMETRY_FIELDS."""
+    rows = np.asarray(rows, dtype=float)
+    block = np.empty((len(rows), len(TELEMETRY_FIELDS)), dtype="<f8")
+    n_col = rows.shape[1]
+    block[:, :n_col] = rows
+    block[:, n_col:] = rows[:, _PA] - rows[:, _PB]
+    raw = block.tobytes()
+    w = block.shape[1] * 8
+    return [_CDR_HEADER + raw[i:i + w] for i in range(0, len(raw), w)]
+
+
+def program_in_base(program) -> tuple[np.ndarray, np.ndarray, list]:
+    """A program's samples in the TR400 base frame: t (s), positions (m), quaternions (x, y, z, w)."""
+    H = np.einsum("ij,njk->nik", np.asarray(program.base_frame, dtype=float), program.poses())
+    return np.asarray(program.t, dtype=float), H[:, :3, 3], np.array(_quats(H))
+
+
+class McapFile:
+    """The MCAP being built, in memory: channels registered when first used (so a file lists
+    only what the run has), messages added per kind, ``save`` writes it atomically."""
+
+    def __init__(self, compression: str = "lz4", name: str = "tr400"):
+        from mcap.writer import CompressionType, Writer
+
+        self.name = name
+        self._buf = io.BytesIO()
+        self._w = Writer(self._buf, compression=CompressionType[compression.upper()])
+        self._w.start(profile="", library="tr400-trainer")
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self.counts: dict[str, int] = {}
+
+    def _channel_id(self, topic) -> int:
+        cid = self._channels.get(topic)
+        if cid is None:
+            name = TOPICS[topic]
+            if name not in self._schemas:
+                if name in ROS2_TYPES:
+                    enc, data = "ros2msg", _msgdef(name).encode()
+                else:
+                    enc, data = "jsonschema", json.dumps(JSON_SCHEMAS[name]).encode()
+                self._schemas[name] = self._w.register_schema(name=name, encoding=enc, data=data)
+            cid = self._channels[topic] = self._w.register_channel(
+                topic=topic, message_encoding="cdr" if name in ROS2_TYPES else "json", schema_id=self._schemas[name])
+            self.counts[topic] = 0
+        return cid
+
+    def _add_all(self, topic, log_ns, datas) -> None:
+        cid = self._channel_id(topic)
+        k = self.counts[topic]
+        add = self._w.add_message
+        for i, (ns, data) in enumerate(zip(log_ns, datas)):
+            add(channel_id=cid, log_time=ns, publish_time=ns, sequence=k + i, data=data)
+        self.counts[topic] = k + len(datas)
+
+    def message(self, topic, t, msg) -> None:
+        """One message: ``bytes`` as they are, else JSON of ``msg``."""
+        self._add_all(topic, [_ns(t)], [msg if isinstance(msg, bytes) else _dumps(msg)])
+
+    def log(self, t, level, text) -> None:
+        self.message("/log", t, {"timestamp": _stamp(t), "level": level, "message": text, "name": self.name,
+                                 "file": "", "line": 0})
+
+    def telemetry(self, rows: np.ndarray) -> None:
+        """``/telemetry``: one message per telemetry row."""
+        self._add_all("/telemetry", np.round(rows[:, 0] * 1e9).astype(np.int64).tolist(), telemetry_cdr(rows))
+
+    def poses(self, topic, t, positions, quats) -> None:
+        self.message(topic, t, pose_array(BASE_FRAME, _ns(t), positions, quats))
+
+    def tf(self, tt: np.ndarray, pos: np.ndarray, quat: np.ndarray, caught: list) -> None:
+        """``/tf``: one ``TFMessage`` per program sample — the tool (the sample's pose C), and the
+        sensor and marker as they were when the sample was taken (stamped then). ``caught``:
+        (sample index, t, sensor rows, marker rows or None)."""
+        n = len(tt)
+        caught = {k: (t, S, C) for k, t, S, C in caught if k < n}
+        stamps = np.tile(np.round(np.asarray(tt) * 1e9).astype(np.int64)[:, None], (1, 3))
+        xyz = np.zeros((n, 3, 3))
+        q = np.zeros((n, 3, 4))
+        q[:, :, 3] = 1.0
+        xyz[:, 0], q[:, 0] = pos, quat
+        kinds = np.zeros(n, dtype=int)  # 0: tool; 1: tool, sensor; 2: tool, sensor, marker
+        if caught:
+            ks = np.array(sorted(caught))
+            S = np.array([caught[k][1] for k in ks])
+            stamps[ks, 1] = stamps[ks, 2] = np.round(np.array([caught[k][0] for k in ks]) * 1e9).astype(np.int64)
+            xyz[ks, 1], q[ks, 1] = S[:, :, 3], _quats(S)
+            kinds[ks] = 1
+            km = np.array([k for k in ks if caught[k][2] is not None], dtype=int)
+            if len(km):
+                C = np.array([caught[k][2] for k in km])
+                xyz[km, 2], q[km, 2] = C[:, :, 3], _quats(C)
+                kinds[km] = 2
+        data = [None] * n
+        for kind, children in enumerate((("tool",), ("tool", "sensor"), ("tool", "sensor", "marker"))):
+            idx = np.flatnonzero(kinds == kind)
+            if len(idx):
+                k = len(children)
+                for i, b in zip(idx, tf_messages(BASE_FRAME, children, stamps[idx, :k], xyz[idx, :k], q[idx, :k])):
+                    data[i] = b
+        self._add_all("/tf", stamps[:, 0].tolist(), data)
+
+    def save(self, path) -> dict:
+        """Finish the file and write it to ``path`` atomically; the message counts per topic."""
+        from trainer.files.atomic import atomic_write_bytes
+
+        self._w.finish()
+        atomic_write_bytes(path, self._buf.getvalue())
+        self._buf = None
+        return dict(self.counts)
+
+
+class McapRunLog:
+    """Writes one run to ``path``. ``attach(session)`` before the run, ``finish(result)`` after.
+
+    ``program_path``: (N, 4, 4) poses of the program's path in the base frame (playback: the
+    desired tool path); for a record run the recorded program is written as the path instead.
+    """
+
+    def __init__(self, path, program_path: np.ndarray | None = None, name: str = "tr400", compression: str = "lz4"):
+        self.path = str(path)
+        self.name = name
+        self._file = McapFile(compression, name)
+        self.counts: dict[str, int] = {}
+        self._program_path = program_path
+        self._session = None
+        self._tel = None
+        self._rec = None
+        self._encoded = 0     # telemetry rows handed to the file
+        self._n_rec = 0       # recorder samples seen
+        self._poses = []      # (sample index, t, sensor rows, marker rows or None) at recording instants
+        #: s of this process's wall-clock time spent on the MCAP (batches, finish; benchmarks/mcap.py)
+        self.write_wall_s = 0.0
+
+    def attach(self, session) -> None:
+        """Subscribe to ``session``'s telemetry; write what is known at the start."""
+        from robot_models.urdf import robot_urdf
+        from trainer.engine.sim import BASE_TO_WORLD  # where the simulation places the base frame
+
+        self._session = session
+        self._tel = session.telemetry
+        self._rec = session.recorder
+        session.telemetry.subscribers.append(self._on_row)
+        t0 = session.t
+        f = self._file
+        f.message("/robot_description", t0, {"data": robot_urdf(session.cfg.arm)})
+        q = np.array(_quats(BASE_TO_WORLD))
+        f.message("/tf_static", t0, tf_messages(WORLD_FRAME, (BASE_FRAME,), np.array([[_ns(t0)]]),
+                                                np.zeros((1, 1, 3)), q.reshape(1, 1, 4))[0])
+        f.message("/safety", t0, {"t_s": t0, "state": "running", "stop_kind": None, "reason": None})
+        f.log(t0, LOG_INFO, f"run started (preset {session.cfg.control.preset})")
+        if self._program_path is not None:
+            P = np.asarray(self._program_path, dtype=float)
+            f.poses("/program/path", t0, P[:, :3, 3], np.array(_quats(P)))
+
+    def _on_row(self, row) -> None:
+        """Telemetry subscriber: at a recording instant keep the sensor/marker pose rows; hand
+        the rows that are final over in batches."""
+        rec = self._rec
+        if rec is not None and len(rec) != self._n_rec:
+            self._n_rec = len(rec)
+            s = self._session
+            C = getattr(s.reference, "C", None) if s.true_marker else None  # playback: no marker
+            self._poses.append((self._n_rec - 1, row[0], s.true_sensor_rows(), None if C is None else C[:3].tolist()))
+        if self._tel.total_rows - self._encoded >= _LAG_ROWS + _BATCH_ROWS:
+            w0 = time.perf_counter()
+            self._flush(self._tel.total_rows - _LAG_ROWS)
+            self.write_wall_s += time.perf_counter() - w0
+
+    def _flush(self, upto: int) -> None:
+        tel = self._tel
+        n = upto - self._encoded
+        behind = tel.total_rows - self._encoded
+        if n > 0:
+            if behind > len(tel):  # cannot happen while the subscriber runs; a guard for direct use
+                raise RuntimeError("telemetry rows left the ring before they were written to the MCAP")
+            self._file.telemetry(tel.snapshot(last=behind).data[:n])
+            self._encoded = upto
+
+    def finish(self, result) -> None:
+        """Write the rest (rows, tool poses, paths, the stop) and save the file atomically."""
+        w0 = time.perf_counter()
+        f = self._file
+        if self._tel is not None:
+            self._flush(self._tel.total_rows)
+        t_end = self._session.t if self._session is not None else 0.0
+        program = getattr(result, "program", None)
+        if program is not None and len(program):
+            tt, pos, quat = program_in_base(program)
+            f.tf(tt, pos, quat, self._poses)
+            f.poses("/executed/path" if self._program_path is not None else "/program/path", t_end, pos, quat)
+        self._poses = []
+        stop = getattr(result, "stop", None)
+        if stop is not None:
+            f.message("/safety", stop.time_s, {"t_s": stop.time_s, "state": "protective-stop",
+                                               "stop_kind": stop.kind, "reason": stop.reason})
+            f.log(stop.time_s, LOG_ERROR, f"PROTECTIVE STOP ({stop.kind}): {stop.reason}")
+        report = getattr(result, "report", None)
+        if report is not None:
+            from trainer.files.atomic import json_default
+
+            f.message("/report", t_end, json.dumps(report, default=json_default).encode())
+        f.log(t_end, LOG_INFO, f"run ended at {t_end:.3f} s")
+        self.counts = f.save(self.path)
+        self.write_wall_s += time.perf_counter() - w0
+
+
+def read_channels(path) -> list[dict]:
+    """The channels of an MCAP file (mcap's own reader): topic, schema, encoding, message count."""
+    from mcap.reader import make_reader
+
+    from trainer.errors import ExchangeFileError
+
+    try:
+        with open(path, "rb") as fh:
+            summary = make_reader(fh).get_summary()
+    except OSError:
+        raise
+    except Exception as exc:
+        raise ExchangeFileError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+    if summary is None:
+        raise ExchangeFileError(f"{path}: MCAP file has no summary section (written incompletely?)")
+    counts = summary.statistics.channel_message_counts if summary.statistics else {}
+    out = []
+    for cid, ch in sorted(summary.channels.items()):
+        sch = summary.schemas.get(ch.schema_id)
+        out.append({"topic": ch.topic, "schema": sch.name if sch else "", "encoding": ch.message_encoding,
+                    "messages": int(counts.get(cid, 0))})
+    return out
+
+
