@@ -99,6 +99,11 @@ COMMANDS = {
     "analyze": [_opt("--out", OUTPUTS), _opt("--preset", PRESETS)],
     "reproduce": [],
     "identify": [_opt("--out", OUTPUTS), _num("--maxfev", ["1"])],
+    "export": [_opt("--format", ["ros2-bag", "joint-trajectory-yaml", "csv-joints", "x"]), _opt("--out", OUTPUTS),
+               _opt("--timing", ["optimal", "recorded", "x"])],
+    "import": [_opt("--topic", ["/tr400/joint_trajectory", "/nope"]), _opt("--out", OUTPUTS)],
+    "urdf": [_opt("--out", OUTPUTS), _opt("--scene", OUTPUTS)],
+    "mcap-info": [_flag("--json")],
     "sensor-table": [],
     "sweep-speed": [_opt("--operator", ["line", "nope"] + INPUTS), _num("--tol", ["0.5"]), _opt("--preset", PRESETS)],
     "sweep": [_opt("--grid", ["duration=0.02", "hydraulics.beta=5e8,1e9", "x=1", "nope"]),
@@ -107,7 +112,7 @@ COMMANDS = {
     "regress": [_opt("--junit", OUTPUTS), _opt("--json", OUTPUTS), _opt("--out-dir", OUTPUTS),
                 _opt("--only", ["s", "x"]), _opt("--tag", ["fast", "x"])],
 }
-POSITIONAL = {"playback": INPUTS, "recover": INPUTS, "analyze": ["5.3", "8.4", "9.9", ""], "regress": INPUTS}
+POSITIONAL = {"playback": INPUTS, "recover": INPUTS, "export": INPUTS, "import": INPUTS, "mcap-info": INPUTS, "analyze": ["5.3", "8.4", "9.9", ""], "regress": INPUTS}
 DURATION = {"record", "step", "demo", "sweep-speed", "sweep"}
 # what a command reads: positional and these flags
 INPUT_FLAGS = {"--operator", "--tool", "--scenario"}
@@ -207,6 +212,6 @@ def test_fuzz_draws_cover_every_command():
     from trainer.cli import build_parser
 
     sub = next(a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
-    mine = set(sub.choices) - {"film", "export", "import-program", "urdf", "mcap-info"}  # other helpers' new ones
+    mine = set(sub.choices) - {"film"}  # (film joins with issue 19)
     assert mine <= set(COMMANDS), mine - set(COMMANDS)
     assert np.all([c in COMMANDS for c in HEAVY])
