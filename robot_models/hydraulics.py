@@ -24,9 +24,10 @@ rigid θ3 as usual; nothing else is needed for (7.33) to hold.
 Integration (DESIGN.md 4.5): one linearised-implicit (Rosenbrock-Euler) step per physics
 step: δp = (I − dt·J)⁻¹·dt·f(p) with the 2×2 Jacobian J of the pressure equations, including
 the spool flows' pressure dependence and, for servo 3, the elastic term through τ. Stable
-at dt = 1 ms where explicit Euler is not. Plain Python floats: 5 small servos, no numpy.
-The engine runs a compiled twin of this step (``trainer/servo_kernel.py``, Numba), held
-bit-identical to it by ``tests/test_servo_kernel.py``; this module stays the model.
+at dt = 1 ms where explicit Euler is not. The step is written once, as functions over floats
+and flat containers (:func:`servo_update`, :func:`bank_update`, :func:`pressure_readings`,
+:func:`chamber_geometry`), compiled by Numba or run as Python (:mod:`robot_models._jit`);
+:class:`ServoBank` holds the state and hands its parameters to them.
 """
 from __future__ import annotations
 
@@ -34,6 +35,9 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+
+from robot_models import _jit
+from robot_models._jit import jit
 
 #: Joint index (0-based) of the servo driving link 3 (elastic, (7.29)).
 ELASTIC_SERVO = 2
@@ -157,6 +161,162 @@ class Linearization:
         return getattr(self, key)
 
 
+# ---------------------------------------------------------------- the per-step equations
+# A servo's constants, one flat row (ServoBank.step_constants, _Servo.k): geometry, valve, oil,
+# the elastic link and the exact ZOH discretisation of the valve dynamics (A3.22).
+(K_CYL, K_AREA, K_LEVER, K_HALF, K_DISP, K_VMIN, K_CS, K_PS, K_PMAX, K_PT, K_KL, K_BETA, K_IKS, K_VALVE,
+ K_A11, K_A12, K_E1, K_A21, K_A22, K_E2) = range(20)
+N_K = 20
+
+# The bank's state, one flat container (ServoBank.state): chamber pressures p1, p2 (Pa), spool
+# x and its rate, torque τ (N m) per servo; this step's pressure readings [p1, p2] per servo
+# (Pa); the row of the pressure-noise block the next reading takes.
+S_P1, S_P2, S_X, S_V, S_TAU, S_PM, S_NK = 0, 5, 10, 15, 20, 25, 35
+N_S = 36
+
+
+@jit
+def chamber_geometry(theta, k):
+    """(V1, V2 in m^3, D in m^3/rad) at actuator angle θ (rad) of the servo with constants ``k``.
+
+    Cylinder through a lever (A3.3), (A3.14): V1,2 = A·(L/2 ± a sin θ), D = A·a·cos θ; vane
+    (assumption): V1,2 = V/2 ± D θ. Never below the dead volume.
+    """
+    if k[K_CYL] != 0.0:
+        d = k[K_LEVER] * math.sin(theta)
+        V1 = k[K_AREA] * (k[K_HALF] + d)
+        V2 = k[K_AREA] * (k[K_HALF] - d)
+        D = k[K_DISP] * math.cos(theta)
+    else:
+        d = k[K_DISP] * theta
+        V1 = k[K_HALF] + d
+        V2 = k[K_HALF] - d
+        D = k[K_DISP]
+    vmin = k[K_VMIN]
+    if V1 < vmin:
+        V1 = vmin
+    if V2 < vmin:
+        V2 = vmin
+    return V1, V2, D
+
+
+@jit
+def servo_update(u, theta, dtheta, dt, p1, p2, x, v, tau, k):
+    """One servo's linearised-implicit step of ``dt`` s; returns the new (p1, p2, x, v, τ).
+
+    ``u``: valve command (clipped to [−1, 1]); ``theta``, ``dtheta``: rigid joint angle (rad)
+    and rate (rad/s); ``p1``, ``p2`` (Pa), spool ``x``, its rate ``v``, torque ``tau`` (N m):
+    the state before the step; ``k``: the servo's constants row.
+
+    Spool x (clipped u, or the exact ZOH step of (A3.22)); volumes V1, V2 and displacement D at
+    the actuator angle θa = θ + τ/ks (7.40); valve flows q1, q2 (A3.16), (A3.17) with
+    G = ∓∂q/∂p; f = ṗ of (A3.1), (A3.2); then (I − dt·J)·δp = dt·f with the elastic term of
+    servo 3 in J through τ̇/ks; clamp to [0, ps] (cavitation, relief); τ = D·(p1 − p2) (A3.9).
+    """
+    xc = u
+    if xc > 1.0:
+        xc = 1.0
+    elif xc < -1.0:
+        xc = -1.0
+    if k[K_VALVE] != 0.0:
+        v_new = k[K_A21] * x + k[K_A22] * v + k[K_E2] * xc
+        x = k[K_A11] * x + k[K_A12] * v + k[K_E1] * xc
+        v = v_new
+        if x > 1.0:
+            x = 1.0
+            v = 0.0
+        elif x < -1.0:
+            x = -1.0
+            v = 0.0
+    else:
+        x = xc
+    iks = k[K_IKS]
+    ta = theta
+    if iks != 0.0:
+        ta = theta + tau * iks
+    V1, V2, D = chamber_geometry(ta, k)
+    ps = k[K_PS]
+    pt = k[K_PT]
+    kl = k[K_KL]
+    c = k[K_CS] * x
+    if x >= 0.0:
+        r1 = ps - p1
+        r2 = p2
+    else:
+        r1 = p1
+        r2 = ps - p2
+    s1 = (r1 if r1 > 0.0 else -r1) + pt
+    s2 = (r2 if r2 > 0.0 else -r2) + pt
+    i1 = 1.0 / math.sqrt(s1)
+    i2 = 1.0 / math.sqrt(s2)
+    ac = 0.5 * (c if c > 0.0 else -c)
+    G1 = ac * (s1 + pt) * i1 / s1
+    G2 = ac * (s2 + pt) * i2 / s2
+    ql = kl * (p1 - p2)
+    qm = D * dtheta
+    c1 = k[K_BETA] * dt / V1
+    c2 = k[K_BETA] * dt / V2
+    b1 = c1 * (c * r1 * i1 - ql - qm)
+    b2 = c2 * (ql + qm - c * r2 * i2)
+    H = kl
+    if iks != 0.0:
+        H = kl + D * D * iks / dt
+    m11 = 1.0 + c1 * (G1 + H)
+    m12 = c1 * H
+    m21 = c2 * H
+    m22 = 1.0 + c2 * (G2 + H)
+    det = m11 * m22 - m12 * m21
+    p1 += (m22 * b1 + m12 * b2) / det
+    p2 += (m11 * b2 + m21 * b1) / det
+    pmax = k[K_PMAX]
+    if p1 < 0.0:
+        p1 = 0.0
+    elif p1 > pmax:
+        p1 = pmax
+    if p2 < 0.0:
+        p2 = 0.0
+    elif p2 > pmax:
+        p2 = pmax
+    return p1, p2, x, v, D * (p1 - p2)
+
+
+@jit
+def bank_update(u, theta, dtheta, dt, S, K):
+    """The five servos' step (:func:`servo_update`) on the bank's state ``S`` in place.
+
+    ``u``, ``theta``, ``dtheta``: 5 valve commands, rigid joint angles (rad), rates (rad/s);
+    ``K``: the five constants rows.
+    """
+    for j in range(5):
+        p1, p2, x, v, tau = servo_update(u[j], theta[j], dtheta[j], dt, S[S_P1 + j], S[S_P2 + j],
+                                         S[S_X + j], S[S_V + j], S[S_TAU + j], K[j])
+        S[S_P1 + j] = p1
+        S[S_P2 + j] = p2
+        S[S_X + j] = x
+        S[S_V + j] = v
+        S[S_TAU + j] = tau
+
+
+@jit
+def pressure_readings(S, NZ, noisy):
+    """The pressure sensors: this step's readings p + noise into ``S`` (the PM slots), Pa.
+
+    ``NZ``: the noise block, one row of 10 per step ([p1, p2] per servo), its next row at S's
+    NK slot; ``noisy``: False reads the pressures as they are.
+    """
+    if noisy:
+        n = int(S[S_NK])
+        S[S_NK] = n + 1
+        row = NZ[n]
+        for j in range(5):
+            S[S_PM + 2 * j] = S[S_P1 + j] + row[2 * j]
+            S[S_PM + 2 * j + 1] = S[S_P2 + j] + row[2 * j + 1]
+    else:
+        for j in range(5):
+            S[S_PM + 2 * j] = S[S_P1 + j]
+            S[S_PM + 2 * j + 1] = S[S_P2 + j]
+
+
 # ---------------------------------------------------------------- orifice flow
 def _g(dp: float, pt: float) -> float:
     """Regularised square-root orifice law g(Δp) ≈ sign(Δp)·√|Δp| (A3.16); linear below ``pt``."""
@@ -186,15 +346,31 @@ class _Servo:
         #: spool-opening scale: c = kv·x / g(ps/2), so that q = kv·x at p1 = p2 = ps/2 (A3.20), (A3.21)
         self.c_scale = self.kv / _g(0.5 * self.ps, self.pt)
 
-    # geometry: overridden
-    def geometry(self, theta: float) -> tuple[float, float, float]:
-        """(V1, V2 in m^3, D in m^3/rad) at actuator angle θ (rad)."""
+    def _shape(self) -> list:
+        """The geometry part of the constants row: [is cylinder, A, a, half, D or A·a, V min]."""
         raise NotImplementedError
+
+    def constants(self, supply: float | None = None, inv_ks: float = 0.0, valve=(0.0,) * 6) -> list:
+        """This servo's constants row for :func:`servo_update` (plain floats).
+
+        ``supply``: the supply pressure now (Pa, default ps; the clamps stay at the nominal ps:
+        relief valve); ``inv_ks``: 1/ks of an elastic link (rad/(N m), 0: rigid); ``valve``: the
+        valve dynamics' discretisation (:func:`_valve_discretization`) for the step.
+        """
+        ps = self.ps if supply is None else min(float(supply), self.ps)
+        return [*self._shape(), self.c_scale, ps, self.ps, self.pt, self.k_leak, self.beta, float(inv_ks),
+                1.0 if self.params.valve_dynamics else 0.0, *valve]
+
+    def geometry(self, theta: float) -> tuple[float, float, float]:
+        """(V1, V2 in m^3, D in m^3/rad) at actuator angle θ (rad): :func:`chamber_geometry`."""
+        return chamber_geometry(float(theta), self.k)
 
     def pressure_rates(self, p1: float, p2: float, x: float, theta: float, dtheta: float) -> tuple[float, float]:
         """(ṗ1, ṗ2) in Pa/s of (A3.1), (A3.2) with the valve flows (A3.16), (A3.17).
 
         ``x``: spool position in [−1, 1]; ``theta``, ``dtheta``: actuator angle (rad), rate (rad/s).
+        The explicit rates (for :meth:`linearize`); the engine's step solves them implicitly
+        (:func:`servo_update`).
         """
         V1, V2, D = self.geometry(theta)
         c = self.c_scale * x
@@ -248,12 +424,11 @@ class CylinderServo(_Servo):
         p = self.params
         self.A, self.a, self.half = float(p.A), float(p.a), 0.5 * float(p.L)
         self.v_min = p.min_volume_frac * p.A * p.L
+        #: the constants row at nominal supply, rigid (what :meth:`geometry` hands to :func:`chamber_geometry`)
+        self.k = _jit.vector(self.constants())
 
-    def geometry(self, theta):
-        d = self.a * math.sin(theta)
-        A = self.A
-        return (max(A * (self.half + d), self.v_min), max(A * (self.half - d), self.v_min),
-                A * self.a * math.cos(theta))
+    def _shape(self) -> list:
+        return [1.0, self.A, self.a, self.half, self.A * self.a, self.v_min]
 
 
 class VaneServo(_Servo):
@@ -266,10 +441,10 @@ class VaneServo(_Servo):
         p = self.params
         self.D, self.half = float(p.D), 0.5 * float(p.V_total)
         self.v_min = p.min_volume_frac * p.V_total
+        self.k = _jit.vector(self.constants())
 
-    def geometry(self, theta):
-        d = self.D * theta
-        return max(self.half + d, self.v_min), max(self.half - d, self.v_min), self.D
+    def _shape(self) -> list:
+        return [0.0, 0.0, 0.0, self.half, self.D, self.v_min]
 
 
 def tip_rotation(tau3: float, ks: float) -> float:
@@ -299,7 +474,14 @@ class ServoBank:
 
     ``params``: :class:`HydraulicsParams`; ``ks``: link-3 bending stiffness (N m/rad, A2.2),
     used for servo 3 when ``params.link3_elastic``.
+
+    The state lives in one flat container, :attr:`state` (layout ``S_*``), which the step
+    functions (:func:`bank_update`, :func:`pressure_readings`) update in place; the methods
+    below read it and step it.
     """
+
+    #: how many physics steps of sensor noise are drawn from the generator at once
+    NOISE_BLOCK = 512
 
     def __init__(self, params: HydraulicsParams | None = None, ks: float = 500e3):
         self.params = params or HydraulicsParams()
@@ -310,15 +492,10 @@ class ServoBank:
         if self.params.link3_elastic:
             self.inv_ks[ELASTIC_SERVO] = 1.0 / self.ks
         self._valve_cache: dict = {}
-        self._vc, self._vc_dt = None, None
-        self._update = _compile_update(self.servos, self.inv_ks)
+        self._K, self._K_key = None, None
         self._supply = float(self.params.ps)
-        self._noise, self._noise_rng, self._noise_k = None, None, 0
-        self._p1 = [0.0] * 5
-        self._p2 = [0.0] * 5
-        self._x = [0.0] * 5
-        self._v = [0.0] * 5
-        self._tau = [0.0] * 5
+        self._noise, self._noise_rng = _jit.block(np.zeros((1, 10))), None
+        self.state = _jit.vector([0.0] * N_S)
         self.reset(np.zeros(5))
 
     # ---- state ----
@@ -331,6 +508,7 @@ class ServoBank:
         th = [float(t) for t in theta]
         tau = [0.0] * 5 if tau_hold is None else [float(t) for t in tau_hold]
         self.hold_command = [0.0] * 5
+        S = self.state
         for j, s in enumerate(self.servos):
             ta = th[j] + tau[j] * self.inv_ks[j]
             D = s.geometry(ta)[2]
@@ -338,15 +516,15 @@ class ServoBank:
             ps = s.ps
             p1 = min(max(0.5 * (ps + dp), 0.0), ps)
             p2 = min(max(0.5 * (ps - dp), 0.0), ps)
-            self._p1[j], self._p2[j] = p1, p2
-            self._tau[j] = D * (p1 - p2)
+            S[S_P1 + j], S[S_P2 + j] = p1, p2
+            S[S_TAU + j] = D * (p1 - p2)
             # spool that makes the valve flow equal the leakage
             ql = s.k_leak * (p1 - p2)
             g = _g(ps - p1, s.pt) if ql >= 0 else _g(p1, s.pt)
             x = ql / (s.c_scale * g) if g > 0 else 0.0
             x = min(max(x, -1.0), 1.0)
             self.hold_command[j] = x
-            self._x[j], self._v[j] = x, 0.0
+            S[S_X + j], S[S_V + j] = x, 0.0
 
     @property
     def supply_pressure(self) -> float:
@@ -355,9 +533,17 @@ class ServoBank:
 
     def set_supply_pressure(self, ps: float) -> None:
         """Change the supply pressure (Pa, 0 ≤ ps ≤ nominal), e.g. a pump fault; clamps stay at nominal."""
-        ps = min(max(float(ps), 0.0), float(self.params.ps))
-        self._supply = ps
-        self._update = _compile_update(self.servos, self.inv_ks, supply=ps)
+        self._supply = min(max(float(ps), 0.0), float(self.params.ps))
+
+    def step_constants(self, dt: float):
+        """The five servos' constants rows for :func:`servo_update` at step ``dt`` s and the supply
+        pressure now (built again only when either changes)."""
+        key = (dt, self._supply)
+        if key != self._K_key:
+            self._K = _jit.table([s.constants(self._supply, self.inv_ks[j], self._valve(j, dt))
+                                  for j, s in enumerate(self.servos)])
+            self._K_key = key
+        return self._K
 
     @property
     def pressures(self) -> np.ndarray:
@@ -366,62 +552,75 @@ class ServoBank:
 
     def pressure_list(self) -> list:
         """True chamber pressures as 5 lists [p1, p2] of floats (Pa): :attr:`pressures` without numpy."""
-        p1, p2 = self._p1, self._p2
+        p1, p2 = self.chamber_pressures()
         return [[p1[0], p2[0]], [p1[1], p2[1]], [p1[2], p2[2]], [p1[3], p2[3]], [p1[4], p2[4]]]
 
     def chamber_pressures(self) -> tuple[list, list]:
         """True chamber pressures as two lists of 5 floats (Pa): ([p1 per servo], [p2 per servo])."""
-        return self._p1[:], self._p2[:]
+        return _jit.floats(self.state, S_P1, S_P1 + 5), _jit.floats(self.state, S_P2, S_P2 + 5)
 
-    #: how many physics steps of sensor noise are drawn from the generator at once
-    NOISE_BLOCK = 512
+    @property
+    def noisy(self) -> bool:
+        """Whether the pressure sensors add noise (``params.pressure_noise_std`` > 0)."""
+        return self.params.pressure_noise_std > 0
+
+    def noise_rows(self, rng: np.random.Generator):
+        """(the pressure-noise block, rows of it left) for the next readings; a new block of
+        :data:`NOISE_BLOCK` steps × 10 is drawn from ``rng`` when this one is used up (one numpy
+        call per block instead of one per 1 ms step; the same sequence for the same seed)."""
+        if not self.noisy:
+            return self._noise, 1 << 30
+        k = int(self.state[S_NK])
+        if self._noise_rng is not rng or k >= len(self._noise):
+            std = self.params.pressure_noise_std
+            self._noise = _jit.block(rng.normal(0.0, std, size=(self.NOISE_BLOCK, 5, 2)).reshape(self.NOISE_BLOCK, 10))
+            self._noise_rng, k = rng, 0
+            self.state[S_NK] = 0.0
+        return self._noise, len(self._noise) - k
+
+    def noise_block(self):
+        """(the pressure-noise block, rows of it left), drawing nothing."""
+        if not self.noisy:
+            return self._noise, 1 << 30
+        return self._noise, len(self._noise) - int(self.state[S_NK])
+
+    def read_pressures(self, rng: np.random.Generator) -> None:
+        """Take this step's pressure readings (:func:`pressure_readings`) into the state."""
+        NZ, _ = self.noise_rows(rng)
+        pressure_readings(self.state, NZ, self.noisy)
+
+    def readings(self) -> list:
+        """The last pressure readings as 5 lists [p1, p2] of floats (Pa)."""
+        pm = _jit.floats(self.state, S_PM, S_PM + 10)
+        return [pm[0:2], pm[2:4], pm[4:6], pm[6:8], pm[8:10]]
 
     def measured_pressures(self, rng: np.random.Generator) -> np.ndarray:
-        """Chamber pressures as the pressure sensors read them, (5, 2) Pa, with Gaussian noise.
-
-        The noise is drawn from ``rng`` in blocks of :data:`NOISE_BLOCK` steps (one numpy call
-        per block instead of one per 1 ms step); the sequence is the same for the same seed.
-        """
+        """Chamber pressures as the pressure sensors read them, (5, 2) Pa, with Gaussian noise
+        (:meth:`noise_rows`)."""
         return np.array(self.measured_pressure_list(rng))
-
-    def _draw_noise(self, rng: np.random.Generator) -> np.ndarray:
-        """A new block of pressure-sensor noise from ``rng``: :data:`NOISE_BLOCK` steps × 5 × 2 (Pa).
-
-        Kept as the array: a step takes its row with one ``tolist`` (turning the whole block into
-        nested lists cost more than the rows it saved)."""
-        std = self.params.pressure_noise_std
-        self._noise = buf = rng.normal(0.0, std, size=(self.NOISE_BLOCK, 5, 2))
-        self._noise_rng, self._noise_k = rng, 0
-        return buf
 
     def measured_pressure_list(self, rng: np.random.Generator) -> list:
         """:meth:`measured_pressures` as 5 lists [p1, p2] of floats (Pa): the engine's per-step read."""
-        p1, p2 = self._p1, self._p2
-        if self.params.pressure_noise_std > 0:
-            buf = self._noise
-            k = self._noise_k
-            if buf is None or self._noise_rng is not rng or k >= len(buf):
-                buf = self._draw_noise(rng)
-                k = 0
-            self._noise_k = k + 1
-            (a0, b0), (a1, b1), (a2, b2), (a3, b3), (a4, b4) = buf[k].tolist()
-            return [[p1[0] + a0, p2[0] + b0], [p1[1] + a1, p2[1] + b1], [p1[2] + a2, p2[2] + b2],
-                    [p1[3] + a3, p2[3] + b3], [p1[4] + a4, p2[4] + b4]]
-        return [[p1[0], p2[0]], [p1[1], p2[1]], [p1[2], p2[2]], [p1[3], p2[3]], [p1[4], p2[4]]]
+        self.read_pressures(rng)
+        return self.readings()
 
     @property
     def torques(self) -> np.ndarray:
         """Joint torques τ of the last step, (5,) N m."""
-        return np.array(self._tau)
+        return np.array(self.torque_list())
+
+    def torque_list(self) -> list:
+        """:attr:`torques` as a list of 5 floats (N m)."""
+        return _jit.floats(self.state, S_TAU, S_TAU + 5)
 
     @property
     def spools(self) -> np.ndarray:
         """Spool positions x, (5,) in [−1, 1]."""
-        return np.array(self._x)
+        return np.array(_jit.floats(self.state, S_X, S_X + 5))
 
     def link3_deflection(self) -> float:
         """Quasi-static deflection q3 = τ3/ks of link 3 (7.29), rad (0 if not elastic)."""
-        return self._tau[ELASTIC_SERVO] * self.inv_ks[ELASTIC_SERVO]
+        return float(self.state[S_TAU + ELASTIC_SERVO]) * self.inv_ks[ELASTIC_SERVO]
 
     def actuator_angles(self, theta) -> np.ndarray:
         """Lever/actuator angles (what joint-angle sensors read, (7.40)): θ with θ3 + τ3/ks. rad."""
@@ -442,101 +641,17 @@ class ServoBank:
 
         ``u``: (5,) valve commands (clipped to [−1, 1]); ``theta``, ``dtheta``: (5,) rigid joint
         angles (rad) and rates (rad/s) from the arm. One linearised-implicit step per servo
-        (see :data:`_SERVO_UPDATE` for the equations; the five updates are unrolled with the
-        servos' constants inlined, which is what makes the step take a few µs).
+        (:func:`servo_update`).
         """
         return np.array(self.step_list(u, theta, dtheta, dt))
 
     def step_list(self, u, theta, dtheta, dt: float) -> list:
-        """:meth:`step` returning τ as a list of 5 floats (N m); lists in are used as they are."""
-        uu = u if type(u) is list else [float(v) for v in u]
-        th = theta if type(theta) is list else [float(v) for v in theta]
-        dth = dtheta if type(dtheta) is list else [float(v) for v in dtheta]
-        if dt != self._vc_dt:
-            self._vc = [self._valve(j, dt) for j in range(5)]
-            self._vc_dt = dt
-        tau = self._tau
-        self._update(uu, th, dth, dt, self._p1, self._p2, self._x, self._v, tau, self._vc)
-        return tau[:]
+        """:meth:`step` returning τ as a list of 5 floats (N m)."""
+        bank_update(_five(u), _five(theta), _five(dtheta), float(dt), self.state, self.step_constants(dt))
+        return self.torque_list()
 
 
-#: One servo's linearised-implicit update, the body of :meth:`ServoBank.step` (Python source,
-#: formatted per servo with its constants; ``{j}`` is the servo index).
-#:   spool x (clipped u, or the exact ZOH step of (A3.22)); chamber volumes V1, V2 and
-#:   displacement D at the actuator angle θa = θ + τ/ks (7.40); valve flows q1, q2 (A3.16),
-#:   (A3.17) with G = ∓∂q/∂p; f = ṗ of (A3.1), (A3.2); then (I − dt·J) δp = dt·f, with the
-#:   elastic term of servo 3 in J through τ̇/ks; clamp to [0, ps] (cavitation, relief).
-_SERVO_UPDATE = """
-    x = uu[{j}]
-    if x > 1.0: x = 1.0
-    elif x < -1.0: x = -1.0
-{valve}    X[{j}] = x
-    p1 = P1[{j}]; p2 = P2[{j}]
-    ta = th[{j}]{elastic_angle}
-{geometry}    if V1 < {vmin!r}: V1 = {vmin!r}
-    if V2 < {vmin!r}: V2 = {vmin!r}
-    c = {cs!r} * x
-    if x >= 0.0:
-        r1 = {ps!r} - p1; r2 = p2
-    else:
-        r1 = p1; r2 = {ps!r} - p2
-    s1 = (r1 if r1 > 0.0 else -r1) + {pt!r}
-    s2 = (r2 if r2 > 0.0 else -r2) + {pt!r}
-    i1 = 1.0 / sqrt(s1); i2 = 1.0 / sqrt(s2)
-    ac = 0.5 * (c if c > 0.0 else -c)
-    G1 = ac * (s1 + {pt!r}) * i1 / s1
-    G2 = ac * (s2 + {pt!r}) * i2 / s2
-    ql = {kl!r} * (p1 - p2)
-    qm = D * dth[{j}]
-    c1 = {beta!r} * dt / V1
-    c2 = {beta!r} * dt / V2
-    b1 = c1 * (c * r1 * i1 - ql - qm)
-    b2 = c2 * (ql + qm - c * r2 * i2)
-    H = {kl!r}{elastic_H}
-    m11 = 1.0 + c1 * (G1 + H); m12 = c1 * H
-    m21 = c2 * H; m22 = 1.0 + c2 * (G2 + H)
-    det = m11 * m22 - m12 * m21
-    p1 += (m22 * b1 + m12 * b2) / det
-    p2 += (m11 * b2 + m21 * b1) / det
-    if p1 < 0.0: p1 = 0.0
-    elif p1 > {pmax!r}: p1 = {pmax!r}
-    if p2 < 0.0: p2 = 0.0
-    elif p2 > {pmax!r}: p2 = {pmax!r}
-    P1[{j}] = p1; P2[{j}] = p2
-    TAU[{j}] = D * (p1 - p2)
-"""
-
-_VALVE_UPDATE = """    a11, a12, e1, a21, a22, e2 = vc[{j}]
-    x0 = X[{j}]; v0 = V[{j}]
-    V[{j}] = a21 * x0 + a22 * v0 + e2 * x
-    x = a11 * x0 + a12 * v0 + e1 * x
-    if x > 1.0: x = 1.0; V[{j}] = 0.0
-    elif x < -1.0: x = -1.0; V[{j}] = 0.0
-"""
-
-
-def _compile_update(servos, inv_ks, supply=None):
-    """Build ``_update(uu, th, dth, dt, P1, P2, X, V, TAU, vc)``: the five servo updates unrolled.
-
-    ``supply``: the supply pressure now (Pa; default each servo's ps); the clamps stay at the
-    nominal ps (relief valve).
-    """
-    lines = ["def _update(uu, th, dth, dt, P1, P2, X, V, TAU, vc):"]
-    for j, s in enumerate(servos):
-        if s.kind == "cylinder":
-            geometry = (f"    d = {s.a!r} * sin(ta)\n    V1 = {s.A!r} * ({s.half!r} + d)\n"
-                        f"    V2 = {s.A!r} * ({s.half!r} - d)\n    D = {s.A * s.a!r} * cos(ta)\n")
-        else:
-            geometry = (f"    d = {s.D!r} * ta\n    V1 = {s.half!r} + d\n    V2 = {s.half!r} - d\n"
-                        f"    D = {s.D!r}\n")
-        iks = inv_ks[j]
-        lines.append(_SERVO_UPDATE.format(
-            j=j, vmin=s.v_min, cs=s.c_scale, ps=s.ps if supply is None else min(float(supply), s.ps), pmax=s.ps, pt=s.pt, kl=s.k_leak, beta=s.beta,
-            geometry=geometry,
-            valve=_VALVE_UPDATE.format(j=j) if s.params.valve_dynamics else "",
-            elastic_angle=f" + TAU[{j}] * {iks!r}" if iks else "",
-            elastic_H=f" + D * D * {iks!r} / dt" if iks else ""))
-    src = "\n".join(lines)
-    ns = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos}
-    exec(compile(src, "<robot_models.hydraulics ServoBank update>", "exec"), ns)
-    return ns["_update"]
+def _five(values) -> tuple:
+    """Five floats as a tuple (what the step functions take in either form)."""
+    a, b, c, d, e = values
+    return float(a), float(b), float(c), float(d), float(e)

@@ -92,13 +92,13 @@ def test_anti_windup_stops_the_integrator_while_saturated():
         for _ in range(5):
             u = c.command(np.zeros(5), np.zeros(5), np.full((5, 2), 3.5e6))
     assert u[2] == 1.0
-    assert c._i[2] == 0.0
+    assert c.integrators()[2] == 0.0
     off = ServoController.from_preset("zn-pi", HydraulicsParams(), TR400Params(),
                                       params=ControlParams(anti_windup=False))
     for _ in range(10):
         off.set_error([0.0, 0.0, 0.5, 0.0, 0.0])
         off.command(np.zeros(5), np.zeros(5), np.full((5, 2), 3.5e6))
-    assert off._i[2] > 0.0
+    assert off.integrators()[2] > 0.0
 
 
 def test_table_presets_run_at_the_sample_time_and_fb_every_step():

@@ -1,18 +1,50 @@
-"""The switch for compiled kernels (trainer/jit.py): TR400_JIT=0 runs the models as Python."""
+"""The compiled/interpreted switch (robot_models/_jit.py): TR400_JIT=0 runs the same functions as
+Python, with the same results; and the engine's results do not move (telemetry fingerprints)."""
 from __future__ import annotations
 
 import os
 import subprocess
 import sys
 
+import numba  # noqa: F401  (declared dependency: a broken install fails, it does not skip)
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-PROBE = ("from trainer.engine import jit; from trainer.config import make_config; "
-         "from trainer.record.operators import make_operator; from trainer.record.run import build_record_session; "
-         "s = build_record_session(make_config(), make_operator('zigzag')); r = s.run(0.05); "
-         "print(jit.enabled(), s._fast is not None, s.reference.compiled, r.report['max_radial_deviation_m'])")
+#: sha256 (first 16 hex digits) of the telemetry and recorded samples of a 1.5 s zigzag record
+#: run, and of the telemetry and executed samples of its playback in a new frame, on the default
+#: configuration. Set from the engine before the per-step models were written once; a change to
+#: the models' numbers shows up here first.
+RECORD_FINGERPRINT = "d2b246e765622332"
+PLAYBACK_FINGERPRINT = "6f9b4c3248aec866"
+
+PROBE = """
+import hashlib
+import numpy as np
+from robot_models import _jit
+from trainer.config import make_config
+from trainer.playback import frame_from_flag, plan_playback
+from trainer.playback.run import playback_run
+from trainer.record.operators import make_operator
+from trainer.record.run import build_record_session
+
+def digest(*arrays):
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    return h.hexdigest()[:16]
+
+cfg = make_config()
+s = build_record_session(cfg, make_operator("zigzag"))
+try:
+    r = s.run(1.5)
+finally:
+    s.close()
+plan = plan_playback(r.program, frame=frame_from_flag("0.05,0,-0.05,0,5,0"), arm=cfg.arm, hydraulics=cfg.hydraulics)
+p = playback_run(cfg, plan)
+print(_jit.ENABLED, digest(r.telemetry.snapshot().data, r.program.position, r.program.joints),
+      digest(p.telemetry.snapshot().data, p.program.position))
+"""
 
 
 def _probe(env_jit: str | None) -> list[str]:
@@ -26,33 +58,37 @@ def _probe(env_jit: str | None) -> list[str]:
     return out.stdout.split()
 
 
-def test_tr400_jit_0_runs_the_python_models_with_the_same_result():
-    pytest.importorskip("numba")
-    on, off = _probe(None), _probe("0")
-    assert on[:3] == ["True", "True", "True"]
-    assert off[:3] == ["False", "False", "False"]
-    assert on[3] == off[3]  # the same run, to the last digit printed
+@pytest.mark.parametrize("env_jit, compiled", [(None, "True"), ("0", "False")])
+def test_record_and_playback_runs_keep_their_fingerprints_compiled_or_not(env_jit, compiled):
+    assert _probe(env_jit) == [compiled, RECORD_FINGERPRINT, PLAYBACK_FINGERPRINT]
 
 
-def test_njit_hands_back_the_function_itself_when_off(monkeypatch):
-    from trainer.engine import jit
+def test_jit_hands_back_the_function_itself_when_off():
+    code = ("from robot_models import _jit\n"
+            "def f(x):\n    return 2.0 * x\n"
+            "assert not _jit.enabled() and _jit.jit(f) is f and _jit.vector([1, 2]) == [1.0, 2.0]\n"
+            "from trainer.record import warmup\n"
+            "assert warmup.warm_up_in_background() is None\nwarmup.warm_up()\n")
+    env = dict(os.environ, TR400_JIT="0")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
 
-    monkeypatch.setattr(jit, "_enabled", False)
 
-    def f(x):
-        return 2.0 * x
-
-    assert jit.njit(f) is f
-    assert jit.warm_up_in_background() is None
-    jit.warm_up()  # a no-op
+def test_the_switch_does_not_import_the_record_run():
+    """trainer.engine.jit is the engine's on/off switch: importing it loads no record-run wiring."""
+    code = ("import sys; import trainer.engine.jit\n"
+            "bad = [m for m in sys.modules if m.startswith(('trainer.record', 'trainer.playback', 'trainer.cli'))]\n"
+            "assert not bad, bad\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
 
 
 def test_the_background_warm_up_compiles_in_its_own_process():
-    pytest.importorskip("numba")
-    from trainer.engine import jit
+    from robot_models import _jit
+    from trainer.record import warmup
 
-    if not jit.enabled():
-        pytest.skip("compiled kernels are off here")
-    p = jit.warm_up_in_background()
+    if not _jit.enabled():
+        pytest.skip("compiled kernels are off here (TR400_JIT=0)")
+    p = warmup.warm_up_in_background()
     assert p is not None and p.pid != os.getpid()
     assert p.wait(timeout=300) == 0

@@ -59,11 +59,11 @@ def run(argv=None) -> int:
         print(f"tr400: cannot open the desktop application: {reason}", file=sys.stderr)
         print("tr400: the headless commands need no display: python main.py --help", file=sys.stderr)
         return 1
-    from trainer.engine import jit
+    from trainer.record import warmup
 
     # compile the engine's kernels in a quiet side process (seconds, once per machine) while the
     # window opens, so that the first run starts at once
-    warm = jit.warm_up_in_background()
+    warm = warmup.warm_up_in_background()
     app = make_app(argv)
     from .main_window import MainWindow
 

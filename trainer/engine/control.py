@@ -34,8 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_models import servo_linear
-from robot_models.hydraulics import HydraulicsParams, make_servo
+from robot_models import _jit, servo_linear
+from robot_models._jit import jit
+from robot_models.hydraulics import HydraulicsParams, _five, make_servo
 from robot_models.tr400 import TR400Params
 
 from trainer.errors import ConfigError
@@ -53,6 +54,8 @@ TABLE_A41 = {
 }
 #: Sample time of the experiments (A4.1), s: the T in (A4.3), (A4.4), (A4.6).
 T_EXPERIMENT = 5e-3
+
+_ZERO5 = _jit.vector([0.0] * 5)
 
 
 @dataclass
@@ -161,11 +164,111 @@ def _preset_gains(name: str, hyd: HydraulicsParams, arm: TR400Params) -> list[Se
     return out
 
 
+# ---------------------------------------------------------------- the per-step equations
+# The controller's state, one flat container (ServoController.state): per servo the inner
+# loop's command held between inner updates, the velocity reference v (rad/s), the command
+# held over a period, e(k), e(k−1) (rad), the integrator (table: valve units; scaled/fb:
+# ∫e dt, rad s), the feed-forward, the command before clipping and after; the step count; 1
+# while a positional sample is fresh.
+C_UFB, C_V, C_HELD, C_E, C_EPREV, C_I, C_UFF, C_U, C_OUT = 0, 5, 10, 15, 20, 25, 30, 35, 40
+C_K, C_FRESH = 45, 46
+N_C = 47
+# Columns of the inner plan (ServoController.inner_plan), one row per servo: "fb" (8.4) gains
+# and the displacement for τ̂ = Δp·D(θ) (A·a or D, is cylinder); "table" (A4.1) gains, uses Δp.
+I_FB, I_GTAU, I_GV, I_AD, I_CYL, I_TABLE, I_CP, I_CD, I_CT, I_DP = range(10)
+# Columns of the positional plan (ServoController.positional_plan): is table, ci, integrates, Ti,
+# kp, has an input scaling, the scaling kh/ku, the proportional gain the anti-windup looks at.
+Q_TABLE, Q_CI, Q_INTEG, Q_TI, Q_KP, Q_SCALED, Q_SCALE, Q_PGAIN = range(8)
+
+
+@jit
+def positional_update(e, uff, CS, PP, T, anti_windup):
+    """The positional loop at a sample (every ``T`` s): new errors ``e`` (5, rad) and feed-forward
+    ``uff`` (5) into the state ``CS``; integrators and the held commands.
+
+    Table i(k) += ci·e (A4.1); scaled/fb ∫e += e·T, v = kp·(e + ∫e/Ti), scaled held = (kh/ku)·v
+    (8.2). Anti-windup: no integration while the valve is saturated in the direction e pushes,
+    nor while the proportional part alone would saturate it (integrator separation).
+    """
+    for j in range(5):
+        CS[C_EPREV + j] = CS[C_E + j]
+        CS[C_E + j] = e[j]
+        CS[C_UFF + j] = uff[j]
+    for j in range(5):
+        q = PP[j]
+        ej = e[j]
+        if anti_windup:
+            u = CS[C_U + j]
+            hold = (u >= 1.0 and ej > 0) or (u <= -1.0 and ej < 0) or abs(q[Q_PGAIN] * ej) >= 1.0
+        else:
+            hold = False
+        if q[Q_TABLE] != 0.0:
+            if not hold:
+                CS[C_I + j] += q[Q_CI] * ej
+        else:
+            integrates = q[Q_INTEG] != 0.0
+            if integrates and not hold:
+                CS[C_I + j] += ej * T
+            v = q[Q_KP] * (ej + (CS[C_I + j] / q[Q_TI] if integrates else 0.0))
+            CS[C_V + j] = v
+            if q[Q_SCALED] != 0.0:
+                CS[C_HELD + j] = q[Q_SCALE] * v
+    CS[C_FRESH] = 1.0
+
+
+@jit
+def _servo_command(CS, IP, j):
+    """Servo j's command: the inner loop's or the held one, + feed-forward; kept before and after
+    clipping to [−1, 1], which is returned."""
+    u = (CS[C_UFB + j] if IP[j][I_FB] != 0.0 else CS[C_HELD + j]) + CS[C_UFF + j]
+    CS[C_U + j] = u
+    out = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+    CS[C_OUT + j] = out
+    return out
+
+
+@jit
+def inner_command(theta, dtheta, pm, o, CS, IP, n_inner):
+    """Valve commands (5-tuple in [−1, 1]) for this physics step.
+
+    ``theta`` (5, rad), ``dtheta`` (5, rad/s): the joint sensors; ``pm[o:o+10]``: the measured
+    chamber pressures [p1, p2] per servo (Pa); ``CS``: the state; ``IP``: the inner plan.
+    "fb" (8.4): u = −gτ·τ̂ + gv·(v − θ̇) with τ̂ = Δp·D(θ) (7.37), D = A·a·cos θ (A3.14) or the
+    vane's D, every ``n_inner`` steps; "table" (A4.1) at the first step after a positional
+    sample, with the measured Δp, and "scaled" (8.2): held. Then + feed-forward, clipped.
+    """
+    k = int(CS[C_K])
+    CS[C_K] = k + 1
+    if k % n_inner == 0:
+        for j in range(5):
+            r = IP[j]
+            if r[I_FB] != 0.0:
+                D = r[I_AD] * math.cos(theta[j]) if r[I_CYL] != 0.0 else r[I_AD]
+                tau = (pm[o + 2 * j] - pm[o + 2 * j + 1]) * D
+                CS[C_UFB + j] = -r[I_GTAU] * tau + r[I_GV] * (CS[C_V + j] - dtheta[j])
+    if CS[C_FRESH] != 0.0:
+        CS[C_FRESH] = 0.0
+        for j in range(5):
+            r = IP[j]
+            if r[I_TABLE] != 0.0:
+                ej = CS[C_E + j]
+                if r[I_DP] != 0.0:
+                    dp = pm[o + 2 * j] - pm[o + 2 * j + 1]
+                    CS[C_HELD + j] = (CS[C_I + j] + r[I_CP] * ej + r[I_CD] * (ej - CS[C_EPREV + j])
+                                      - r[I_CT] * dp)
+                else:
+                    CS[C_HELD + j] = r[I_CP] * ej
+    return (_servo_command(CS, IP, 0), _servo_command(CS, IP, 1), _servo_command(CS, IP, 2),
+            _servo_command(CS, IP, 3), _servo_command(CS, IP, 4))
+
+
 class ServoController:
     """The five servo controllers of one preset, stepped by the engine.
 
     Call :meth:`set_error` every control period (positional loop) and :meth:`command` every
-    physics step. ``physics_dt``, ``control_period``: s; their ratio must be whole.
+    physics step. ``physics_dt``, ``control_period``: s; their ratio must be whole. The state
+    lives in one flat container, :attr:`state` (layout ``C_*``), updated in place by
+    :func:`positional_update` and :func:`inner_command`.
     """
 
     def __init__(self, gains: list[ServoGains], hydraulics_params: HydraulicsParams, name: str = "custom",
@@ -203,75 +306,45 @@ class ServoController:
     # ---- state ----
     def reset(self, theta=None) -> None:
         """Zero the integrators and the previous errors; the valves start closed."""
-        self._e = [0.0] * 5
-        self._e_prev = [0.0] * 5
-        self._i = [0.0] * 5          # table: i(k) (valve units); scaled/fb: ∫e dt (rad s)
-        self._uff = [0.0] * 5
-        self._fresh = False
-        self._held = [0.0] * 5       # table/scaled: the command held over the period
-        self._v = [0.0] * 5          # fb: velocity reference (rad/s)
-        self._u = [0.0] * 5          # last command (before clipping)
-        self._u_fb = [0.0] * 5       # fb: inner-loop command held between inner updates
-        self._k = 0
+        self.state = _jit.vector([0.0] * N_C)
         self._plan()
 
     def _plan(self) -> None:
-        """Per-period and per-step constants from the current gains, rebuilt when a gain is
-        replaced (gains are frozen: :func:`trainer.app.model.apply_gains` swaps them in), so a new
-        gain takes effect at the next :meth:`set_error`.
-
-        ``_fb_servos``: (j, gτ, gv, A·a or D, is cylinder) of the "fb" servos (8.4);
-        ``_table_servos``: (j, cp, cd, ct, uses Δp) of the "table" servos (A4.1);
-        ``_is_fb``: per servo, whether its command is the inner loop's; ``_pos_plan``: per servo
-        (j, is table, ci, integrates, Ti, kp, scale or None, proportional gain for anti-windup).
-        """
+        """The plans (:attr:`inner_plan`, :attr:`positional_plan`) from the current gains, rebuilt
+        when a gain is replaced (gains are frozen: :meth:`set_gains` swaps them in), so a new gain
+        takes effect at the next :meth:`set_error`."""
         gains = self.gains
         self._planned = list(gains)
-        self._fb_servos = [(j, g.g_tau, g.g_v, self._disp[j], self._is_cyl[j])
-                           for j, g in enumerate(gains) if g.kind == "fb"]
-        self._table_servos = [(j, g.cp, g.cd, g.ct, j < 3) for j, g in enumerate(gains) if g.kind == "table"]
-        self._is_fb = [g.kind == "fb" for g in gains]
-        self._pos_plan = [(j, g.kind == "table", g.ci, math.isfinite(g.Ti), g.Ti, g.kp,
-                           g.scale if g.kind == "scaled" else None,
-                           g.cp if g.kind == "table" else g.kp * (g.scale if g.kind == "scaled" else g.g_v))
-                          for j, g in enumerate(gains)]
+        rows, pos = [], []
+        for j, g in enumerate(gains):
+            fb, table = g.kind == "fb", g.kind == "table"
+            rows.append([1.0 if fb else 0.0, g.g_tau if fb else 0.0, g.g_v if fb else 0.0,
+                         self._disp[j] if fb else 0.0, 1.0 if fb and self._is_cyl[j] else 0.0,
+                         1.0 if table else 0.0, g.cp if table else 0.0, g.cd if table else 0.0,
+                         g.ct if table else 0.0, 1.0 if table and j < 3 else 0.0])
+            scaled = g.kind == "scaled"
+            pos.append([1.0 if table else 0.0, g.ci, 1.0 if math.isfinite(g.Ti) else 0.0, g.Ti, g.kp,
+                        1.0 if scaled else 0.0, g.scale if scaled else 0.0,
+                        g.cp if table else g.kp * (g.scale if scaled else g.g_v)])
+        #: per servo the inner loop's constants (columns ``I_*``) and the positional loop's (``Q_*``)
+        self.inner_plan = _jit.table(rows)
+        self.positional_plan = _jit.table(pos)
+
+    def set_gains(self, gains: list[ServoGains]) -> None:
+        """Replace the five servos' gains; they take effect at the next :meth:`set_error`."""
+        if len(gains) != 5:
+            raise ConfigError(f"need gains for 5 servos, got {len(gains)}")
+        self.gains = list(gains)
 
     def set_error(self, e, u_ff=None) -> None:
-        """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,).
-
-        Integrators and the positional loop's output: table i(k) += ci·e (A4.1); scaled/fb
-        ∫e += e·T, v = kp·(e + ∫e/Ti), scaled held = (kh/ku)·v (8.2). Anti-windup: no integration
-        while the valve is saturated in the direction e pushes, nor while the proportional part
-        alone would saturate it (integrator separation).
-        """
-        ee = [float(v) for v in e]
-        self._e_prev = self._e
-        self._e = ee
-        self._uff = [0.0] * 5 if u_ff is None else [float(v) for v in u_ff]
-        planned = self._planned
-        gains = self.gains
+        """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)
+        (:func:`positional_update`)."""
+        planned, gains = self._planned, self.gains
         if (gains[0] is not planned[0] or gains[1] is not planned[1] or gains[2] is not planned[2]
                 or gains[3] is not planned[3] or gains[4] is not planned[4]):
             self._plan()
-        T, integ, uu, anti_windup = self.T, self._i, self._u, self.params.anti_windup
-        for j, table, ci, integrates, Ti, kp, scale, p_gain in self._pos_plan:
-            ej = ee[j]
-            if anti_windup:
-                u = uu[j]
-                hold = (u >= 1.0 and ej > 0) or (u <= -1.0 and ej < 0) or abs(p_gain * ej) >= 1.0
-            else:
-                hold = False
-            if table:
-                if not hold:
-                    integ[j] += ci * ej
-            else:
-                if integrates and not hold:
-                    integ[j] += ej * T
-                v = kp * (ej + (integ[j] / Ti if integrates else 0.0))
-                self._v[j] = v
-                if scale is not None:
-                    self._held[j] = scale * v
-        self._fresh = True
+        positional_update(_jit.vector(e), _ZERO5 if u_ff is None else _jit.vector(u_ff), self.state,
+                          self.positional_plan, self.T, self.params.anti_windup)
 
     def command(self, theta, dtheta, p_meas) -> np.ndarray:
         """Valve commands (5,) in [−1, 1] for this physics step.
@@ -279,46 +352,20 @@ class ServoController:
         ``theta`` (5,) rad, ``dtheta`` (5,) rad/s (joint sensors), ``p_meas`` (5, 2) Pa measured
         chamber pressures [p1, p2].
         """
-        return np.array(self.command_list([float(v) for v in theta], [float(v) for v in dtheta],
-                                          [[float(pj[0]), float(pj[1])] for pj in p_meas]))
+        return np.array(self.command_list(theta, dtheta, p_meas))
 
-    def command_list(self, theta: list, dtheta: list, p_meas) -> list:
-        """:meth:`command` on plain floats: ``theta``, ``dtheta`` lists of 5 floats, ``p_meas``
-        5 pairs [p1, p2] (Pa); returns a list of 5 floats. The engine's per-step call.
+    def command_list(self, theta, dtheta, p_meas) -> list:
+        """:meth:`command` as a list of 5 floats (:func:`inner_command`)."""
+        pm = _jit.vector([float(v) for pair in p_meas for v in pair])
+        return list(inner_command(_five(theta), _five(dtheta), pm, 0, self.state, self.inner_plan, self.n_inner))
 
-        "fb" (8.4): u = −gτ·τ̂ + gv·(v − θ̇) with τ̂ = Δp·D(θ) (7.37), D = A·a·cos θ (A3.14) or the
-        vane's D, every ``n_inner`` steps; "table" (A4.1) and "scaled" (8.2): the command
-        computed at the positional sample, held. Then + feed-forward, clipped to [−1, 1].
-        """
-        k = self._k
-        self._k = k + 1
-        u_fb = self._u_fb
-        if k % self.n_inner == 0:
-            v = self._v
-            cos = math.cos
-            for j, g_tau, g_v, ad, cyl in self._fb_servos:
-                pj = p_meas[j]
-                D = ad * cos(theta[j]) if cyl else ad
-                tau = (pj[0] - pj[1]) * D
-                u_fb[j] = -g_tau * tau + g_v * (v[j] - dtheta[j])
-        held = self._held
-        if self._fresh:
-            self._fresh = False
-            e, e_prev, integ = self._e, self._e_prev, self._i
-            for j, cp, cd, ct, uses_dp in self._table_servos:
-                if uses_dp:
-                    dp = p_meas[j][0] - p_meas[j][1]
-                    ej = e[j]
-                    held[j] = (integ[j] + cp * ej + cd * (ej - e_prev[j]) - ct * dp)
-                else:
-                    held[j] = cp * e[j]
-        uu, uff, is_fb = self._u, self._uff, self._is_fb
-        out = [0.0] * 5
-        for j in range(5):
-            u = (u_fb[j] if is_fb[j] else held[j]) + uff[j]
-            uu[j] = u
-            out[j] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
-        return out
+    def last_command(self) -> list:
+        """The commands of the last step, clipped to [−1, 1], as a list of 5 floats."""
+        return _jit.floats(self.state, C_OUT, C_OUT + 5)
+
+    def integrators(self) -> list:
+        """The integrators' values now (5 floats; table: valve units, scaled/fb: rad s)."""
+        return _jit.floats(self.state, C_I, C_I + 5)
 
     def feedforward(self, theta, dtheta_ref, tau_ref=None) -> np.ndarray:
         """Valve feed-forward (5,) for following a joint trajectory (Fig. 2.4, "dynamic modification").

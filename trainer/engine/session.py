@@ -38,6 +38,7 @@ from trainer.record.recorder import Recorder
 from trainer.engine.safety import SafetyParams, StopEvent, Supervisor
 from trainer.record.tracking import InvalidMeasurement, SensorTracking  # noqa: F401 (re-exported)
 from trainer.engine.sim import JOINT_INDICES, ArmSim, pb
+from trainer.engine.servo_step import servo_step
 from trainer.engine.telemetry import COLUMNS, Telemetry, col, cols
 
 # The telemetry row is written in COLUMNS order (Session._telemetry_row); these are the
@@ -68,9 +69,10 @@ class Session:
 
     ``reference``: :class:`SensorTracking` (record) or a trajectory source (playback);
     ``recorder``: a :class:`trainer.record.recorder.Recorder` or None; ``start_theta``: where the robot
-    starts (default: by IK so that the marker sits centred in the sensor at t = 0); ``jit``:
-    run the servo step compiled (:mod:`trainer.engine.servo_kernel`; None: :func:`trainer.engine.jit.enabled`).
-    ``probes`` and ``faults`` need the models' own step and get it.
+    starts (default: by IK so that the marker sits centred in the sensor at t = 0). ``probes``
+    and ``faults`` hook in between the models' calls and get them one by one. ``jit`` is
+    accepted for callers and ignored: compiled or not is decided in one place,
+    :mod:`robot_models._jit`.
     """
 
     def __init__(self, cfg: Config, reference, recorder: Recorder | None = None, start_theta=None,
@@ -119,17 +121,9 @@ class Session:
         self._e = np.zeros(5)
         self._p_meas = None
         self._stats = _Stats()
-        #: the compiled servo step (None: the models' Python, see :mod:`trainer.engine.jit`); faults
-        #: and probes, given here for the whole run, need the models' own step
-        self._fast = None
-        if not (self.faults or self.probes):
-            from trainer.engine.servo_kernel import make_fast_servo_loop
-
-            self._fast = make_fast_servo_loop(self.bank, self.ctrl, self.sim, dt, enabled=jit)
-        if self._fast is not None:
-            from trainer.engine import jit as jit_mod
-
-            jit_mod.warm_up()  # load the kernels now (once per process), not in the first run
+        #: whether the period's physics steps go through the hooks of faults and probes
+        #: (per-model calls) or through :func:`trainer.engine.servo_step.servo_step` (one call)
+        self._hooked = bool(self.faults or self.probes)
 
     # ---- set-up ----
     def initial_theta(self) -> np.ndarray:
@@ -228,29 +222,24 @@ class Session:
         self._e = e
         self.ctrl.set_error(e, u_ff)
         self._telemetry_row()
-        if self._fast is not None and not self.faults and not self.probes:
-            self._physics_compiled(self._fast)
+        if self._hooked or self.faults or self.probes:
+            self._physics_hooked(self.n_sub)
         else:
-            self._physics_python(self.n_sub)
+            self._physics()
         return True
 
-    def _physics_python(self, n_steps: int) -> None:
-        """``n_steps`` physics steps through the models' own Python code (faults, probes, no JIT)."""
-        # State, pressures, commands and torques pass between the models as lists of floats
-        # (numpy only at the fault hooks, which see arrays as before): per 1 ms step this loop is
-        # the models' arithmetic plus the three PyBullet calls.
-        self.sync_models()
+    def _physics_hooked(self, n_steps: int) -> None:
+        """``n_steps`` physics steps through the models' calls one by one, with the fault hooks
+        between them (pressures, valves) and the probes after each step."""
         rec = self.recorder
         bank, ctrl, sim, rng, dt, faults = self.bank, self.ctrl, self.sim, self.rng, self.dt, self.faults
         inv_ks3 = bank.inv_ks[2]
-        read_p, command, bank_step = bank.measured_pressure_list, ctrl.command_list, bank.step_list
-        apply_torques, pb_step, read_state = sim.apply_torques, sim.step, sim.read_state_lists
         probes = self.probes
         # the next recording time (the recorder moves it on at each sample it takes)
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
         steps = self.steps
         for _ in range(n_steps):
-            p_meas = read_p(rng)
+            p_meas = bank.measured_pressure_list(rng)
             if faults:
                 p_meas = np.array(p_meas)
                 for f in faults:
@@ -265,71 +254,56 @@ class Session:
                 theta_meas[2] += bank.link3_deflection()
             else:
                 theta_meas = theta
-            u = command(theta_meas, dtheta, p_meas)
+            u = ctrl.command_list(theta_meas, dtheta, p_meas)
             self._u_cmd = u
             if faults:
                 u = np.array(u)
                 for f in faults:
                     u = f.modify_valves(self, self.t, u)
             self._u = u
-            apply_torques(bank_step(u, theta, dtheta, dt), theta)
-            pb_step()
+            sim.apply_torques(bank.step_list(u, theta, dtheta, dt), theta)
+            sim.step()
             steps += 1
             self.steps = steps
             self.t = steps * dt
-            self._th, self._dth = read_state()
+            self._th, self._dth = sim.read_state_lists()
             self._sensor_rows = None
             for probe in probes:
                 probe(self)
 
-    def sync_models(self) -> None:
-        """Bring the servo bank and the controller fully up to date with the compiled step's
-        state (spools, inner-loop commands, noise row); a no-op without it. Python code that
-        steps or inspects those calls this first."""
-        fast = self._fast
-        if fast is not None and fast.hidden:
-            fast.flush()
-
-    def _physics_compiled(self, fast) -> None:
-        """The period's physics steps with the servo step compiled (:mod:`trainer.engine.servo_kernel`).
-
-        Per step: one kernel call (pressure sensors, controller, hydraulics, torques) and the three
-        PyBullet calls. At a step where a sample is recorded, the bank gets the pressures and
-        torques and takes that step's pressure readings itself (the kernel then uses them), and
-        the sample is taken from the objects as in :meth:`_physics_python`.
-        """
-        from trainer.engine.servo_kernel import NK  # (not at the top: importing it loads Numba)
-
-        rec, sim, rng, dt, bank = self.recorder, self.sim, self.rng, self.dt, self.bank
+    def _physics(self) -> None:
+        """The period's physics steps, one :func:`~trainer.engine.servo_step.servo_step` call and
+        the three PyBullet calls each. At a step where a sample is recorded, the bank takes that
+        step's pressure readings first (the step then uses them) and the sample is taken."""
+        rec, sim, rng, dt, bank, ctrl = self.recorder, self.sim, self.rng, self.dt, self.bank, self.ctrl
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
-        # rows left in the pressure-noise block (the next block drawn exactly when the bank would)
-        left = fast.sync_noise(rng) if fast.hidden else fast.refill_noise(rng)
-        fast.load_period()
-        kern, S, C, NZ = fast.kernel, fast.S, fast.C, fast.NZ
+        S, K, noisy = bank.state, bank.step_constants(dt), bank.noisy
+        NZ, left = bank.noise_rows(rng)  # rows left in the pressure-noise block
+        CS, IP, n_inner = ctrl.state, ctrl.inner_plan, ctrl.n_inner
+        g2, g3 = sim.balance_constants()
+        step = servo_step
         robot, client, ji, torque_mode = sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL
         set_torques, pb_step, get_states = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates
         t1, t2, t3, t4, t5 = self._th
         w1, w2, w3, w4, w5 = self._dth
         steps = self.steps
         for _ in range(self.n_sub):
+            read = True
             if steps * dt >= next_rec:
-                fast.store_pressures()
                 self.steps, self.t = steps, steps * dt
                 self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
                 self._sensor_rows = None
                 self._p_meas = bank.measured_pressure_list(rng)
-                fast.set_measured_pressures(self._p_meas)
-                S[NK] = bank._noise_k
-                left = fast.sync_noise(rng)
-                NZ = fast.NZ
+                NZ, left = bank.noise_block()
+                read = False
                 self._record_sample()
                 next_rec = rec.next_t - 1e-9
-            else:
-                if left <= 0:
-                    left = fast.sync_noise(rng)
-                    NZ = fast.NZ
-                left -= 1
-            set_torques(robot, ji, torque_mode, forces=kern(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, C, NZ),
+            elif left <= 0:
+                NZ, left = bank.noise_rows(rng)
+            left -= read
+            set_torques(robot, ji, torque_mode,
+                        forces=step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, read, S, K, NZ, noisy, CS, IP,
+                                    n_inner, dt, g2, g3),
                         physicsClientId=client)
             pb_step(physicsClientId=client)
             sim.time += dt
@@ -337,8 +311,8 @@ class Session:
             (t1, w1, _, _), (t2, w2, _, _), (q3, w3, _, _), (t4, w4, _, _), (t5, w5, _, _) = get_states(
                 robot, ji, physicsClientId=client)
             t3, w3 = t2 + q3, w2 + w3  # q_to_theta: θ3 = q2 + q3 (ArmSim.read_state_lists)
-        p_meas, u = fast.store_period()
-        self._p_meas, self._u_cmd, self._u = p_meas, u, u
+        self._p_meas = bank.readings()
+        self._u_cmd = self._u = ctrl.last_command()
         self.steps, self.t = steps, steps * dt
         self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
         self._sensor_rows = None
@@ -374,7 +348,7 @@ class Session:
         C = getattr(ref, "C", None)
         marker = C[:3, 3].tolist() if C is not None else r[_MARKER_SLICE].tolist()
         bank = self.bank
-        P1, P2 = bank._p1, bank._p2  # read only: unpacked into the row below
+        P1, P2 = bank.chamber_pressures()
         self._stats.pressure_lists(P1, P2)
         S0, S1, S2 = self.true_sensor_rows()
         r[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P1, *P2, *self._u, *marker,
@@ -384,7 +358,6 @@ class Session:
     def _protective_stop(self, ev: StopEvent) -> bool:
         """Valves closed, robot held for a short while; the reason and time are kept."""
         self.stop = ev
-        self.sync_models()
         hold = int(round(self.supervisor.p.hold_time / self.dt))
         zero = np.zeros(5)
         for _ in range(hold):
@@ -435,7 +408,6 @@ class Session:
 
     # ---- results ----
     def result(self) -> RunResult:
-        self.sync_models()
         rep = {
             "sim_time_s": self.t,
             "wall_time_s": self.wall_time,

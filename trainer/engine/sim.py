@@ -22,6 +22,8 @@ import tempfile
 
 import numpy as np
 
+from robot_models._jit import jit
+
 
 def _import_pybullet_quietly():
     """``import pybullet`` without the "pybullet build time: …" line its C module prints to
@@ -126,6 +128,20 @@ def gravity_torque(theta, p: TR400Params) -> np.ndarray:
     return np.array([0.0, dV2, dV3, 0.0, 0.0])
 
 
+@jit
+def urdf_torques(t1, t2, t3, t4, t5, th2, th3, g2, g3):
+    """The URDF joints' torques (N m) for joint torques τ on θ (N m), spring balance included.
+
+    The balance cancels gravity on links 2 and 3 (:func:`robot_models.tr400.gravity_torque`,
+    its constants ``g2``, ``g3`` precomputed: 0 when off); virtual work maps τ on θ to the URDF's
+    q (θ3 = q2 + q3): τ_q = [τ1, τ2 + τ3, τ3, τ4, τ5].
+    """
+    if g2 != 0.0 or g3 != 0.0:
+        t2 -= g2 * math.sin(th2)
+        t3 -= g3 * math.cos(th3)
+    return t1, t2 + t3, t3, t4, t5
+
+
 class ArmSim:
     """A PyBullet world with the TR400 and a tool marker, stepped at a fixed ``dt``.
 
@@ -205,24 +221,25 @@ class ArmSim:
         return [q1, q2, q2 + q3, q4, q5], [w1, w2, w2 + w3, w4, w5]
 
     # ---- actuation ----
+    def balance_constants(self) -> tuple[float, float]:
+        """(g2, g3) of :func:`urdf_torques`: the spring balance's torques (N m), 0 when it is off."""
+        if self.spring_balance and self.gravity:
+            return self._g2, self._g3
+        return 0.0, 0.0
+
     def apply_torques(self, tau_theta, theta=None) -> None:
         """Joint torques on θ (N m) for the next step; spring balancing is added if on.
 
         ``theta``: the current θ if the caller has just read it (saves a PyBullet call).
         """
-        if type(tau_theta) is list:  # the engine's fast path: plain floats already
-            t1, t2, t3, t4, t5 = tau_theta
-        else:
-            t1, t2, t3, t4, t5 = (float(v) for v in tau_theta)
-        if self.spring_balance and self.gravity:
-            if theta is None:
-                theta, _ = self.read_state_lists()
-            # gravity_torque, with its constants precomputed (every physics step)
-            t2 -= self._g2 * math.sin(float(theta[1]))
-            t3 -= self._g3 * math.cos(float(theta[2]))
-        # virtual work: τ_q = [τ1, τ2 + τ3, τ3, τ4, τ5] (theta_torque_to_q)
+        t1, t2, t3, t4, t5 = (float(v) for v in tau_theta)
+        g2, g3 = self.balance_constants()
+        if theta is None and (g2 or g3):
+            theta, _ = self.read_state_lists()
+        th2, th3 = (float(theta[1]), float(theta[2])) if theta is not None else (0.0, 0.0)
         pb.setJointMotorControlArray(self.robot, JOINT_INDICES, pb.TORQUE_CONTROL,
-                                     forces=[t1, t2 + t3, t3, t4, t5], physicsClientId=self.client)
+                                     forces=list(urdf_torques(t1, t2, t3, t4, t5, th2, th3, g2, g3)),
+                                     physicsClientId=self.client)
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)

@@ -39,15 +39,15 @@ ENGINE_MODULES = ("trainer.studies.regress.runner", "trainer.record.run", "train
 
 def _preload() -> None:
     """Import the engine in the parent before forking, so workers start warm; with compiled
-    kernels on (:mod:`trainer.engine.jit`), also load them (a 20 ms record run), which forked workers
+    kernels on (:mod:`robot_models._jit`), also load them (a 20 ms record run), which forked workers
     then share instead of each loading them at its first run."""
     import importlib
 
     for m in ENGINE_MODULES:
         importlib.import_module(m)
-    from trainer.engine import jit
+    from trainer.record.warmup import warm_up
 
-    jit.warm_up()
+    warm_up()
 
 
 class ProcessBackend:

@@ -1,0 +1,81 @@
+"""The one place that decides whether the per-step models run compiled (Numba) or as Python.
+
+Each per-step equation of ``robot_models/`` (the servo step of :mod:`robot_models.hydraulics`,
+the record chain of :mod:`robot_models.sensor`) is written once, as a pure function over floats,
+tuples and flat float containers, and decorated with :func:`jit`. The function is compiled
+(``numba.njit(cache=True)``) when
+
+- Numba can be imported, and
+- the environment variable ``TR400_JIT`` is not ``0`` (``TR400_JIT=0`` runs the same source
+  as Python: for debugging, or on a machine without a Numba wheel);
+
+otherwise :func:`jit` hands the function back as it is (the pattern of poliastro's
+``core/_jit.py``). The decision is taken once, when this module is imported.
+
+State and parameter containers handed to those functions are numpy arrays when compiled and
+lists when interpreted (:func:`vector`, :func:`table`): plain Python indexes lists several
+times faster than arrays, and Numba takes arrays only. Compiled code is cached on disk
+(``cache=True``), so only the first process on a machine pays the compile time.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+
+def _decide() -> bool:
+    if os.environ.get("TR400_JIT", "1").strip() == "0":
+        return False
+    try:
+        import numba  # noqa: F401
+    except Exception:  # no wheel for this platform, or a broken install: run the models as Python
+        return False
+    return True
+
+
+#: Whether the per-step models are compiled (fixed for the process).
+ENABLED = _decide()
+
+
+def enabled() -> bool:
+    """Whether the per-step models run compiled (Numba importable and ``TR400_JIT`` is not 0)."""
+    return ENABLED
+
+
+def jit(fn):
+    """``numba.njit(cache=True)`` on ``fn`` if :data:`ENABLED`, else ``fn`` itself (the same source
+    then runs as Python)."""
+    if not ENABLED:
+        return fn
+    import numba
+
+    return numba.njit(cache=True, nogil=True)(fn)
+
+
+def vector(values) -> "np.ndarray | list":
+    """A flat float container for the jitted functions: float64 array if compiled, list of floats if not."""
+    if ENABLED:
+        return np.array(values, dtype=float)
+    return [float(v) for v in values]
+
+
+def table(rows) -> "np.ndarray | list":
+    """A 2-D float container (rows of constants): float64 array if compiled, list of tuples if not."""
+    if ENABLED:
+        return np.array(rows, dtype=float)
+    return [tuple(float(v) for v in r) for r in rows]
+
+
+def block(arr: np.ndarray) -> "np.ndarray | list":
+    """A 2-D numpy block (e.g. drawn noise) in the form the jitted functions index fastest."""
+    return arr if ENABLED else arr.tolist()
+
+
+def floats(container, start: int, stop: int) -> list:
+    """``container[start:stop]`` as a list of Python floats (from either form)."""
+    part = container[start:stop]
+    return part.tolist() if isinstance(part, np.ndarray) else part
+
+
+__all__ = ["ENABLED", "enabled", "jit", "vector", "table", "block", "floats"]

@@ -1,0 +1,167 @@
+"""The servo step is written once (robot_models.hydraulics, trainer.engine.control, trainer.engine.sim,
+composed by trainer.engine.servo_step): its compiled and interpreted forms give the same numbers,
+and the engine's one-call path gives the run the models' calls one by one give."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numba  # a declared dependency: a broken install fails here, it does not skip
+import numpy as np
+import pytest
+
+from robot_models import hydraulics as hy
+from robot_models._jit import ENABLED
+from trainer.config import make_config
+from trainer.engine import control as ct
+from trainer.engine import servo_step as ss
+from trainer.engine.sim import urdf_torques
+from trainer.record.operators import make_operator
+from trainer.record.run import build_record_session
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+pytestmark = pytest.mark.skipif(not ENABLED, reason="TR400_JIT=0: nothing compiled to compare with")
+
+
+def _session(cfg=None, **kw):
+    return build_record_session(cfg or make_config(), make_operator("zigzag"), **kw)
+
+
+def _random_state(rng, s):
+    """The session's bank and controller state with random pressures, commands and a fresh sample."""
+    S, CS = s.bank.state.copy(), s.ctrl.state.copy()
+    S[hy.S_P1:hy.S_P1 + 10] = rng.uniform(0.0, 7e6, 10)
+    S[hy.S_X:hy.S_X + 5] = rng.uniform(-1.0, 1.0, 5)
+    CS[ct.C_UFF:ct.C_UFF + 5] = rng.uniform(-1.5, 1.5, 5)
+    CS[ct.C_FRESH] = 1.0
+    return S, CS
+
+
+@pytest.mark.parametrize("cfg_sets", [[], ["control.preset=5"], ["hydraulics.valve_dynamics=true"]])
+def test_compiled_and_interpreted_servo_step_agree_bit_for_bit(cfg_sets):
+    """Random states, saturating commands included: the compiled step and its own source run as
+    Python (``py_func``) leave the same state and return the same torques."""
+    s = _session(make_config(cfg_sets))
+    try:
+        s.run(0.05)
+        rng = np.random.default_rng(3)
+        K, dt = s.bank.step_constants(s.dt), s.dt
+        NZ, _ = s.bank.noise_rows(s.rng)
+        g2, g3 = s.sim.balance_constants()
+        for _ in range(50):
+            S0, CS0 = _random_state(rng, s)
+            th, dth = tuple(rng.uniform(-0.5, 0.5, 5)), tuple(rng.uniform(-1.0, 1.0, 5))
+            out = []
+            for fn in (ss.servo_step, ss.servo_step.py_func):
+                S, CS = S0.copy(), CS0.copy()
+                tau = fn(*th, *dth, True, S, K, NZ, True, CS, s.ctrl.inner_plan, s.ctrl.n_inner, dt, g2, g3)
+                out.append((tau, S, CS))
+            (ta, Sa, CSa), (tb, Sb, CSb) = out
+            assert ta == tb and np.array_equal(Sa, Sb) and np.array_equal(CSa, CSb)
+            assert not np.array_equal(Sa, S0)  # the step did something
+    finally:
+        s.close()
+
+
+def test_each_model_function_agrees_with_its_source_run_as_python():
+    bank = hy.ServoBank()
+    rng = np.random.default_rng(5)
+    K = bank.step_constants(1e-3)
+    for _ in range(200):
+        j = int(rng.integers(5))
+        args = (float(rng.uniform(-1.5, 1.5)), float(rng.uniform(-1, 1)), float(rng.uniform(-2, 2)), 1e-3,
+                float(rng.uniform(0, 7e6)), float(rng.uniform(0, 7e6)), float(rng.uniform(-1, 1)), 0.0,
+                float(rng.uniform(-500, 500)), K[j])
+        assert hy.servo_update(*args) == hy.servo_update.py_func(*args)
+        th = float(rng.uniform(-3, 3))
+        assert hy.chamber_geometry(th, K[j]) == hy.chamber_geometry.py_func(th, K[j])
+        t = tuple(rng.uniform(-100, 100, 5)) + (th, -th, 300.0, 40.0)
+        assert urdf_torques(*t) == urdf_torques.py_func(*t)
+
+
+def test_positional_loop_compiled_and_interpreted_agree():
+    c = ct.ServoController.from_preset("4")
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        e, uff = rng.uniform(-0.2, 0.2, 5), rng.uniform(-0.5, 0.5, 5)
+        a, b = c.state.copy(), c.state.copy()
+        a[ct.C_U:ct.C_U + 5] = b[ct.C_U:ct.C_U + 5] = rng.uniform(-1.2, 1.2, 5)
+        ct.positional_update(e, uff, a, c.positional_plan, c.T, True)
+        ct.positional_update.py_func(e, uff, b, c.positional_plan, c.T, True)
+        assert np.array_equal(a, b)
+
+
+def test_the_one_call_step_gives_the_run_of_the_models_called_one_by_one():
+    """A probe makes the session call the models one by one (with the fault hooks between them);
+    the run is the same, to the bit, as the one-call path's."""
+    runs = []
+    for probes in ((), (lambda sess: None,)):
+        s = _session()
+        s.probes = list(probes)
+        try:
+            r = s.run(0.7)  # more than one pressure-noise block (ServoBank.NOISE_BLOCK steps)
+            runs.append((r.telemetry.snapshot().data, r.program.position, s.bank.state.copy(), s.ctrl.state.copy()))
+        finally:
+            s.close()
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
+
+
+def test_a_lower_supply_pressure_reaches_the_step():
+    def run(scale):
+        s = _session()
+        s.bank.set_supply_pressure(scale * s.bank.supply_pressure)
+        try:
+            return s.run(0.4).telemetry.snapshot().data
+        finally:
+            s.close()
+
+    assert not np.array_equal(run(1.0), run(0.8))
+
+
+def test_gains_changed_between_periods_take_effect_at_the_next_period():
+    from trainer.app.model import apply_gains
+
+    def run(factor):
+        s = _session()
+        try:
+            s.run(0.2)
+            before = s.telemetry.snapshot().data.copy()
+            apply_gains(s, {1: {"g_v": factor * s.ctrl.gains[1].g_v}})
+            return before, s.run(0.5).telemetry.snapshot().data
+        finally:
+            s.close()
+
+    (a0, a1), (b0, b1) = run(1.0), run(2.0)
+    assert np.array_equal(a0, b0) and not np.array_equal(a1, b1)
+
+
+def test_probes_see_every_physics_step():
+    seen = []
+    s = _session()
+    s.probes = [lambda sess: seen.append(sess.steps)]
+    try:
+        s.run(0.05)
+        assert seen == list(range(1, s.steps + 1))
+    finally:
+        s.close()
+
+
+def test_the_models_import_and_step_without_numba(tmp_path):
+    """robot_models needs numpy/scipy only: with numba unimportable the same functions run as Python."""
+    code = ("import sys; sys.modules['numba'] = None\n"
+            "from robot_models import _jit, hydraulics\n"
+            "import robot_models.sensor, robot_models.tr400\n"
+            "assert not _jit.ENABLED\n"
+            "b = hydraulics.ServoBank(); t = b.step_list([0.3] * 5, [0.1] * 5, [0.0] * 5, 1e-3)\n"
+            "assert type(b.state) is list\n"
+            "assert hydraulics.servo_update.__module__ == 'robot_models.hydraulics' and not hasattr(hydraulics.servo_update, 'py_func')\n"
+            "print(repr(t[1]))\n")
+    env = dict(os.environ)
+    env.pop("TR400_JIT", None)
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    b = hy.ServoBank()
+    assert repr(b.step_list([0.3] * 5, [0.1] * 5, [0.0] * 5, 1e-3)[1]) == out.stdout.strip()
