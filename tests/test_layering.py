@@ -29,3 +29,13 @@ def test_engine_runs_with_qt_unimportable(tmp_path):
            "[importlib.import_module('trainer.cli.' + m.name) for m in pkgutil.iter_modules(c.__path__)]"
     res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
+
+
+def test_no_import_cycle_at_module_level_or_inside_functions():
+    """grimp (import-linter's graph) sees every import, in functions too: no module reaches itself."""
+    import grimp
+
+    g = grimp.build_graph("trainer", "robot_models")
+    cycles = [(m, path) for m in sorted(g.modules) for n in g.find_modules_directly_imported_by(m)
+              if (path := g.find_shortest_chain(importer=n, imported=m)) is not None]
+    assert not cycles, cycles[:3]

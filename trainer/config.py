@@ -19,9 +19,8 @@ from robot_models.hydraulics import HydraulicsParams
 from robot_models.sensor.params import SensorParams
 from robot_models.tr400 import TR400Params
 
-from trainer.studies.analysis.params import AnalysisParams
-from trainer.engine.control import ControlParams
 from trainer.errors import ConfigError
+from trainer.params import AnalysisParams, ControlParams
 
 
 @dataclass

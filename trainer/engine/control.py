@@ -40,8 +40,8 @@ from robot_models.hydraulics import HydraulicsParams, _five, make_servo
 from robot_models.tr400 import TR400Params
 
 from trainer.errors import ConfigError
+from trainer.params import PRESET_NAMES, ControlParams  # noqa: F401 (the config section lives with the config)
 
-PRESET_NAMES = ("1", "2", "3", "4", "5", "6", "zn-p", "zn-pi", "fb-p", "fb-pi")
 
 #: Table A4.1: cp [1/rad], cd [1/rad], ct [1/Pa], ci [1/rad] of the six sub-structures.
 TABLE_A41 = {
@@ -56,28 +56,6 @@ TABLE_A41 = {
 T_EXPERIMENT = 5e-3
 
 _ZERO5 = _jit.vector([0.0] * 5)
-
-
-@dataclass
-class ControlParams:
-    """The servo-controller section of the configuration."""
-
-    preset: str = "fb-pi"        # one of PRESET_NAMES (Table A4.1 "1".."6", zn-p, zn-pi, fb-p, fb-pi)
-    inner_period: float = 1e-3   # s, period of the inner (pressure, velocity) loops of fb-* presets (DESIGN 4.5)
-    anti_windup: bool = True     # conditional integration while the valve saturates
-    E: float = 0.01              # m, sensor range E of (5.14) used for v_P, a_PI (Section 5.2)
-    playback_period: float = 1e-3  # s, joint-space positional loop in playback (assumption: no Jacobian or
-                                   # sensor to wait for; Table A4.1 presets keep their 5 ms; see playback_run)
-
-    def validate(self) -> None:
-        if self.preset not in PRESET_NAMES:
-            raise ValueError(f"unknown preset {self.preset!r} (known: {', '.join(PRESET_NAMES)})")
-        if not self.inner_period > 0:
-            raise ValueError("inner_period must be positive")
-        if not self.playback_period > 0:
-            raise ValueError("playback_period must be positive")
-        if not self.E > 0:
-            raise ValueError("E must be positive")
 
 
 @dataclass(frozen=True)

@@ -34,9 +34,8 @@ from robot_models.errors import SensorRangeError, SingularityError
 
 from trainer.config import Config
 from trainer.errors import ConfigError
-from trainer.record.recorder import Recorder
 from trainer.engine.safety import SafetyParams, StopEvent, Supervisor
-from trainer.record.tracking import InvalidMeasurement, SensorTracking  # noqa: F401 (re-exported)
+from trainer.engine.loop import InvalidMeasurement, Probe, ReferenceSource, SampleRecorder
 from trainer.engine.sim import JOINT_INDICES, ArmSim, pb
 from trainer.engine.servo_step import servo_step
 from trainer.engine.telemetry import COLUMNS, Telemetry, col, cols
@@ -75,9 +74,9 @@ class Session:
     :mod:`robot_models._jit`.
     """
 
-    def __init__(self, cfg: Config, reference, recorder: Recorder | None = None, start_theta=None,
-                 telemetry_capacity: int = 12000, safety: SafetyParams | None = None, faults=(),
-                 true_marker=True, probes=(), jit: bool | None = None):
+    def __init__(self, cfg: Config, reference: ReferenceSource, recorder: SampleRecorder | None = None,
+                 start_theta=None, telemetry_capacity: int = 12000, safety: SafetyParams | None = None,
+                 faults=(), true_marker=True, probes: tuple[Probe, ...] = (), jit: bool | None = None):
         from robot_models.hydraulics import ServoBank
 
         from trainer.engine.control import ServoController
@@ -128,9 +127,7 @@ class Session:
     # ---- set-up ----
     def initial_theta(self) -> np.ndarray:
         """θ with the sensor frame on the reference's first marker pose (IK, roll free)."""
-        pose0 = getattr(self.reference, "start_pose", None)
-        if pose0 is None and hasattr(self.reference, "marker_pose"):
-            pose0 = self.reference.marker_pose(0.0)
+        pose0 = self.reference.start_pose()
         if pose0 is None:
             return tr400.home_theta(self.cfg.arm)
         return tr400.inverse_kinematics(pose0[:3, 3], pose0[:3, 2], tr400.home_theta(self.cfg.arm), self.cfg.arm)
@@ -324,11 +321,10 @@ class Session:
                 D = ref.measured_deviation(self, self.t)  # also puts the marker at its pose at t
             else:
                 D = None
-                if hasattr(ref, "marker_at"):
-                    ref.marker_at(self, self.t)
+                ref.place_marker(self, self.t)
         except (SensorRangeError, InvalidMeasurement):
             return  # the supervision stops the robot at the next control period
-        C_true = ref.C if (self.true_marker and getattr(ref, "C", None) is not None) else None
+        C_true = ref.C if self.true_marker else None
         self.recorder.add(self.t, self.recording_theta(), D, C_true, joints=self.measured_theta())
 
     def _telemetry_row(self) -> None:
@@ -338,21 +334,22 @@ class Session:
         tel = self.telemetry
         r = tel.row
         ref = self.reference
-        p = getattr(ref, "last_p", None)
-        if p is not None:
+        reading = ref.sensor_reading()
+        if reading is not None:
+            p, d = reading
             rad = max(math.hypot(p[0], p[1]), math.hypot(p[2], p[3]))
             self._stats.deviation(rad, abs(p[4]))
-            pd = [*p, *ref.last_d]
+            pd = [*p, *d]
         else:
             pd, rad = r[_P_SLICE].tolist(), r[_RAD_COL]
-        C = getattr(ref, "C", None)
+        C = ref.C
         marker = C[:3, 3].tolist() if C is not None else r[_MARKER_SLICE].tolist()
         bank = self.bank
         P1, P2 = bank.chamber_pressures()
         self._stats.pressure_lists(P1, P2)
         S0, S1, S2 = self.true_sensor_rows()
         r[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P1, *P2, *self._u, *marker,
-                S0[3], S1[3], S2[3], getattr(ref, "path_error", 0.0), rad]
+                S0[3], S1[3], S2[3], ref.path_error, rad]
         tel.commit()
 
     def _protective_stop(self, ev: StopEvent) -> bool:
@@ -372,7 +369,7 @@ class Session:
     def run(self, duration: float | None = None) -> RunResult:
         """Run flat out for ``duration`` simulated seconds (default: the reference's)."""
         if duration is None:
-            duration = getattr(self.reference, "duration", None)
+            duration = self.reference.duration
         if duration is None or not math.isfinite(duration) or duration <= 0:
             raise ConfigError("the run needs a positive, finite duration")
         end_steps = int(round(duration / self.dt))
@@ -418,9 +415,7 @@ class Session:
             "preset": self.cfg.control.preset,
         }
         rep.update(self._stats.figures())
-        ref_figures = getattr(self.reference, "figures", None)  # e.g. playback's path errors
-        if ref_figures is not None:
-            rep.update(ref_figures())
+        rep.update(self.reference.figures())  # e.g. playback's path errors
         program = None
         if self.recorder is not None:
             rep["samples"] = len(self.recorder)

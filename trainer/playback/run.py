@@ -27,13 +27,14 @@ from trainer.engine.control import TABLE_A41
 TABLE_PRESETS = tuple(TABLE_A41)
 from trainer.files.program import MotionProgram
 from trainer.record.recorder import Recorder
+from trainer.engine.loop import ReferenceSource
 from trainer.engine.session import RunResult, Session
 from trainer.engine.telemetry import col
 
 _PATH_ERR_COL = col("path_err")
 
 
-class TrajectoryTracking:
+class TrajectoryTracking(ReferenceSource):
     """Playback reference: θ_ref(t) from a :class:`trainer.playback.plan.PlaybackPlan`."""
 
     def __init__(self, plan, hold_s: float = 0.3):

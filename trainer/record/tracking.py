@@ -14,12 +14,10 @@ import numpy as np
 
 from robot_models import tr400
 
-
-class InvalidMeasurement(Exception):
-    """The sensor's measurements cannot be trusted (lost signals, implausible values)."""
+from trainer.engine.loop import InvalidMeasurement, ReferenceSource  # noqa: F401 (InvalidMeasurement: re-exported)
 
 
-class SensorTracking:
+class SensorTracking(ReferenceSource):
     """Record-mode reference: the robot tracks the operator's marker through the sensor.
 
     ``operator``: an :class:`trainer.record.operators.OperatorMotion`; ``sensor``: the measurement model
@@ -59,6 +57,17 @@ class SensorTracking:
 
     def marker_pose(self, t: float) -> np.ndarray:
         return self.operator.pose(t)
+
+    def start_pose(self) -> np.ndarray:
+        """The operator's first marker pose (the session starts the sensor centred on it)."""
+        return self.marker_pose(0.0)
+
+    def sensor_reading(self) -> tuple:
+        """(p, ᴹd) of the last period (6 + 6 values)."""
+        return self.last_p, self.last_d
+
+    def place_marker(self, session, t: float) -> None:
+        self.marker_at(session, t)
 
     def marker_at(self, session, t: float) -> np.ndarray:
         """Where the marker truly is at t (the operator's pose, after any injected fault); kept in ``C``."""

@@ -25,6 +25,7 @@ import numpy as np
 from robot_models import tr400
 
 from trainer.config import Config
+from trainer.engine.loop import ReferenceSource
 from trainer.errors import ConfigError
 
 SETTLING_BAND = 0.05  # -, ±5 % of the step
@@ -61,7 +62,7 @@ def step_direction(theta, servo: int, arm) -> np.ndarray:
     return v / n
 
 
-class StepReference:
+class StepReference(ReferenceSource):
     """Session reference of the step experiment: the marker held at one pose C, a perfect sensor.
 
     Joint errors from the true marker deviation ᴹD through (A1.24), (A1.14) — tool tracking with

@@ -1,47 +1,7 @@
-"""The ``analysis`` section of the configuration: parameters of the control-analysis figures."""
+"""The ``analysis`` section of the configuration (:class:`trainer.params.AnalysisParams`, where
+the configuration, below the studies, can import it)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from trainer.params import AnalysisParams
 
-
-@dataclass
-class AnalysisParams:
-    """What ``analyze`` draws besides the models (``--set analysis.NAME=VALUE``). SI units.
-
-    Section 6.3's example is a model of its own (servos "3 and 4" of a TR400 with a sensor
-    offset a4 the real arm does not have), so its constants live here, not in ``arm``.
-    """
-
-    servo: int = 3                       # -, servo (2 or 3) of the 1-DOF figures 5.3, 5.4 (Fig. 7.3 model)
-    q_first: tuple = (0.0, 0.0)          # rad, first configuration [q1, q2] of Figs. 8.1–8.4 (Sec. 8.1)
-    q_second: tuple = (0.6, 0.0)         # rad, second configuration of Figs. 8.1–8.4 (Sec. 8.1)
-    kp_scale: float = 1.0                # -, multiplies the preset's positional gains kp (Figs. 5.3, 5.4, 8.x)
-    gain_sweep: float = 2.0              # -, Figs. 8.x trace the poles for kp from 0 to this × the preset's kp
-    w_min: float = 0.1                   # rad/s, lowest frequency of the frequency plots
-    w_max: float = 1e4                   # rad/s, highest frequency of the frequency plots
-    omega0: float = 30.0                 # rad/s, ω0 of the example servos, Ω = ω0·I, 2Z = I (6.31)
-    a3: float = 1.6                      # m, link length a3 of the example (Sec. 6.3)
-    a4: float = 0.25                     # m, sensor offset a4 of the example (Sec. 6.3)
-    b: float = 66e-3                     # m, coil distance b of J_Mp (6.30)
-    k: float = 10e3                      # 1/m², weight k of the index L1 (6.28)
-    E1: float = 0.01                     # m, translational range of the sensor (Sec. 6.3)
-    E2: float = 0.3                      # rad, rotational range of the sensor (Sec. 6.3)
-    S0: tuple = (15.0, 0.0, 0.0, 15.0)   # 1/s, S0 row by row, Ziegler–Nichols (6.38)
-    S1: tuple = (10.0, 0.0, 60.0, 10.0)  # 1/s, S1 row by row, heuristic minimum of (6.35), (6.37)
-
-    def validate(self) -> None:
-        if self.servo not in (2, 3):
-            raise ValueError("servo must be 2 or 3 (the Fig. 7.3 model has servos 2 and 3)")
-        for name in ("q_first", "q_second"):
-            if len(getattr(self, name)) != 2:
-                raise ValueError(f"{name} must be two angles [q1, q2] in rad")
-        for name in ("S0", "S1"):
-            if len(getattr(self, name)) != 4:
-                raise ValueError(f"{name} must be four numbers, the 2×2 matrix row by row")
-        if self.a4 < 0:
-            raise ValueError("a4 must not be negative")
-        for name in ("kp_scale", "gain_sweep", "w_min", "omega0", "a3", "b", "k", "E1", "E2"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive")
-        if not self.w_max > self.w_min:
-            raise ValueError("w_max must be above w_min")
+__all__ = ["AnalysisParams"]
