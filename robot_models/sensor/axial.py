@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import math
 
+from robot_models._jit import jit
+
 _SQRT_PI = math.sqrt(math.pi)
 
 
@@ -64,39 +66,45 @@ class AxialModel:
         return self._F(self.zc + h + p5) - self._F(self.zc - h + p5)
 
     def y(self, p5: float) -> float:
-        """y5 (9.37) at axial displacement p5 (m), no radial coupling."""
-        h = 0.5 * self.S
-        zo, zi = self.zc + h, self.zc - h
-        F = self._F
-        e9 = F(zo + p5) - F(zi + p5)     # :meth:`_window` at p5
-        e10 = F(zo - p5) - F(zi - p5)    # the window at −zc, by the oddness of F
-        return (e10 - e9) / (e10 + e9 + 2.0 * self.r * self._e0)
-
-    def _F_psi(self, z: float) -> tuple[float, float]:
-        """(:meth:`_F`, :meth:`_psi`) at z: the same numbers, one erf per edge shared by both."""
-        w, B = self.w, self.B
-        k = w / _SQRT_PI
-        a, b = z + B, z - B
-        ua, ub = a / w, b / w
-        ea, eb = math.erf(ua), math.erf(ub)
-        return (0.5 * ((a * ea + k * math.exp(-ua * ua)) - (b * eb + k * math.exp(-ub * ub))),
-                0.5 * (ea - eb))
+        """y5 (9.37) at axial displacement p5 (m), no radial coupling (:func:`axial_y_dy`)."""
+        return axial_y_dy(float(p5), self.zc, self.S, self.w, self.B, self.r, self._e0)[0]
 
     def y_dy(self, p5: float) -> tuple[float, float]:
-        """(y5, dy5/dp5 in 1/m) at p5 (m), for Newton steps on the model."""
-        h = 0.5 * self.S
-        zo, zi = self.zc + h, self.zc - h
-        Fp = self._F_psi
-        (Fa, pa), (Fb, pb) = Fp(zo + p5), Fp(zi + p5)
-        (Fc, pc), (Fd, pd) = Fp(zo - p5), Fp(zi - p5)
-        e9 = Fa - Fb
-        e10 = Fc - Fd
-        d9 = pa - pb
-        d10 = pd - pc
-        num = e10 - e9
-        den = e10 + e9 + 2.0 * self.r * self._e0
-        return num / den, ((d10 - d9) * den - num * (d10 + d9)) / (den * den)
+        """(y5, dy5/dp5 in 1/m) at p5 (m), for Newton steps on the model (:func:`axial_y_dy`)."""
+        return axial_y_dy(float(p5), self.zc, self.S, self.w, self.B, self.r, self._e0)
 
     def dy(self, p5: float) -> float:
         """dy5/dp5 (1/m)."""
         return self.y_dy(p5)[1]
+
+
+@jit
+def flux_profile(z: float, w: float, B: float) -> tuple[float, float]:
+    """(∫₀ᶻ Ψ/Φ dz in m, Ψ/Φ) at z (m) of the profile ½[erf((z + B)/w) − erf((z − B)/w)]: one erf
+    per edge shared by both (:meth:`AxialModel._F`, :meth:`AxialModel._psi`)."""
+    k = w / _SQRT_PI
+    a, b = z + B, z - B
+    ua, ub = a / w, b / w
+    ea, eb = math.erf(ua), math.erf(ub)
+    return (0.5 * ((a * ea + k * math.exp(-ua * ua)) - (b * eb + k * math.exp(-ub * ub))),
+            0.5 * (ea - eb))
+
+
+@jit
+def axial_y_dy(p5: float, zc: float, S: float, w: float, B: float, r: float, e0: float) -> tuple[float, float]:
+    """(y5, dy5/dp5 in 1/m) of the calibrated (9.32)-(9.37) at p5 (m): windows of length ``S``
+    centred at ±``zc`` over the profile (``w``, ``B``, :func:`flux_profile`), leakage emf
+    ``r``·``e0`` (9.37); no radial coupling."""
+    h = 0.5 * S
+    zo, zi = zc + h, zc - h
+    Fa, pa = flux_profile(zo + p5, w, B)
+    Fb, pb = flux_profile(zi + p5, w, B)
+    Fc, pc = flux_profile(zo - p5, w, B)
+    Fd, pd = flux_profile(zi - p5, w, B)
+    e9 = Fa - Fb
+    e10 = Fc - Fd
+    d9 = pa - pb
+    d10 = pd - pc
+    num = e10 - e9
+    den = e10 + e9 + 2.0 * r * e0
+    return num / den, ((d10 - d9) * den - num * (d10 + d9)) / (den * den)

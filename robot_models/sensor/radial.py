@@ -19,13 +19,17 @@ from __future__ import annotations
 
 import math
 
+from robot_models._jit import jit
 
+
+@jit
 def radial_ideal(q1: float, q2: float, a1: float, a2: float) -> tuple[float, float]:
     """(9.26) = (10.1): (y1, y2) of the leakage-corrected reduction (9.29). Lengths in m."""
     g = 2.0 * a1 / (a1 * a1 - a2 * a2 + q1 * q1 + q2 * q2)
     return g * q1, g * q2
 
 
+@jit
 def radial_leaky(q1: float, q2: float, a1: float, a2: float, leakage: float) -> tuple[float, float]:
     """(9.28): (y1, y2) of the plain reduction (9.25) with relative leakage λ = a1/h0 (A5.3).
 
@@ -39,6 +43,7 @@ def radial_leaky(q1: float, q2: float, a1: float, a2: float, leakage: float) -> 
     return y1 / (1.0 + w * (1.0 - y1 * y1)), y2 / (1.0 + w * (1.0 - y2 * y2))
 
 
+@jit
 def unleak(y1: float, y2: float, leakage: float, iterations: int = 4) -> tuple[float, float]:
     """The ideal (9.26) values from (9.28) ones: fixed-point inverse of :func:`radial_leaky`.
 

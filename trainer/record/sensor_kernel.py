@@ -32,6 +32,8 @@ import math
 import numpy as np
 
 from robot_models import tr400
+from robot_models.sensor.axial import axial_y_dy as _axial_y_dy
+from robot_models.sensor.radial import radial_ideal, radial_leaky, unleak
 
 from trainer.engine.jit import njit
 
@@ -307,32 +309,20 @@ def joint_error(c, theta, d, e):
 # ---------------------------------------------------------------------------
 
 @njit
-def _leaky_plane(y1, y2, lam):
-    """One measurement plane of (9.28) (``radial_leaky``): the ideal (y1, y2) with leakage λ."""
-    r = 1.0 - (y1 * y1 + y2 * y2)
-    if not r > 0.0:
-        return math.nan, math.nan
-    w = lam / math.sqrt(r)
-    return y1 / (1.0 + w * (1.0 - y1 * y1)), y2 / (1.0 + w * (1.0 - y2 * y2))
-
-
-@njit
 def radial(c, p1, p2, p3, p4):
-    """Compiled twin of ``DeviationSensor.radial_list``: misalignment (A5.3), (9.26) = (10.1) or
-    (9.28) per plane (``radial.radial_ideal`` / ``radial_leaky``), rotational coupling (10.9):
-    (y1, y2, y3, y4); held equal by tests/test_sensor_kernel.py."""
+    """``DeviationSensor.radial_list`` on the constants array: misalignment (A5.3), then per plane
+    :func:`robot_models.sensor.radial.radial_ideal` (9.26) or ``radial_leaky`` (9.28), rotational
+    coupling (10.9): (y1, y2, y3, y4)."""
     ca, sa = c[MIS_C], c[MIS_S]
     a1, a2 = c[G_A1], c[G_A2]
     q1, q2 = ca * p1 - sa * p2, sa * p1 + ca * p2
     q3, q4 = ca * p3 - sa * p4, sa * p3 + ca * p4
-    g = 2.0 * a1 / (a1 * a1 - a2 * a2 + q1 * q1 + q2 * q2)
-    y1, y2 = g * q1, g * q2
-    g = 2.0 * a1 / (a1 * a1 - a2 * a2 + q3 * q3 + q4 * q4)
-    y3, y4 = g * q3, g * q4
     if c[REDUCTION] != 0.0:   # (9.28): the leakage field in every solenoid
-        lam = c[LEAKAGE]
-        y1, y2 = _leaky_plane(y1, y2, lam)
-        y3, y4 = _leaky_plane(y3, y4, lam)
+        y1, y2 = radial_leaky(q1, q2, a1, a2, c[LEAKAGE])
+        y3, y4 = radial_leaky(q3, q4, a1, a2, c[LEAKAGE])
+    else:
+        y1, y2 = radial_ideal(q1, q2, a1, a2)
+        y3, y4 = radial_ideal(q3, q4, a1, a2)
     k = c[ROT_K]
     if k != 0.0:
         b = c[G_B]
@@ -344,34 +334,9 @@ def radial(c, p1, p2, p3, p4):
 
 
 @njit
-def _F_psi(c, z):
-    """``AxialModel._F_psi`` (= ``_F``, and Ψ/Φ): the flux integral and profile (9.32) at z."""
-    w, B = c[AX_W], c[AX_HW]
-    k = w / c[SQRT_PI]
-    a, b = z + B, z - B
-    ua, ub = a / w, b / w
-    ea, eb = math.erf(ua), math.erf(ub)
-    return (0.5 * ((a * ea + k * math.exp(-ua * ua)) - (b * eb + k * math.exp(-ub * ub))),
-            0.5 * (ea - eb))
-
-
-@njit
 def axial_y_dy(c, p5):
-    """Compiled twin of ``AxialModel.y_dy`` (9.32)-(9.37), calibrated: (y5, dy5/dp5) at p5 (m),
-    no coupling; y5 is ``AxialModel.y`` (the same numbers); held equal by tests/test_sensor_kernel.py."""
-    h = 0.5 * c[AX_S]
-    zo, zi = c[AX_ZC] + h, c[AX_ZC] - h
-    Fa, pa = _F_psi(c, zo + p5)
-    Fb, pb = _F_psi(c, zi + p5)
-    Fc, pc = _F_psi(c, zo - p5)
-    Fd, pd = _F_psi(c, zi - p5)
-    e9 = Fa - Fb
-    e10 = Fc - Fd
-    d9 = pa - pb
-    d10 = pd - pc
-    num = e10 - e9
-    den = e10 + e9 + 2.0 * c[AX_R] * c[AX_E0]
-    return num / den, ((d10 - d9) * den - num * (d10 + d9)) / (den * den)
+    """:func:`robot_models.sensor.axial.axial_y_dy` on the constants array: (y5, dy5/dp5) at p5 (m)."""
+    return _axial_y_dy(p5, c[AX_ZC], c[AX_S], c[AX_W], c[AX_HW], c[AX_R], c[AX_E0])
 
 
 @njit
@@ -410,14 +375,8 @@ def measure(c, p, nz, k, y):
 def _plane(c, m, u, v, nn, c0):
     """``SensorInverse._plane``: (p_i, p_i+1) of one plane, decoupled: ``radial.unleak`` for
     (9.25), then c_r by ``nn`` Newton steps (10.5) from c0, or (nn = 0) the polynomial (10.6)."""
-    if c[REDUCTION] != 0.0:   # radial.unleak, 4 fixed-point steps
-        lam = c[LEAKAGE]
-        z1, z2 = u * (1.0 + lam), v * (1.0 + lam)
-        for _ in range(4):
-            r = 1.0 - (z1 * z1 + z2 * z2)
-            w = lam / math.sqrt(r) if r > 1e-12 else lam * 1e6
-            z1, z2 = u * (1.0 + w * (1.0 - z1 * z1)), v * (1.0 + w * (1.0 - z2 * z2))
-        u, v = z1, z2
+    if c[REDUCTION] != 0.0:   # (9.25): the leakage taken out first
+        u, v = unleak(u, v, c[LEAKAGE], 4)
     y2 = u * u + v * v
     if y2 > 1.0:
         f = 1.0 / math.sqrt(y2)
