@@ -9,7 +9,7 @@ from robot_models import servo_linear
 from trainer.config import make_config
 from trainer.engine.control import PRESET_NAMES, ServoController
 
-control = pytest.importorskip("control")
+import control  # noqa: E402  (declared dependency: fails, does not skip, on a broken install)
 
 from trainer.studies.analysis import coordination as co  # noqa: E402
 from trainer.studies.analysis.params import AnalysisParams  # noqa: E402

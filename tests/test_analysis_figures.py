@@ -7,8 +7,8 @@ import pytest
 from trainer.cli import main
 from trainer.config import make_config
 
-pytest.importorskip("control")
-pytest.importorskip("matplotlib")
+import control  # noqa: F401,E402  (declared dependencies: a broken install fails, it does not skip)
+import matplotlib  # noqa: F401,E402
 
 from trainer.studies.analysis.figures import FIGURES, compute  # noqa: E402
 from trainer.studies.analysis.plot import save  # noqa: E402

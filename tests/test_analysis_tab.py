@@ -1,8 +1,8 @@
 """The GUI "Analysis" tab (offscreen): a figure drawn from the models, stable/unstable in words."""
 import pytest
 
-pytest.importorskip("PySide6")
-pytest.importorskip("control")
+import PySide6  # noqa: F401,E402  (declared dependencies: a broken install fails, it does not skip)
+import control  # noqa: F401,E402
 
 from trainer.config import make_config  # noqa: E402
 from ui.analysis_tab import AnalysisTab  # noqa: E402

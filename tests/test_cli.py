@@ -17,10 +17,18 @@ def run(*args):
     return subprocess.run([sys.executable, "main.py", *args], cwd=ROOT, capture_output=True, text=True)
 
 
-def test_help_lists_subcommands():
+def test_help_lists_every_subcommand_module():
+    import pkgutil
+
+    import trainer.cli as cli
+
     res = run("--help")
     assert res.returncode == 0
-    assert "demo" in res.stdout
+    modules = [m.name for m in pkgutil.iter_modules(cli.__path__) if not m.name.startswith("_")]
+    assert len(modules) > 5
+    listed = res.stdout.replace("_", "-")
+    missing = [m for m in modules if m.replace("_", "-") not in listed]
+    assert not missing, f"subcommands missing from --help: {missing}"
 
 
 def test_unknown_flag_exits_2_with_a_message():

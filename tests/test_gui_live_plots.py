@@ -3,7 +3,7 @@ plots, and one GL mesh per rigid body in the 3D view that still follows the simu
 import numpy as np
 import pytest
 
-pytest.importorskip("pytestqt")
+import pytestqt  # noqa: F401,E402  (the test extra: a broken install fails, it does not skip)
 
 from trainer.engine.scene import RobotScene, visual_mesh  # noqa: E402
 from trainer.engine.sim import ArmSim  # noqa: E402

@@ -5,7 +5,7 @@ import time
 import numpy as np
 import pytest
 
-pytest.importorskip("pytestqt")
+import pytestqt  # noqa: F401,E402  (the test extra: a broken install fails, it does not skip)
 
 from trainer.app.model import AppModel  # noqa: E402
 from trainer.engine.telemetry import Telemetry, col, cols  # noqa: E402

@@ -18,7 +18,7 @@ from robot_models import tr400
 from robot_models.errors import SensorRangeError
 from robot_models.sensor import DeviationSensor, SensorParams, deviation_transform
 
-pytest.importorskip("numba")
+import numba  # noqa: F401,E402  (declared dependency: a broken install fails, it does not skip)
 
 from trainer.record import sensor_kernel as sk  # noqa: E402
 from trainer.config import make_config  # noqa: E402
