@@ -53,6 +53,9 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from robot_models import _jit
+from robot_models._jit import jit
+
 from .axial import AxialModel
 from .radial import unleak
 
@@ -77,6 +80,7 @@ def radial_poly(a1: float, a2: float, radius: float, order: int) -> tuple:
     return tuple(float(v) for v in coef)
 
 
+@jit
 def _newton_c(c0: float, y2: float, a1: float, K: float, n: int) -> float:
     c = c0
     for _ in range(n):
@@ -149,6 +153,31 @@ def _axial_fits(axial_params: tuple, limit: float, order: int) -> tuple[tuple, f
     return _axial_poly(axial, limit, order), float(pk[int(np.argmax(yk))])
 
 
+@jit
+def plane_inverse(u, v, leaky, leakage, nn, c0, a1, K, poly, npoly, ca, sa):
+    """(p_i, p_i+1) of one measurement plane from its (y_i, y_i+1), decoupled from rotation.
+
+    ``leaky``: reduction (9.25), the leakage λ = ``leakage`` taken out first (:func:`unleak`);
+    |y| held at the housing beyond contact; c_r by ``nn`` Newton steps (10.5) from ``c0``
+    (:func:`_newton_c`), or (nn = 0) the polynomial (10.6) ``poly[:npoly]`` in |y|²; then
+    q = c_r·y (10.1) and the misalignment (cos α ``ca``, sin α ``sa``) taken back (A5.3). m.
+    """
+    if leaky:
+        u, v = unleak(u, v, leakage, 4)
+    y2 = u * u + v * v
+    if y2 > 1.0:           # beyond contact (|y| = 1 at e = a1 − a2): hold at the housing
+        f = 1.0 / math.sqrt(y2)
+        u, v, y2 = u * f, v * f, 1.0
+    if nn > 0:
+        c = _newton_c(c0, y2, a1, K, nn)
+    else:
+        c = 0.0
+        for i in range(npoly - 1, -1, -1):
+            c = c * y2 + poly[i]
+    q1, q2 = c * u, c * v
+    return ca * q1 + sa * q2, -sa * q1 + ca * q2
+
+
 def _horner(coef: tuple, x: float) -> float:
     acc = 0.0
     for c in reversed(coef):
@@ -171,6 +200,9 @@ class SensorInverse:
             (ax.zc, ax.S, ax.B, ax.w, ax.r),
             max(sensor.axial_limit if math.isfinite(sensor.axial_limit) else 0.5 * g.b, 1e-3), sensor.axial_order)
         self._c0 = {}
+        #: the polynomials as the containers :func:`plane_inverse` takes (none for Newton)
+        self._poly_c = {k: (_jit.vector(v), len(v)) for k, v in self._poly.items()}
+        self._no_poly = (_jit.vector([0.0]), 0)
 
     # ---- building blocks ----
     def _c_newton(self, y2: float, n: int) -> float:
@@ -180,30 +212,19 @@ class SensorInverse:
         return _newton_c(c0, y2, self.a1, self.K, n)
 
     def _plane(self, u: float, v: float, kind: str, n: int):
-        """(p_i, p_i+1) of one plane from its (y_i, y_i+1), decoupled from rotation."""
+        """(p_i, p_i+1) of one plane from its (y_i, y_i+1), decoupled from rotation (:func:`plane_inverse`)."""
         s = self.s
-        if s.reduction == "9.25":
-            u, v = unleak(u, v, s.leakage)
-        y2 = u * u + v * v
-        if y2 > 1.0:           # beyond contact (|y| = 1 at e = a1 − a2): hold at the housing
-            f = 1.0 / math.sqrt(y2)
-            u, v, y2 = u * f, v * f, 1.0
-        if kind == "newton":  # _c_newton, written out (this runs several times per recorded sample)
-            c = self._c0.get(n)
-            if c is None:
-                c = self._c0[n] = newton_start(self.a1, self.a2, n)
-            a1, K = self.a1, self.K
-            for _ in range(n):
-                den = 2.0 * y2 * c - 2.0 * a1
-                if den == 0.0:
-                    c = math.nan
-                    break
-                c -= (K - 2.0 * a1 * c + y2 * c * c) / den
+        if kind == "newton":
+            c0 = self._c0.get(n)
+            if c0 is None:
+                c0 = self._c0[n] = newton_start(self.a1, self.a2, n)
+            poly, npoly, nn = *self._no_poly, n
         else:
-            c = _horner(self._poly[kind], y2)
-        q1, q2 = c * u, c * v
-        ca, sa = s._ca, s._sa
-        return ca * q1 + sa * q2, -sa * q1 + ca * q2
+            c0 = 0.0
+            poly, npoly = self._poly_c[kind]
+            nn = 0
+        return plane_inverse(float(u), float(v), s.reduction == "9.25", s.leakage, nn, c0, self.a1, self.K,
+                             poly, npoly, s._ca, s._sa)
 
     def _axial(self, y5: float, p1: float, p2: float, p3: float, p4: float, steps: int) -> float:
         """p5 from y5 by (10.7) with the coupling (10.14), then ``steps`` Newton steps on the model."""

@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from robot_models._jit import jit
 from robot_models.errors import SensorRangeError
 
 from .geometry import SensorGeometry
@@ -92,6 +93,14 @@ def internal_deviation_rows(rows, geometry: SensorGeometry | None = None) -> lis
         raise SensorRangeError(
             f"marker axis tilted {math.degrees(math.acos(max(-1.0, min(1.0, m22)))):.1f} deg from the "
             "sensor axis: it does not cross the measurement planes")
+    return list(deviation_of(m00, m02, m10, m12, m20, m22, tx, ty, tz, b))
+
+
+@jit
+def deviation_of(m00, m02, m10, m12, m20, m22, tx, ty, tz, b):
+    """p (6-tuple; m, m, m, m, m, rad) (3.5)-(3.15) from the elements of ᴹD that it depends on:
+    rotation m00, m02, m10, m12, m20, m22 (m22 > 0: the axis along +z), translation tx, ty, tz
+    (m); coil distance ``b`` (m)."""
     de2 = m02 / m22
     de1 = -m12 / m22
     n2 = de1 * de1 + de2 * de2
@@ -107,7 +116,7 @@ def internal_deviation_rows(rows, geometry: SensorGeometry | None = None) -> lis
     r11 = de2 * de2 * h + c
     cos6 = r00 * m00 + r01 * m10 - de2 * c * m20
     sin6 = r01 * m00 + r11 * m10 + de1 * c * m20
-    return [d1 + de2 * hb, d2 - de1 * hb, d1 - de2 * hb, d2 + de1 * hb, p5, math.atan2(sin6, cos6)]
+    return d1 + de2 * hb, d2 - de1 * hb, d1 - de2 * hb, d2 + de1 * hb, p5, math.atan2(sin6, cos6)
 
 
 def deviation_vector(p, geometry: SensorGeometry | None = None) -> np.ndarray:

@@ -33,7 +33,9 @@ import numpy as np
 
 from robot_models import tr400
 from robot_models.sensor.axial import axial_y_dy as _axial_y_dy
-from robot_models.sensor.radial import radial_ideal, radial_leaky, unleak
+from robot_models.sensor.inversion import plane_inverse
+from robot_models.sensor.kinematics import deviation_of
+from robot_models.sensor.radial import radial_ideal, radial_leaky
 
 from trainer.engine.jit import njit
 
@@ -205,7 +207,7 @@ def sensor_rows(c, t1, t2, t3, t4, t5, out):
 
 @njit
 def internal_deviation(c, S, C):
-    """Compiled twin of ``internal_deviation_rows(relative_pose_rows(S, C))`` (2.5), (3.5)-(3.15):
+    """``internal_deviation_rows(relative_pose_rows(S, C))`` (2.5), (3.5)-(3.15) on the sensor rows:
     p of the marker pose C (4×4, base frame) in the sensor frame S (its rows, 12 floats).
     Returns (status, p1…p6); status TILT where the model raises (marker axis not along +z)."""
     a00, a01, a02, ax = S[0], S[1], S[2], S[3]
@@ -228,21 +230,8 @@ def internal_deviation(c, S, C):
     if not m22 > 1e-9:
         return TILT, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     # internal_deviation_rows (3.5)-(3.15)
-    de2 = m02 / m22
-    de1 = -m12 / m22
-    n2 = de1 * de1 + de2 * de2
-    s = math.sqrt(1.0 + n2)
-    p5 = tz * s
-    d1 = tx - tz * de2
-    d2 = ty + tz * de1
-    hb = 0.5 * c[G_B]
-    cc = 1.0 / s
-    h = 1.0 / (s * (s + 1.0))
-    r00, r01 = de1 * de1 * h + cc, de1 * de2 * h
-    r11 = de2 * de2 * h + cc
-    cos6 = r00 * m00 + r01 * m10 - de2 * cc * m20
-    sin6 = r01 * m00 + r11 * m10 + de1 * cc * m20
-    return (OK, d1 + de2 * hb, d2 - de1 * hb, d1 - de2 * hb, d2 + de1 * hb, p5, math.atan2(sin6, cos6))
+    p1, p2, p3, p4, p5, p6 = deviation_of(m00, m02, m10, m12, m20, m22, tx, ty, tz, c[G_B])
+    return OK, p1, p2, p3, p4, p5, p6
 
 
 @njit
@@ -373,30 +362,9 @@ def measure(c, p, nz, k, y):
 # ---------------------------------------------------------------------------
 @njit
 def _plane(c, m, u, v, nn, c0):
-    """``SensorInverse._plane``: (p_i, p_i+1) of one plane, decoupled: ``radial.unleak`` for
-    (9.25), then c_r by ``nn`` Newton steps (10.5) from c0, or (nn = 0) the polynomial (10.6)."""
-    if c[REDUCTION] != 0.0:   # (9.25): the leakage taken out first
-        u, v = unleak(u, v, c[LEAKAGE], 4)
-    y2 = u * u + v * v
-    if y2 > 1.0:
-        f = 1.0 / math.sqrt(y2)
-        u, v, y2 = u * f, v * f, 1.0
-    if nn > 0:
-        cr = c0
-        a1, K = c[G_A1], c[INV_K]
-        for _ in range(nn):
-            den = 2.0 * y2 * cr - 2.0 * a1
-            if den == 0.0:
-                cr = math.nan
-                break
-            cr -= (K - 2.0 * a1 * cr + y2 * cr * cr) / den
-    else:   # inversion._horner
-        cr = 0.0
-        for i in range(int(m[M_NPOLY]) - 1, -1, -1):
-            cr = cr * y2 + m[M_POLY0 + i]
-    q1, q2 = cr * u, cr * v
-    ca, sa = c[MIS_C], c[MIS_S]
-    return ca * q1 + sa * q2, -sa * q1 + ca * q2
+    """``SensorInverse._plane`` on the constants arrays: :func:`robot_models.sensor.inversion.plane_inverse`."""
+    return plane_inverse(u, v, c[REDUCTION] != 0.0, c[LEAKAGE], nn, c0, c[G_A1], c[INV_K], m[M_POLY0:],
+                         int(m[M_NPOLY]), c[MIS_C], c[MIS_S])
 
 
 @njit
