@@ -46,8 +46,13 @@ def deviation_transform(p, geometry: SensorGeometry | None = None) -> np.ndarray
 
     ``p``: [p1…p5 in m, p6 in rad] (5 values: p6 = 0). Exact, no small-angle assumption.
     """
-    b = (geometry or _DEFAULT).b
-    p1, p2, p3, p4, p5, p6 = _floats6(p)
+    r = deviation_rows(*_floats6(p), (geometry or _DEFAULT).b)
+    return np.array([r[0:4], r[4:8], r[8:12], (0.0, 0.0, 0.0, 1.0)])
+
+
+@jit
+def deviation_rows(p1, p2, p3, p4, p5, p6, b):
+    """The top three rows of ᴹD (12 floats, row by row) from p (3.5)-(3.15); ``b``: coil distance (m)."""
     d1 = 0.5 * (p1 + p3)
     d2 = 0.5 * (p2 + p4)
     de1 = (p4 - p2) / b
@@ -63,12 +68,9 @@ def deviation_transform(p, geometry: SensorGeometry | None = None) -> np.ndarray
     # S4 (3.13): roll about the new z axis
     cr, sr = math.cos(p6), math.sin(p6)
     # S1·S2·S3: origin on the axis at z = 0, moved p5 along the axis
-    return np.array([
-        [r00 * cr + r01 * sr, -r00 * sr + r01 * cr, r02, d1 + p5 * r02],
-        [r10 * cr + r11 * sr, -r10 * sr + r11 * cr, r12, d2 + p5 * r12],
-        [r20 * cr + r21 * sr, -r20 * sr + r21 * cr, r22, p5 * r22],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    return (r00 * cr + r01 * sr, -r00 * sr + r01 * cr, r02, d1 + p5 * r02,
+            r10 * cr + r11 * sr, -r10 * sr + r11 * cr, r12, d2 + p5 * r12,
+            r20 * cr + r21 * sr, -r20 * sr + r21 * cr, r22, p5 * r22)
 
 
 def internal_deviation(D, geometry: SensorGeometry | None = None) -> np.ndarray:

@@ -34,7 +34,7 @@ import numpy as np
 from robot_models import tr400
 from robot_models.sensor.axial import axial_y_dy as _axial_y_dy
 from robot_models.sensor.inversion import plane_inverse
-from robot_models.sensor.kinematics import deviation_of
+from robot_models.sensor.kinematics import deviation_of, deviation_rows
 from robot_models.sensor.radial import radial_ideal, radial_leaky
 
 from trainer.engine.jit import njit
@@ -236,25 +236,12 @@ def internal_deviation(c, S, C):
 
 @njit
 def deviation_transform(c, p, D):
-    """Compiled twin of ``robot_models.sensor.deviation_transform`` (3.5)-(3.15): ᴹD (4×4) from p
-    (6 values) into ``D``; held equal by tests/test_sensor_kernel.py."""
-    b = c[G_B]
-    p1, p2, p3, p4, p5, p6 = p[0], p[1], p[2], p[3], p[4], p[5]
-    d1 = 0.5 * (p1 + p3)
-    d2 = 0.5 * (p2 + p4)
-    de1 = (p4 - p2) / b
-    de2 = (p1 - p3) / b
-    n2 = de1 * de1 + de2 * de2
-    s = math.sqrt(1.0 + n2)
-    cc = 1.0 / s
-    h = 1.0 / (s * (s + 1.0))
-    r00, r01, r02 = de1 * de1 * h + cc, de1 * de2 * h, de2 * cc
-    r10, r11, r12 = r01, de2 * de2 * h + cc, -de1 * cc
-    r20, r21, r22 = -de2 * cc, de1 * cc, cc
-    cr, sr = math.cos(p6), math.sin(p6)
-    D[0, 0], D[0, 1], D[0, 2], D[0, 3] = r00 * cr + r01 * sr, -r00 * sr + r01 * cr, r02, d1 + p5 * r02
-    D[1, 0], D[1, 1], D[1, 2], D[1, 3] = r10 * cr + r11 * sr, -r10 * sr + r11 * cr, r12, d2 + p5 * r12
-    D[2, 0], D[2, 1], D[2, 2], D[2, 3] = r20 * cr + r21 * sr, -r20 * sr + r21 * cr, r22, p5 * r22
+    """``robot_models.sensor.deviation_transform`` (3.5)-(3.15) on the constants array: ᴹD (4×4)
+    from p (6 values) into ``D`` (:func:`robot_models.sensor.kinematics.deviation_rows`)."""
+    r = deviation_rows(p[0], p[1], p[2], p[3], p[4], p[5], c[G_B])
+    D[0, 0], D[0, 1], D[0, 2], D[0, 3] = r[0], r[1], r[2], r[3]
+    D[1, 0], D[1, 1], D[1, 2], D[1, 3] = r[4], r[5], r[6], r[7]
+    D[2, 0], D[2, 1], D[2, 2], D[2, 3] = r[8], r[9], r[10], r[11]
     D[3, 0], D[3, 1], D[3, 2], D[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
