@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._jit import jit
 from .errors import IKError, SingularityError
 
 
@@ -201,18 +202,27 @@ def pose_rows(theta, p: TR400Params | None = None, sensor: bool = False) -> tupl
     4 plain floats, [R | p] (m): the same numbers without building an array, for per-period code."""
     p = p or DEFAULT
     t1, t2, t3, t4, t5 = (float(v) for v in theta[:5])
+    r = pose_elements(t1, t2, t3, t4, t5, p.a2, p.a3, p.D, p.B if sensor else 0.0)
+    return [r[0], r[1], r[2], r[3]], [r[4], r[5], r[6], r[7]], [r[8], r[9], r[10], r[11]]
+
+
+@jit
+def pose_elements(t1, t2, t3, t4, t5, a2, a3, D, B):
+    """The top three rows [R | p] (12 floats, row by row; m) of frame 5 at θ (A1.2), (A1.3),
+    (A1.8), moved by −B along its y axis (the sensor frame (A1.20) for B = the arm's B; frame
+    5 itself for B = 0)."""
     c1, s1 = math.cos(t1), math.sin(t1)
     ca, sa = math.cos(t3 + t4), math.sin(t3 + t4)
     c5, s5 = math.cos(t5), math.sin(t5)
-    y = p.a2 * math.cos(t2) - p.a3 * math.sin(t3)
-    z = p.a2 * math.sin(t2) + p.a3 * math.cos(t3)
-    px, py, pz = c1 * p.D + s1 * z, y, -s1 * p.D + c1 * z
+    y = a2 * math.cos(t2) - a3 * math.sin(t3)
+    z = a2 * math.sin(t2) + a3 * math.cos(t3)
+    px, py, pz = c1 * D + s1 * z, y, -s1 * D + c1 * z
     r01, r11, r21 = s1 * sa, ca, c1 * sa
-    if sensor:
-        px, py, pz = px - p.B * r01, py - p.B * r11, pz - p.B * r21
-    return ([c1 * c5 - s1 * ca * s5, r01, c1 * s5 + s1 * ca * c5, px],
-            [sa * s5, r11, -sa * c5, py],
-            [-s1 * c5 - c1 * ca * s5, r21, -s1 * s5 + c1 * ca * c5, pz])
+    if B != 0.0:
+        px, py, pz = px - B * r01, py - B * r11, pz - B * r21
+    return (c1 * c5 - s1 * ca * s5, r01, c1 * s5 + s1 * ca * c5, px,
+            sa * s5, r11, -sa * c5, py,
+            -s1 * c5 - c1 * ca * s5, r21, -s1 * s5 + c1 * ca * c5, pz)
 
 
 def compose_rows(A, B) -> tuple[list, list, list]:
@@ -295,28 +305,36 @@ def joint_error_list(theta, d_M, params: TR400Params | None = None) -> list:
     m1, m2, m3, w1, w2, w3 = (float(v) for v in d_M)
     if not all(math.isfinite(v) for v in (m1, m2, m3, w1, w2, w3)):
         raise ValueError("d_M must be finite")
+    return list(joint_correction(float(theta[2]), float(theta[3]), float(theta[4]), m1, m2, m3, w1, w2, w3,
+                                 p.a2, p.a3, p.D, p.B, reach, c23, s23, c5))
+
+
+@jit
+def joint_correction(t3, t4, t5, m1, m2, m3, w1, w2, w3, a2, a3, D, B, reach, c23, s23, c5):
+    """e = Δθ (5-tuple, rad) for ᴹd = (m1, m2, m3 m; w1, w2, w3 rad) at θ3…θ5 (rad), away from the
+    singularities: (A1.24), (A1.10), (A1.5) with the offset D, (A1.6), (A1.11)-(A1.13).
+    ``reach`` = a2 sin θ2 + a3 cos θ3, ``c23``, ``s23`` = cos, sin(θ2 − θ3), ``c5`` = cos θ5 (checked
+    by the caller); arm constants a2, a3, D, B in m."""
     # (A1.24): ᵀv = ᴹv + B̃·ᴹw, ᵀw = ᴹw, with B̃ = [[0,0,-B],[0,0,0],[B,0,0]].
-    tv1, tv2, tv3 = m1 - p.B * w3, m2, m3 + p.B * w1
+    tv1, tv2, tv3 = m1 - B * w3, m2, m3 + B * w1
     # (A1.10): into system 3 by ³R₅ = Rx(θ4)·Ry(θ5) = [[c5,0,s5],[s4 s5,c4,−s4 c5],[−c4 s5,s4,c4 c5]].
-    c4, s4 = math.cos(float(theta[3])), math.sin(float(theta[3]))
-    s5 = math.sin(float(theta[4]))
+    c4, s4 = math.cos(t4), math.sin(t4)
+    s5 = math.sin(t5)
     v1 = c5 * tv1 + s5 * tv3
     v2 = s4 * s5 * tv1 + c4 * tv2 - s4 * c5 * tv3
     v3 = -c4 * s5 * tv1 + s4 * tv2 + c4 * c5 * tv3
     # (A1.5) with the offset D: v1 = r Δθ1; v2 = −D s3 Δθ1 − a2 s23 Δθ2 − a3 Δθ3;
     # v3 = −D c3 Δθ1 + a2 c23 Δθ2.
-    s3, c3 = math.sin(float(theta[2])), math.cos(float(theta[2]))
+    s3, c3 = math.sin(t3), math.cos(t3)
     dt1 = v1 / reach
-    dt2 = (v3 + p.D * c3 * dt1) / (p.a2 * c23)
-    dt3 = -(v2 + p.D * s3 * dt1 + p.a2 * s23 * dt2) / p.a3
+    dt2 = (v3 + D * c3 * dt1) / (a2 * c23)
+    dt3 = -(v2 + D * s3 * dt1 + a2 * s23 * dt2) / a3
     # (A1.6): rotation of system 3 caused by Δθ1, Δθ3, then (A1.11) into frame 5 by ⁵R₃ = ³R₅ᵀ.
     q1, q2, q3 = dt3, c3 * dt1, -s3 * dt1
     wb1 = w1 - (c5 * q1 + s4 * s5 * q2 - c4 * s5 * q3)   # (A1.12)
     wb2 = w2 - (c4 * q2 + s4 * q3)
     wb3 = w3 - (s5 * q1 - s4 * c5 * q2 + c4 * c5 * q3)
-    dt5 = wb2  # (A1.13)
-    dt4 = c5 * wb1 + s5 * wb3
-    return [dt1, dt2, dt3, dt4, dt5]
+    return dt1, dt2, dt3, c5 * wb1 + s5 * wb3, wb2   # (A1.13)
 
 
 def sensor_jacobian(theta, params: TR400Params | None = None) -> np.ndarray:

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from robot_models._jit import jit
 from robot_models.errors import SensorRangeError
 
 from .axial import AxialModel
@@ -97,21 +98,8 @@ class DeviationSensor:
     def radial_list(self, p1: float, p2: float, p3: float, p4: float) -> list:
         """[y1, y2, y3, y4] of Q: they depend on p1…p4 only (the partitioning of (10.11))."""
         g = self.geometry
-        ca, sa = self._ca, self._sa
-        q1, q2 = ca * p1 - sa * p2, sa * p1 + ca * p2
-        q3, q4 = ca * p3 - sa * p4, sa * p3 + ca * p4
-        if self.reduction == "9.29":
-            y1, y2 = radial_ideal(q1, q2, g.a1, g.a2)
-            y3, y4 = radial_ideal(q3, q4, g.a1, g.a2)
-        else:
-            y1, y2 = radial_leaky(q1, q2, g.a1, g.a2, self.leakage)
-            y3, y4 = radial_leaky(q3, q4, g.a1, g.a2, self.leakage)
-        if self.rotational_coupling:
-            de1, de2 = (p4 - p2) / g.b, (p1 - p3) / g.b
-            gam = self.rotational_coupling * (de1 * de1 - de2 * de2)
-            y1, y3 = y1 * (1.0 - gam), y3 * (1.0 - gam)
-            y2, y4 = y2 * (1.0 + gam), y4 * (1.0 + gam)
-        return [y1, y2, y3, y4]
+        return list(radial_measurement(float(p1), float(p2), float(p3), float(p4), self._ca, self._sa, g.a1, g.a2,
+                                       self.reduction != "9.29", self.leakage, float(self.rotational_coupling), g.b))
 
     def model_list(self, p) -> list:
         """Q(p) as a list of plain floats (see :meth:`model`)."""
@@ -210,3 +198,24 @@ def _raise(message: str, plane, value: float, limit: float):
     exc = SensorRangeError(message)
     exc.plane, exc.value_m, exc.limit_m, exc.excess_m = plane, value, limit, value - limit
     raise exc
+
+
+@jit
+def radial_measurement(p1, p2, p3, p4, ca, sa, a1, a2, leaky, leakage, k_rot, b):
+    """(y1, y2, y3, y4) of Q (10.10) from p1…p4 (m): the misalignment α (cos ``ca``, sin ``sa``)
+    (A5.3), per plane (9.26) (:func:`radial_ideal`) or, ``leaky``, (9.28) with λ = ``leakage``
+    (:func:`radial_leaky`); the rotational coupling (10.9) with k = ``k_rot`` (rad⁻²), ``b`` m."""
+    q1, q2 = ca * p1 - sa * p2, sa * p1 + ca * p2
+    q3, q4 = ca * p3 - sa * p4, sa * p3 + ca * p4
+    if leaky:
+        y1, y2 = radial_leaky(q1, q2, a1, a2, leakage)
+        y3, y4 = radial_leaky(q3, q4, a1, a2, leakage)
+    else:
+        y1, y2 = radial_ideal(q1, q2, a1, a2)
+        y3, y4 = radial_ideal(q3, q4, a1, a2)
+    if k_rot != 0.0:
+        de1, de2 = (p4 - p2) / b, (p1 - p3) / b
+        gam = k_rot * (de1 * de1 - de2 * de2)
+        y1, y3 = y1 * (1.0 - gam), y3 * (1.0 - gam)
+        y2, y4 = y2 * (1.0 + gam), y4 * (1.0 + gam)
+    return y1, y2, y3, y4

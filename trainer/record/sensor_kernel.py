@@ -35,7 +35,7 @@ from robot_models import tr400
 from robot_models.sensor.axial import axial_y_dy as _axial_y_dy
 from robot_models.sensor.inversion import plane_inverse
 from robot_models.sensor.kinematics import deviation_of, deviation_rows
-from robot_models.sensor.radial import radial_ideal, radial_leaky
+from robot_models.sensor.measurement import radial_measurement
 
 from trainer.engine.jit import njit
 
@@ -170,39 +170,23 @@ def method_constants(sensor, method: str, iterations: int | None = None) -> np.n
 # kinematics
 # ---------------------------------------------------------------------------
 @njit
+def _pose_into(r, out):
+    for i in range(12):
+        out[i] = r[i]
+
+
+@njit
 def wrist_rows(c, t1, t2, t3, t4, t5, out):
-    """Compiled twin of ``tr400.pose_rows(θ, arm)`` (A1.2), (A1.3), (A1.8): frame 5's rows
-    [R | p] into ``out[0:12]``; held equal by tests/test_sensor_kernel.py."""
-    c1, s1 = math.cos(t1), math.sin(t1)
-    ca, sa = math.cos(t3 + t4), math.sin(t3 + t4)
-    c5, s5 = math.cos(t5), math.sin(t5)
-    y = c[ARM_A2] * math.cos(t2) - c[ARM_A3] * math.sin(t3)
-    z = c[ARM_A2] * math.sin(t2) + c[ARM_A3] * math.cos(t3)
-    D = c[ARM_D]
-    out[0] = c1 * c5 - s1 * ca * s5
-    out[1] = s1 * sa
-    out[2] = c1 * s5 + s1 * ca * c5
-    out[3] = c1 * D + s1 * z
-    out[4] = sa * s5
-    out[5] = ca
-    out[6] = -sa * c5
-    out[7] = y
-    out[8] = -s1 * c5 - c1 * ca * s5
-    out[9] = c1 * sa
-    out[10] = -s1 * s5 + c1 * ca * c5
-    out[11] = -s1 * D + c1 * z
+    """``tr400.pose_rows(θ, arm)`` (A1.2), (A1.3), (A1.8) on the constants array: frame 5's rows
+    [R | p] into ``out[0:12]`` (:func:`robot_models.tr400.pose_elements`)."""
+    _pose_into(tr400.pose_elements(t1, t2, t3, t4, t5, c[ARM_A2], c[ARM_A3], c[ARM_D], 0.0), out)
 
 
 @njit
 def sensor_rows(c, t1, t2, t3, t4, t5, out):
-    """Compiled twin of ``tr400.pose_rows(θ, arm, sensor=True)`` (A1.2), (A1.3), (A1.8), (A1.20):
-    the sensor frame's rows [R | p] into ``out[0:12]``, origin p3 − B·y5; held equal by
-    tests/test_sensor_kernel.py."""
-    wrist_rows(c, t1, t2, t3, t4, t5, out)
-    B = c[ARM_B]
-    out[3] = out[3] - B * out[1]
-    out[7] = out[7] - B * out[5]
-    out[11] = out[11] - B * out[9]
+    """``tr400.pose_rows(θ, arm, sensor=True)`` (A1.20) on the constants array: the sensor frame's
+    rows [R | p] into ``out[0:12]`` (:func:`robot_models.tr400.pose_elements`)."""
+    _pose_into(tr400.pose_elements(t1, t2, t3, t4, t5, c[ARM_A2], c[ARM_A3], c[ARM_D], c[ARM_B]), out)
 
 
 @njit
@@ -247,9 +231,9 @@ def deviation_transform(c, p, D):
 
 @njit
 def joint_error(c, theta, d, e):
-    """Compiled twin of ``tr400.joint_error_list`` (A1.24), (A1.10), (A1.5), (A1.6), (A1.11)-(A1.13):
-    e (5 rad) into ``e`` from ᴹd (6 values) at θ (5 rad). Returns JOINT where the model raises
-    (near a singularity, or ᴹd not finite), else OK; held equal by tests/test_sensor_kernel.py."""
+    """``tr400.joint_error_list`` on the constants array: e (5 rad) into ``e`` from ᴹd (6 values) at
+    θ (5 rad) (:func:`robot_models.tr400.joint_correction`). Returns JOINT where the model raises
+    (near a singularity, or ᴹd not finite), else OK."""
     t2, t3 = theta[1], theta[2]
     reach = c[ARM_A2] * math.sin(t2) + c[ARM_A3] * math.cos(t3)
     c23 = math.cos(t2 - t3)
@@ -261,22 +245,8 @@ def joint_error(c, theta, d, e):
     if not (math.isfinite(m1) and math.isfinite(m2) and math.isfinite(m3) and math.isfinite(w1)
             and math.isfinite(w2) and math.isfinite(w3)):
         return JOINT
-    B, D, a2, a3 = c[ARM_B], c[ARM_D], c[ARM_A2], c[ARM_A3]
-    tv1, tv2, tv3 = m1 - B * w3, m2, m3 + B * w1
-    c4, s4 = math.cos(theta[3]), math.sin(theta[3])
-    s5 = math.sin(theta[4])
-    v1 = c5 * tv1 + s5 * tv3
-    v2 = s4 * s5 * tv1 + c4 * tv2 - s4 * c5 * tv3
-    v3 = -c4 * s5 * tv1 + s4 * tv2 + c4 * c5 * tv3
-    s3, c3 = math.sin(t3), math.cos(t3)
-    dt1 = v1 / reach
-    dt2 = (v3 + D * c3 * dt1) / (a2 * c23)
-    dt3 = -(v2 + D * s3 * dt1 + a2 * s23 * dt2) / a3
-    q1, q2, q3 = dt3, c3 * dt1, -s3 * dt1
-    wb1 = w1 - (c5 * q1 + s4 * s5 * q2 - c4 * s5 * q3)
-    wb2 = w2 - (c4 * q2 + s4 * q3)
-    wb3 = w3 - (s5 * q1 - s4 * c5 * q2 + c4 * c5 * q3)
-    e[0], e[1], e[2], e[3], e[4] = dt1, dt2, dt3, c5 * wb1 + s5 * wb3, wb2
+    e[0], e[1], e[2], e[3], e[4] = tr400.joint_correction(t3, theta[3], theta[4], m1, m2, m3, w1, w2, w3, c[ARM_A2],
+                                                          c[ARM_A3], c[ARM_D], c[ARM_B], reach, c23, s23, c5)
     return OK
 
 
@@ -286,27 +256,10 @@ def joint_error(c, theta, d, e):
 
 @njit
 def radial(c, p1, p2, p3, p4):
-    """``DeviationSensor.radial_list`` on the constants array: misalignment (A5.3), then per plane
-    :func:`robot_models.sensor.radial.radial_ideal` (9.26) or ``radial_leaky`` (9.28), rotational
-    coupling (10.9): (y1, y2, y3, y4)."""
-    ca, sa = c[MIS_C], c[MIS_S]
-    a1, a2 = c[G_A1], c[G_A2]
-    q1, q2 = ca * p1 - sa * p2, sa * p1 + ca * p2
-    q3, q4 = ca * p3 - sa * p4, sa * p3 + ca * p4
-    if c[REDUCTION] != 0.0:   # (9.28): the leakage field in every solenoid
-        y1, y2 = radial_leaky(q1, q2, a1, a2, c[LEAKAGE])
-        y3, y4 = radial_leaky(q3, q4, a1, a2, c[LEAKAGE])
-    else:
-        y1, y2 = radial_ideal(q1, q2, a1, a2)
-        y3, y4 = radial_ideal(q3, q4, a1, a2)
-    k = c[ROT_K]
-    if k != 0.0:
-        b = c[G_B]
-        de1, de2 = (p4 - p2) / b, (p1 - p3) / b
-        gam = k * (de1 * de1 - de2 * de2)
-        y1, y3 = y1 * (1.0 - gam), y3 * (1.0 - gam)
-        y2, y4 = y2 * (1.0 + gam), y4 * (1.0 + gam)
-    return y1, y2, y3, y4
+    """``DeviationSensor.radial_list`` on the constants array
+    (:func:`robot_models.sensor.measurement.radial_measurement`): (y1, y2, y3, y4)."""
+    return radial_measurement(p1, p2, p3, p4, c[MIS_C], c[MIS_S], c[G_A1], c[G_A2], c[REDUCTION] != 0.0,
+                              c[LEAKAGE], c[ROT_K], c[G_B])
 
 
 @njit
