@@ -56,7 +56,7 @@ from scipy.optimize import minimize_scalar
 from robot_models import _jit
 from robot_models._jit import jit
 
-from .axial import AxialModel
+from .axial import AxialModel, axial_y_dy
 from .radial import unleak
 
 
@@ -178,6 +178,34 @@ def plane_inverse(u, v, leaky, leakage, nn, c0, a1, K, poly, npoly, ca, sa):
     return ca * q1 + sa * q2, -sa * q1 + ca * q2
 
 
+@jit
+def axial_inverse(y5, p1, p2, p3, p4, kappa, poly, npoly, lim, steps, zc, S, w, B, r, e0):
+    """p5 (m) from y5: the coupling (10.14) with κ = ``kappa`` (m⁻²) divided out at the radial
+    estimate p1…p4 (m), the odd polynomial (10.7) ``poly[:npoly]`` in y², then ``steps`` Newton
+    steps on the axial model (:func:`axial_y_dy` with ``zc``, ``S``, ``w``, ``B``, ``r``, ``e0``),
+    kept within ±``lim`` (the model's maximum), NaN passed through."""
+    d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
+    yt = y5 / (1.0 + kappa * (d1 * d1 + d2 * d2))
+    x = yt * yt
+    acc = 0.0
+    for i in range(npoly - 1, -1, -1):
+        acc = acc * x + poly[i]
+    p5 = acc * yt
+    if yt != yt:
+        return yt
+    for _ in range(steps):
+        p5 = lim if not p5 < lim else p5          # min(lim, p5)
+        p5 = p5 if p5 > -lim else -lim            # max(-lim, ·)
+        f, df = axial_y_dy(p5, zc, S, w, B, r, e0)
+        if not df > 0.0:
+            break
+        p5 -= (f - yt) / df
+    if p5 == p5:
+        p5 = lim if not p5 < lim else p5
+        p5 = p5 if p5 > -lim else -lim
+    return p5
+
+
 def _horner(coef: tuple, x: float) -> float:
     acc = 0.0
     for c in reversed(coef):
@@ -203,6 +231,7 @@ class SensorInverse:
         #: the polynomials as the containers :func:`plane_inverse` takes (none for Newton)
         self._poly_c = {k: (_jit.vector(v), len(v)) for k, v in self._poly.items()}
         self._no_poly = (_jit.vector([0.0]), 0)
+        self._ca_c = (_jit.vector(self._ca_poly), len(self._ca_poly))
 
     # ---- building blocks ----
     def _c_newton(self, y2: float, n: int) -> float:
@@ -228,21 +257,10 @@ class SensorInverse:
 
     def _axial(self, y5: float, p1: float, p2: float, p3: float, p4: float, steps: int) -> float:
         """p5 from y5 by (10.7) with the coupling (10.14), then ``steps`` Newton steps on the model."""
-        s = self.s
-        d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
-        yt = y5 / (1.0 + s.axial_coupling * (d1 * d1 + d2 * d2))
-        p5 = _horner(self._ca_poly, yt * yt) * yt
-        lim = self._p5_peak
-        if yt != yt:
-            return yt
-        y_dy = s.axial.y_dy
-        for _ in range(steps):
-            p5 = max(-lim, min(lim, p5))
-            f, df = y_dy(p5)
-            if not df > 0.0:
-                break
-            p5 -= (f - yt) / df
-        return max(-lim, min(lim, p5)) if p5 == p5 else p5
+        s, ax = self.s, self.s.axial
+        poly, n = self._ca_c
+        return axial_inverse(float(y5), float(p1), float(p2), float(p3), float(p4), float(s.axial_coupling), poly, n,
+                             self._p5_peak, steps, ax.zc, ax.S, ax.w, ax.B, ax.r, ax._e0)
 
     def _decoupled(self, y, kind: str, n: int, axial_steps: int) -> list:
         p1, p2 = self._plane(y[0], y[1], kind, n)

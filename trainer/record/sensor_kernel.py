@@ -33,7 +33,7 @@ import numpy as np
 
 from robot_models import tr400
 from robot_models.sensor.axial import axial_y_dy as _axial_y_dy
-from robot_models.sensor.inversion import plane_inverse
+from robot_models.sensor.inversion import axial_inverse, plane_inverse
 from robot_models.sensor.kinematics import deviation_of, deviation_rows
 from robot_models.sensor.measurement import radial_measurement
 
@@ -320,27 +320,8 @@ def _planes(c, m, y1, y2, y3, y4, lo, hi, nn, c0):
 def _axial_inv(c, y5, p1, p2, p3, p4, steps):
     """``SensorInverse._axial``: p5 by (10.7) with the coupling (10.14), then Newton steps
     (Python's min/max, NaN included)."""
-    d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
-    yt = y5 / (1.0 + c[AX_KAPPA] * (d1 * d1 + d2 * d2))
-    x = yt * yt
-    acc = 0.0
-    for i in range(int(c[CA_N]) - 1, -1, -1):
-        acc = acc * x + c[CA0 + i]
-    p5 = acc * yt
-    lim = c[P5_PEAK]
-    if yt != yt:
-        return yt
-    for _ in range(steps):
-        p5 = lim if not p5 < lim else p5          # min(lim, p5)
-        p5 = p5 if p5 > -lim else -lim            # max(-lim, ·)
-        f, df = axial_y_dy(c, p5)
-        if not df > 0.0:
-            break
-        p5 -= (f - yt) / df
-    if p5 == p5:
-        p5 = lim if not p5 < lim else p5
-        p5 = p5 if p5 > -lim else -lim
-    return p5
+    return axial_inverse(y5, p1, p2, p3, p4, c[AX_KAPPA], c[CA0:], int(c[CA_N]), c[P5_PEAK], steps, c[AX_ZC],
+                         c[AX_S], c[AX_W], c[AX_HW], c[AX_R], c[AX_E0])
 
 
 @njit
