@@ -91,3 +91,17 @@ def test_gui_without_a_display_says_so_and_exits_1():
     res = subprocess.run([sys.executable, "main.py"], cwd=ROOT, capture_output=True, text=True, env=env, timeout=60)
     assert res.returncode == 1
     assert "no display" in res.stderr and "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize("args, flag", [(["record", "--rate", "0"], "--rate"),
+                                        (["record", "--duration", "1", "--fault", "nosuch@1"], "--fault")])
+def test_engine_errors_speak_the_engines_names_and_the_cli_says_its_flags(args, flag):
+    from trainer.engine.faults import parse_fault
+    from trainer.errors import ConfigError
+
+    with pytest.raises(ConfigError) as exc:
+        parse_fault("nosuch@1")
+    assert not str(exc.value).startswith("--") and exc.value.parameter == "fault"
+    res = run(*args)
+    assert res.returncode == 2
+    assert res.stderr.count("\n") == 1 and flag in res.stderr

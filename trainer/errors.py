@@ -10,9 +10,25 @@ class TrainerError(Exception):
 
 
 class ConfigError(TrainerError):
-    """A bad flag value or ``--set`` override; the message names it."""
+    """A bad parameter value or ``--set`` override; the message names it.
+
+    ``parameter``: the engine's name of the value when the message starts with it (e.g.
+    ``rate_hz``); the edges say it in their own terms with :meth:`named` (the CLI: its flag).
+    """
 
     exit_code = 2
+
+    def __init__(self, message: str = "", parameter: str | None = None):
+        super().__init__(message)
+        self.parameter = parameter
+
+    def named(self, names: dict) -> str:
+        """The message with :attr:`parameter` called by its name in ``names`` (unchanged if absent)."""
+        msg = str(self)
+        p = self.parameter
+        if p and p in names and msg.startswith(p):
+            return names[p] + msg[len(p):]
+        return msg
 
 
 class MotionFileError(TrainerError):

@@ -13,7 +13,7 @@ import os
 import pkgutil
 import sys
 
-from trainer.errors import TrainerError
+from trainer.errors import ConfigError, TrainerError
 from robot_models.errors import ModelError
 
 
@@ -35,6 +35,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The engine's parameter names (ConfigError.parameter) as the commands' flags.
+FLAG_NAMES = {"mode": "--mode", "rate_hz": "--rate", "timing": "--timing", "velocity_scale": "--velocity-scale",
+              "fault": "--fault"}
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -44,7 +49,8 @@ def main(argv=None) -> int:
     try:
         return int(args.func(args) or 0)
     except TrainerError as exc:
-        print(f"tr400 {args.command}: {exc}", file=sys.stderr)
+        text = exc.named(FLAG_NAMES) if isinstance(exc, ConfigError) else str(exc)
+        print(f"tr400 {args.command}: {text}", file=sys.stderr)
         return exc.exit_code
     except ModelError as exc:
         print(f"tr400 {args.command}: {exc}", file=sys.stderr)

@@ -134,27 +134,27 @@ def parse_fault(text: str) -> Fault:
     kind, at, tstr = head.partition("@")
     kind = kind.strip()
     if kind not in _CLASSES:
-        raise ConfigError(f"--fault {text!r}: unknown fault {kind!r} (known: {', '.join(KINDS)})")
+        raise ConfigError(f"fault {text!r}: unknown fault {kind!r} (known: {', '.join(KINDS)})", parameter="fault")
     if not at:
-        raise ConfigError(f"--fault {text!r}: give the time, e.g. {kind}@2.5")
+        raise ConfigError(f"fault {text!r}: give the time, e.g. {kind}@2.5", parameter="fault")
     try:
         t = float(tstr)
     except ValueError:
-        raise ConfigError(f"--fault {text!r}: time {tstr!r} is not a number") from None
+        raise ConfigError(f"fault {text!r}: time {tstr!r} is not a number", parameter="fault") from None
     if not (math.isfinite(t) and t >= 0):
-        raise ConfigError(f"--fault {text!r}: time must be finite and >= 0")
+        raise ConfigError(f"fault {text!r}: time must be finite and >= 0", parameter="fault")
     opts: dict = {}
     for part in filter(None, (p.strip() for p in tail.split(","))):
         k, eq, v = part.partition("=")
         if not eq:
-            raise ConfigError(f"--fault {text!r}: option {part!r} must be key=value")
+            raise ConfigError(f"fault {text!r}: option {part!r} must be key=value", parameter="fault")
         try:
             opts[k.strip()] = float(v)
         except ValueError:
-            raise ConfigError(f"--fault {text!r}: option {k}={v!r} is not a number") from None
+            raise ConfigError(f"fault {text!r}: option {k}={v!r} is not a number", parameter="fault") from None
     if kind in _NEEDS_SERVO:
         s = opts.get("servo")
         if s is None or s != int(s) or not 1 <= s <= 5:
-            raise ConfigError(f"--fault {text!r}: needs servo=N with N in 1..5")
+            raise ConfigError(f"fault {text!r}: needs servo=N with N in 1..5", parameter="fault")
         opts["servo"] = int(s)
     return _CLASSES[kind](kind, t, opts)

@@ -78,9 +78,9 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str = "opt
     t_all = time.perf_counter()
     arm = arm or tr400.DEFAULT
     if timing not in TIMINGS:
-        raise ConfigError(f"--timing {timing!r}: expected one of {', '.join(TIMINGS)}")
+        raise ConfigError(f"timing {timing!r}: expected one of {', '.join(TIMINGS)}", parameter="timing")
     if not 0 < velocity_scale <= 1:
-        raise ConfigError(f"--velocity-scale {velocity_scale}: expected a number in (0, 1]")
+        raise ConfigError(f"velocity_scale {velocity_scale}: expected a number in (0, 1]", parameter="velocity_scale")
     if timing == "scaled" and not time_factor > 0:
         raise ConfigError(f"time factor {time_factor}: expected a positive number")
     limits = LimitModel(hydraulics, arm, limit_params, scale=velocity_scale)

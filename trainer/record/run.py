@@ -27,10 +27,10 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
                          journal=None, faults=(), recording_method: str | None = None, S=None,
                          jit: bool | None = None) -> Session:
     if mode not in ("hand-operated", "assisted"):
-        raise ConfigError(f"--mode must be hand-operated or assisted, got {mode!r}")
+        raise ConfigError(f"mode must be hand-operated or assisted, got {mode!r}", parameter="mode")
     rate = cfg.sim.record_rate_hz if rate_hz is None else float(rate_hz)
     if not rate > 0 or rate > 1.0 / cfg.sim.dt:
-        raise ConfigError(f"--rate must be in (0, {1.0 / cfg.sim.dt:.0f}] Hz, got {rate}")
+        raise ConfigError(f"rate_hz must be in (0, {1.0 / cfg.sim.dt:.0f}] Hz, got {rate}", parameter="rate_hz")
     rng = np.random.default_rng(cfg.sim.seed + 1)
     sensor = make_sensor(cfg, rng)
     ref = SensorTracking(operator, sensor, cfg.sensor.tracking_inverse,
