@@ -135,7 +135,7 @@ def invert_pose(H: np.ndarray) -> np.ndarray:
 def quat_from_matrix(R) -> list[float]:
     """Unit quaternion (x, y, z, w), scalar last, of a 3×3 rotation (Shepperd's method).
 
-    Plain floats: this runs at every control period, where scipy's Rotation costs ~0.3 ms.
+    Plain floats: this runs at every control period, where scipy's Rotation would cost far more.
     The sign is chosen with w >= 0.
     """
     r00, r01, r02 = float(R[0][0]), float(R[0][1]), float(R[0][2])

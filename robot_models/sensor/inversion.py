@@ -18,25 +18,25 @@ default model without noise, radial range e < a1 − a2, |p5| ≤ b/2, tilt ≤ 
   on the position error over the disc e ≤ ``poly_fit_radius`` (area-weighted), fitted once
   per geometry and cached. Axial: c_a(y5) (10.7), a polynomial of order ``axial_order`` in
   y5 fitted the same way over |p5| ≤ ``axial_limit``, with the coupling (10.14).
-  ≈ 5 µs. Radial error over a 7.5 mm fit disc: 0.47 / 0.058 / 0.0087 mm (the
+  The cheapest (no iteration). Radial error over a 7.5 mm fit disc: 0.47 / 0.058 / 0.0087 mm (the
   dissertation: 0.3 / 0.04 / 0.012 mm); with the default 10 mm disc ≈ 0.9 / 0.22 / 0.07 mm
   up to 10 mm, more beyond. Axial (order 6 over ±33 mm) ≲ 0.35 mm. Rotational coupling
   ignored. The tracking inverse.
 - ``"newton"`` (``iterations``, default 2): Newton's method (10.5) on (10.4) from a fixed
   initial value c0 chosen to minimise the worst relative error over the whole range for
-  that number of iterations; then one Newton step on the axial model. ≈ 12 µs. Relative
+  that number of iterations; then one Newton step on the axial model. Relative
   radial error after 1/2/3 iterations ≈ 9·10⁻³ / 3·10⁻⁵ / 4·10⁻¹⁰ (dissertation: 10⁻³ after
   two). Rotational coupling ignored (≈ 3 % at 0.1 rad).
 - ``"sequential"``: the scheme (10.13): p1…p4 from y1…y4 by Newton (3 iterations), then the
   rotational coupling removed approximately as in (10.22) (γ estimated from p̂, y divided
   by 1 ∓ γ, inverted again, twice), then p5 from y5 and p1…p4 by (10.14) plus 2 Newton
-  steps on the axial model, then p6. ≈ 35 µs. ≲ 3 µm at 0.1 rad tilt.
+  steps on the axial model, then p6. ≲ 3 µm at 0.1 rad tilt.
 - ``"iterative"`` (``iterations``, default 4): (10.19) on the radial partition of the full
   coupled model (y1…y4 depend on p1…p4 only, (10.11)), from the decoupled Newton solution;
   the step J⁻¹Δy is taken through the Newton inverse with the coupling at the current
   estimate divided out (the "higher-order approximation" of (10.20)):
   p ← p + P_p(y) − P_p(Q(p)); steps that do not reduce max|Δy| are halved (up to 3 times)
-  or refused. Then p5 by (10.14) + 3 axial Newton steps. ≈ 100 µs. ≲ 10⁻¹⁰ m at 0.1 rad;
+  or refused. Then p5 by (10.14) + 3 axial Newton steps; the costliest. ≲ 10⁻¹⁰ m at 0.1 rad;
   it converges linearly, ~×0.01 per iteration at 0.1 rad tilt, ~×0.1 at 0.24 rad. The
   recording inverse.
 

@@ -18,7 +18,8 @@
 4. Optional roll measurement y6 = p6 (a resolver, Section 3.1).
 
 ``measure(p)`` adds the range checks (4.3), (4.4), the uncalibrated gain errors and the
-seeded noise. Cost of ``measure``: ≈ 10 µs (plain floats; 8 erf for the axial channel).
+seeded noise (plain floats; 8 erf for the axial channel). The costs of all of these are measured
+by ``python -m benchmarks.sensor_chain``, not stated here.
 """
 from __future__ import annotations
 

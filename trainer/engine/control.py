@@ -104,7 +104,7 @@ def _design(hyd: HydraulicsParams, arm: TR400Params, feedback: bool) -> list[tup
 
 
 #: preset_gains results by (name, the models' parameters pickled): the design solves the servo
-#: models' loop equations thousands of times (~30 ms), and a sweep or a test suite asks again
+#: models' loop equations thousands of times, and a sweep or a test suite asks again
 #: and again for the same few. Gains are frozen, so the cached ones can be handed out as they are.
 _GAINS_CACHE: dict = {}
 _GAINS_CACHE_SIZE = 64

@@ -214,7 +214,7 @@ class ArmSim:
         The same numbers as :meth:`read_state` without the two numpy allocations.
         """
         # each state is (position, velocity, reaction forces, applied torque); unpacking all four
-        # by name is ~1.3 µs faster per step than ``*_`` (which builds a list per joint)
+        # by name builds no list per joint (``*_`` would)
         (q1, w1, _, _), (q2, w2, _, _), (q3, w3, _, _), (q4, w4, _, _), (q5, w5, _, _) = pb.getJointStates(
             self.robot, JOINT_INDICES, physicsClientId=self.client)
         # q_to_theta, inlined: this runs every physics step
@@ -265,7 +265,7 @@ class ArmSim:
         The body is massless and collides with nothing, so no physics step depends on where it
         is: the pose is kept and handed to PyBullet only when something reads the body back
         (:meth:`marker_pose`). The record loop sets it every control period and at every
-        recorded sample; a PyBullet reset each time cost ~5 µs.
+        recorded sample; a PyBullet reset each time would be a call into PyBullet for nothing.
         """
         if self.marker is None:
             raise RuntimeError("this simulation has no marker body")

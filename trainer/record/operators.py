@@ -80,7 +80,7 @@ class _PlanarPath(OperatorMotion):
     """A path in the stroke plane, traversed at constant speed with smooth ramps.
 
     The path is tabulated once over its arc length (``_points``, 1 mm spacing or finer) and
-    interpolated, so ``pose`` costs a few µs.
+    interpolated, so ``pose`` does no more than a table look-up and a blend.
     """
 
     def __init__(self, points: np.ndarray, speed_mps: float, rotation: np.ndarray, loop_count: int = 1):
