@@ -45,10 +45,13 @@ def test_top_level_overrides_reach_every_servo():
         assert sp.beta == 5e8 and sp.ps == 1e7
 
 
-def test_pressures_stay_within_supply_and_tank(rng):
+def test_violent_motion_meets_the_cavitation_and_relief_clamps(rng):
+    """Saturating commands against fast random motion drive chambers to tank and to supply:
+    the clamps of [0, ps] engage (pressures sit exactly on them) and hold."""
     hp = HydraulicsParams(valve_dynamics=True)
     bank = ServoBank(hp)
     bank.reset(np.zeros(5))
+    at_tank = at_supply = 0
     for _ in range(3000):
         u = rng.uniform(-1.5, 1.5, 5)
         th = rng.uniform(-0.3, 0.3, 5)
@@ -57,6 +60,34 @@ def test_pressures_stay_within_supply_and_tank(rng):
         P = bank.pressures
         assert np.all(P >= 0.0) and np.all(P <= hp.ps)
         assert np.all(np.isfinite(tau))
+        at_tank += int(np.sum(P == 0.0))
+        at_supply += int(np.sum(P == hp.ps))
+    assert at_tank > 0 and at_supply > 0
+
+
+def test_the_implicit_step_alone_keeps_gentle_motion_off_the_clamps(rng):
+    """With moderate commands and rates no chamber ever reaches tank or supply: the
+    linearised-implicit step does not overshoot (a clamp hit would put a value exactly on 0 or ps)."""
+    hp = HydraulicsParams(valve_dynamics=True)
+    bank = ServoBank(hp)
+    bank.reset(np.zeros(5))
+    for _ in range(3000):
+        bank.step(rng.uniform(-0.3, 0.3, 5), rng.uniform(-0.3, 0.3, 5), rng.uniform(-0.5, 0.5, 5), 1e-3)
+        P = bank.pressures
+        assert P.min() > 0.0 and P.max() < hp.ps
+
+
+def test_a_stalled_open_servo_builds_nearly_the_full_supply_difference():
+    """u = 1, no motion: p1 rises towards ps and p2 falls towards tank until the leakage kλ·Δp
+    equals the valve's flow (A3.3), (A3.16), (A3.17)."""
+    hp = HydraulicsParams()
+    bank = ServoBank(hp)
+    bank.reset(np.zeros(5))
+    for _ in range(2000):
+        bank.step([1.0] * 5, [0.0] * 5, [0.0] * 5, 1e-3)
+    P = bank.pressures
+    assert np.all(P[:, 0] > 0.95 * hp.ps) and np.all(P[:, 1] < 0.05 * hp.ps)
+    assert np.all(P[:, 0] < hp.ps) and np.all(P[:, 1] > 0.0)  # held off the clamps by the leakage
 
 
 def _explicit_reference(servo, p1, p2, x, th, dth, T, n):
@@ -158,7 +189,9 @@ def test_reset_holds_a_torque_and_noise_is_seeded():
     a = bank.measured_pressures(np.random.default_rng(3))
     b = bank.measured_pressures(np.random.default_rng(3))
     assert np.array_equal(a, b) and a.shape == (5, 2)
-    assert np.std(a - bank.pressures) == pytest.approx(bank.params.pressure_noise_std, rel=0.8)
+    rng = np.random.default_rng(3)
+    noise = np.array([bank.measured_pressures(rng) - bank.pressures for _ in range(2000)])
+    assert np.std(noise) == pytest.approx(bank.params.pressure_noise_std, rel=0.05)
 
 
 def test_valve_dynamics_lag_the_command():

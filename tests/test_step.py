@@ -33,14 +33,17 @@ def test_model_presets_settle_on_the_marker(steps):
 
 
 @pytest.mark.parametrize("preset", ["2", "3", "4", "5", "6"])
-def test_pressures_stay_within_limits_for_every_preset(preset):
+def test_a_1_cm_step_keeps_every_chamber_off_tank_and_relief(preset):
+    """No cavitation and no relief in a 1 cm step: the chambers stay strictly inside (0, ps),
+    where a clamp hit would put a pressure exactly on 0 or ps."""
     r = run_step(make_config(), servo=3, size=0.01, preset=preset, duration=0.15)
-    assert r.p.min() >= 0.0 and r.p.max() <= make_config().hydraulics.ps
+    assert r.p.min() > 0.0 and r.p.max() < make_config().hydraulics.ps
 
 
-def test_pressures_stay_within_limits_on_model_presets(steps):
-    for r in steps.values():
-        assert r.p.min() >= 0.0 and r.p.max() <= 7e6
+def test_model_presets_keep_every_chamber_off_tank_and_relief(steps):
+    ps = make_config().hydraulics.ps
+    for name, r in steps.items():
+        assert r.p.min() > 0.0 and r.p.max() < ps, name
 
 
 def test_cli_step_report(tmp_path):
