@@ -189,10 +189,23 @@ def test_fuzz_unicode_inserted(text, pos):
 def test_every_prefix_of_a_valid_file_is_refused_cleanly():
     ok_json = [n for n in range(len(VALID_JSON)) if check_json(VALID_JSON[:n]) is not None]
     assert ok_json in ([], [len(VALID_JSON) - 1])  # only the whole document, at most less its final newline
-    ok_csv = [n for n in range(len(VALID_CSV)) if check_csv(VALID_CSV[:n]) is not None]
-    # a CSV cut at a line end is a valid shorter program; a cut inside the last number may
-    # still parse as a number (which then fails time or unit checks, or passes as a sample)
-    assert all(check_csv(VALID_CSV[:n]) is not None for n in ok_csv)
+    full = check_csv(VALID_CSV)
+    accepted = {n: check_csv(VALID_CSV[:n]) for n in range(len(VALID_CSV))}
+    accepted = {n: p for n, p in accepted.items() if p is not None}
+    line_ends = [i + 1 for i, ch in enumerate(VALID_CSV) if ch == ord("\n")]
+    # a CSV cut at a line end is a valid shorter program: the whole samples before the cut
+    for n in line_ends[1:-1]:
+        k = line_ends.index(n)  # samples before the cut (the first line is the header)
+        p = accepted.get(n)
+        if k >= 2:
+            assert p is not None, f"cut after {k} whole samples refused"
+        if p is not None:
+            assert len(p) == k and np.array_equal(p.position, full.position[:k])
+    # a cut inside the last number may still parse as a number: every sample before it is
+    # the file's own, only the cut one may differ
+    for n, p in accepted.items():
+        k = len(p)
+        assert np.array_equal(p.position[:k - 1], full.position[:k - 1]), n
 
 
 # ----------------------------------------------------------------------------- corpus of hostile files
