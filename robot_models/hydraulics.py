@@ -201,6 +201,27 @@ def chamber_geometry(theta, k):
 
 
 @jit
+def spool_update(u, x, v, k):
+    """The spool's (x, ẋ) after one step for the valve command ``u`` (clipped to [−1, 1]): x = u, or
+    with the valve dynamics on, the exact ZOH step of (A3.22) (``k``'s discretisation), stopped
+    at the spool's ends."""
+    xc = u
+    if xc > 1.0:
+        xc = 1.0
+    elif xc < -1.0:
+        xc = -1.0
+    if k[K_VALVE] == 0.0:
+        return xc, v
+    v_new = k[K_A21] * x + k[K_A22] * v + k[K_E2] * xc
+    x = k[K_A11] * x + k[K_A12] * v + k[K_E1] * xc
+    if x > 1.0:
+        return 1.0, 0.0
+    if x < -1.0:
+        return -1.0, 0.0
+    return x, v_new
+
+
+@jit
 def servo_update(u, theta, dtheta, dt, p1, p2, x, v, tau, k):
     """One servo's linearised-implicit step of ``dt`` s; returns the new (p1, p2, x, v, τ).
 
@@ -213,23 +234,7 @@ def servo_update(u, theta, dtheta, dt, p1, p2, x, v, tau, k):
     G = ∓∂q/∂p; f = ṗ of (A3.1), (A3.2); then (I − dt·J)·δp = dt·f with the elastic term of
     servo 3 in J through τ̇/ks; clamp to [0, ps] (cavitation, relief); τ = D·(p1 − p2) (A3.9).
     """
-    xc = u
-    if xc > 1.0:
-        xc = 1.0
-    elif xc < -1.0:
-        xc = -1.0
-    if k[K_VALVE] != 0.0:
-        v_new = k[K_A21] * x + k[K_A22] * v + k[K_E2] * xc
-        x = k[K_A11] * x + k[K_A12] * v + k[K_E1] * xc
-        v = v_new
-        if x > 1.0:
-            x = 1.0
-            v = 0.0
-        elif x < -1.0:
-            x = -1.0
-            v = 0.0
-    else:
-        x = xc
+    x, v = spool_update(u, x, v, k)
     iks = k[K_IKS]
     ta = theta
     if iks != 0.0:
