@@ -210,9 +210,6 @@ def validate_scenario(obj, source: str, default_name: str = "scenario") -> Scena
     Checks field names and types, mode-specific sections, ``--set`` paths and values (against a
     default Config), fault texts, and the expectations; ConfigError names ``source`` and field.
     """
-    from trainer.config import apply_override, make_config
-    from trainer.engine.faults import parse_fault
-
     _need(isinstance(obj, dict), source, "a scenario is a JSON object")
     extra = sorted(set(obj) - _TOP)
     _need(not extra, source, f"unknown field(s) {', '.join(extra)} (known: {', '.join(sorted(_TOP - {'_crash'}))})")
@@ -232,6 +229,32 @@ def validate_scenario(obj, source: str, default_name: str = "scenario") -> Scena
           f"must be a preset name, got {preset!r}")
     seed = _number(obj, "seed", where.rstrip(), positive=False, integer=True)
     duration = _number(obj, "duration", where.rstrip())
+    _check_overrides(preset, sets, faults, where)
+    rec = _section(obj, "record", _RECORD, where.rstrip())
+    pb = _section(obj, "playback", _PLAYBACK, where.rstrip())
+    st = _section(obj, "step", _STEP, where.rstrip())
+    for sec, present in (("record", rec), ("playback", pb), ("step", st)):
+        _need(not present or sec == mode, f"{where}{sec}", f"given, but mode is {mode!r}")
+    _check_mode_section(mode, rec, pb, st, faults, where)
+    raw_expect = obj.get("expect", [])
+    _need(isinstance(raw_expect, list), f"{where}expect", "must be a list of strings")
+    expect = [parse_expectation(e, f"{where}expect[{i}]") for i, e in enumerate(raw_expect)]
+    track = _strings(obj, "track", where.rstrip())
+    crash = obj.get("_crash")
+    _need(crash in (None, "sigkill", "raise"), f"{where}_crash", "must be sigkill or raise (tests only)")
+    spec = {"name": name, "mode": mode, "preset": None if preset is None else str(preset), "set": sets,
+            "seed": seed, "faults": faults, "duration": duration,
+            "record": dict(rec), "playback": json.loads(json.dumps(pb)), "step": dict(st), "_crash": crash}
+    _resolve_paths(spec, mode, source)
+    return Scenario(name=name, mode=mode, spec=spec, expect=expect, track=track, tags=tags,
+                    description=obj.get("description", ""), claim=obj.get("claim", ""), source=source)
+
+
+def _check_overrides(preset, sets: list, faults: list, where: str) -> None:
+    """The preset and ``--set`` overrides against a default Config, and the fault texts."""
+    from trainer.config import apply_override, make_config
+    from trainer.engine.faults import parse_fault
+
     cfg = make_config()
     for i, a in enumerate(([f"control.preset={preset}"] if preset is not None else []) + sets):
         try:
@@ -244,60 +267,67 @@ def validate_scenario(obj, source: str, default_name: str = "scenario") -> Scena
             parse_fault(f)
         except ConfigError as exc:
             raise ConfigError(f"{where}faults[{i}]: {exc}") from None
-    rec = _section(obj, "record", _RECORD, where.rstrip())
-    pb = _section(obj, "playback", _PLAYBACK, where.rstrip())
-    st = _section(obj, "step", _STEP, where.rstrip())
-    for sec, present in (("record", rec), ("playback", pb), ("step", st)):
-        _need(not present or sec == mode, f"{where}{sec}", f"given, but mode is {mode!r}")
-    if mode == "record":
-        op = rec.get("operator", "zigzag")
-        _need(isinstance(op, str) and op, f"{where}record.operator", "must be a motion name or a file path")
-        _number(rec, "speed", f"{where}record")
-        _number(rec, "rate_hz", f"{where}record")
-        _need(rec.get("mode", "hand-operated") in ("hand-operated", "assisted"), f"{where}record.mode",
-              "must be hand-operated or assisted")
-    elif mode == "step":
-        _need(not faults, f"{where}faults", "the step experiment takes no faults")
-        servo = _number(st, "servo", f"{where}step", integer=True)
-        _need(servo is None or 1 <= servo <= 5, f"{where}step.servo", f"must be 1..5, got {servo}")
-        size = _number(st, "size_mm", f"{where}step", positive=False)
-        _need(size is None or 0 < abs(size) < 12, f"{where}step.size_mm", "must be within (0, 12) mm in size")
-    else:
-        prog = pb.get("program")
-        _need(isinstance(prog, dict) and len(prog) == 1 and set(prog) <= {"scenario", "file", "synthetic"},
-              f"{where}playback.program", "must be one of {\"scenario\": NAME}, {\"file\": PATH}, "
-              "{\"synthetic\": {...}}")
-        if "scenario" in prog or "file" in prog:
-            v = prog.get("scenario", prog.get("file"))
-            _need(isinstance(v, str) and v, f"{where}playback.program", "needs a name or a path")
-        else:
-            syn = _section(prog, "synthetic", _SYNTH, f"{where}playback.program")
-            for k in _SYNTH:
-                _number(syn, k, f"{where}playback.program.synthetic", positive=k not in ("center_x", "y_lo"))
-        _need(pb.get("timing", "optimal") in ("optimal", "recorded", "scaled"), f"{where}playback.timing",
-              "must be optimal, recorded or scaled")
-        for k in ("frame", "tool"):
-            _need(pb.get(k) is None or isinstance(pb.get(k), str), f"{where}playback.{k}",
-                  "must be a string like '0.1,0,0,0,10,0'")
-        if isinstance(pb.get("frame"), str):
-            from trainer.playback import frame_from_flag
 
-            try:
-                frame_from_flag(pb["frame"])
-            except ConfigError as exc:
-                raise ConfigError(f"{where}playback.frame: {exc}") from None
-        vs = _number(pb, "velocity_scale", f"{where}playback")
-        _need(vs is None or vs <= 1, f"{where}playback.velocity_scale", "must be in (0, 1]")
-        _number(pb, "time_factor", f"{where}playback")
-    raw_expect = obj.get("expect", [])
-    _need(isinstance(raw_expect, list), f"{where}expect", "must be a list of strings")
-    expect = [parse_expectation(e, f"{where}expect[{i}]") for i, e in enumerate(raw_expect)]
-    track = _strings(obj, "track", where.rstrip())
-    crash = obj.get("_crash")
-    _need(crash in (None, "sigkill", "raise"), f"{where}_crash", "must be sigkill or raise (tests only)")
-    spec = {"name": name, "mode": mode, "preset": None if preset is None else str(preset), "set": sets,
-            "seed": seed, "faults": faults, "duration": duration,
-            "record": dict(rec), "playback": json.loads(json.dumps(pb)), "step": dict(st), "_crash": crash}
+
+def _check_mode_section(mode: str, rec: dict, pb: dict, st: dict, faults: list, where: str) -> None:
+    """The section of the scenario's mode: record, step or playback."""
+    if mode == "record":
+        _check_record(rec, where)
+    elif mode == "step":
+        _check_step(st, faults, where)
+    else:
+        _check_playback(pb, where)
+
+
+def _check_record(rec: dict, where: str) -> None:
+    op = rec.get("operator", "zigzag")
+    _need(isinstance(op, str) and op, f"{where}record.operator", "must be a motion name or a file path")
+    _number(rec, "speed", f"{where}record")
+    _number(rec, "rate_hz", f"{where}record")
+    _need(rec.get("mode", "hand-operated") in ("hand-operated", "assisted"), f"{where}record.mode",
+          "must be hand-operated or assisted")
+
+
+def _check_step(st: dict, faults: list, where: str) -> None:
+    _need(not faults, f"{where}faults", "the step experiment takes no faults")
+    servo = _number(st, "servo", f"{where}step", integer=True)
+    _need(servo is None or 1 <= servo <= 5, f"{where}step.servo", f"must be 1..5, got {servo}")
+    size = _number(st, "size_mm", f"{where}step", positive=False)
+    _need(size is None or 0 < abs(size) < 12, f"{where}step.size_mm", "must be within (0, 12) mm in size")
+
+
+def _check_playback(pb: dict, where: str) -> None:
+    prog = pb.get("program")
+    _need(isinstance(prog, dict) and len(prog) == 1 and set(prog) <= {"scenario", "file", "synthetic"},
+          f"{where}playback.program", "must be one of {\"scenario\": NAME}, {\"file\": PATH}, "
+          "{\"synthetic\": {...}}")
+    if "scenario" in prog or "file" in prog:
+        v = prog.get("scenario", prog.get("file"))
+        _need(isinstance(v, str) and v, f"{where}playback.program", "needs a name or a path")
+    else:
+        syn = _section(prog, "synthetic", _SYNTH, f"{where}playback.program")
+        for k in _SYNTH:
+            _number(syn, k, f"{where}playback.program.synthetic", positive=k not in ("center_x", "y_lo"))
+    _need(pb.get("timing", "optimal") in ("optimal", "recorded", "scaled"), f"{where}playback.timing",
+          "must be optimal, recorded or scaled")
+    for k in ("frame", "tool"):
+        _need(pb.get(k) is None or isinstance(pb.get(k), str), f"{where}playback.{k}",
+              "must be a string like '0.1,0,0,0,10,0'")
+    if isinstance(pb.get("frame"), str):
+        from trainer.playback import frame_from_flag
+
+        try:
+            frame_from_flag(pb["frame"])
+        except ConfigError as exc:
+            raise ConfigError(f"{where}playback.frame: {exc}") from None
+    vs = _number(pb, "velocity_scale", f"{where}playback")
+    _need(vs is None or vs <= 1, f"{where}playback.velocity_scale", "must be in (0, 1]")
+    _number(pb, "time_factor", f"{where}playback")
+
+
+def _resolve_paths(spec: dict, mode: str, source: str) -> None:
+    """Operator and program files named relative to the scenario file, made relative to here."""
+    pb = spec["playback"]
     base = os.path.dirname(source) if source else ""
     if mode == "record" and base:  # an operator file is relative to the scenario file
         from trainer.record.operators import BUILTINS
@@ -305,12 +335,10 @@ def validate_scenario(obj, source: str, default_name: str = "scenario") -> Scena
         op = spec["record"].get("operator")
         if op and op not in BUILTINS and not os.path.isabs(op):
             spec["record"]["operator"] = os.path.join(base, op)
-    if mode == "playback" and "file" in pb["program"]:  # relative to the scenario file
+    if mode == "playback" and "file" in pb.get("program", {}):  # relative to the scenario file
         path = pb["program"]["file"]
         if not os.path.isabs(path) and source and os.path.dirname(source):
             spec["playback"]["program"]["file"] = os.path.join(os.path.dirname(source), path)
-    return Scenario(name=name, mode=mode, spec=spec, expect=expect, track=track, tags=tags,
-                    description=obj.get("description", ""), claim=obj.get("claim", ""), source=source)
 
 
 def load_scenario(path) -> Scenario:
