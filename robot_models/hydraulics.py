@@ -229,10 +229,9 @@ def servo_update(u, theta, dtheta, dt, p1, p2, x, v, tau, k):
     and rate (rad/s); ``p1``, ``p2`` (Pa), spool ``x``, its rate ``v``, torque ``tau`` (N m):
     the state before the step; ``k``: the servo's constants row.
 
-    Spool x (clipped u, or the exact ZOH step of (A3.22)); volumes V1, V2 and displacement D at
-    the actuator angle θa = θ + τ/ks (7.40); valve flows q1, q2 (A3.16), (A3.17) with
-    G = ∓∂q/∂p; f = ṗ of (A3.1), (A3.2); then (I − dt·J)·δp = dt·f with the elastic term of
-    servo 3 in J through τ̇/ks; clamp to [0, ps] (cavitation, relief); τ = D·(p1 − p2) (A3.9).
+    Spool (:func:`spool_update`); V1, V2, D at θa = θ + τ/ks (7.40); flows (A3.16), (A3.17) with
+    G = ∓∂q/∂p; f = ṗ of (A3.1), (A3.2); (I − dt·J)·δp = dt·f, servo 3's elastic term in J
+    through τ̇/ks; clamp to [0, ps] (cavitation, relief); τ = D·(p1 − p2) (A3.9).
     """
     x, v = spool_update(u, x, v, k)
     iks = k[K_IKS]

@@ -25,18 +25,22 @@ def _fmt(v) -> str:
 
 
 def run(args) -> int:
-    import numpy as np
-
-    from robot_models.sensor import DeviationSensor
-    from robot_models.sensor import reference_tables as ref
-    from robot_models.sensor import tables
-
     check_args_outputs(args, [])
     cfg = config_from_args(args)
     sp = cfg.sensor
     report: dict = {"leakage": sp.leakage, "misalignment_rad": sp.misalignment}
+    _table_a5_2(sp, report)
+    _table_a5_4(sp, report)
+    _section_10_1(sp, cfg.sim.seed, report)
+    maybe_report(args, report)
+    return 0
 
-    # ---- Table A5.2 ----
+
+def _table_a5_2(sp, report: dict) -> None:
+    """Table A5.2, the model against the printed and the measured (A5.1) values: printed, and into ``report``."""
+    from robot_models.sensor import reference_tables as ref
+    from robot_models.sensor import tables
+
     model = tables.table_a5_2(sp)
     printed = [[None if v is None else v / 1000 for v in row] for row in ref.A5_2_Y1]
     measured = [[None if v is None else v / 1000 for v in row] for row in ref.A5_1_Y1]
@@ -60,7 +64,12 @@ def run(args) -> int:
                             "y1_measured_a5_1": measured, "max_abs_diff_printed": max(diff_p),
                             "max_abs_diff_measured": max(abs(v) for v in diff_m)}
 
-    # ---- Table A5.4 ----
+
+def _table_a5_4(sp, report: dict) -> None:
+    """Table A5.4, the calibrated axial model against the printed values."""
+    from robot_models.sensor import reference_tables as ref
+    from robot_models.sensor import tables
+
     col, row = tables.table_a5_4(sp)
     print("\nTable A5.4: y5·10³, calibrated (9.32)-(9.37) with coupling (10.8); p1 = x1 − 0.57 mm")
     print("  x1 = 0:    x5 [mm]  model  printed")
@@ -78,7 +87,15 @@ def run(args) -> int:
         "x5_10mm": {"x1_m": [x * 1e-3 for x, _ in row], "y5_model": [y for _, y in row],
                     "y5_printed": [v / 1000 for _, v in ref.A5_4_X5_10], "max_abs_diff": d_row}}
 
-    # ---- Section 10.1 ----
+
+def _section_10_1(sp, seed: int, report: dict) -> None:
+    """Section 10.1's inversion errors and the cost of the per-period chain."""
+    import numpy as np
+
+    from robot_models.sensor import DeviationSensor
+    from robot_models.sensor import reference_tables as ref
+    from robot_models.sensor import tables
+
     inv = tables.inversion_errors(sp)
     rot = tables.rotational_coupling_error(sp)
     r_mm = inv["poly_radius_m"] * 1e3
@@ -97,7 +114,7 @@ def run(args) -> int:
           f"iterative {rot['iterative'] * 100:.1e} %")
 
     # ---- cost of the per-period chain ----
-    s = DeviationSensor.from_params(sp, np.random.default_rng(cfg.sim.seed))
+    s = DeviationSensor.from_params(sp, np.random.default_rng(seed))
     p = np.array([0.004, -0.003, 0.002, 0.005, 0.012, 0.0])
     costs = {}
     for m in sorted({sp.tracking_inverse, sp.recording_inverse}):
@@ -120,5 +137,3 @@ def run(args) -> int:
         "rotational_coupling_rel_error_at_0.1rad": rot,
         "measure_invert_cost_s": costs,
     }
-    maybe_report(args, report)
-    return 0
