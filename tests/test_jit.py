@@ -13,10 +13,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 #: sha256 (first 16 hex digits) of the telemetry and recorded samples of a 1.5 s zigzag record
 #: run, and of the telemetry and executed samples of its playback in a new frame, on the default
-#: configuration. Set from the engine before the per-step models were written once; a change to
-#: the models' numbers shows up here first.
+#: configuration. Both computed by main's engine (its per-step twins, before the models were
+#: written once; the playback one after main's playback rework), and equal here: a change to
+#: the models' numbers shows up here first. A deliberate change to the numbers updates them.
 RECORD_FINGERPRINT = "d2b246e765622332"
-PLAYBACK_FINGERPRINT = "6f9b4c3248aec866"
+PLAYBACK_FINGERPRINT = "af8e903757170512"
 
 PROBE = """
 import hashlib
