@@ -230,12 +230,23 @@ def compose_rows(A, B) -> tuple[list, list, list]:
     first three rows of 4×4 arrays): pose composition (2.1) without numpy."""
     (a00, a01, a02, ax), (a10, a11, a12, ay), (a20, a21, a22, az) = A[0], A[1], A[2]
     (b00, b01, b02, bx), (b10, b11, b12, by), (b20, b21, b22, bz) = B[0], B[1], B[2]
-    return ([a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21,
-             a00 * b02 + a01 * b12 + a02 * b22, a00 * bx + a01 * by + a02 * bz + ax],
-            [a10 * b00 + a11 * b10 + a12 * b20, a10 * b01 + a11 * b11 + a12 * b21,
-             a10 * b02 + a11 * b12 + a12 * b22, a10 * bx + a11 * by + a12 * bz + ay],
-            [a20 * b00 + a21 * b10 + a22 * b20, a20 * b01 + a21 * b11 + a22 * b21,
-             a20 * b02 + a21 * b12 + a22 * b22, a20 * bx + a21 * by + a22 * bz + az])
+    r = compose_elements(float(a00), float(a01), float(a02), float(ax), float(a10), float(a11), float(a12),
+                         float(ay), float(a20), float(a21), float(a22), float(az), float(b00), float(b01),
+                         float(b02), float(bx), float(b10), float(b11), float(b12), float(by), float(b20),
+                         float(b21), float(b22), float(bz))
+    return [r[0], r[1], r[2], r[3]], [r[4], r[5], r[6], r[7]], [r[8], r[9], r[10], r[11]]
+
+
+@jit
+def compose_elements(a00, a01, a02, ax, a10, a11, a12, ay, a20, a21, a22, az,
+                     b00, b01, b02, bx, b10, b11, b12, by, b20, b21, b22, bz):
+    """The top three rows of A·B (12 floats, row by row) from those of A and B (rotation, m): (2.1)."""
+    return (a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21,
+            a00 * b02 + a01 * b12 + a02 * b22, a00 * bx + a01 * by + a02 * bz + ax,
+            a10 * b00 + a11 * b10 + a12 * b20, a10 * b01 + a11 * b11 + a12 * b21,
+            a10 * b02 + a11 * b12 + a12 * b22, a10 * bx + a11 * by + a12 * bz + ay,
+            a20 * b00 + a21 * b10 + a22 * b20, a20 * b01 + a21 * b11 + a22 * b21,
+            a20 * b02 + a21 * b12 + a22 * b22, a20 * bx + a21 * by + a22 * bz + az)
 
 
 def relative_pose_rows(A, B) -> tuple[list, list, list]:

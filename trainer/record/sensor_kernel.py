@@ -463,8 +463,8 @@ def recording_chain(c, m, C, t1, t2, t3, t4, t5, defl, have_rows, nz, k, W, D):
 
 @njit
 def compose_sample(c, t, theta, hand, D, M, E, has_true, C_true, joints, out, C4):
-    """Compiled twin of the arithmetic of ``Recorder.add``: T = ``pose_rows(θ)`` (A1.2), (A1.3),
-    (A1.8), then with ``tr400.compose_rows`` C = (T·M)·ᴹD (2.11) if ``hand`` else C = T·E (4.1);
+    """The arithmetic of ``Recorder.add`` on arrays: T = ``pose_rows(θ)`` (A1.2), (A1.3), (A1.8),
+    then with ``tr400.compose_elements`` C = (T·M)·ᴹD (2.11) if ``hand`` else C = T·E (4.1);
     the stored row [t, p (3), R (9, row-major), joints (5)] and, if ``has_true``, the recording
     error against C_true: |C − C_true|² and the axis angle acos(z_C·z_true) (clamped as
     ``max(-1, min(1, ·))``). ``out``: (3, 18) — C's rows in ``out[0, :12]``, the two errors in
@@ -474,24 +474,9 @@ def compose_sample(c, t, theta, hand, D, M, E, has_true, C_true, joints, out, C4
     wrist_rows(c, theta[0], theta[1], theta[2], theta[3], theta[4], T)
     for step in range(2 if hand else 1):
         B = (M if hand else E) if step == 0 else D
-        a00, a01, a02, ax = T[0], T[1], T[2], T[3]
-        a10, a11, a12, ay = T[4], T[5], T[6], T[7]
-        a20, a21, a22, az = T[8], T[9], T[10], T[11]
-        b00, b01, b02, bx = B[0, 0], B[0, 1], B[0, 2], B[0, 3]
-        b10, b11, b12, by = B[1, 0], B[1, 1], B[1, 2], B[1, 3]
-        b20, b21, b22, bz = B[2, 0], B[2, 1], B[2, 2], B[2, 3]
-        T[0] = a00 * b00 + a01 * b10 + a02 * b20
-        T[1] = a00 * b01 + a01 * b11 + a02 * b21
-        T[2] = a00 * b02 + a01 * b12 + a02 * b22
-        T[3] = a00 * bx + a01 * by + a02 * bz + ax
-        T[4] = a10 * b00 + a11 * b10 + a12 * b20
-        T[5] = a10 * b01 + a11 * b11 + a12 * b21
-        T[6] = a10 * b02 + a11 * b12 + a12 * b22
-        T[7] = a10 * bx + a11 * by + a12 * bz + ay
-        T[8] = a20 * b00 + a21 * b10 + a22 * b20
-        T[9] = a20 * b01 + a21 * b11 + a22 * b21
-        T[10] = a20 * b02 + a21 * b12 + a22 * b22
-        T[11] = a20 * bx + a21 * by + a22 * bz + az
+        _pose_into(tr400.compose_elements(T[0], T[1], T[2], T[3], T[4], T[5], T[6], T[7], T[8], T[9], T[10], T[11],
+                                          B[0, 0], B[0, 1], B[0, 2], B[0, 3], B[1, 0], B[1, 1], B[1, 2], B[1, 3],
+                                          B[2, 0], B[2, 1], B[2, 2], B[2, 3]), T)
     R = out[2]
     R[0] = t
     R[1], R[2], R[3] = T[3], T[7], T[11]
