@@ -1,11 +1,15 @@
-"""Compiled twin of the record-mode sensor chain (one call per control period, one per sample).
+"""The record-mode sensor chain as one compiled call per control period and one per sample.
 
-The models in ``robot_models/`` stay the source of truth; this module restates their numeric
-chain in the subset of Python that Numba compiles (:func:`trainer.engine.jit.njit`), on floats and
-small float64 arrays, so that the engine pays one call per control period instead of a few
-hundred Python operations. Each function here is the compiled twin of a named model function
-and is held equal to it — bit for bit — by ``tests/test_sensor_kernel.py``. With
-``TR400_JIT=0`` (or without Numba) the same source runs as Python.
+The equations are the models' own functions in ``robot_models/`` (FK ``tr400.pose_elements``,
+pose composition ``tr400.compose_elements``, J⁻¹ ``tr400.joint_correction``, p from ᴹD
+``sensor.kinematics.deviation_of`` and back ``deviation_rows``, Q ``sensor.measurement.radial_measurement``
+and ``sensor.axial.axial_y_dy``, the inverses ``sensor.inversion.plane_inverse`` and
+``axial_inverse``), jit-decorated where they are written (:mod:`robot_models._jit`). This module
+composes them over the model objects' parameters packed into two float64 arrays, so that the
+engine pays one call per control period; what it adds is the orchestration (range checks,
+gain errors and noise, the sequential and iterative inversion loops, the plausibility check,
+the recorded row), held equal to the Python models — bit for bit — by
+``tests/test_sensor_kernel.py``.
 
 The per-period chain (:func:`tracking_chain`)::
 
