@@ -1,0 +1,82 @@
+"""Playback loop speed against the physics floor (issue 18): the shared session loop in playback.
+
+(a) floor: the bare PyBullet loop of :mod:`benchmarks.loop`; (b) a playback session of a 6 s
+recorded zigzag in a new frame (trajectory reference at the playback control period, servos,
+PyBullet, recording of the executed program, telemetry). Interleaved in ``--chunk`` simulated
+seconds; the median of the per-chunk ratios is reported (the machine's speed moves; the ratio
+taken chunk by chunk does not).
+
+    python -m benchmarks.playback_loop [--seconds 4] [--chunk 0.25] [--repeat 2]
+
+``TR400_JIT=0`` runs it without compiled code, for comparison.
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+from benchmarks.loop import FloorLoop
+
+
+class PlaybackLoop:
+    def __init__(self):
+        from trainer.config import make_config
+        from trainer.playback import frame_from_flag, plan_playback
+        from trainer.playback.run import build_playback_session
+        from trainer.record.operators import make_operator
+        from trainer.record.run import record_run
+
+        cfg = make_config()
+        rec = record_run(cfg, make_operator("zigzag"), duration=6.0)
+        plan = plan_playback(rec.program, frame=frame_from_flag("0.1,0.05,-0.1,0,10,0"), arm=cfg.arm,
+                             hydraulics=cfg.hydraulics)
+        self.s = build_playback_session(cfg, plan)
+        self.s.run(0.1)  # warm-up (caches, compiled code)
+
+    def run(self, sim_seconds: float) -> float:
+        s = self.s
+        t0, n0 = time.perf_counter(), s.steps
+        s.run(s.t + sim_seconds)
+        if s.stop is not None:
+            raise RuntimeError(f"the benchmark run stopped: {s.stop.reason}")
+        return (time.perf_counter() - t0) / (s.steps - n0) * 1e6
+
+    def close(self) -> None:
+        self.s.close()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.playback_loop", description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=4.0)
+    ap.add_argument("--chunk", type=float, default=0.25)
+    ap.add_argument("--repeat", type=int, default=2)
+    args = ap.parse_args(argv)
+    if not (0 < args.chunk <= args.seconds <= 5.5) or args.repeat < 1:
+        ap.error("need 0 < --chunk <= --seconds <= 5.5 (the playback lasts about 6 s) and --repeat >= 1")
+    floors, fulls, ratios = [], [], []
+    for _ in range(args.repeat):
+        floor, pb = FloorLoop(), PlaybackLoop()
+        try:
+            for _ in range(max(1, int(round(args.seconds / args.chunk)))):
+                f, b = floor.run(args.chunk)[0], pb.run(args.chunk)
+                floors.append(f)
+                fulls.append(b)
+                ratios.append(b / f)
+        finally:
+            floor.close()
+            pb.close()
+    from robot_models import _jit
+
+    print(f"compiled code: {'on' if _jit.enabled() else 'off (TR400_JIT=0 or no Numba)'}")
+    print(f"(a) floor, bare PyBullet loop : {statistics.median(floors):8.1f} us per simulated ms")
+    print(f"(b) playback loop             : {statistics.median(fulls):8.1f} us per simulated ms")
+    q = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else None
+    spread = f" (quartiles {q[0]:.2f}-{q[2]:.2f})" if q else ""
+    print(f"ratio playback/floor: {statistics.median(ratios):.2f}{spread} (target <= 2.5); "
+          f"median of {len(ratios)} interleaved {args.chunk:g} s chunks")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
