@@ -170,6 +170,19 @@ class DeviationSensor:
             y = [v + w[i] for i, v in enumerate(y)]
         return y
 
+    def pending_noise(self):
+        """(noise block, row) that the next :meth:`measure_list` adds, or None when it would draw
+        a new block first (or adds no noise): for a compiled chain that measures on its behalf."""
+        buf, k = self._noise, self._noise_k
+        if (self.noise_std <= 0.0 or buf is None or k >= len(buf) or self._noise_src is not self.rng
+                or len(buf[0]) != self.n_outputs):
+            return None
+        return buf, k
+
+    def take_noise_row(self) -> None:
+        """The row of :meth:`pending_noise` has been used (by a chain that measured on this sensor's behalf)."""
+        self._noise_k += 1
+
     # ---- inversion (see inversion.py) ----
     def invert(self, y, method: str = "newton", iterations: int | None = None) -> np.ndarray:
         """p̂ (6 values: m, m, m, m, m, rad; p6 = 0 unless measured) from y.

@@ -100,7 +100,7 @@ class ValveStuck(Fault):
         if self.active(t):
             if not self.triggered:
                 self.triggered = True
-                self.stuck = float(session._u[i])
+                self.stuck = float(session.valve_commands()[i])
             u = np.array(u, dtype=float)
             u[i] = self.stuck
         return u

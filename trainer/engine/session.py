@@ -165,6 +165,23 @@ class Session:
             rows = self._sensor_rows = tr400.pose_rows(th, self.cfg.arm, sensor=True)
         return rows
 
+    def known_sensor_rows(self) -> tuple | None:
+        """:meth:`true_sensor_rows` if already computed for this physics state, else None."""
+        return self._sensor_rows
+
+    def share_sensor_rows(self, rows: tuple) -> None:
+        """Rows of :meth:`true_sensor_pose` for this physics state, computed by a reference (the
+        record chain's kernel computes them anyway): kept for the telemetry and the sample."""
+        self._sensor_rows = rows
+
+    def joint_state(self) -> tuple[list, list]:
+        """(θ, θ̇) now as two lists of 5 floats (rad, rad/s), as read from PyBullet; read only."""
+        return self._th, self._dth
+
+    def valve_commands(self) -> list:
+        """The valve commands the spools follow now (5 floats in [−1, 1])."""
+        return list(self._u)
+
     def measured_theta(self) -> np.ndarray:
         """What the joint-angle sensors read: the actuator (lever) angles, θ3 + τ3/ks (7.40)."""
         return self.bank.actuator_angles(self._th)

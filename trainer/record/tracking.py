@@ -183,10 +183,10 @@ class _CompiledChain:
         """(constants, noise block, row, rows cached?) for one call, or None (Python must run)."""
         s = self.ref.sensor
         if self.noise:
-            buf = s._noise
-            k = s._noise_k
-            if buf is None or k >= len(buf) or s._noise_src is not s.rng or len(buf[0]) != self.n:
+            pending = s.pending_noise()
+            if pending is None:
                 return None
+            buf, k = pending
             if buf is not self._nz_src:
                 self._nz, self._nz_src = np.array(buf), buf
         else:
@@ -194,7 +194,7 @@ class _CompiledChain:
         arm = session.cfg.arm
         if arm is not self.arm:
             self.c, self.arm = self.sk.sensor_constants(s, arm), arm
-        rows = session._sensor_rows
+        rows = session.known_sensor_rows()
         if rows is not None:
             r0, r1, r2 = rows
             self.W[self.sk.W_S] = [*r0, *r1, *r2]
@@ -206,10 +206,10 @@ class _CompiledChain:
         ref.last_p = W[sk.W_P][:6]
         ref.last_y = W[sk.W_Y][:self.n]
         if self.noise:
-            ref.sensor._noise_k += 1
+            ref.sensor.take_noise_row()
         if not have_rows:
             S = W[sk.W_S]
-            session._sensor_rows = (S[0:4], S[4:8], S[8:12])
+            session.share_sensor_rows((S[0:4], S[4:8], S[8:12]))
 
     def error(self, session, C: np.ndarray, theta):
         """e as ``SensorTracking.error`` gives it, or None."""
@@ -219,7 +219,7 @@ class _CompiledChain:
         k, have_rows = setup
         if type(theta) is not np.ndarray or theta.dtype != np.float64:
             theta = np.asarray(theta, dtype=float)
-        th = session._th
+        th = session.joint_state()[0]
         st = self.sk.tracking_chain(self.c, self.m_track, C, th[0], th[1], th[2], th[3], th[4],
                                     session.bank.link3_deflection(), have_rows, self._nz, k, theta, self.W)
         if st:
@@ -238,7 +238,7 @@ class _CompiledChain:
         if setup is None:
             return None
         k, have_rows = setup
-        th = session._th
+        th = session.joint_state()[0]
         D = np.empty((4, 4))
         st = self.sk.recording_chain(self.c, self.m_rec, C, th[0], th[1], th[2], th[3], th[4],
                                      session.bank.link3_deflection(), have_rows, self._nz, k, self.W, D)

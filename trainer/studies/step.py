@@ -117,7 +117,7 @@ class StepRun:
     def _probe(self, session) -> None:
         pos = session.true_sensor_pose()[:3, 3]
         y = float((pos - self.origin) @ self.direction_base) / self.size
-        self._rows.append((session.t, y, session._theta, np.array(session._u, dtype=float), session.bank.pressures))
+        self._rows.append((session.t, y, np.array(session.joint_state()[0]), np.array(session.valve_commands(), dtype=float), session.bank.pressures))
 
     def run(self, duration: float) -> StepResult:
         from trainer.engine.session import Session
