@@ -56,7 +56,7 @@ def test_compiled_and_interpreted_servo_step_agree_bit_for_bit(cfg_sets):
             out = []
             for fn in (ss.servo_step, ss.servo_step.py_func):
                 S, CS = S0.copy(), CS0.copy()
-                tau = fn(*th, *dth, True, S, K, NZ, True, CS, s.ctrl.inner_plan, s.ctrl.n_inner, dt, g2, g3)
+                tau = fn(*th, *dth, True, S, K, NZ, True, CS, s.ctrl.inner_plan, dt, g2, g3)
                 out.append((tau, S, CS))
             (ta, Sa, CSa), (tb, Sb, CSb) = out
             assert ta == tb and np.array_equal(Sa, Sb) and np.array_equal(CSa, CSb)

@@ -22,6 +22,11 @@ class ControlParams:
     E: float = 0.01              # m, sensor range E of (5.14) used for v_P, a_PI (Section 5.2)
     playback_period: float = 1e-3  # s, joint-space positional loop in playback (assumption: no Jacobian or
                                    # sensor to wait for; Table A4.1 presets keep their 5 ms; see playback_run)
+    pressure_period: float = 0.0   # s, Table A4.1 presets: Δp re-read and u re-set every pressure_period
+                                   # between positional samples (A4.1: "a cycle time of 0.5 ms is easily
+                                   # obtained"); 0 = only at the positional sample (the literal reading)
+    ct_scale: float = 1.0          # -, the unit in which Table A4.1's ct acts: ct·ct_scale per Pa of Δp (A4.1),
+                                   # (A4.5); 1 = the printed Pa⁻¹ (identified set: see trainer/parameter_sets)
 
     def validate(self) -> None:
         if self.preset not in PRESET_NAMES:
@@ -32,7 +37,10 @@ class ControlParams:
             raise ValueError("playback_period must be positive")
         if not self.E > 0:
             raise ValueError("E must be positive")
-
+        if self.pressure_period < 0:
+            raise ValueError("pressure_period must not be negative (0: at the positional sample)")
+        if not self.ct_scale >= 0:
+            raise ValueError("ct_scale must not be negative")
 
 
 @dataclass
@@ -59,6 +67,13 @@ class AnalysisParams:
     E2: float = 0.3                      # rad, rotational range of the sensor (Sec. 6.3)
     S0: tuple = (15.0, 0.0, 0.0, 15.0)   # 1/s, S0 row by row, Ziegler–Nichols (6.38)
     S1: tuple = (10.0, 0.0, 60.0, 10.0)  # 1/s, S1 row by row, heuristic minimum of (6.35), (6.37)
+    # Section 10.1's inversion errors depend on choices the seed does not print (assumptions; see
+    # trainer/studies/inversion_choices.py, which also searches for the ones that reproduce its numbers)
+    inv_newton_start: str = "c0"         # Newton (10.5) start: "c0" = K/(2 a1), the small-deviation c_r; "optimal"
+    inv_newton_range: float = 0.010      # m, radial range of the Newton error: E = 1 cm (Sections 5, 8)
+    inv_poly_weighting: str = "area"     # c_r (10.6) least squares weight: area (√e·|y|), position (|y|), sqrt (√e), uniform
+    inv_poly_fit_radius: float = 0.0075  # m, disc the c_r polynomials are fitted on (about Table A5.1's grid)
+    inv_poly_eval_radius: float = 0.0075  # m, disc their largest error is taken over
 
     def validate(self) -> None:
         if self.servo not in (2, 3):
@@ -74,5 +89,12 @@ class AnalysisParams:
         for name in ("kp_scale", "gain_sweep", "w_min", "omega0", "a3", "b", "k", "E1", "E2"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive")
+        if self.inv_newton_start not in ("c0", "optimal"):
+            raise ValueError("inv_newton_start must be c0 or optimal")
+        if self.inv_poly_weighting not in ("area", "position", "sqrt", "uniform"):
+            raise ValueError("inv_poly_weighting must be area, position, sqrt or uniform")
+        for name in ("inv_newton_range", "inv_poly_fit_radius", "inv_poly_eval_radius"):
+            if not 0 < getattr(self, name) <= 0.012:
+                raise ValueError(f"{name} must be in (0, 12 mm], the radial range a1 − a2")
         if not self.w_max > self.w_min:
             raise ValueError("w_max must be above w_min")

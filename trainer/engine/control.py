@@ -81,7 +81,11 @@ def _design(hyd: HydraulicsParams, arm: TR400Params, feedback: bool) -> list[tup
     model with the inertia of :func:`servo_linear.joint_inertias` and the same feedback
     multipliers as servo 2 (assumption).
     """
-    crit = servo_linear.critical_values(hyd, arm, feedback=feedback)
+    try:
+        crit = servo_linear.critical_values(hyd, arm, feedback=feedback)
+    except (ValueError, ArithmeticError) as exc:  # the loop has no -180° crossing: parameters out of range
+        raise ConfigError(f"the servo controllers cannot be designed for these hydraulics/arm parameters "
+                          f"({exc}); check the --set values") from None
     gt23, gv23 = servo_linear.feedback_gains(hyd)
     coefs = servo_linear.servo_design_coefficients(hyd, arm)
     out = []
@@ -154,6 +158,8 @@ N_C = 47
 # Columns of the inner plan (ServoController.inner_plan), one row per servo: "fb" (8.4) gains
 # and the displacement for τ̂ = Δp·D(θ) (A·a or D, is cylinder); "table" (A4.1) gains, uses Δp.
 I_FB, I_GTAU, I_GV, I_AD, I_CYL, I_TABLE, I_CP, I_CD, I_CT, I_DP = range(10)
+#: the inner plan's last row: [steps per inner-loop update, steps per pressure period (0: off)]
+I_GLOBAL = 5
 # Columns of the positional plan (ServoController.positional_plan): is table, ci, integrates, Ti,
 # kp, has an input scaling, the scaling kh/ku, the proportional gain the anti-windup looks at.
 Q_TABLE, Q_CI, Q_INTEG, Q_TI, Q_KP, Q_SCALED, Q_SCALE, Q_PGAIN = range(8)
@@ -206,17 +212,20 @@ def _servo_command(CS, IP, j):
 
 
 @jit
-def inner_command(theta, dtheta, pm, o, CS, IP, n_inner):
+def inner_command(theta, dtheta, pm, o, CS, IP):
     """Valve commands (5-tuple in [−1, 1]) for this physics step.
 
     ``theta`` (5, rad), ``dtheta`` (5, rad/s): the joint sensors; ``pm[o:o+10]``: the measured
     chamber pressures [p1, p2] per servo (Pa); ``CS``: the state; ``IP``: the inner plan.
     "fb" (8.4): u = −gτ·τ̂ + gv·(v − θ̇) with τ̂ = Δp·D(θ) (7.37), D = A·a·cos θ (A3.14) or the
-    vane's D, every ``n_inner`` steps; "table" (A4.1) at the first step after a positional
-    sample, with the measured Δp, and "scaled" (8.2): held. Then + feed-forward, clipped.
+    vane's D, every n_inner steps; "table" (A4.1) at the first step after a positional sample,
+    with the measured Δp (and with ``control.pressure_period``, the servos with pressure
+    feedback again every n_pressure steps in between, A4.1's 0.5 ms cycle), and "scaled"
+    (8.2): held. Then + feed-forward, clipped.
     """
     k = int(CS[C_K])
     CS[C_K] = k + 1
+    n_inner, n_pressure = int(IP[I_GLOBAL][0]), int(IP[I_GLOBAL][1])
     if k % n_inner == 0:
         for j in range(5):
             r = IP[j]
@@ -224,6 +233,13 @@ def inner_command(theta, dtheta, pm, o, CS, IP, n_inner):
                 D = r[I_AD] * math.cos(theta[j]) if r[I_CYL] != 0.0 else r[I_AD]
                 tau = (pm[o + 2 * j] - pm[o + 2 * j + 1]) * D
                 CS[C_UFB + j] = -r[I_GTAU] * tau + r[I_GV] * (CS[C_V + j] - dtheta[j])
+    if n_pressure != 0 and CS[C_FRESH] == 0.0 and k % n_pressure == 0:
+        for j in range(5):
+            r = IP[j]
+            if r[I_TABLE] != 0.0 and r[I_DP] != 0.0 and r[I_CT] != 0.0:
+                ej = CS[C_E + j]
+                CS[C_HELD + j] = (CS[C_I + j] + r[I_CP] * ej + r[I_CD] * (ej - CS[C_EPREV + j])
+                                  - r[I_CT] * (pm[o + 2 * j] - pm[o + 2 * j + 1]))
     if CS[C_FRESH] != 0.0:
         CS[C_FRESH] = 0.0
         for j in range(5):
@@ -238,6 +254,16 @@ def inner_command(theta, dtheta, pm, o, CS, IP, n_inner):
                     CS[C_HELD + j] = r[I_CP] * ej
     return (_servo_command(CS, IP, 0), _servo_command(CS, IP, 1), _servo_command(CS, IP, 2),
             _servo_command(CS, IP, 3), _servo_command(CS, IP, 4))
+
+
+def _pressure_steps(period: float, dt: float) -> int:
+    """Physics steps per ``control.pressure_period`` (0: the period is off)."""
+    if not period:
+        return 0
+    n = period / dt
+    if not (n >= 1 and abs(n - round(n)) < 1e-9):
+        raise ConfigError(f"control.pressure_period {period} s is not a whole multiple of the physics step {dt} s")
+    return int(round(n))
 
 
 class ServoController:
@@ -265,6 +291,7 @@ class ServoController:
             raise ConfigError(f"control.inner_period {self.params.inner_period} s is not a whole multiple "
                               f"of the physics step {self.dt} s")
         self.n_inner = int(round(inner))
+        self.n_pressure = _pressure_steps(self.params.pressure_period, self.dt)
         self._servos = [make_servo(hydraulics_params.servo_params(j)) for j in range(5)]
         # displacement per servo for the torque estimate τ̂ = Δp·D(θ) (7.37), without a method call
         self._is_cyl = [sv.kind == "cylinder" for sv in self._servos]
@@ -280,6 +307,13 @@ class ServoController:
         arm = arm_params or TR400Params()
         return cls(preset_gains(str(name), hyd, arm), hyd, name=str(name), physics_dt=physics_dt,
                    control_period=control_period, params=params)
+
+    def set_gains(self, j: int, gains: ServoGains) -> None:
+        """Replace servo ``j``'s gains (0-based); they act from the next :meth:`set_error`."""
+        if not 0 <= int(j) < len(self.gains):
+            raise ConfigError(f"servo {int(j) + 1}: there are {len(self.gains)} servos")
+        self.gains[int(j)] = gains
+        self._plan()
 
     # ---- state ----
     def reset(self, theta=None) -> None:
@@ -299,20 +333,16 @@ class ServoController:
             rows.append([1.0 if fb else 0.0, g.g_tau if fb else 0.0, g.g_v if fb else 0.0,
                          self._disp[j] if fb else 0.0, 1.0 if fb and self._is_cyl[j] else 0.0,
                          1.0 if table else 0.0, g.cp if table else 0.0, g.cd if table else 0.0,
-                         g.ct if table else 0.0, 1.0 if table and j < 3 else 0.0])
+                         g.ct * self.params.ct_scale if table else 0.0, 1.0 if table and j < 3 else 0.0])
             scaled = g.kind == "scaled"
             pos.append([1.0 if table else 0.0, g.ci, 1.0 if math.isfinite(g.Ti) else 0.0, g.Ti, g.kp,
                         1.0 if scaled else 0.0, g.scale if scaled else 0.0,
                         g.cp if table else g.kp * (g.scale if scaled else g.g_v)])
-        #: per servo the inner loop's constants (columns ``I_*``) and the positional loop's (``Q_*``)
+        rows.append([float(self.n_inner), float(self.n_pressure)] + [0.0] * (len(rows[0]) - 2))
+        #: per servo the inner loop's constants (columns ``I_*``; row :data:`I_GLOBAL`: the inner
+        #: loop's and the pressure period's steps) and the positional loop's (``Q_*``)
         self.inner_plan = _jit.table(rows)
         self.positional_plan = _jit.table(pos)
-
-    def set_gains(self, gains: list[ServoGains]) -> None:
-        """Replace the five servos' gains; they take effect at the next :meth:`set_error`."""
-        if len(gains) != 5:
-            raise ConfigError(f"need gains for 5 servos, got {len(gains)}")
-        self.gains = list(gains)
 
     def set_error(self, e, u_ff=None) -> None:
         """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)
@@ -335,7 +365,7 @@ class ServoController:
     def command_list(self, theta, dtheta, p_meas) -> list:
         """:meth:`command` as a list of 5 floats (:func:`inner_command`)."""
         pm = _jit.vector([float(v) for pair in p_meas for v in pair])
-        return list(inner_command(_five(theta), _five(dtheta), pm, 0, self.state, self.inner_plan, self.n_inner))
+        return list(inner_command(_five(theta), _five(dtheta), pm, 0, self.state, self.inner_plan))
 
     def last_command(self) -> list:
         """The commands of the last step, clipped to [−1, 1], as a list of 5 floats."""
@@ -344,6 +374,13 @@ class ServoController:
     def integrators(self) -> list:
         """The integrators' values now (5 floats; table: valve units, scaled/fb: rad s)."""
         return _jit.floats(self.state, C_I, C_I + 5)
+
+    @property
+    def needs_pressure_period(self) -> bool:
+        """Whether ``control.pressure_period`` changes this controller's commands (a table servo
+        with pressure feedback); :func:`inner_command` runs it in either form."""
+        return bool(self.n_pressure) and any(g.kind == "table" and j < 3 and g.ct * self.params.ct_scale
+                                             for j, g in enumerate(self.gains))
 
     def feedforward(self, theta, dtheta_ref, tau_ref=None) -> np.ndarray:
         """Valve feed-forward (5,) for following a joint trajectory (Fig. 2.4, "dynamic modification").

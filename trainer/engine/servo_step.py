@@ -34,12 +34,12 @@ def sensed_angles(theta, S, K):
 
 
 @jit
-def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, read, S, K, NZ, noisy, CS, IP, n_inner, dt, g2, g3):
+def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, read, S, K, NZ, noisy, CS, IP, dt, g2, g3):
     """One physics step of the servos at rigid θ = (t1…t5) rad, θ̇ = (w1…w5) rad/s.
 
     ``read``: take the pressure readings (False: this step's are in ``S`` already); ``S``, ``K``,
-    ``NZ``, ``noisy``: the bank's state, constants rows, noise block, noise on; ``CS``, ``IP``,
-    ``n_inner``: the controller's state, inner plan, inner-loop period in steps; ``dt``: s;
+    ``NZ``, ``noisy``: the bank's state, constants rows, noise block, noise on; ``CS``, ``IP``:
+    the controller's state and inner plan; ``dt``: s;
     ``g2``, ``g3``: the spring balance (:meth:`ArmSim.balance_constants`). Returns the five URDF
     joint torques (N m).
     """
@@ -47,7 +47,7 @@ def servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, read, S, K, NZ, noisy, CS
     dth = (w1, w2, w3, w4, w5)
     if read:
         pressure_readings(S, NZ, noisy)
-    u = inner_command(sensed_angles(th, S, K), dth, S, S_PM, CS, IP, n_inner)
+    u = inner_command(sensed_angles(th, S, K), dth, S, S_PM, CS, IP)
     bank_update(u, th, dth, dt, S, K)
     return urdf_torques(S[S_TAU], S[S_TAU + 1], S[S_TAU + 2], S[S_TAU + 3], S[S_TAU + 4], t2, t3, g2, g3)
 

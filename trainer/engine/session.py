@@ -100,7 +100,7 @@ class Session:
         self.bank = ServoBank(cfg.hydraulics, ks=cfg.arm.ks)
         self.bank.reset(self.theta0)
         self.ctrl = ServoController.from_preset(cfg.control.preset, cfg.hydraulics, cfg.arm,
-                                                physics_dt=dt, control_period=Tc)
+                                                physics_dt=dt, control_period=Tc, params=cfg.control)
         self.ctrl.reset(self.theta0)
         self.supply_nominal = self.bank.supply_pressure
         self.supervisor = Supervisor(safety or SafetyParams(), cfg.arm.theta_min, cfg.arm.theta_max,
@@ -293,7 +293,7 @@ class Session:
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
         S, K, noisy = bank.state, bank.step_constants(dt), bank.noisy
         NZ, left = bank.noise_rows(rng)  # rows left in the pressure-noise block
-        CS, IP, n_inner = ctrl.state, ctrl.inner_plan, ctrl.n_inner
+        CS, IP = ctrl.state, ctrl.inner_plan
         g2, g3 = sim.balance_constants()
         step = servo_step
         robot, client, ji, torque_mode = sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL
@@ -317,7 +317,7 @@ class Session:
             left -= read
             set_torques(robot, ji, torque_mode,
                         forces=step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, read, S, K, NZ, noisy, CS, IP,
-                                    n_inner, dt, g2, g3),
+                                    dt, g2, g3),
                         physicsClientId=client)
             pb_step(physicsClientId=client)
             sim.time += dt
