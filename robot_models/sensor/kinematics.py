@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from robot_models._jit import jit
 from robot_models.errors import SensorRangeError
 
 from .geometry import SensorGeometry
@@ -45,8 +46,13 @@ def deviation_transform(p, geometry: SensorGeometry | None = None) -> np.ndarray
 
     ``p``: [p1…p5 in m, p6 in rad] (5 values: p6 = 0). Exact, no small-angle assumption.
     """
-    b = (geometry or _DEFAULT).b
-    p1, p2, p3, p4, p5, p6 = _floats6(p)
+    r = deviation_rows(*_floats6(p), (geometry or _DEFAULT).b)
+    return np.array([r[0:4], r[4:8], r[8:12], (0.0, 0.0, 0.0, 1.0)])
+
+
+@jit
+def deviation_rows(p1, p2, p3, p4, p5, p6, b):
+    """The top three rows of ᴹD (12 floats, row by row) from p (3.5)-(3.15); ``b``: coil distance (m)."""
     d1 = 0.5 * (p1 + p3)
     d2 = 0.5 * (p2 + p4)
     de1 = (p4 - p2) / b
@@ -62,12 +68,9 @@ def deviation_transform(p, geometry: SensorGeometry | None = None) -> np.ndarray
     # S4 (3.13): roll about the new z axis
     cr, sr = math.cos(p6), math.sin(p6)
     # S1·S2·S3: origin on the axis at z = 0, moved p5 along the axis
-    return np.array([
-        [r00 * cr + r01 * sr, -r00 * sr + r01 * cr, r02, d1 + p5 * r02],
-        [r10 * cr + r11 * sr, -r10 * sr + r11 * cr, r12, d2 + p5 * r12],
-        [r20 * cr + r21 * sr, -r20 * sr + r21 * cr, r22, p5 * r22],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    return (r00 * cr + r01 * sr, -r00 * sr + r01 * cr, r02, d1 + p5 * r02,
+            r10 * cr + r11 * sr, -r10 * sr + r11 * cr, r12, d2 + p5 * r12,
+            r20 * cr + r21 * sr, -r20 * sr + r21 * cr, r22, p5 * r22)
 
 
 def internal_deviation(D, geometry: SensorGeometry | None = None) -> np.ndarray:
@@ -92,6 +95,14 @@ def internal_deviation_rows(rows, geometry: SensorGeometry | None = None) -> lis
         raise SensorRangeError(
             f"marker axis tilted {math.degrees(math.acos(max(-1.0, min(1.0, m22)))):.1f} deg from the "
             "sensor axis: it does not cross the measurement planes")
+    return list(deviation_of(m00, m02, m10, m12, m20, m22, tx, ty, tz, b))
+
+
+@jit
+def deviation_of(m00, m02, m10, m12, m20, m22, tx, ty, tz, b):
+    """p (6-tuple; m, m, m, m, m, rad) (3.5)-(3.15) from the elements of ᴹD that it depends on:
+    rotation m00, m02, m10, m12, m20, m22 (m22 > 0: the axis along +z), translation tx, ty, tz
+    (m); coil distance ``b`` (m)."""
     de2 = m02 / m22
     de1 = -m12 / m22
     n2 = de1 * de1 + de2 * de2
@@ -107,7 +118,7 @@ def internal_deviation_rows(rows, geometry: SensorGeometry | None = None) -> lis
     r11 = de2 * de2 * h + c
     cos6 = r00 * m00 + r01 * m10 - de2 * c * m20
     sin6 = r01 * m00 + r11 * m10 + de1 * c * m20
-    return [d1 + de2 * hb, d2 - de1 * hb, d1 - de2 * hb, d2 + de1 * hb, p5, math.atan2(sin6, cos6)]
+    return d1 + de2 * hb, d2 - de1 * hb, d1 - de2 * hb, d2 + de1 * hb, p5, math.atan2(sin6, cos6)
 
 
 def deviation_vector(p, geometry: SensorGeometry | None = None) -> np.ndarray:

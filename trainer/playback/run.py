@@ -42,6 +42,7 @@ from trainer.engine.control import TABLE_A41
 TABLE_PRESETS = tuple(TABLE_A41)
 from trainer.files.program import MotionProgram
 from trainer.record.recorder import Recorder
+from trainer.engine.loop import ReferenceSource
 from trainer.engine.session import RunResult, Session
 from trainer.engine.telemetry import col
 
@@ -90,7 +91,7 @@ def verdict(report: dict, tol: Tolerances | None = None) -> tuple[bool, list[str
     return not why, why
 
 
-class TrajectoryTracking:
+class TrajectoryTracking(ReferenceSource):
     """Playback reference: the approach, then θ_ref(t) of a :class:`trainer.playback.plan.PlaybackPlan`."""
 
     def __init__(self, plan, hold_s: float = 0.3):

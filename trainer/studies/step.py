@@ -25,6 +25,7 @@ import numpy as np
 from robot_models import tr400
 
 from trainer.config import Config
+from trainer.engine.loop import ReferenceSource
 from trainer.errors import ConfigError
 
 SETTLING_BAND = 0.05  # -, ±5 % of the step
@@ -61,7 +62,7 @@ def step_direction(theta, servo: int, arm) -> np.ndarray:
     return v / n
 
 
-class StepReference:
+class StepReference(ReferenceSource):
     """Session reference of the step experiment: the marker held at one pose C, a perfect sensor.
 
     Joint errors from the true marker deviation ᴹD through (A1.24), (A1.14) — tool tracking with
@@ -116,7 +117,7 @@ class StepRun:
     def _probe(self, session) -> None:
         pos = session.true_sensor_pose()[:3, 3]
         y = float((pos - self.origin) @ self.direction_base) / self.size
-        self._rows.append((session.t, y, session._theta, np.array(session._u, dtype=float), session.bank.pressures))
+        self._rows.append((session.t, y, np.array(session.joint_state()[0]), np.array(session.valve_commands(), dtype=float), session.bank.pressures))
 
     def run(self, duration: float) -> StepResult:
         from trainer.engine.session import Session
