@@ -42,7 +42,7 @@ def _start(model, sc, out_dir) -> None:
         model.start_record(r.get("operator", "zigzag"), mode=r.get("mode", "hand-operated"),
                            rate_hz=r.get("rate_hz"), speed=float(r.get("speed", 1.0)))
         if spec.get("duration"):
-            model.duration = min(model.duration or math.inf, float(spec["duration"]))
+            model.end_at(float(spec["duration"]))
     else:
         pb = spec["playback"]
         plan = model.plan_playback(_program(sc, out_dir),
@@ -53,7 +53,7 @@ def _start(model, sc, out_dir) -> None:
                                    time_factor=float(pb.get("time_factor", 1.0)))
         model.start_playback(plan)
     if spec.get("faults") and model.session is not None:
-        model.session.faults = [parse_fault(f) for f in spec["faults"]]
+        model.inject_faults([parse_fault(f) for f in spec["faults"]])
 
 
 def run(scenarios, out_dir: str, overrides=(), seed=None, reports: dict | None = None,

@@ -70,6 +70,12 @@ class AppModel:
     def start_playback(self, plan, **kw) -> None:
         self.run.start_playback(plan, **kw)
 
+    def end_at(self, seconds: float) -> None:
+        self.run.end_at(seconds)
+
+    def inject_faults(self, faults) -> None:
+        self.run.inject_faults(faults)
+
     def pause(self) -> None:
         self.run.pause()
 

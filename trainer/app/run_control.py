@@ -197,6 +197,16 @@ class RunControl:
         self.last_result = None
         self._rtf.clear()
 
+    def end_at(self, seconds: float) -> None:
+        """End the run at ``seconds`` of simulated time (or at its own end, if sooner)."""
+        self.duration = min(self.duration if self.duration is not None else math.inf, float(seconds))
+
+    def inject_faults(self, faults) -> None:
+        """Faults (``trainer.engine.faults``) for the running session, as a scenario gives them."""
+        if self.session is None:
+            raise ConfigError("faults need a run: start one first")
+        self.session.faults = list(faults)
+
     # ---- commands ----
     def pause(self) -> None:
         if self.state == RunState.RUNNING:
