@@ -16,6 +16,9 @@ def add_common(parser: argparse.ArgumentParser, report: bool = True) -> None:
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
                         help="override a model parameter, e.g. --set hydraulics.beta=5e8 (repeatable)")
     parser.add_argument("--seed", type=int, default=None, help="seed of every random source (default: sim.seed)")
+    parser.add_argument("--params", default="printed", choices=("printed", "identified"),
+                        help="parameter set: printed (the dissertation's constants, default) or identified "
+                             "(fitted to Appendix A4's experiments; see docs/fidelity.md); --set applies on top")
     if report:
         parser.add_argument("--report", metavar="FILE", help="write the run's figures as JSON (SI units)")
     add_force(parser)
@@ -37,6 +40,20 @@ def check_args_outputs(args, outputs=(), inputs=()) -> None:
     check_outputs([*outputs, ("--report", report)], inputs, force=bool(getattr(args, "force", False)))
 
 
+#: s: the longest run any command simulates (a week); longer is a typo, not a study
+MAX_DURATION_S = 7 * 24 * 3600.0
+
+
+def check_duration(value, flag: str = "--duration") -> None:
+    """``--duration``: None (the default) or a positive number of simulated seconds up to a week."""
+    from trainer.errors import ConfigError
+
+    if value is None:
+        return
+    if not 0 < value <= MAX_DURATION_S:
+        raise ConfigError(f"{flag} must be in (0, {MAX_DURATION_S:.0f}] s (a week), got {value:g}")
+
+
 PRESET_HELP = "servo controller preset: 1..6 (Table A4.1), zn-p, zn-pi, fb-p, fb-pi (default fb-pi)"
 
 
@@ -50,15 +67,20 @@ def config_from_args(args):
     from trainer.config import apply_override
     from trainer.errors import ConfigError
 
-    cfg = make_config(args.overrides)
+    from trainer.parameter_sets import overrides as set_overrides
+
+    cfg = make_config(set_overrides(getattr(args, "params", None)) + list(args.overrides))
     preset = getattr(args, "preset", None)
     if preset is not None:
         try:
             apply_override(cfg, f"control.preset={preset}")
         except ConfigError as exc:
             raise ConfigError(str(exc).replace(f"--set control.preset={preset}", f"--preset {preset}")) from None
-    if getattr(args, "seed", None) is not None:
-        cfg.sim.seed = int(args.seed)
+    if getattr(args, "seed", None) is not None:  # validated as sim.seed is, the message naming the flag
+        try:
+            apply_override(cfg, f"sim.seed={int(args.seed)}")
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace(f"--set sim.seed={int(args.seed)}", f"--seed {args.seed}")) from None
     return cfg
 
 

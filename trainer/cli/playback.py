@@ -6,6 +6,10 @@ import os
 from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
 
 
+#: samples a program needs to be played back: the retimed path is a cubic spline (order 4)
+MIN_SAMPLES = 4
+
+
 def register(sub) -> None:
     p = sub.add_parser("playback", help="play a recorded program back on the robot (Fig. 2.4) and measure it")
     p.add_argument("program", help="the program to play (*.motion.json)")
@@ -13,6 +17,7 @@ def register(sub) -> None:
                    help="refer the program to a new frame B: metres and degrees, rotations about base x, y, z")
     p.add_argument("--tool", default=None, metavar="FILE|dx,dy,dz",
                    help="new tool description F: a translation in m, 6 values as --frame, or a JSON file with a 4x4")
+    # the names of trainer.playback.retime.SPEED_CAPS (not imported here: toppra is slow to import)
     p.add_argument("--timing", default="recorded", choices=["recorded", "optimal", "scaled"],
                    help="the recorded timing, slowed only where a limit would break (default); "
                         "time-optimal (toppra); or scaled (recorded x --time-factor)")
@@ -62,11 +67,19 @@ def _run(args, report: dict) -> int:
     from trainer.playback import frame_from_flag, plan_playback
     from trainer.playback.run import playback_run
 
+    from trainer.errors import ConfigError, PlaybackError
+
+    if args.time_factor != 1.0 and args.timing != "scaled":
+        raise ConfigError(f"--time-factor {args.time_factor:g} only applies to --timing scaled "
+                          f"(this run: --timing {args.timing})")
     cfg = config_from_args(args)
     faults = [parse_fault(f) for f in args.fault]
     B = frame_from_flag(args.frame) if args.frame is not None else None
     F = _tool(args.tool) if args.tool is not None else None
     program = load_program(args.program)
+    if len(program) < MIN_SAMPLES:
+        raise PlaybackError(f"{args.program}: {len(program)} sample(s); playback needs at least {MIN_SAMPLES} "
+                            "(the path is a cubic spline through them)")
     try:
         plan = plan_playback(program, frame=B, tool=F, timing=args.timing, velocity_scale=args.velocity_scale,
                              time_factor=args.time_factor, arm=cfg.arm, hydraulics=cfg.hydraulics)
@@ -99,12 +112,14 @@ def _print(r: dict) -> None:
               f"{held * 1e3:.3f} mm" if held is not None else f"  {len(r['holds'])} hold(s)")
     print(f"  limit ratios (dense check): velocity {r['max_joint_velocity_ratio']:.3f}, acceleration "
           f"{r['max_joint_acceleration_ratio']:.3f}")
-    slowed = r.get("slowed") or []
+    slowed = [x for x in r.get("slowed") or [] if x.get("why") == "limit"]
     if slowed and r.get("timing") != "optimal":
         lost = sum(x["lost_s"] for x in slowed)
         worst = min(slowed, key=lambda x: x["factor"])
         print(f"  slowed by a limit in {len(slowed)} stretch(es), {lost:.2f} s in all; slowest at "
               f"{worst['start_s']:.2f}-{worst['end_s']:.2f} s of the program, x{worst['factor']:.2f} of its speed")
+    elif r.get("timing") != "optimal":
+        print("  no limit slowed the timing")
     if r.get("ok") is False:
         print("  NOT OK: " + "; ".join(r.get("not_ok", [])))
     elif r.get("ok"):
