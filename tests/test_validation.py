@@ -13,9 +13,9 @@ from trainer.files.program import MotionProgram
 @pytest.fixture
 def folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    n = 2
-    save_program(MotionProgram(t=np.arange(n) / 80.0, position=np.tile([0.0, 0.5, 1.3], (n, 1)),
-                               quaternion=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))), tmp_path / "two.motion.json")
+    for n, name in ((2, "two"), (1, "one")):
+        save_program(MotionProgram(t=np.arange(n) / 80.0, position=np.tile([0.0, 0.5, 1.3], (n, 1)),
+                                   quaternion=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))), tmp_path / f"{name}.motion.json")
     (tmp_path / "far.csv").write_text("t,x,y,z,qx,qy,qz,qw\n0,5,5,5,0,0,0,1\n1,5,5,5.1,0,0,0,1\n")
     (tmp_path / "huge.csv").write_text("t,x,y,z,qx,qy,qz,qw\n0,1e308,0,0,0,0,0,1\n1,1e308,0,0,0,0,0,1\n")
     return tmp_path
@@ -42,7 +42,7 @@ REC = ["record", "--operator", "hold", "--duration", "0.1"]
     (["record", "--duration", "600000", "--rate", "1000"], 2, ["600000000 samples", "at most"]),
     (["step", "--duration", "1e7"], 2, ["--duration", "a week"]),
     (["step", "--plot", "x.json"], 2, ["--plot x.json", "not an image"]),
-    (["playback", "two.motion.json"], 3, ["two.motion.json", "2 sample(s)", "at least 4"]),
+    (["playback", "one.motion.json"], 3, ["one.motion.json", "1 sample(s)", "at least 2"]),
     (["playback", "two.motion.json", "--time-factor", "2"], 2, ["--time-factor 2", "--timing scaled"]),
 ])
 def test_bad_values_are_one_line_and_the_right_exit(folder, capsys, argv, code, words):

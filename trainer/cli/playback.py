@@ -8,7 +8,7 @@ from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
 #: samples a program needs to be played back: the retimed path is a cubic spline (order 4)
-MIN_SAMPLES = 4
+MIN_SAMPLES = 2
 
 
 def register(sub) -> None:
@@ -82,7 +82,7 @@ def _run(args, report: dict) -> int:
     program = load_program(args.program)
     if len(program) < MIN_SAMPLES:
         raise PlaybackError(f"{args.program}: {len(program)} sample(s); playback needs at least {MIN_SAMPLES} "
-                            "(the path is a cubic spline through them)")
+                            "(a start and an end; two play as a straight move)")
     try:
         plan = plan_playback(program, frame=B, tool=F, timing=args.timing, velocity_scale=args.velocity_scale,
                              time_factor=args.time_factor, arm=cfg.arm, hydraulics=cfg.hydraulics)
