@@ -18,25 +18,25 @@ default model without noise, radial range e < a1 − a2, |p5| ≤ b/2, tilt ≤ 
   on the position error over the disc e ≤ ``poly_fit_radius`` (area-weighted), fitted once
   per geometry and cached. Axial: c_a(y5) (10.7), a polynomial of order ``axial_order`` in
   y5 fitted the same way over |p5| ≤ ``axial_limit``, with the coupling (10.14).
-  ≈ 5 µs. Radial error over a 7.5 mm fit disc: 0.47 / 0.058 / 0.0087 mm (the
+  The cheapest (no iteration). Radial error over a 7.5 mm fit disc: 0.47 / 0.058 / 0.0087 mm (the
   dissertation: 0.3 / 0.04 / 0.012 mm); with the default 10 mm disc ≈ 0.9 / 0.22 / 0.07 mm
   up to 10 mm, more beyond. Axial (order 6 over ±33 mm) ≲ 0.35 mm. Rotational coupling
   ignored. The tracking inverse.
 - ``"newton"`` (``iterations``, default 2): Newton's method (10.5) on (10.4) from a fixed
   initial value c0 chosen to minimise the worst relative error over the whole range for
-  that number of iterations; then one Newton step on the axial model. ≈ 12 µs. Relative
+  that number of iterations; then one Newton step on the axial model. Relative
   radial error after 1/2/3 iterations ≈ 9·10⁻³ / 3·10⁻⁵ / 4·10⁻¹⁰ (dissertation: 10⁻³ after
   two). Rotational coupling ignored (≈ 3 % at 0.1 rad).
 - ``"sequential"``: the scheme (10.13): p1…p4 from y1…y4 by Newton (3 iterations), then the
   rotational coupling removed approximately as in (10.22) (γ estimated from p̂, y divided
   by 1 ∓ γ, inverted again, twice), then p5 from y5 and p1…p4 by (10.14) plus 2 Newton
-  steps on the axial model, then p6. ≈ 35 µs. ≲ 3 µm at 0.1 rad tilt.
+  steps on the axial model, then p6. ≲ 3 µm at 0.1 rad tilt.
 - ``"iterative"`` (``iterations``, default 4): (10.19) on the radial partition of the full
   coupled model (y1…y4 depend on p1…p4 only, (10.11)), from the decoupled Newton solution;
   the step J⁻¹Δy is taken through the Newton inverse with the coupling at the current
   estimate divided out (the "higher-order approximation" of (10.20)):
   p ← p + P_p(y) − P_p(Q(p)); steps that do not reduce max|Δy| are halved (up to 3 times)
-  or refused. Then p5 by (10.14) + 3 axial Newton steps. ≈ 100 µs. ≲ 10⁻¹⁰ m at 0.1 rad;
+  or refused. Then p5 by (10.14) + 3 axial Newton steps; the costliest. ≲ 10⁻¹⁰ m at 0.1 rad;
   it converges linearly, ~×0.01 per iteration at 0.1 rad tilt, ~×0.1 at 0.24 rad. The
   recording inverse.
 
@@ -53,7 +53,10 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from .axial import AxialModel
+from robot_models import _jit
+from robot_models._jit import jit
+
+from .axial import AxialModel, axial_y_dy
 from .radial import unleak
 
 
@@ -77,6 +80,7 @@ def radial_poly(a1: float, a2: float, radius: float, order: int) -> tuple:
     return tuple(float(v) for v in coef)
 
 
+@jit
 def _newton_c(c0: float, y2: float, a1: float, K: float, n: int) -> float:
     c = c0
     for _ in range(n):
@@ -149,6 +153,59 @@ def _axial_fits(axial_params: tuple, limit: float, order: int) -> tuple[tuple, f
     return _axial_poly(axial, limit, order), float(pk[int(np.argmax(yk))])
 
 
+@jit
+def plane_inverse(u, v, leaky, leakage, nn, c0, a1, K, poly, npoly, ca, sa):
+    """(p_i, p_i+1) of one measurement plane from its (y_i, y_i+1), decoupled from rotation.
+
+    ``leaky``: reduction (9.25), the leakage λ = ``leakage`` taken out first (:func:`unleak`);
+    |y| held at the housing beyond contact; c_r by ``nn`` Newton steps (10.5) from ``c0``
+    (:func:`_newton_c`), or (nn = 0) the polynomial (10.6) ``poly[:npoly]`` in |y|²; then
+    q = c_r·y (10.1) and the misalignment (cos α ``ca``, sin α ``sa``) taken back (A5.3). m.
+    """
+    if leaky:
+        u, v = unleak(u, v, leakage, 4)
+    y2 = u * u + v * v
+    if y2 > 1.0:           # beyond contact (|y| = 1 at e = a1 − a2): hold at the housing
+        f = 1.0 / math.sqrt(y2)
+        u, v, y2 = u * f, v * f, 1.0
+    if nn > 0:
+        c = _newton_c(c0, y2, a1, K, nn)
+    else:
+        c = 0.0
+        for i in range(npoly - 1, -1, -1):
+            c = c * y2 + poly[i]
+    q1, q2 = c * u, c * v
+    return ca * q1 + sa * q2, -sa * q1 + ca * q2
+
+
+@jit
+def axial_inverse(y5, p1, p2, p3, p4, kappa, poly, npoly, lim, steps, zc, S, w, B, r, e0):
+    """p5 (m) from y5: the coupling (10.14) with κ = ``kappa`` (m⁻²) divided out at the radial
+    estimate p1…p4 (m), the odd polynomial (10.7) ``poly[:npoly]`` in y², then ``steps`` Newton
+    steps on the axial model (:func:`axial_y_dy` with ``zc``, ``S``, ``w``, ``B``, ``r``, ``e0``),
+    kept within ±``lim`` (the model's maximum), NaN passed through."""
+    d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
+    yt = y5 / (1.0 + kappa * (d1 * d1 + d2 * d2))
+    x = yt * yt
+    acc = 0.0
+    for i in range(npoly - 1, -1, -1):
+        acc = acc * x + poly[i]
+    p5 = acc * yt
+    if yt != yt:
+        return yt
+    for _ in range(steps):
+        p5 = lim if not p5 < lim else p5          # min(lim, p5)
+        p5 = p5 if p5 > -lim else -lim            # max(-lim, ·)
+        f, df = axial_y_dy(p5, zc, S, w, B, r, e0)
+        if not df > 0.0:
+            break
+        p5 -= (f - yt) / df
+    if p5 == p5:
+        p5 = lim if not p5 < lim else p5
+        p5 = p5 if p5 > -lim else -lim
+    return p5
+
+
 def _horner(coef: tuple, x: float) -> float:
     acc = 0.0
     for c in reversed(coef):
@@ -171,6 +228,10 @@ class SensorInverse:
             (ax.zc, ax.S, ax.B, ax.w, ax.r),
             max(sensor.axial_limit if math.isfinite(sensor.axial_limit) else 0.5 * g.b, 1e-3), sensor.axial_order)
         self._c0 = {}
+        #: the polynomials as the containers :func:`plane_inverse` takes (none for Newton)
+        self._poly_c = {k: (_jit.vector(v), len(v)) for k, v in self._poly.items()}
+        self._no_poly = (_jit.vector([0.0]), 0)
+        self._ca_c = (_jit.vector(self._ca_poly), len(self._ca_poly))
 
     # ---- building blocks ----
     def _c_newton(self, y2: float, n: int) -> float:
@@ -180,48 +241,26 @@ class SensorInverse:
         return _newton_c(c0, y2, self.a1, self.K, n)
 
     def _plane(self, u: float, v: float, kind: str, n: int):
-        """(p_i, p_i+1) of one plane from its (y_i, y_i+1), decoupled from rotation."""
+        """(p_i, p_i+1) of one plane from its (y_i, y_i+1), decoupled from rotation (:func:`plane_inverse`)."""
         s = self.s
-        if s.reduction == "9.25":
-            u, v = unleak(u, v, s.leakage)
-        y2 = u * u + v * v
-        if y2 > 1.0:           # beyond contact (|y| = 1 at e = a1 − a2): hold at the housing
-            f = 1.0 / math.sqrt(y2)
-            u, v, y2 = u * f, v * f, 1.0
-        if kind == "newton":  # _c_newton, written out (this runs several times per recorded sample)
-            c = self._c0.get(n)
-            if c is None:
-                c = self._c0[n] = newton_start(self.a1, self.a2, n)
-            a1, K = self.a1, self.K
-            for _ in range(n):
-                den = 2.0 * y2 * c - 2.0 * a1
-                if den == 0.0:
-                    c = math.nan
-                    break
-                c -= (K - 2.0 * a1 * c + y2 * c * c) / den
+        if kind == "newton":
+            c0 = self._c0.get(n)
+            if c0 is None:
+                c0 = self._c0[n] = newton_start(self.a1, self.a2, n)
+            poly, npoly, nn = *self._no_poly, n
         else:
-            c = _horner(self._poly[kind], y2)
-        q1, q2 = c * u, c * v
-        ca, sa = s._ca, s._sa
-        return ca * q1 + sa * q2, -sa * q1 + ca * q2
+            c0 = 0.0
+            poly, npoly = self._poly_c[kind]
+            nn = 0
+        return plane_inverse(float(u), float(v), s.reduction == "9.25", s.leakage, nn, c0, self.a1, self.K,
+                             poly, npoly, s._ca, s._sa)
 
     def _axial(self, y5: float, p1: float, p2: float, p3: float, p4: float, steps: int) -> float:
         """p5 from y5 by (10.7) with the coupling (10.14), then ``steps`` Newton steps on the model."""
-        s = self.s
-        d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
-        yt = y5 / (1.0 + s.axial_coupling * (d1 * d1 + d2 * d2))
-        p5 = _horner(self._ca_poly, yt * yt) * yt
-        lim = self._p5_peak
-        if yt != yt:
-            return yt
-        y_dy = s.axial.y_dy
-        for _ in range(steps):
-            p5 = max(-lim, min(lim, p5))
-            f, df = y_dy(p5)
-            if not df > 0.0:
-                break
-            p5 -= (f - yt) / df
-        return max(-lim, min(lim, p5)) if p5 == p5 else p5
+        s, ax = self.s, self.s.axial
+        poly, n = self._ca_c
+        return axial_inverse(float(y5), float(p1), float(p2), float(p3), float(p4), float(s.axial_coupling), poly, n,
+                             self._p5_peak, steps, ax.zc, ax.S, ax.w, ax.B, ax.r, ax._e0)
 
     def _decoupled(self, y, kind: str, n: int, axial_steps: int) -> list:
         p1, p2 = self._plane(y[0], y[1], kind, n)

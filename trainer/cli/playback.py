@@ -4,10 +4,11 @@ from __future__ import annotations
 import os
 
 from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
+from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
 #: samples a program needs to be played back: the retimed path is a cubic spline (order 4)
-MIN_SAMPLES = 4
+MIN_SAMPLES = 2
 
 
 def register(sub) -> None:
@@ -31,6 +32,7 @@ def register(sub) -> None:
                    help="inject a fault (see 'record --help'); repeatable")
     p.add_argument("--out", default=None, metavar="FILE", help="write the executed program here")
     add_common(p)
+    add_mcap(p)
     p.set_defaults(func=run)
 
 
@@ -57,7 +59,8 @@ def _tool(text):
 
 def run(args) -> int:
     tool_file = args.tool if args.tool is not None and os.path.isfile(args.tool) else None
-    check_args_outputs(args, [("--out", args.out)], [("program", args.program), ("tool file", tool_file)])
+    check_args_outputs(args, [("--out", args.out), ("--mcap", args.mcap)],
+                       [("program", args.program), ("tool file", tool_file)])
     with reporting(args) as report:
         report["program"] = args.program
         return _run(args, report)
@@ -81,7 +84,7 @@ def _run(args, report: dict) -> int:
     program = load_program(args.program)
     if len(program) < MIN_SAMPLES:
         raise PlaybackError(f"{args.program}: {len(program)} sample(s); playback needs at least {MIN_SAMPLES} "
-                            "(the path is a cubic spline through them)")
+                            "(a start and an end; two play as a straight move)")
     try:
         plan = plan_playback(program, frame=B, tool=F, timing=args.timing, velocity_scale=args.velocity_scale,
                              time_factor=args.time_factor, arm=cfg.arm, hydraulics=cfg.hydraulics)
@@ -90,11 +93,14 @@ def _run(args, report: dict) -> int:
         if unreachable is not None:
             report["unreachable_samples"] = [int(i) for i in unreachable]
         raise
-    res = playback_run(cfg, plan, faults=faults)
+    observers = mcap_observers(args, program_path=plan.desired_poses)
+    res = playback_run(cfg, plan, faults=faults, observers=observers)
     report.update(res.report)
     from trainer.paint.report import paint_playback
 
     report.update(paint_playback(plan, program, res, cfg.paint))
+    if args.mcap:
+        report["mcap"] = args.mcap
     if args.out and res.program is not None:
         save_program(res.program, args.out)
         report["out"] = args.out
@@ -140,3 +146,5 @@ def _print(r: dict) -> None:
         print(f"  PROTECTIVE STOP at {r['stop_time_s']:.3f} s: {r['stop_reason']}")
     if r.get("out"):
         print(f"  executed program written to {r['out']}")
+    if r.get("mcap"):
+        print(f"  MCAP log written to {r['mcap']}")

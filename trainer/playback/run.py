@@ -42,6 +42,7 @@ from trainer.engine.control import TABLE_A41
 TABLE_PRESETS = tuple(TABLE_A41)
 from trainer.files.program import MotionProgram
 from trainer.record.recorder import Recorder
+from trainer.engine.loop import ReferenceSource
 from trainer.engine.session import RunResult, Session
 from trainer.engine.telemetry import col
 
@@ -90,7 +91,7 @@ def verdict(report: dict, tol: Tolerances | None = None) -> tuple[bool, list[str
     return not why, why
 
 
-class TrajectoryTracking:
+class TrajectoryTracking(ReferenceSource):
     """Playback reference: the approach, then θ_ref(t) of a :class:`trainer.playback.plan.PlaybackPlan`."""
 
     def __init__(self, plan, hold_s: float = 0.3):
@@ -311,8 +312,11 @@ def build_playback_session(cfg: Config, plan, rate_hz: float | None = None, faul
 
 
 def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None,
-                 tolerances: Tolerances | None = None) -> RunResult:
+                 tolerances: Tolerances | None = None, observers=()) -> RunResult:
+    """``observers``: ``attach(session)`` before the run, ``finish(result)`` after (see record_run)."""
     session = build_playback_session(cfg, plan, rate_hz=rate_hz, faults=faults)
+    for ob in observers:
+        ob.attach(session)
     try:
         res = session.run(session.reference.duration)
     finally:
@@ -342,6 +346,8 @@ def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None,
     rep["not_ok"] = why
     rep["tolerances"] = asdict(tolerances or Tolerances())
     res.program = executed_program(res.program, plan)
+    for ob in observers:
+        ob.finish(res)
     return res
 
 

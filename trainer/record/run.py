@@ -32,10 +32,10 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
                          journal=None, faults=(), recording_method: str | None = None, S=None,
                          jit: bool | None = None) -> Session:
     if mode not in ("hand-operated", "assisted"):
-        raise ConfigError(f"--mode must be hand-operated or assisted, got {mode!r}")
+        raise ConfigError(f"mode must be hand-operated or assisted, got {mode!r}", parameter="mode")
     rate = cfg.sim.record_rate_hz if rate_hz is None else float(rate_hz)
     if not rate > 0 or rate > 1.0 / cfg.sim.dt:
-        raise ConfigError(f"--rate must be in (0, {1.0 / cfg.sim.dt:.0f}] Hz, got {rate}")
+        raise ConfigError(f"rate_hz must be in (0, {1.0 / cfg.sim.dt:.0f}] Hz, got {rate}", parameter="rate_hz")
     rng = np.random.default_rng(cfg.sim.seed + 1)
     sensor = make_sensor(cfg, rng)
     ref = SensorTracking(operator, sensor, cfg.sensor.tracking_inverse,
@@ -47,11 +47,13 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
     return Session(cfg, ref, recorder, faults=faults, jit=jit)
 
 
-def record_run(cfg: Config, operator, duration: float | None = None, stop=None, **kw) -> RunResult:
+def record_run(cfg: Config, operator, duration: float | None = None, stop=None, observers=(), **kw) -> RunResult:
     """Record ``operator`` for ``duration`` simulated seconds (default: its whole motion).
 
     stop: an object with ``is_set()`` (e.g. :class:`threading.Event`), checked after every
-    control step; when set the run ends there and ``report["interrupted"]`` is True."""
+    control step; when set the run ends there and ``report["interrupted"]`` is True.
+    observers: objects with ``attach(session)`` (before the run) and ``finish(result)`` (after
+    it), e.g. :class:`trainer.files.mcap_log.McapRunLog`."""
     from robot_models.errors import IKError
 
     try:
@@ -59,6 +61,8 @@ def record_run(cfg: Config, operator, duration: float | None = None, stop=None, 
     except IKError as exc:  # the start pose is the operator's (or the settings'): bad input, not a failure
         raise ConfigError(f"the operator's first pose cannot be reached by the arm ({exc})") from None
     duration = duration if duration is not None else operator.duration
+    for ob in observers:
+        ob.attach(session)
     try:
         if stop is None:
             res = session.run(duration)
@@ -74,6 +78,8 @@ def record_run(cfg: Config, operator, duration: float | None = None, stop=None, 
         from trainer.paint.report import record_film_report
 
         res.report.update(record_film_report(res.program, operator, cfg.paint))
+    for ob in observers:
+        ob.finish(res)
     return res
 
 
