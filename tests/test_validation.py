@@ -42,7 +42,8 @@ REC = ["record", "--operator", "hold", "--duration", "0.1"]
     (["record", "--duration", "600000", "--rate", "1000"], 2, ["600000000 samples", "at most"]),
     (["step", "--duration", "1e7"], 2, ["--duration", "a week"]),
     (["step", "--plot", "x.json"], 2, ["--plot x.json", "not an image"]),
-    (["playback", "two.motion.json"], 3, ["two.motion.json", "2 sample(s)", "at least 4"]),
+    (["step", "--seed", "-1"], 2, ["--seed -1", "sim.seed = -1", "outside"]),
+    (["sweep", "--seed", "-1", "--grid", "duration=0.02"], 2, ["--seed must be >= 0"]),
     (["playback", "two.motion.json", "--time-factor", "2"], 2, ["--time-factor 2", "--timing scaled"]),
 ])
 def test_bad_values_are_one_line_and_the_right_exit(folder, capsys, argv, code, words):

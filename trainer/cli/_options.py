@@ -72,7 +72,10 @@ def config_from_args(args):
         except ConfigError as exc:
             raise ConfigError(str(exc).replace(f"--set control.preset={preset}", f"--preset {preset}")) from None
     if getattr(args, "seed", None) is not None:
-        cfg.sim.seed = int(args.seed)
+        try:
+            apply_override(cfg, f"sim.seed={int(args.seed)}")
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace(f"--set sim.seed={int(args.seed)}", f"--seed {args.seed}")) from None
     return cfg
 
 

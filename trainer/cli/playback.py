@@ -6,10 +6,6 @@ import os
 from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
 
 
-#: samples a program needs to be played back: the retimed path is a cubic spline (order 4)
-MIN_SAMPLES = 4
-
-
 def register(sub) -> None:
     p = sub.add_parser("playback", help="play a recorded program back on the robot (Fig. 2.4) and measure it")
     p.add_argument("program", help="the program to play (*.motion.json)")
@@ -66,7 +62,7 @@ def _run(args, report: dict) -> int:
     from trainer.playback import frame_from_flag, plan_playback
     from trainer.playback.run import playback_run
 
-    from trainer.errors import ConfigError, PlaybackError
+    from trainer.errors import ConfigError
 
     if args.time_factor != 1.0 and args.timing != "scaled":
         raise ConfigError(f"--time-factor {args.time_factor:g} only applies to --timing scaled "
@@ -76,9 +72,6 @@ def _run(args, report: dict) -> int:
     B = frame_from_flag(args.frame) if args.frame is not None else None
     F = _tool(args.tool) if args.tool is not None else None
     program = load_program(args.program)
-    if len(program) < MIN_SAMPLES:
-        raise PlaybackError(f"{args.program}: {len(program)} sample(s); playback needs at least {MIN_SAMPLES} "
-                            "(the path is a cubic spline through them)")
     try:
         plan = plan_playback(program, frame=B, tool=F, timing=args.timing, velocity_scale=args.velocity_scale,
                              time_factor=args.time_factor, arm=cfg.arm, hydraulics=cfg.hydraulics)

@@ -64,6 +64,10 @@ def run(args) -> int:
     csv, js = (args.out, None) if not prefix else (prefix + ".csv", prefix + ".json")
     check_args_outputs(args, [("--out", csv), ("--out", js), Output("--plot", args.plot, image=True)],
                        [("scenario", args.scenario)])
+    if args.seed < 0:
+        from trainer.errors import ConfigError
+
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
     base = base_spec(args)
     axes = [parse_grid(g) for g in args.grid] + [parse_range(r) for r in args.range]
     n = len(points(axes, args.sample, args.seed))

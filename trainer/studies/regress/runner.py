@@ -62,10 +62,12 @@ def build_config(spec: dict, overrides=(), seed: int | None = None):
     pre = [f"control.preset={spec['preset']}"] if spec.get("preset") is not None else []
     for a in pre + list(spec.get("set", [])) + list(overrides or ()):
         apply_override(cfg, a)
+    from trainer.config import apply_override
+
     if spec.get("seed") is not None:
-        cfg.sim.seed = int(spec["seed"])
+        apply_override(cfg, f"sim.seed={int(spec['seed'])}")  # (validated: seed >= 0)
     if seed is not None:
-        cfg.sim.seed = int(seed)
+        apply_override(cfg, f"sim.seed={int(seed)}")
     return cfg
 
 
