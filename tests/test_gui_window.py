@@ -7,25 +7,12 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from trainer.app.model import AppModel  # noqa: E402
+
 from trainer.engine.telemetry import Telemetry, col, cols  # noqa: E402
 
 pytestmark = pytest.mark.gui
 
 
-@pytest.fixture
-def window(qtbot, tmp_path):
-    from ui.app import make_app
-    from ui.main_window import MainWindow
-
-    make_app()
-    w = MainWindow(AppModel(autosave_dir=str(tmp_path / "autosave")))
-    qtbot.addWidget(w)
-    w.ask_unsaved = lambda n: "discard"  # the close prompt of the test's own window
-    w.show()
-    yield w
-    w.model.discard_unsaved()
-    w.close()
 
 
 def test_plots_and_cross_section_draw_a_real_telemetry(window):
@@ -87,12 +74,14 @@ def test_record_save_reopen_and_play_back_with_a_frame_change(window, qtbot, tmp
     assert window.model.state == "finished"
     qtbot.wait(80)
     assert window.plots.refreshes > 0 and len(window.plots.dev_curves[0].getData()[0]) > 0
-    assert window.program_list.count() == 1 and "unsaved" in window.program_list.item(0).text()
+    tree = window.library.tree
+    assert tree.topLevelItemCount() == 1 and "unsaved" in tree.topLevelItem(0).text(6)
     path = window.save_program(0, str(tmp_path / "zz.motion.json"))
     prog = load_program(path)
     assert len(prog) >= 160 and prog.duration >= 1.9  # 80 Hz × 2 s
     i = window.open_program(path)
-    assert window.playback_panel.program.currentIndex() == i
+    assert window.model.library.selected == i and window.library.current() == i  # one selection
+    assert window.playback_panel.program.text() == "zz.motion.json"
     window.tabs.setCurrentIndex(1)
     window.playback_panel.frame.set_values([0.0, -50.0, 0.0, 0.0, 5.0, 0.0])
     assert window.playback_panel.plan_kwargs()["frame"] is not None
@@ -156,15 +145,17 @@ def test_interactive_operator_driven_by_dragging_the_pad(window, qtbot):
     tool0 = np.array([snap0.latest[col(c)] for c in ("tool_x", "tool_y", "tool_z")])
 
     pad = rp.pad
-    pad.resize(max(pad.width(), 240), max(pad.height(), 160))
-    w, h = pad.width() // 4 * 4, pad.height() // 4 * 4  # multiples of 4: exact quarter points
+    pad.resize(max(pad.width(), 240), max(pad.height(), 200))
+    r = pad.plane_rect()  # the stroke plane as drawn, in its true proportions
+    assert r.width() / r.height() == pytest.approx(op.lim.u_m / op.lim.v_m, rel=0.01)
+    cx, cy, w, h = r.center().x(), r.center().y(), r.width(), r.height()
 
     # press at the centre, drag in steps to 3/4 width (right) and 1/4 height (up), release
-    qtbot.mousePress(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(w // 2, h // 2))
+    qtbot.mousePress(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(round(cx), round(cy)))
     for k in range(1, 11):
-        qtbot.mouseMove(pad, QtCore.QPoint(w // 2 + k * w // 40, h // 2 - k * h // 40))
+        qtbot.mouseMove(pad, QtCore.QPoint(round(cx + k * w / 40), round(cy - k * h / 40)))
         qtbot.wait(5)
-    qtbot.mouseRelease(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(w // 2 + w // 4, h // 2 - h // 4))
+    qtbot.mouseRelease(pad, QtCore.Qt.LeftButton, pos=QtCore.QPoint(round(cx + w / 4), round(cy - h / 4)))
     u, v = op.target[:2]
     assert u == pytest.approx(0.5 * op.lim.u_m, rel=0.05) and v == pytest.approx(0.5 * op.lim.v_m, rel=0.05)
     t_drag = window.model.session.t
@@ -191,6 +182,12 @@ def test_stall_meter_and_sampler_catch_a_blocked_event_loop(qtbot):
     from ui.stall import StallMeter, StallSampler
 
     make_app()
+    # windows of earlier tests are deleted later; let that happen before measuring
+    import gc
+
+    QtCore.QCoreApplication.sendPostedEvents(None, QtCore.QEvent.DeferredDelete)
+    gc.collect()
+    qtbot.wait(100)
     meter = StallMeter(5)
     meter.start()
     sampler = StallSampler(meter, threshold_s=0.03).start()

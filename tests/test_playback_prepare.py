@@ -54,6 +54,9 @@ def test_a_pause_stays_a_stop(pause_s):
     t_in = plan.trajectory.t_grid[(plan.trajectory.s_grid >= a - plan.prepared.t0) &
                                   (plan.trajectory.s_grid <= b - plan.prepared.t0)]
     assert t_in.max() - t_in.min() == pytest.approx(b - a, abs=0.03)
+    # what slowed the recorded timing: the rest at the ends and coming to this stop, no limit
+    assert {x["why"] for x in f["slowed"]} <= {"rest", "stop"}
+    assert any(x["why"] == "stop" and abs(x["end_s"] - a) < 0.02 for x in f["slowed"])
 
 
 def test_stationary_runs_within_the_tolerance_become_holds():
@@ -170,3 +173,18 @@ def test_the_plan_summary_names_the_move_to_the_start_and_the_holds():
     prog, _, _ = pause_program(1.0)
     text = plan_summary(plan_playback(prog, arm=ARM))
     assert "move to the start" in text and "hold(s)" in text and "recorded" in text
+
+
+@pytest.mark.slow
+def test_a_random_program_with_stops_corners_and_repeats_executes_its_length_and_its_stops():
+    from trainer.config import make_config
+    from trainer.playback.run import playback_run
+
+    prog, marks = random_program(7, stops=2, corners=3, dups=5)
+    cfg = make_config()
+    plan = plan_playback(prog, arm=cfg.arm, hydraulics=cfg.hydraulics)
+    r = playback_run(cfg, plan).report
+    assert len(marks) == 2 and len(r["holds"]) >= 2
+    assert abs(r["arc_length_ratio"] - 1) <= 5e-3
+    assert r["hold_error_max_m"] <= 5e-4
+    assert r["ok"], r["not_ok"]

@@ -11,6 +11,7 @@ import math
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
+from trainer.errors import ConfigError
 from trainer.record.operators import BUILTINS
 from trainer.record.operator_interactive import InteractiveLimits
 
@@ -23,22 +24,56 @@ INTERACTIVE = "interactive (pad)"
 FROM_FILE = "from file…"
 
 
+_SPEEDS: dict = {}
+
+
+def builtin_speed(name: str, factor: float) -> float | None:
+    """m/s the built-in operator ``name`` moves its marker at with the speed ``factor``
+    (None for motions without a path speed: a step, a hold)."""
+    key = (name, round(float(factor), 3))
+    if key not in _SPEEDS:
+        from trainer.record.operators import make_operator
+
+        try:
+            _SPEEDS[key] = getattr(make_operator(name, float(factor)), "speed", None)
+        except Exception:
+            _SPEEDS[key] = None
+    return _SPEEDS[key]
+
+
 class OperatorPad(QtWidgets.QWidget):
-    """A 2D pad: the target (u, v) in the stroke plane; wheel = depth w. Emits ``moved(u, v, w)`` in m."""
+    """A 2D pad: the target (u, v) in the stroke plane; wheel = depth w. Emits ``moved(u, v, w)`` in m.
+
+    The stroke plane is drawn in its true proportions (``2·u_m`` by ``2·v_m``) with a mm scale,
+    inside a margin so the cursor is never cut at the edges; ``tilt`` (rad, about x and y) is
+    shown with the position and depth.
+    """
 
     moved = QtCore.Signal(float, float, float)
+    MARGIN = 22  # px around the plane: the cursor and the scale's labels
 
     def __init__(self, limits: InteractiveLimits | None = None, parent=None):
         super().__init__(parent)
         self.lim = limits or InteractiveLimits()
         self.u = self.v = self.w = 0.0
-        self.setMinimumSize(200, 140)
+        self.tilt = (0.0, 0.0)
+        self.setMinimumSize(220, 190)
         self.setCursor(QtCore.Qt.CrossCursor)
-        self.setToolTip("Drag to move the marker in the stroke plane; wheel to move it along the gun axis")
+        self.setToolTip("Drag to move the marker in the stroke plane (true proportions, mm); the wheel moves "
+                        "it along the gun axis (depth)")
+
+    def plane_rect(self) -> QtCore.QRectF:
+        """Where the stroke plane is drawn: the largest rectangle of its proportions inside the margin."""
+        m = self.MARGIN
+        W, H = max(1, self.width() - 2 * m), max(1, self.height() - 2 * m - 16)
+        aspect = self.lim.u_m / self.lim.v_m
+        w, h = (W, W / aspect) if W / aspect <= H else (H * aspect, H)
+        return QtCore.QRectF(m + (W - w) / 2, m + (H - h) / 2, w, h)
 
     def _to_uv(self, pos: QtCore.QPointF):
-        fx = pos.x() / max(1, self.width())
-        fy = pos.y() / max(1, self.height())
+        r = self.plane_rect()
+        fx = (pos.x() - r.left()) / r.width()
+        fy = (pos.y() - r.top()) / r.height()
         u = (2 * fx - 1) * self.lim.u_m
         v = (1 - 2 * fy) * self.lim.v_m
         return max(-self.lim.u_m, min(self.lim.u_m, u)), max(-self.lim.v_m, min(self.lim.v_m, v))
@@ -46,6 +81,10 @@ class OperatorPad(QtWidgets.QWidget):
     def set_uv(self, u: float, v: float) -> None:
         self.u, self.v = u, v
         self.moved.emit(self.u, self.v, self.w)
+        self.update()
+
+    def set_tilt(self, tx: float, ty: float) -> None:
+        self.tilt = (tx, ty)
         self.update()
 
     def mousePressEvent(self, ev):
@@ -63,19 +102,60 @@ class OperatorPad(QtWidgets.QWidget):
     def paintEvent(self, ev):
         p = QtGui.QPainter(self)
         p.setRenderHint(QtGui.QPainter.Antialiasing, True)
-        p.fillRect(self.rect(), QtGui.QColor(245, 245, 238))
+        p.fillRect(self.rect(), QtGui.QColor(250, 250, 247))
+        r = self.plane_rect()
+        p.fillRect(r, QtGui.QColor(240, 240, 228))
+        p.setPen(QtGui.QPen(QtGui.QColor(150, 150, 140), 1))
+        p.drawRect(r)
+        # mm scale: a tick every 100 mm, labelled every 200 mm, on the bottom and left edges
+        p.setFont(QtGui.QFont(p.font().family(), 7))
+        sx, sy = r.width() / (2e3 * self.lim.u_m), r.height() / (2e3 * self.lim.v_m)  # px per mm
+        for mm in range(-int(self.lim.u_m * 1e3) // 100 * 100, int(self.lim.u_m * 1e3) + 1, 100):
+            x = r.center().x() + mm * sx
+            p.drawLine(QtCore.QPointF(x, r.bottom()), QtCore.QPointF(x, r.bottom() + 4))
+            if mm % 200 == 0:
+                p.drawText(QtCore.QRectF(x - 20, r.bottom() + 4, 40, 12), QtCore.Qt.AlignCenter, f"{mm}")
+        for mm in range(-int(self.lim.v_m * 1e3) // 100 * 100, int(self.lim.v_m * 1e3) + 1, 100):
+            y = r.center().y() - mm * sy
+            p.drawLine(QtCore.QPointF(r.left() - 4, y), QtCore.QPointF(r.left(), y))
+            if mm % 200 == 0:
+                p.drawText(QtCore.QRectF(0, y - 6, r.left() - 5, 12), QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter,
+                           f"{mm}")
         p.setPen(QtGui.QPen(QtGui.QColor(170, 170, 160), 1, QtCore.Qt.DashLine))
-        p.drawLine(self.width() // 2, 0, self.width() // 2, self.height())
-        p.drawLine(0, self.height() // 2, self.width(), self.height() // 2)
-        x = (self.u / self.lim.u_m + 1) * 0.5 * self.width()
-        y = (1 - self.v / self.lim.v_m) * 0.5 * self.height()
-        r = 6 + 30 * (self.w - self.lim.w_min_m) / (self.lim.w_max_m - self.lim.w_min_m)
+        p.drawLine(QtCore.QPointF(r.center().x(), r.top()), QtCore.QPointF(r.center().x(), r.bottom()))
+        p.drawLine(QtCore.QPointF(r.left(), r.center().y()), QtCore.QPointF(r.right(), r.center().y()))
+        x = r.left() + (self.u / self.lim.u_m + 1) * 0.5 * r.width()
+        y = r.top() + (1 - self.v / self.lim.v_m) * 0.5 * r.height()
+        rad = 5 + 14 * (self.w - self.lim.w_min_m) / (self.lim.w_max_m - self.lim.w_min_m)
         p.setPen(QtGui.QPen(QtGui.QColor(20, 110, 20), 2))
         p.setBrush(QtGui.QColor(60, 170, 60, 90))
-        p.drawEllipse(QtCore.QPointF(x, y), r, r)
-        p.setPen(QtGui.QColor(80, 80, 80))
-        p.drawText(6, 14, f"u {self.u * 1e3:+.0f} mm, v {self.v * 1e3:+.0f} mm, depth {self.w * 1e3:+.0f} mm")
+        p.drawEllipse(QtCore.QPointF(x, y), rad, rad)
+        p.setPen(QtGui.QColor(60, 60, 60))
+        p.setFont(QtGui.QFont(p.font().family(), 8))
+        tx, ty = (math.degrees(a) for a in self.tilt)
+        p.drawText(QtCore.QRectF(4, self.height() - 16, self.width() - 8, 14), QtCore.Qt.AlignLeft,
+                   f"u {self.u * 1e3:+.0f} mm  v {self.v * 1e3:+.0f} mm  depth {self.w * 1e3:+.0f} mm  "
+                   f"tilt {tx:+.0f}°/{ty:+.0f}°")
+        p.drawText(QtCore.QRectF(4, 2, self.width() - 8, 14), QtCore.Qt.AlignRight, "mm")
         p.end()
+
+
+EXACT_ROLE = QtCore.Qt.UserRole + 1
+
+
+def gain_text(v: float) -> str:
+    """A gain in at most ~7 characters: 3 significant digits, a short exponent ("5.51e-4")."""
+    if math.isinf(v):
+        return "inf"
+    t = f"{v:.3g}" if v == 0 or 0.01 <= abs(v) < 1e5 else f"{v:.2e}"
+    if "e" in t:
+        m, e = t.split("e")
+        t = f"{m}e{int(e)}"
+    return t
+
+
+#: Short row names of the gain table (the full name and unit are the row's tooltip).
+GAIN_SYMBOLS = {"g_tau": "gτ", "g_v": "gv"}
 
 
 class GainsTable(QtWidgets.QTableWidget):
@@ -83,10 +163,15 @@ class GainsTable(QtWidgets.QTableWidget):
 
     def __init__(self, parent=None):
         super().__init__(0, 5, parent)
-        self.setHorizontalHeaderLabels([f"servo {j + 1}" for j in range(5)])
+        self.setHorizontalHeaderLabels([f"S{j + 1}" for j in range(5)])
+        for j in range(5):
+            self.horizontalHeaderItem(j).setToolTip(f"servo {j + 1}")
         self.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
         self.verticalHeader().setDefaultSectionSize(20)
         self.setMaximumHeight(130)
+        f = self.font()
+        f.setPointSizeF(max(7.0, f.pointSizeF() - 1))  # five servos' values side by side in the dock
+        self.setFont(f)
         self._rows: list[dict] = []
         self._names: list[str] = []
 
@@ -101,12 +186,17 @@ class GainsTable(QtWidgets.QTableWidget):
         self._names = [n for n, _ in names]
         self.blockSignals(True)
         self.setRowCount(len(names))
-        self.setVerticalHeaderLabels([lab for _, lab in names])
+        for i, (n, lab) in enumerate(names):  # short row names (the columns need the width); units in the tooltip
+            head = QtWidgets.QTableWidgetItem(GAIN_SYMBOLS.get(n, n))
+            head.setToolTip(lab)
+            self.setVerticalHeaderItem(i, head)
         for j, r in enumerate(rows):
             for i, n in enumerate(self._names):
                 if n in r:
                     v = r[n]
-                    item = QtWidgets.QTableWidgetItem("inf" if math.isinf(v) else f"{v:.4g}")
+                    item = QtWidgets.QTableWidgetItem(gain_text(v))
+                    item.setData(EXACT_ROLE, (item.text(), v))  # the shown text stands for the exact value
+                    item.setToolTip(f"{v!r}")
                 else:
                     item = QtWidgets.QTableWidgetItem("—")
                     item.setFlags(QtCore.Qt.ItemIsEnabled)
@@ -114,17 +204,22 @@ class GainsTable(QtWidgets.QTableWidget):
         self.blockSignals(False)
 
     def gains(self) -> list[dict]:
-        """The table's values (raises ValueError naming a cell that is not a number)."""
+        """The table's values (raises ConfigError naming a cell that is not a number)."""
         out = []
         for j, r in enumerate(self._rows):
             d = {"kind": r["kind"]}
             for i, n in enumerate(self._names):
                 if n in r:
-                    text = self.item(i, j).text().strip()
+                    item = self.item(i, j)
+                    text = item.text().strip()
+                    exact = item.data(EXACT_ROLE)
+                    if exact is not None and exact[0] == text:  # not edited: the preset's own value
+                        d[n] = float(exact[1])
+                        continue
                     try:
                         d[n] = float(text)
                     except ValueError:
-                        raise ValueError(f"servo {j + 1}, {n}: {text!r} is not a number") from None
+                        raise ConfigError(f"gain table, servo {j + 1}, {n}: {text!r} is not a number") from None
             out.append(d)
         return out
 
@@ -150,14 +245,18 @@ class RecordPanel(QtWidgets.QWidget):
         form.setFieldGrowthPolicy(QtWidgets.QFormLayout.AllNonFixedFieldsGrow)
         self.operator = QtWidgets.QComboBox()
         self.operator.addItems(list(BUILTINS) + [INTERACTIVE, FROM_FILE])
+        self.operator.setToolTip("How the operator moves the marker: a built-in stroke pattern, the pad "
+                                 "(you move it with the mouse) or a motion file")
         form.addRow("operator motion", self.operator)
         self.file_row = QtWidgets.QWidget()
         fr = QtWidgets.QHBoxLayout(self.file_row)
         fr.setContentsMargins(0, 0, 0, 0)
         self.file_edit = QtWidgets.QLineEdit()
         self.file_edit.setPlaceholderText("*.motion.json or *.csv")
+        self.file_edit.setToolTip("The operator's motion: a motion file or a CSV of samples (t, x, y, z, qx, qy, qz, qw)")
         browse = QtWidgets.QPushButton("…")
         browse.setFixedWidth(28)
+        browse.setToolTip("Choose the operator's motion file")
         browse.clicked.connect(self._browse)
         fr.addWidget(self.file_edit)
         fr.addWidget(browse)
@@ -167,24 +266,35 @@ class RecordPanel(QtWidgets.QWidget):
         self.speed.setSingleStep(0.1)
         self.speed.setValue(1.0)
         self.speed.setSuffix(" ×")
-        self.speed.setToolTip("operator speed factor (zigzag: 1 × = 0.3 m/s)")
+        self.speed.setToolTip("The operator's speed as a factor of the pattern's own (zigzag: 1 × = 0.3 m/s)")
         form.addRow("operator speed", self.speed)
         self.config = QtWidgets.QComboBox()
         self.config.addItems(["hand-operated", "assisted"])
+        self.config.setToolTip("hand-operated: the sensor is on the robot and the operator moves the marker "
+                               "(2.11); assisted: the operator moves the tool itself (4.1)")
         form.addRow("configuration", self.config)
         self.preset = QtWidgets.QComboBox()
         self.preset.addItems(list(PRESET_NAMES))
         self.preset.setCurrentText("fb-pi")
+        self.preset.setToolTip("The servo controllers: 1–6 Table A4.1, zn-* Ziegler–Nichols, fb-* with "
+                               "pressure and velocity feedback (8.4; fb-pi follows the fastest strokes)")
         form.addRow("controller preset", self.preset)
         self.rate = QtWidgets.QDoubleSpinBox()
         self.rate.setRange(1.0, 1000.0)
         self.rate.setValue(80.0)
         self.rate.setSuffix(" Hz")
+        self.rate.setToolTip("Samples per second written to the program")
         form.addRow("recording rate", self.rate)
         self.gains = GainsTable()
+        self.gains.setToolTip("The preset's gains per servo; edit a cell to try another value (applied at Start)")
+        self.speed_warning = QtWidgets.QLabel()
+        self.speed_warning.setWordWrap(True)
+        self.speed_warning.setStyleSheet("color: #8a4b00; background: #fff3cd; padding: 4px;")
+        self.speed_warning.hide()
         self.start = QtWidgets.QPushButton("Start recording")
         self.start.setStyleSheet("font-weight: bold;")
         self.start.clicked.connect(self._start)
+        self.start.setToolTip("Start recording with these settings (Ctrl+R); while recording: stop (Esc)")
 
         self.pad_box = QtWidgets.QGroupBox("Interactive operator")
         pb = QtWidgets.QVBoxLayout(self.pad_box)
@@ -197,6 +307,7 @@ class RecordPanel(QtWidgets.QWidget):
         for s, name in ((self.tilt_x, "tilt about x"), (self.tilt_y, "tilt about y")):
             s.setRange(-int(math.degrees(lim.tilt_rad)), int(math.degrees(lim.tilt_rad)))
             s.valueChanged.connect(self._emit_target)
+            s.setToolTip(f"Tilt the marker {name[5:]} (degrees), within ±{math.degrees(lim.tilt_rad):.0f}°")
             tl.addRow(f"{name} (deg)", s)
         pb.addLayout(tl)
         self.pad.moved.connect(lambda *a: self._emit_target())
@@ -205,17 +316,20 @@ class RecordPanel(QtWidgets.QWidget):
         lay.addLayout(form)
         lay.addWidget(QtWidgets.QLabel("gains (editable; applied at start)"))
         lay.addWidget(self.gains)
+        lay.addWidget(self.speed_warning)
         lay.addWidget(self.start)
         lay.addWidget(self.pad_box)
         lay.addStretch(1)
         self.operator.currentTextChanged.connect(self._operator_changed)
         self.preset.currentTextChanged.connect(self.preset_changed.emit)
+        self.speed.valueChanged.connect(lambda *_: self._check_speed())
         self._operator_changed(self.operator.currentText())
 
     def _operator_changed(self, text: str) -> None:
         self._form.setRowVisible(self.file_row, text == FROM_FILE)
         self.pad_box.setVisible(text == INTERACTIVE)
         self.speed.setEnabled(text != INTERACTIVE)
+        self._check_speed()
 
     def _browse(self) -> None:
         path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Operator motion file", "",
@@ -224,6 +338,7 @@ class RecordPanel(QtWidgets.QWidget):
             self.file_edit.setText(path)
 
     def _emit_target(self) -> None:
+        self.pad.set_tilt(math.radians(self.tilt_x.value()), math.radians(self.tilt_y.value()))
         self.target_changed.emit({"u": self.pad.u, "v": self.pad.v, "w": self.pad.w,
                                   "tilt_x": math.radians(self.tilt_x.value()),
                                   "tilt_y": math.radians(self.tilt_y.value())})
@@ -233,10 +348,44 @@ class RecordPanel(QtWidgets.QWidget):
         if op == FROM_FILE:
             op = self.file_edit.text().strip()
             if not op:
-                raise ValueError("choose an operator file first (the … button)")
+                raise ConfigError("operator file: none chosen (the … button picks one)")
         return {"operator": op, "interactive": op == INTERACTIVE, "speed": self.speed.value(),
                 "mode": self.config.currentText(), "preset": self.preset.currentText(),
                 "rate_hz": self.rate.value(), "gains": self.gains.gains() if self.gains.edited() else None}
+
+    def set_running(self, running: bool, enabled: bool = True) -> None:
+        """While a recording runs, Start is Stop; disabled while a playback runs."""
+        text = "Stop recording" if running else "Start recording"
+        if self.start.text() != text:
+            self.start.setText(text)
+            self.start.setStyleSheet("font-weight: bold;" + (" background: #c62828; color: white;" if running else ""))
+        self.start.setEnabled(enabled)
+
+    def set_follow_speed(self, v_mps: float | None) -> None:
+        """The preset's following speed v_P (m/s, ``trainer.app.safety_text``): warn when the
+        operator or the pad asks for more."""
+        self._follow = v_mps
+        self._check_speed()
+
+    def _check_speed(self) -> None:
+        v = getattr(self, "_follow", None)
+        want = self.asked_speed()
+        if v is not None and want is not None and want > v:
+            self.speed_warning.setText(f"⚠ preset {self.preset.currentText()} follows at most ≈ "
+                                       f"{v * 100:.0f} cm/s; this motion asks up to {want * 100:.0f} cm/s — "
+                                       "the tool will leave the sensor. Choose fb-pi or slow down.")
+            self.speed_warning.show()
+        else:
+            self.speed_warning.hide()
+
+    def asked_speed(self) -> float | None:
+        """m/s the chosen operator motion moves at (the pad: its fastest target speed)."""
+        op = self.operator.currentText()
+        if op == INTERACTIVE:
+            return float(self.pad.lim.speed_mps) if hasattr(self.pad.lim, "speed_mps") else None
+        if op in BUILTINS:
+            return builtin_speed(op, self.speed.value())
+        return None
 
     def _start(self) -> None:
         self.start_requested.emit({})

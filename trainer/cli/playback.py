@@ -13,6 +13,7 @@ def register(sub) -> None:
                    help="refer the program to a new frame B: metres and degrees, rotations about base x, y, z")
     p.add_argument("--tool", default=None, metavar="FILE|dx,dy,dz",
                    help="new tool description F: a translation in m, 6 values as --frame, or a JSON file with a 4x4")
+    # the names of trainer.playback.retime.SPEED_CAPS (not imported here: toppra is slow to import)
     p.add_argument("--timing", default="recorded", choices=["recorded", "optimal", "scaled"],
                    help="the recorded timing, slowed only where a limit would break (default); "
                         "time-optimal (toppra); or scaled (recorded x --time-factor)")
@@ -104,12 +105,14 @@ def _print(r: dict) -> None:
               f"{held * 1e3:.3f} mm" if held is not None else f"  {len(r['holds'])} hold(s)")
     print(f"  limit ratios (dense check): velocity {r['max_joint_velocity_ratio']:.3f}, acceleration "
           f"{r['max_joint_acceleration_ratio']:.3f}")
-    slowed = r.get("slowed") or []
+    slowed = [x for x in r.get("slowed") or [] if x.get("why") == "limit"]
     if slowed and r.get("timing") != "optimal":
         lost = sum(x["lost_s"] for x in slowed)
         worst = min(slowed, key=lambda x: x["factor"])
         print(f"  slowed by a limit in {len(slowed)} stretch(es), {lost:.2f} s in all; slowest at "
               f"{worst['start_s']:.2f}-{worst['end_s']:.2f} s of the program, x{worst['factor']:.2f} of its speed")
+    elif r.get("timing") != "optimal":
+        print("  no limit slowed the timing")
     if r.get("ok") is False:
         print("  NOT OK: " + "; ".join(r.get("not_ok", [])))
     elif r.get("ok"):

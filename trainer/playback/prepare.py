@@ -122,11 +122,6 @@ class PiecewisePath(AbstractGeometricPath):
         return None
 
 
-#: the former name: a single spline is a one-piece path
-def SplinePath(spline: BSpline, s0: float, s1: float) -> PiecewisePath:
-    return PiecewisePath([s0, s1], [spline])
-
-
 @dataclass
 class PreparedPath:
     """The result of preparation.
@@ -138,7 +133,9 @@ class PreparedPath:
     ``deviation_rad``: largest joint deviation at the samples' own s; ``deviation_m`` /
     ``deviation_axis_rad``: largest geometric deviation at the tool over every input sample;
     ``tol_*``: the tolerances asked for; ``smoothing``: "smoothed", "less smoothing" or
-    "interpolated" (the least smoothing any piece needed); ``prepare_s``: wall time.
+    "interpolated" (the least smoothing any piece needed); ``prepare_s``: wall time;
+    ``program``: the MotionProgram the path came from (set by plan.py; a timing's speed cap may
+    read its columns at the recorded times ``t0 + s``).
     """
 
     s: np.ndarray
@@ -161,6 +158,7 @@ class PreparedPath:
     tol_axis_rad: float = 2e-3
     smoothing: str = "smoothed"
     piece_knots: list = field(default_factory=list)
+    program: object = None  # the MotionProgram (plan.py sets it), for speed caps that read its columns
 
     def sample_index(self, s: float, t_samples: np.ndarray) -> int:
         """Index of the input sample nearest to path position ``s``."""
@@ -275,15 +273,12 @@ def _lsq(s, theta, interior, start=None, end=None):
 
 def _interp(s, theta, start=None, end=None):
     """Interpolating cubic through the samples; θ' = 0 at a fixed end, natural otherwise."""
-    n = len(s)
     if start is not None:
         theta = np.vstack([start, theta[1:]])
     if end is not None:
         theta = np.vstack([theta[:-1], end])
     bc_l = [(1, np.zeros(5))] if start is not None else [(2, np.zeros(5))]
     bc_r = [(1, np.zeros(5))] if end is not None else [(2, np.zeros(5))]
-    if n == 2 and start is None and end is None:  # a straight joint move (cubic, natural)
-        return make_interp_spline(s, theta, k=3, bc_type=(bc_l, bc_r))
     return make_interp_spline(s, theta, k=3, bc_type=(bc_l, bc_r))
 
 
