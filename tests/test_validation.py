@@ -41,6 +41,8 @@ REC = ["record", "--operator", "hold", "--duration", "0.1"]
     (["record", "--duration", "1e9"], 2, ["--duration", "a week", "1e+09"]),
     (["record", "--duration", "600000", "--rate", "1000"], 2, ["600000000 samples", "at most"]),
     (["step", "--duration", "1e7"], 2, ["--duration", "a week"]),
+    (["step", "--duration", "1e-9", "--plot", "s.png"], 2, ["shorter than one control period"]),
+    (["record", "--duration", "1e-9", "--out", "r.motion.json"], 2, ["shorter than one control period"]),
     (["step", "--plot", "x.json"], 2, ["--plot x.json", "not an image"]),
     (["step", "--seed", "-1"], 2, ["--seed -1", "sim.seed = -1", "outside"]),
     (["sweep", "--seed", "-1", "--grid", "duration=0.02"], 2, ["--seed must be >= 0"]),

@@ -44,14 +44,18 @@ def check_args_outputs(args, outputs=(), inputs=()) -> None:
 MAX_DURATION_S = 7 * 24 * 3600.0
 
 
-def check_duration(value, flag: str = "--duration") -> None:
-    """``--duration``: None (the default) or a positive number of simulated seconds up to a week."""
+def check_duration(value, flag: str = "--duration", cfg=None) -> None:
+    """``--duration``: None (the default) or a positive number of simulated seconds up to a week
+    — and, given the run's ``cfg``, at least one control period (a shorter run computes nothing)."""
     from trainer.errors import ConfigError
 
     if value is None:
         return
     if not 0 < value <= MAX_DURATION_S:
         raise ConfigError(f"{flag} must be in (0, {MAX_DURATION_S:.0f}] s (a week), got {value:g}")
+    if cfg is not None and value < cfg.sim.control_period:
+        raise ConfigError(f"{flag} {value:g} s is shorter than one control period (sim.control_period = "
+                          f"{cfg.sim.control_period:g} s)")
 
 
 PRESET_HELP = "servo controller preset: 1..6 (Table A4.1), zn-p, zn-pi, fb-p, fb-pi (default fb-pi)"

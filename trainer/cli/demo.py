@@ -45,6 +45,7 @@ def run(args) -> int:
         out = os.path.join(folder, NAME)
         check_args_outputs(args, [("--out-dir", out)] if os.path.isdir(folder) else [])
     cfg = config_from_args(args)
+    check_duration(args.duration, cfg=cfg)
     if args.out is None:
         os.makedirs(folder, exist_ok=args.out_dir is not None)  # a fresh folder is never one that exists
     args.out = out

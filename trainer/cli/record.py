@@ -44,6 +44,7 @@ def _run(args, report: dict, stop) -> int:
     from trainer.record.run import record_run
 
     cfg = config_from_args(args)
+    check_duration(args.duration, cfg=cfg)
     check_duration(args.duration)
     faults = [parse_fault(f) for f in args.fault]
     operator = make_operator(args.operator, args.speed)
