@@ -24,10 +24,21 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n(see '{self.prog} --help')\n")
 
 
+def _version() -> str:
+    """The installed distribution's version (pyproject.toml), else the package's."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tr400-trainer")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="tr400", description=(
         "TR400 direct-training simulator (after F. Dessen, 1988). Without a subcommand the "
         "desktop application opens; with one the headless engine runs."))
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
@@ -91,6 +102,17 @@ def _main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
+        if getattr(args, "report", None) == "-":  # stdout holds the JSON report alone
+            import contextlib
+
+            from trainer.cli import _options
+
+            _options.REPORT_STDOUT = sys.stdout
+            try:
+                with contextlib.redirect_stdout(sys.stderr):
+                    return _call(args)
+            finally:
+                _options.REPORT_STDOUT = None
         return _call(args)
     except TrainerError as exc:
         print(f"tr400 {args.command}: {exc}", file=sys.stderr)

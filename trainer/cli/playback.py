@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 
 from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
+from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
 def register(sub) -> None:
@@ -25,6 +26,7 @@ def register(sub) -> None:
                    help="inject a fault (see 'record --help'); repeatable")
     p.add_argument("--out", default=None, metavar="FILE", help="write the executed program here")
     add_common(p)
+    add_mcap(p)
     p.set_defaults(func=run)
 
 
@@ -51,7 +53,8 @@ def _tool(text):
 
 def run(args) -> int:
     tool_file = args.tool if args.tool is not None and os.path.isfile(args.tool) else None
-    check_args_outputs(args, [("--out", args.out)], [("program", args.program), ("tool file", tool_file)])
+    check_args_outputs(args, [("--out", args.out), ("--mcap", args.mcap)],
+                       [("program", args.program), ("tool file", tool_file)])
     with reporting(args) as report:
         report["program"] = args.program
         return _run(args, report)
@@ -81,8 +84,11 @@ def _run(args, report: dict) -> int:
         if unreachable is not None:
             report["unreachable_samples"] = [int(i) for i in unreachable]
         raise
-    res = playback_run(cfg, plan, faults=faults)
+    observers = mcap_observers(args, program_path=plan.desired_poses)
+    res = playback_run(cfg, plan, faults=faults, observers=observers)
     report.update(res.report)
+    if args.mcap:
+        report["mcap"] = args.mcap
     if args.out and res.program is not None:
         save_program(res.program, args.out)
         report["out"] = args.out
@@ -121,3 +127,5 @@ def _print(r: dict) -> None:
         print(f"  PROTECTIVE STOP at {r['stop_time_s']:.3f} s: {r['stop_reason']}")
     if r.get("out"):
         print(f"  executed program written to {r['out']}")
+    if r.get("mcap"):
+        print(f"  MCAP log written to {r['mcap']}")

@@ -6,6 +6,8 @@ import signal
 import sys
 
 from trainer.cli._options import add_common, add_preset, check_args_outputs, check_duration, config_from_args, reporting
+from trainer.cli._progress import RunProgress, add_quiet
+from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
 def register(sub) -> None:
@@ -23,6 +25,8 @@ def register(sub) -> None:
                         "valve-stuck (servo=N), pressure-sensor-bias (servo=N,bias=PA), supply-loss; repeatable")
     p.add_argument("--out", default=None, metavar="FILE", help="write the program here (*.motion.json)")
     add_common(p)
+    add_mcap(p)
+    add_quiet(p)
     p.set_defaults(func=run)
 
 
@@ -32,8 +36,8 @@ def run(args) -> int:
 
     operator_file = args.operator if os.path.exists(args.operator) else None
     journal = None if args.out is None else str(journal_path(args.out))
-    check_args_outputs(args, [("--out", args.out), Output("--out's journal", journal, may_exist=True)],
-                       [("operator file", operator_file)])
+    check_args_outputs(args, [("--out", args.out), Output("--out's journal", journal, may_exist=True),
+                              ("--mcap", args.mcap)], [("operator file", operator_file)])
     with _StopOnSignal() as stop, reporting(args) as report:  # SIGINT/SIGTERM end the run and save it
         return _run(args, report, stop)
 
@@ -50,6 +54,7 @@ def _run(args, report: dict, stop) -> int:
     operator = make_operator(args.operator, args.speed)
     rate = args.rate if args.rate is not None else cfg.sim.record_rate_hz
     _check_size(rate, args.duration if args.duration is not None else operator.duration)
+    observers = mcap_observers(args) + [RunProgress(args.duration or operator.duration, args)]
     journal = None
     if args.out:
         from trainer.files.journal import JournalWriter
@@ -61,8 +66,10 @@ def _run(args, report: dict, stop) -> int:
             "operator": args.operator, "preset": cfg.control.preset})
     try:
         res = record_run(cfg, operator, duration=args.duration, mode=args.mode, rate_hz=args.rate,
-                         journal=journal, faults=faults, stop=stop)
+                         journal=journal, faults=faults, stop=stop, observers=observers)
         report.update(res.report)
+        if args.mcap:
+            report["mcap"] = args.mcap
         if stop.signal:
             report["interrupted"] = stop.name
             res.program.meta["interrupted"] = {"signal": stop.name, "sim_time_s": res.report["sim_time_s"]}
@@ -154,3 +161,5 @@ def _print(rep: dict) -> None:
         print(f"  PROTECTIVE STOP at {rep['stop_time_s']:.3f} s: {rep['stop_reason']}")
     if rep.get("out"):
         print(f"  program written to {rep['out']}")
+    if rep.get("mcap"):
+        print(f"  MCAP log written to {rep['mcap']}")

@@ -47,11 +47,13 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
     return Session(cfg, ref, recorder, faults=faults, jit=jit)
 
 
-def record_run(cfg: Config, operator, duration: float | None = None, stop=None, **kw) -> RunResult:
+def record_run(cfg: Config, operator, duration: float | None = None, stop=None, observers=(), **kw) -> RunResult:
     """Record ``operator`` for ``duration`` simulated seconds (default: its whole motion).
 
     stop: an object with ``is_set()`` (e.g. :class:`threading.Event`), checked after every
-    control step; when set the run ends there and ``report["interrupted"]`` is True."""
+    control step; when set the run ends there and ``report["interrupted"]`` is True.
+    observers: objects with ``attach(session)`` (before the run) and ``finish(result)`` (after
+    it), e.g. :class:`trainer.files.mcap_log.McapRunLog`."""
     from robot_models.errors import IKError
 
     try:
@@ -59,6 +61,8 @@ def record_run(cfg: Config, operator, duration: float | None = None, stop=None, 
     except IKError as exc:  # the start pose is the operator's (or the settings'): bad input, not a failure
         raise ConfigError(f"the operator's first pose cannot be reached by the arm ({exc})") from None
     duration = duration if duration is not None else operator.duration
+    for ob in observers:
+        ob.attach(session)
     try:
         if stop is None:
             res = session.run(duration)
@@ -69,6 +73,8 @@ def record_run(cfg: Config, operator, duration: float | None = None, stop=None, 
     res.report["tracking_lost"] = res.stop is not None and res.stop.kind == "sensor-range"
     res.report["mode"] = session.recorder.mode
     res.report["operator"] = getattr(operator, "name", "file")
+    for ob in observers:
+        ob.finish(res)
     return res
 
 
