@@ -13,9 +13,9 @@ from trainer.files.program import MotionProgram
 @pytest.fixture
 def folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    n = 2
-    save_program(MotionProgram(t=np.arange(n) / 80.0, position=np.tile([0.0, 0.5, 1.3], (n, 1)),
-                               quaternion=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))), tmp_path / "two.motion.json")
+    for n, name in ((2, "two"), (1, "one")):
+        save_program(MotionProgram(t=np.arange(n) / 80.0, position=np.tile([0.0, 0.5, 1.3], (n, 1)),
+                                   quaternion=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))), tmp_path / f"{name}.motion.json")
     (tmp_path / "far.csv").write_text("t,x,y,z,qx,qy,qz,qw\n0,5,5,5,0,0,0,1\n1,5,5,5.1,0,0,0,1\n")
     (tmp_path / "huge.csv").write_text("t,x,y,z,qx,qy,qz,qw\n0,1e308,0,0,0,0,0,1\n1,1e308,0,0,0,0,0,1\n")
     return tmp_path
@@ -44,8 +44,12 @@ REC = ["record", "--operator", "hold", "--duration", "0.1"]
     (["step", "--duration", "1e-9", "--plot", "s.png"], 2, ["shorter than one control period"]),
     (["record", "--duration", "1e-9", "--out", "r.motion.json"], 2, ["shorter than one control period"]),
     (["step", "--plot", "x.json"], 2, ["--plot x.json", "not an image"]),
+<<<<<<< HEAD
     (["step", "--seed", "-1"], 2, ["--seed -1", "sim.seed = -1", "outside"]),
     (["sweep", "--seed", "-1", "--grid", "duration=0.02"], 2, ["--seed must be >= 0"]),
+=======
+    (["playback", "one.motion.json"], 3, ["one.motion.json", "1 sample(s)", "at least 2"]),
+>>>>>>> main
     (["playback", "two.motion.json", "--time-factor", "2"], 2, ["--time-factor 2", "--timing scaled"]),
 ])
 def test_bad_values_are_one_line_and_the_right_exit(folder, capsys, argv, code, words):

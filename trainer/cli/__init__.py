@@ -15,7 +15,7 @@ import signal
 import sys
 import threading
 
-from trainer.errors import TrainerError
+from trainer.errors import ConfigError, TrainerError
 from robot_models.errors import ModelError
 
 
@@ -46,6 +46,11 @@ def build_parser() -> argparse.ArgumentParser:
         mod = importlib.import_module(f"{__name__}.{info.name}")
         mod.register(sub)
     return parser
+
+
+#: The engine's parameter names (ConfigError.parameter) as the commands' flags.
+FLAG_NAMES = {"mode": "--mode", "rate_hz": "--rate", "timing": "--timing", "velocity_scale": "--velocity-scale",
+              "fault": "--fault"}
 
 
 class Terminated(KeyboardInterrupt):
@@ -115,7 +120,8 @@ def _main(argv=None) -> int:
                 _options.REPORT_STDOUT = None
         return _call(args)
     except TrainerError as exc:
-        print(f"tr400 {args.command}: {exc}", file=sys.stderr)
+        text = exc.named(FLAG_NAMES) if isinstance(exc, ConfigError) else str(exc)
+        print(f"tr400 {args.command}: {text}", file=sys.stderr)
         return exc.exit_code
     except ModelError as exc:
         print(f"tr400 {args.command}: {exc}", file=sys.stderr)

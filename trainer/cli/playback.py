@@ -7,6 +7,10 @@ from trainer.cli._options import add_common, add_preset, check_args_outputs, con
 from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
+#: samples a program needs to be played back: the retimed path is a cubic spline (order 4)
+MIN_SAMPLES = 2
+
+
 def register(sub) -> None:
     p = sub.add_parser("playback", help="play a recorded program back on the robot (Fig. 2.4) and measure it")
     p.add_argument("program", help="the program to play (*.motion.json)")
@@ -66,7 +70,7 @@ def _run(args, report: dict) -> int:
     from trainer.playback import frame_from_flag, plan_playback
     from trainer.playback.run import playback_run
 
-    from trainer.errors import ConfigError
+    from trainer.errors import ConfigError, PlaybackError
 
     if args.time_factor != 1.0 and args.timing != "scaled":
         raise ConfigError(f"--time-factor {args.time_factor:g} only applies to --timing scaled "
@@ -76,6 +80,9 @@ def _run(args, report: dict) -> int:
     B = frame_from_flag(args.frame) if args.frame is not None else None
     F = _tool(args.tool) if args.tool is not None else None
     program = load_program(args.program)
+    if len(program) < MIN_SAMPLES:
+        raise PlaybackError(f"{args.program}: {len(program)} sample(s); playback needs at least {MIN_SAMPLES} "
+                            "(a start and an end; two play as a straight move)")
     try:
         plan = plan_playback(program, frame=B, tool=F, timing=args.timing, velocity_scale=args.velocity_scale,
                              time_factor=args.time_factor, arm=cfg.arm, hydraulics=cfg.hydraulics)

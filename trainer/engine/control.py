@@ -34,13 +34,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_models import servo_linear
-from robot_models.hydraulics import HydraulicsParams, make_servo
+from robot_models import _jit, servo_linear
+from robot_models._jit import jit
+from robot_models.hydraulics import HydraulicsParams, _five, make_servo
 from robot_models.tr400 import TR400Params
 
 from trainer.errors import ConfigError
+from trainer.params import PRESET_NAMES, ControlParams  # noqa: F401 (the config section lives with the config)
 
-PRESET_NAMES = ("1", "2", "3", "4", "5", "6", "zn-p", "zn-pi", "fb-p", "fb-pi")
 
 #: Table A4.1: cp [1/rad], cd [1/rad], ct [1/Pa], ci [1/rad] of the six sub-structures.
 TABLE_A41 = {
@@ -54,36 +55,7 @@ TABLE_A41 = {
 #: Sample time of the experiments (A4.1), s: the T in (A4.3), (A4.4), (A4.6).
 T_EXPERIMENT = 5e-3
 
-
-@dataclass
-class ControlParams:
-    """The servo-controller section of the configuration."""
-
-    preset: str = "fb-pi"        # one of PRESET_NAMES (Table A4.1 "1".."6", zn-p, zn-pi, fb-p, fb-pi)
-    inner_period: float = 1e-3   # s, period of the inner (pressure, velocity) loops of fb-* presets (DESIGN 4.5)
-    anti_windup: bool = True     # conditional integration while the valve saturates
-    E: float = 0.01              # m, sensor range E of (5.14) used for v_P, a_PI (Section 5.2)
-    playback_period: float = 1e-3  # s, joint-space positional loop in playback (assumption: no Jacobian or
-                                   # sensor to wait for; Table A4.1 presets keep their 5 ms; see playback_run)
-    pressure_period: float = 0.0   # s, Table A4.1 presets: Δp re-read and u re-set every pressure_period
-                                   # between positional samples (A4.1: "a cycle time of 0.5 ms is easily
-                                   # obtained"); 0 = only at the positional sample (the literal reading)
-    ct_scale: float = 1.0          # -, the unit in which Table A4.1's ct acts: ct·ct_scale per Pa of Δp (A4.1),
-                                   # (A4.5); 1 = the printed Pa⁻¹ (identified set: see trainer/parameter_sets)
-
-    def validate(self) -> None:
-        if self.preset not in PRESET_NAMES:
-            raise ValueError(f"unknown preset {self.preset!r} (known: {', '.join(PRESET_NAMES)})")
-        if not self.inner_period > 0:
-            raise ValueError("inner_period must be positive")
-        if not self.playback_period > 0:
-            raise ValueError("playback_period must be positive")
-        if not self.E > 0:
-            raise ValueError("E must be positive")
-        if self.pressure_period < 0:
-            raise ValueError("pressure_period must not be negative (0: at the positional sample)")
-        if not self.ct_scale >= 0:
-            raise ValueError("ct_scale must not be negative")
+_ZERO5 = _jit.vector([0.0] * 5)
 
 
 @dataclass(frozen=True)
@@ -136,7 +108,7 @@ def _design(hyd: HydraulicsParams, arm: TR400Params, feedback: bool) -> list[tup
 
 
 #: preset_gains results by (name, the models' parameters pickled): the design solves the servo
-#: models' loop equations thousands of times (~30 ms), and a sweep or a test suite asks again
+#: models' loop equations thousands of times, and a sweep or a test suite asks again
 #: and again for the same few. Gains are frozen, so the cached ones can be handed out as they are.
 _GAINS_CACHE: dict = {}
 _GAINS_CACHE_SIZE = 64
@@ -174,6 +146,116 @@ def _preset_gains(name: str, hyd: HydraulicsParams, arm: TR400Params) -> list[Se
     return out
 
 
+# ---------------------------------------------------------------- the per-step equations
+# The controller's state, one flat container (ServoController.state): per servo the inner
+# loop's command held between inner updates, the velocity reference v (rad/s), the command
+# held over a period, e(k), e(k−1) (rad), the integrator (table: valve units; scaled/fb:
+# ∫e dt, rad s), the feed-forward, the command before clipping and after; the step count; 1
+# while a positional sample is fresh.
+C_UFB, C_V, C_HELD, C_E, C_EPREV, C_I, C_UFF, C_U, C_OUT = 0, 5, 10, 15, 20, 25, 30, 35, 40
+C_K, C_FRESH = 45, 46
+N_C = 47
+# Columns of the inner plan (ServoController.inner_plan), one row per servo: "fb" (8.4) gains
+# and the displacement for τ̂ = Δp·D(θ) (A·a or D, is cylinder); "table" (A4.1) gains, uses Δp.
+I_FB, I_GTAU, I_GV, I_AD, I_CYL, I_TABLE, I_CP, I_CD, I_CT, I_DP = range(10)
+#: the inner plan's last row: [steps per inner-loop update, steps per pressure period (0: off)]
+I_GLOBAL = 5
+# Columns of the positional plan (ServoController.positional_plan): is table, ci, integrates, Ti,
+# kp, has an input scaling, the scaling kh/ku, the proportional gain the anti-windup looks at.
+Q_TABLE, Q_CI, Q_INTEG, Q_TI, Q_KP, Q_SCALED, Q_SCALE, Q_PGAIN = range(8)
+
+
+@jit
+def positional_update(e, uff, CS, PP, T, anti_windup):
+    """The positional loop at a sample (every ``T`` s): new errors ``e`` (5, rad) and feed-forward
+    ``uff`` (5) into the state ``CS``; integrators and the held commands.
+
+    Table i(k) += ci·e (A4.1); scaled/fb ∫e += e·T, v = kp·(e + ∫e/Ti), scaled held = (kh/ku)·v
+    (8.2). Anti-windup: no integration while the valve is saturated in the direction e pushes,
+    nor while the proportional part alone would saturate it (integrator separation).
+    """
+    for j in range(5):
+        CS[C_EPREV + j] = CS[C_E + j]
+        CS[C_E + j] = e[j]
+        CS[C_UFF + j] = uff[j]
+    for j in range(5):
+        q = PP[j]
+        ej = e[j]
+        if anti_windup:
+            u = CS[C_U + j]
+            hold = (u >= 1.0 and ej > 0) or (u <= -1.0 and ej < 0) or abs(q[Q_PGAIN] * ej) >= 1.0
+        else:
+            hold = False
+        if q[Q_TABLE] != 0.0:
+            if not hold:
+                CS[C_I + j] += q[Q_CI] * ej
+        else:
+            integrates = q[Q_INTEG] != 0.0
+            if integrates and not hold:
+                CS[C_I + j] += ej * T
+            v = q[Q_KP] * (ej + (CS[C_I + j] / q[Q_TI] if integrates else 0.0))
+            CS[C_V + j] = v
+            if q[Q_SCALED] != 0.0:
+                CS[C_HELD + j] = q[Q_SCALE] * v
+    CS[C_FRESH] = 1.0
+
+
+@jit
+def _servo_command(CS, IP, j):
+    """Servo j's command: the inner loop's or the held one, + feed-forward; kept before and after
+    clipping to [−1, 1], which is returned."""
+    u = (CS[C_UFB + j] if IP[j][I_FB] != 0.0 else CS[C_HELD + j]) + CS[C_UFF + j]
+    CS[C_U + j] = u
+    out = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+    CS[C_OUT + j] = out
+    return out
+
+
+@jit
+def inner_command(theta, dtheta, pm, o, CS, IP):
+    """Valve commands (5-tuple in [−1, 1]) for this physics step.
+
+    ``theta`` (5, rad), ``dtheta`` (5, rad/s): the joint sensors; ``pm[o:o+10]``: the measured
+    chamber pressures [p1, p2] per servo (Pa); ``CS``: the state; ``IP``: the inner plan.
+    "fb" (8.4): u = −gτ·τ̂ + gv·(v − θ̇) with τ̂ = Δp·D(θ) (7.37), D = A·a·cos θ (A3.14) or the
+    vane's D, every n_inner steps; "table" (A4.1) at the first step after a positional sample,
+    with the measured Δp (and with ``control.pressure_period``, the servos with pressure
+    feedback again every n_pressure steps in between, A4.1's 0.5 ms cycle), and "scaled"
+    (8.2): held. Then + feed-forward, clipped.
+    """
+    k = int(CS[C_K])
+    CS[C_K] = k + 1
+    n_inner, n_pressure = int(IP[I_GLOBAL][0]), int(IP[I_GLOBAL][1])
+    if k % n_inner == 0:
+        for j in range(5):
+            r = IP[j]
+            if r[I_FB] != 0.0:
+                D = r[I_AD] * math.cos(theta[j]) if r[I_CYL] != 0.0 else r[I_AD]
+                tau = (pm[o + 2 * j] - pm[o + 2 * j + 1]) * D
+                CS[C_UFB + j] = -r[I_GTAU] * tau + r[I_GV] * (CS[C_V + j] - dtheta[j])
+    if n_pressure != 0 and CS[C_FRESH] == 0.0 and k % n_pressure == 0:
+        for j in range(5):
+            r = IP[j]
+            if r[I_TABLE] != 0.0 and r[I_DP] != 0.0 and r[I_CT] != 0.0:
+                ej = CS[C_E + j]
+                CS[C_HELD + j] = (CS[C_I + j] + r[I_CP] * ej + r[I_CD] * (ej - CS[C_EPREV + j])
+                                  - r[I_CT] * (pm[o + 2 * j] - pm[o + 2 * j + 1]))
+    if CS[C_FRESH] != 0.0:
+        CS[C_FRESH] = 0.0
+        for j in range(5):
+            r = IP[j]
+            if r[I_TABLE] != 0.0:
+                ej = CS[C_E + j]
+                if r[I_DP] != 0.0:
+                    dp = pm[o + 2 * j] - pm[o + 2 * j + 1]
+                    CS[C_HELD + j] = (CS[C_I + j] + r[I_CP] * ej + r[I_CD] * (ej - CS[C_EPREV + j])
+                                      - r[I_CT] * dp)
+                else:
+                    CS[C_HELD + j] = r[I_CP] * ej
+    return (_servo_command(CS, IP, 0), _servo_command(CS, IP, 1), _servo_command(CS, IP, 2),
+            _servo_command(CS, IP, 3), _servo_command(CS, IP, 4))
+
+
 def _pressure_steps(period: float, dt: float) -> int:
     """Physics steps per ``control.pressure_period`` (0: the period is off)."""
     if not period:
@@ -188,7 +270,9 @@ class ServoController:
     """The five servo controllers of one preset, stepped by the engine.
 
     Call :meth:`set_error` every control period (positional loop) and :meth:`command` every
-    physics step. ``physics_dt``, ``control_period``: s; their ratio must be whole.
+    physics step. ``physics_dt``, ``control_period``: s; their ratio must be whole. The state
+    lives in one flat container, :attr:`state` (layout ``C_*``), updated in place by
+    :func:`positional_update` and :func:`inner_command`.
     """
 
     def __init__(self, gains: list[ServoGains], hydraulics_params: HydraulicsParams, name: str = "custom",
@@ -234,76 +318,41 @@ class ServoController:
     # ---- state ----
     def reset(self, theta=None) -> None:
         """Zero the integrators and the previous errors; the valves start closed."""
-        self._e = [0.0] * 5
-        self._e_prev = [0.0] * 5
-        self._i = [0.0] * 5          # table: i(k) (valve units); scaled/fb: ∫e dt (rad s)
-        self._uff = [0.0] * 5
-        self._fresh = False
-        self._held = [0.0] * 5       # table/scaled: the command held over the period
-        self._v = [0.0] * 5          # fb: velocity reference (rad/s)
-        self._u = [0.0] * 5          # last command (before clipping)
-        self._u_fb = [0.0] * 5       # fb: inner-loop command held between inner updates
-        self._k = 0
+        self.state = _jit.vector([0.0] * N_C)
         self._plan()
 
     def _plan(self) -> None:
-        """Per-period and per-step constants from the current gains, rebuilt when a gain is
-        replaced (gains are frozen: :meth:`set_gains` swaps them in), so a new
-        gain takes effect at the next :meth:`set_error`.
-
-        ``_fb_servos``: (j, gτ, gv, A·a or D, is cylinder) of the "fb" servos (8.4);
-        ``_table_servos``: (j, cp, cd, ct, uses Δp) of the "table" servos (A4.1);
-        ``_is_fb``: per servo, whether its command is the inner loop's; ``_pos_plan``: per servo
-        (j, is table, ci, integrates, Ti, kp, scale or None, proportional gain for anti-windup).
-        """
+        """The plans (:attr:`inner_plan`, :attr:`positional_plan`) from the current gains, rebuilt
+        when a gain is replaced (gains are frozen: :meth:`set_gains` swaps them in), so a new gain
+        takes effect at the next :meth:`set_error`."""
         gains = self.gains
         self._planned = list(gains)
-        self._fb_servos = [(j, g.g_tau, g.g_v, self._disp[j], self._is_cyl[j])
-                           for j, g in enumerate(gains) if g.kind == "fb"]
-        cts = self.params.ct_scale
-        self._table_servos = [(j, g.cp, g.cd, g.ct * cts, j < 3) for j, g in enumerate(gains) if g.kind == "table"]
-        self._is_fb = [g.kind == "fb" for g in gains]
-        self._pos_plan = [(j, g.kind == "table", g.ci, math.isfinite(g.Ti), g.Ti, g.kp,
-                           g.scale if g.kind == "scaled" else None,
-                           g.cp if g.kind == "table" else g.kp * (g.scale if g.kind == "scaled" else g.g_v))
-                          for j, g in enumerate(gains)]
+        rows, pos = [], []
+        for j, g in enumerate(gains):
+            fb, table = g.kind == "fb", g.kind == "table"
+            rows.append([1.0 if fb else 0.0, g.g_tau if fb else 0.0, g.g_v if fb else 0.0,
+                         self._disp[j] if fb else 0.0, 1.0 if fb and self._is_cyl[j] else 0.0,
+                         1.0 if table else 0.0, g.cp if table else 0.0, g.cd if table else 0.0,
+                         g.ct * self.params.ct_scale if table else 0.0, 1.0 if table and j < 3 else 0.0])
+            scaled = g.kind == "scaled"
+            pos.append([1.0 if table else 0.0, g.ci, 1.0 if math.isfinite(g.Ti) else 0.0, g.Ti, g.kp,
+                        1.0 if scaled else 0.0, g.scale if scaled else 0.0,
+                        g.cp if table else g.kp * (g.scale if scaled else g.g_v)])
+        rows.append([float(self.n_inner), float(self.n_pressure)] + [0.0] * (len(rows[0]) - 2))
+        #: per servo the inner loop's constants (columns ``I_*``; row :data:`I_GLOBAL`: the inner
+        #: loop's and the pressure period's steps) and the positional loop's (``Q_*``)
+        self.inner_plan = _jit.table(rows)
+        self.positional_plan = _jit.table(pos)
 
     def set_error(self, e, u_ff=None) -> None:
-        """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,).
-
-        Integrators and the positional loop's output: table i(k) += ci·e (A4.1); scaled/fb
-        ∫e += e·T, v = kp·(e + ∫e/Ti), scaled held = (kh/ku)·v (8.2). Anti-windup: no integration
-        while the valve is saturated in the direction e pushes, nor while the proportional part
-        alone would saturate it (integrator separation).
-        """
-        ee = [float(v) for v in e]
-        self._e_prev = self._e
-        self._e = ee
-        self._uff = [0.0] * 5 if u_ff is None else [float(v) for v in u_ff]
-        planned = self._planned
-        gains = self.gains
+        """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)
+        (:func:`positional_update`)."""
+        planned, gains = self._planned, self.gains
         if (gains[0] is not planned[0] or gains[1] is not planned[1] or gains[2] is not planned[2]
                 or gains[3] is not planned[3] or gains[4] is not planned[4]):
             self._plan()
-        T, integ, uu, anti_windup = self.T, self._i, self._u, self.params.anti_windup
-        for j, table, ci, integrates, Ti, kp, scale, p_gain in self._pos_plan:
-            ej = ee[j]
-            if anti_windup:
-                u = uu[j]
-                hold = (u >= 1.0 and ej > 0) or (u <= -1.0 and ej < 0) or abs(p_gain * ej) >= 1.0
-            else:
-                hold = False
-            if table:
-                if not hold:
-                    integ[j] += ci * ej
-            else:
-                if integrates and not hold:
-                    integ[j] += ej * T
-                v = kp * (ej + (integ[j] / Ti if integrates else 0.0))
-                self._v[j] = v
-                if scale is not None:
-                    self._held[j] = scale * v
-        self._fresh = True
+        positional_update(_jit.vector(e), _ZERO5 if u_ff is None else _jit.vector(u_ff), self.state,
+                          self.positional_plan, self.T, self.params.anti_windup)
 
     def command(self, theta, dtheta, p_meas) -> np.ndarray:
         """Valve commands (5,) in [−1, 1] for this physics step.
@@ -311,63 +360,27 @@ class ServoController:
         ``theta`` (5,) rad, ``dtheta`` (5,) rad/s (joint sensors), ``p_meas`` (5, 2) Pa measured
         chamber pressures [p1, p2].
         """
-        return np.array(self.command_list([float(v) for v in theta], [float(v) for v in dtheta],
-                                          [[float(pj[0]), float(pj[1])] for pj in p_meas]))
+        return np.array(self.command_list(theta, dtheta, p_meas))
 
-    def command_list(self, theta: list, dtheta: list, p_meas) -> list:
-        """:meth:`command` on plain floats: ``theta``, ``dtheta`` lists of 5 floats, ``p_meas``
-        5 pairs [p1, p2] (Pa); returns a list of 5 floats. The engine's per-step call.
+    def command_list(self, theta, dtheta, p_meas) -> list:
+        """:meth:`command` as a list of 5 floats (:func:`inner_command`)."""
+        pm = _jit.vector([float(v) for pair in p_meas for v in pair])
+        return list(inner_command(_five(theta), _five(dtheta), pm, 0, self.state, self.inner_plan))
 
-        "fb" (8.4): u = −gτ·τ̂ + gv·(v − θ̇) with τ̂ = Δp·D(θ) (7.37), D = A·a·cos θ (A3.14) or the
-        vane's D, every ``n_inner`` steps; "table" (A4.1) and "scaled" (8.2): the command
-        computed at the positional sample, held. Then + feed-forward, clipped to [−1, 1].
-        """
-        k = self._k
-        self._k = k + 1
-        u_fb = self._u_fb
-        if k % self.n_inner == 0:
-            v = self._v
-            cos = math.cos
-            for j, g_tau, g_v, ad, cyl in self._fb_servos:
-                pj = p_meas[j]
-                D = ad * cos(theta[j]) if cyl else ad
-                tau = (pj[0] - pj[1]) * D
-                u_fb[j] = -g_tau * tau + g_v * (v[j] - dtheta[j])
-        held = self._held
-        if self.n_pressure and not self._fresh and k % self.n_pressure == 0:
-            self._table_pressure_update(p_meas)
-        if self._fresh:
-            self._fresh = False
-            e, e_prev, integ = self._e, self._e_prev, self._i
-            for j, cp, cd, ct, uses_dp in self._table_servos:
-                if uses_dp:
-                    dp = p_meas[j][0] - p_meas[j][1]
-                    ej = e[j]
-                    held[j] = (integ[j] + cp * ej + cd * (ej - e_prev[j]) - ct * dp)
-                else:
-                    held[j] = cp * e[j]
-        uu, uff, is_fb = self._u, self._uff, self._is_fb
-        out = [0.0] * 5
-        for j in range(5):
-            u = (u_fb[j] if is_fb[j] else held[j]) + uff[j]
-            uu[j] = u
-            out[j] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
-        return out
+    def last_command(self) -> list:
+        """The commands of the last step, clipped to [−1, 1], as a list of 5 floats."""
+        return _jit.floats(self.state, C_OUT, C_OUT + 5)
+
+    def integrators(self) -> list:
+        """The integrators' values now (5 floats; table: valve units, scaled/fb: rad s)."""
+        return _jit.floats(self.state, C_I, C_I + 5)
 
     @property
     def needs_pressure_period(self) -> bool:
         """Whether ``control.pressure_period`` changes this controller's commands (a table servo
-        with pressure feedback): the compiled servo step lacks it, such runs take the Python one."""
-        return bool(self.n_pressure) and any(uses_dp and ct for _, _, _, ct, uses_dp in self._table_servos)
-
-    def _table_pressure_update(self, p_meas) -> None:
-        """Between positional samples: the table servos' command (A4.1) with the errors of the
-        last sample and this step's Δp (``control.pressure_period``, the 0.5 ms cycle of A4.1)."""
-        held, e, e_prev, integ = self._held, self._e, self._e_prev, self._i
-        for j, cp, cd, ct, uses_dp in self._table_servos:
-            if uses_dp and ct:
-                ej = e[j]
-                held[j] = integ[j] + cp * ej + cd * (ej - e_prev[j]) - ct * (p_meas[j][0] - p_meas[j][1])
+        with pressure feedback); :func:`inner_command` runs it in either form."""
+        return bool(self.n_pressure) and any(g.kind == "table" and j < 3 and g.ct * self.params.ct_scale
+                                             for j, g in enumerate(self.gains))
 
     def feedforward(self, theta, dtheta_ref, tau_ref=None) -> np.ndarray:
         """Valve feed-forward (5,) for following a joint trajectory (Fig. 2.4, "dynamic modification").

@@ -1,11 +1,15 @@
-"""Compiled twin of the record-mode sensor chain (one call per control period, one per sample).
+"""The record-mode sensor chain as one compiled call per control period and one per sample.
 
-The models in ``robot_models/`` stay the source of truth; this module restates their numeric
-chain in the subset of Python that Numba compiles (:func:`trainer.engine.jit.njit`), on floats and
-small float64 arrays, so that the engine pays one call per control period instead of a few
-hundred Python operations. Each function here is the compiled twin of a named model function
-and is held equal to it — bit for bit — by ``tests/test_sensor_kernel.py``. With
-``TR400_JIT=0`` (or without Numba) the same source runs as Python.
+The equations are the models' own functions in ``robot_models/`` (FK ``tr400.pose_elements``,
+pose composition ``tr400.compose_elements``, J⁻¹ ``tr400.joint_correction``, p from ᴹD
+``sensor.kinematics.deviation_of`` and back ``deviation_rows``, Q ``sensor.measurement.radial_measurement``
+and ``sensor.axial.axial_y_dy``, the inverses ``sensor.inversion.plane_inverse`` and
+``axial_inverse``), jit-decorated where they are written (:mod:`robot_models._jit`). This module
+composes them over the model objects' parameters packed into two float64 arrays, so that the
+engine pays one call per control period; what it adds is the orchestration (range checks,
+gain errors and noise, the sequential and iterative inversion loops, the plausibility check,
+the recorded row), held equal to the Python models — bit for bit — by
+``tests/test_sensor_kernel.py``.
 
 The per-period chain (:func:`tracking_chain`)::
 
@@ -32,6 +36,10 @@ import math
 import numpy as np
 
 from robot_models import tr400
+from robot_models.sensor.axial import axial_y_dy as _axial_y_dy
+from robot_models.sensor.inversion import axial_inverse, plane_inverse
+from robot_models.sensor.kinematics import deviation_of, deviation_rows
+from robot_models.sensor.measurement import radial_measurement
 
 from trainer.engine.jit import njit
 
@@ -166,44 +174,28 @@ def method_constants(sensor, method: str, iterations: int | None = None) -> np.n
 # kinematics
 # ---------------------------------------------------------------------------
 @njit
+def _pose_into(r, out):
+    for i in range(12):
+        out[i] = r[i]
+
+
+@njit
 def wrist_rows(c, t1, t2, t3, t4, t5, out):
-    """Compiled twin of ``tr400.pose_rows(θ, arm)`` (A1.2), (A1.3), (A1.8): frame 5's rows
-    [R | p] into ``out[0:12]``; held equal by tests/test_sensor_kernel.py."""
-    c1, s1 = math.cos(t1), math.sin(t1)
-    ca, sa = math.cos(t3 + t4), math.sin(t3 + t4)
-    c5, s5 = math.cos(t5), math.sin(t5)
-    y = c[ARM_A2] * math.cos(t2) - c[ARM_A3] * math.sin(t3)
-    z = c[ARM_A2] * math.sin(t2) + c[ARM_A3] * math.cos(t3)
-    D = c[ARM_D]
-    out[0] = c1 * c5 - s1 * ca * s5
-    out[1] = s1 * sa
-    out[2] = c1 * s5 + s1 * ca * c5
-    out[3] = c1 * D + s1 * z
-    out[4] = sa * s5
-    out[5] = ca
-    out[6] = -sa * c5
-    out[7] = y
-    out[8] = -s1 * c5 - c1 * ca * s5
-    out[9] = c1 * sa
-    out[10] = -s1 * s5 + c1 * ca * c5
-    out[11] = -s1 * D + c1 * z
+    """``tr400.pose_rows(θ, arm)`` (A1.2), (A1.3), (A1.8) on the constants array: frame 5's rows
+    [R | p] into ``out[0:12]`` (:func:`robot_models.tr400.pose_elements`)."""
+    _pose_into(tr400.pose_elements(t1, t2, t3, t4, t5, c[ARM_A2], c[ARM_A3], c[ARM_D], 0.0), out)
 
 
 @njit
 def sensor_rows(c, t1, t2, t3, t4, t5, out):
-    """Compiled twin of ``tr400.pose_rows(θ, arm, sensor=True)`` (A1.2), (A1.3), (A1.8), (A1.20):
-    the sensor frame's rows [R | p] into ``out[0:12]``, origin p3 − B·y5; held equal by
-    tests/test_sensor_kernel.py."""
-    wrist_rows(c, t1, t2, t3, t4, t5, out)
-    B = c[ARM_B]
-    out[3] = out[3] - B * out[1]
-    out[7] = out[7] - B * out[5]
-    out[11] = out[11] - B * out[9]
+    """``tr400.pose_rows(θ, arm, sensor=True)`` (A1.20) on the constants array: the sensor frame's
+    rows [R | p] into ``out[0:12]`` (:func:`robot_models.tr400.pose_elements`)."""
+    _pose_into(tr400.pose_elements(t1, t2, t3, t4, t5, c[ARM_A2], c[ARM_A3], c[ARM_D], c[ARM_B]), out)
 
 
 @njit
 def internal_deviation(c, S, C):
-    """Compiled twin of ``internal_deviation_rows(relative_pose_rows(S, C))`` (2.5), (3.5)-(3.15):
+    """``internal_deviation_rows(relative_pose_rows(S, C))`` (2.5), (3.5)-(3.15) on the sensor rows:
     p of the marker pose C (4×4, base frame) in the sensor frame S (its rows, 12 floats).
     Returns (status, p1…p6); status TILT where the model raises (marker axis not along +z)."""
     a00, a01, a02, ax = S[0], S[1], S[2], S[3]
@@ -226,52 +218,26 @@ def internal_deviation(c, S, C):
     if not m22 > 1e-9:
         return TILT, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     # internal_deviation_rows (3.5)-(3.15)
-    de2 = m02 / m22
-    de1 = -m12 / m22
-    n2 = de1 * de1 + de2 * de2
-    s = math.sqrt(1.0 + n2)
-    p5 = tz * s
-    d1 = tx - tz * de2
-    d2 = ty + tz * de1
-    hb = 0.5 * c[G_B]
-    cc = 1.0 / s
-    h = 1.0 / (s * (s + 1.0))
-    r00, r01 = de1 * de1 * h + cc, de1 * de2 * h
-    r11 = de2 * de2 * h + cc
-    cos6 = r00 * m00 + r01 * m10 - de2 * cc * m20
-    sin6 = r01 * m00 + r11 * m10 + de1 * cc * m20
-    return (OK, d1 + de2 * hb, d2 - de1 * hb, d1 - de2 * hb, d2 + de1 * hb, p5, math.atan2(sin6, cos6))
+    p1, p2, p3, p4, p5, p6 = deviation_of(m00, m02, m10, m12, m20, m22, tx, ty, tz, c[G_B])
+    return OK, p1, p2, p3, p4, p5, p6
 
 
 @njit
 def deviation_transform(c, p, D):
-    """Compiled twin of ``robot_models.sensor.deviation_transform`` (3.5)-(3.15): ᴹD (4×4) from p
-    (6 values) into ``D``; held equal by tests/test_sensor_kernel.py."""
-    b = c[G_B]
-    p1, p2, p3, p4, p5, p6 = p[0], p[1], p[2], p[3], p[4], p[5]
-    d1 = 0.5 * (p1 + p3)
-    d2 = 0.5 * (p2 + p4)
-    de1 = (p4 - p2) / b
-    de2 = (p1 - p3) / b
-    n2 = de1 * de1 + de2 * de2
-    s = math.sqrt(1.0 + n2)
-    cc = 1.0 / s
-    h = 1.0 / (s * (s + 1.0))
-    r00, r01, r02 = de1 * de1 * h + cc, de1 * de2 * h, de2 * cc
-    r10, r11, r12 = r01, de2 * de2 * h + cc, -de1 * cc
-    r20, r21, r22 = -de2 * cc, de1 * cc, cc
-    cr, sr = math.cos(p6), math.sin(p6)
-    D[0, 0], D[0, 1], D[0, 2], D[0, 3] = r00 * cr + r01 * sr, -r00 * sr + r01 * cr, r02, d1 + p5 * r02
-    D[1, 0], D[1, 1], D[1, 2], D[1, 3] = r10 * cr + r11 * sr, -r10 * sr + r11 * cr, r12, d2 + p5 * r12
-    D[2, 0], D[2, 1], D[2, 2], D[2, 3] = r20 * cr + r21 * sr, -r20 * sr + r21 * cr, r22, p5 * r22
+    """``robot_models.sensor.deviation_transform`` (3.5)-(3.15) on the constants array: ᴹD (4×4)
+    from p (6 values) into ``D`` (:func:`robot_models.sensor.kinematics.deviation_rows`)."""
+    r = deviation_rows(p[0], p[1], p[2], p[3], p[4], p[5], c[G_B])
+    D[0, 0], D[0, 1], D[0, 2], D[0, 3] = r[0], r[1], r[2], r[3]
+    D[1, 0], D[1, 1], D[1, 2], D[1, 3] = r[4], r[5], r[6], r[7]
+    D[2, 0], D[2, 1], D[2, 2], D[2, 3] = r[8], r[9], r[10], r[11]
     D[3, 0], D[3, 1], D[3, 2], D[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
 @njit
 def joint_error(c, theta, d, e):
-    """Compiled twin of ``tr400.joint_error_list`` (A1.24), (A1.10), (A1.5), (A1.6), (A1.11)-(A1.13):
-    e (5 rad) into ``e`` from ᴹd (6 values) at θ (5 rad). Returns JOINT where the model raises
-    (near a singularity, or ᴹd not finite), else OK; held equal by tests/test_sensor_kernel.py."""
+    """``tr400.joint_error_list`` on the constants array: e (5 rad) into ``e`` from ᴹd (6 values) at
+    θ (5 rad) (:func:`robot_models.tr400.joint_correction`). Returns JOINT where the model raises
+    (near a singularity, or ᴹd not finite), else OK."""
     t2, t3 = theta[1], theta[2]
     reach = c[ARM_A2] * math.sin(t2) + c[ARM_A3] * math.cos(t3)
     c23 = math.cos(t2 - t3)
@@ -283,22 +249,8 @@ def joint_error(c, theta, d, e):
     if not (math.isfinite(m1) and math.isfinite(m2) and math.isfinite(m3) and math.isfinite(w1)
             and math.isfinite(w2) and math.isfinite(w3)):
         return JOINT
-    B, D, a2, a3 = c[ARM_B], c[ARM_D], c[ARM_A2], c[ARM_A3]
-    tv1, tv2, tv3 = m1 - B * w3, m2, m3 + B * w1
-    c4, s4 = math.cos(theta[3]), math.sin(theta[3])
-    s5 = math.sin(theta[4])
-    v1 = c5 * tv1 + s5 * tv3
-    v2 = s4 * s5 * tv1 + c4 * tv2 - s4 * c5 * tv3
-    v3 = -c4 * s5 * tv1 + s4 * tv2 + c4 * c5 * tv3
-    s3, c3 = math.sin(t3), math.cos(t3)
-    dt1 = v1 / reach
-    dt2 = (v3 + D * c3 * dt1) / (a2 * c23)
-    dt3 = -(v2 + D * s3 * dt1 + a2 * s23 * dt2) / a3
-    q1, q2, q3 = dt3, c3 * dt1, -s3 * dt1
-    wb1 = w1 - (c5 * q1 + s4 * s5 * q2 - c4 * s5 * q3)
-    wb2 = w2 - (c4 * q2 + s4 * q3)
-    wb3 = w3 - (s5 * q1 - s4 * c5 * q2 + c4 * c5 * q3)
-    e[0], e[1], e[2], e[3], e[4] = dt1, dt2, dt3, c5 * wb1 + s5 * wb3, wb2
+    e[0], e[1], e[2], e[3], e[4] = tr400.joint_correction(t3, theta[3], theta[4], m1, m2, m3, w1, w2, w3, c[ARM_A2],
+                                                          c[ARM_A3], c[ARM_D], c[ARM_B], reach, c23, s23, c5)
     return OK
 
 
@@ -307,71 +259,17 @@ def joint_error(c, theta, d, e):
 # ---------------------------------------------------------------------------
 
 @njit
-def _leaky_plane(y1, y2, lam):
-    """One measurement plane of (9.28) (``radial_leaky``): the ideal (y1, y2) with leakage λ."""
-    r = 1.0 - (y1 * y1 + y2 * y2)
-    if not r > 0.0:
-        return math.nan, math.nan
-    w = lam / math.sqrt(r)
-    return y1 / (1.0 + w * (1.0 - y1 * y1)), y2 / (1.0 + w * (1.0 - y2 * y2))
-
-
-@njit
 def radial(c, p1, p2, p3, p4):
-    """Compiled twin of ``DeviationSensor.radial_list``: misalignment (A5.3), (9.26) = (10.1) or
-    (9.28) per plane (``radial.radial_ideal`` / ``radial_leaky``), rotational coupling (10.9):
-    (y1, y2, y3, y4); held equal by tests/test_sensor_kernel.py."""
-    ca, sa = c[MIS_C], c[MIS_S]
-    a1, a2 = c[G_A1], c[G_A2]
-    q1, q2 = ca * p1 - sa * p2, sa * p1 + ca * p2
-    q3, q4 = ca * p3 - sa * p4, sa * p3 + ca * p4
-    g = 2.0 * a1 / (a1 * a1 - a2 * a2 + q1 * q1 + q2 * q2)
-    y1, y2 = g * q1, g * q2
-    g = 2.0 * a1 / (a1 * a1 - a2 * a2 + q3 * q3 + q4 * q4)
-    y3, y4 = g * q3, g * q4
-    if c[REDUCTION] != 0.0:   # (9.28): the leakage field in every solenoid
-        lam = c[LEAKAGE]
-        y1, y2 = _leaky_plane(y1, y2, lam)
-        y3, y4 = _leaky_plane(y3, y4, lam)
-    k = c[ROT_K]
-    if k != 0.0:
-        b = c[G_B]
-        de1, de2 = (p4 - p2) / b, (p1 - p3) / b
-        gam = k * (de1 * de1 - de2 * de2)
-        y1, y3 = y1 * (1.0 - gam), y3 * (1.0 - gam)
-        y2, y4 = y2 * (1.0 + gam), y4 * (1.0 + gam)
-    return y1, y2, y3, y4
-
-
-@njit
-def _F_psi(c, z):
-    """``AxialModel._F_psi`` (= ``_F``, and Ψ/Φ): the flux integral and profile (9.32) at z."""
-    w, B = c[AX_W], c[AX_HW]
-    k = w / c[SQRT_PI]
-    a, b = z + B, z - B
-    ua, ub = a / w, b / w
-    ea, eb = math.erf(ua), math.erf(ub)
-    return (0.5 * ((a * ea + k * math.exp(-ua * ua)) - (b * eb + k * math.exp(-ub * ub))),
-            0.5 * (ea - eb))
+    """``DeviationSensor.radial_list`` on the constants array
+    (:func:`robot_models.sensor.measurement.radial_measurement`): (y1, y2, y3, y4)."""
+    return radial_measurement(p1, p2, p3, p4, c[MIS_C], c[MIS_S], c[G_A1], c[G_A2], c[REDUCTION] != 0.0,
+                              c[LEAKAGE], c[ROT_K], c[G_B])
 
 
 @njit
 def axial_y_dy(c, p5):
-    """Compiled twin of ``AxialModel.y_dy`` (9.32)-(9.37), calibrated: (y5, dy5/dp5) at p5 (m),
-    no coupling; y5 is ``AxialModel.y`` (the same numbers); held equal by tests/test_sensor_kernel.py."""
-    h = 0.5 * c[AX_S]
-    zo, zi = c[AX_ZC] + h, c[AX_ZC] - h
-    Fa, pa = _F_psi(c, zo + p5)
-    Fb, pb = _F_psi(c, zi + p5)
-    Fc, pc = _F_psi(c, zo - p5)
-    Fd, pd = _F_psi(c, zi - p5)
-    e9 = Fa - Fb
-    e10 = Fc - Fd
-    d9 = pa - pb
-    d10 = pd - pc
-    num = e10 - e9
-    den = e10 + e9 + 2.0 * c[AX_R] * c[AX_E0]
-    return num / den, ((d10 - d9) * den - num * (d10 + d9)) / (den * den)
+    """:func:`robot_models.sensor.axial.axial_y_dy` on the constants array: (y5, dy5/dp5) at p5 (m)."""
+    return _axial_y_dy(p5, c[AX_ZC], c[AX_S], c[AX_W], c[AX_HW], c[AX_R], c[AX_E0])
 
 
 @njit
@@ -408,36 +306,9 @@ def measure(c, p, nz, k, y):
 # ---------------------------------------------------------------------------
 @njit
 def _plane(c, m, u, v, nn, c0):
-    """``SensorInverse._plane``: (p_i, p_i+1) of one plane, decoupled: ``radial.unleak`` for
-    (9.25), then c_r by ``nn`` Newton steps (10.5) from c0, or (nn = 0) the polynomial (10.6)."""
-    if c[REDUCTION] != 0.0:   # radial.unleak, 4 fixed-point steps
-        lam = c[LEAKAGE]
-        z1, z2 = u * (1.0 + lam), v * (1.0 + lam)
-        for _ in range(4):
-            r = 1.0 - (z1 * z1 + z2 * z2)
-            w = lam / math.sqrt(r) if r > 1e-12 else lam * 1e6
-            z1, z2 = u * (1.0 + w * (1.0 - z1 * z1)), v * (1.0 + w * (1.0 - z2 * z2))
-        u, v = z1, z2
-    y2 = u * u + v * v
-    if y2 > 1.0:
-        f = 1.0 / math.sqrt(y2)
-        u, v, y2 = u * f, v * f, 1.0
-    if nn > 0:
-        cr = c0
-        a1, K = c[G_A1], c[INV_K]
-        for _ in range(nn):
-            den = 2.0 * y2 * cr - 2.0 * a1
-            if den == 0.0:
-                cr = math.nan
-                break
-            cr -= (K - 2.0 * a1 * cr + y2 * cr * cr) / den
-    else:   # inversion._horner
-        cr = 0.0
-        for i in range(int(m[M_NPOLY]) - 1, -1, -1):
-            cr = cr * y2 + m[M_POLY0 + i]
-    q1, q2 = cr * u, cr * v
-    ca, sa = c[MIS_C], c[MIS_S]
-    return ca * q1 + sa * q2, -sa * q1 + ca * q2
+    """``SensorInverse._plane`` on the constants arrays: :func:`robot_models.sensor.inversion.plane_inverse`."""
+    return plane_inverse(u, v, c[REDUCTION] != 0.0, c[LEAKAGE], nn, c0, c[G_A1], c[INV_K], m[M_POLY0:],
+                         int(m[M_NPOLY]), c[MIS_C], c[MIS_S])
 
 
 @njit
@@ -453,27 +324,8 @@ def _planes(c, m, y1, y2, y3, y4, lo, hi, nn, c0):
 def _axial_inv(c, y5, p1, p2, p3, p4, steps):
     """``SensorInverse._axial``: p5 by (10.7) with the coupling (10.14), then Newton steps
     (Python's min/max, NaN included)."""
-    d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
-    yt = y5 / (1.0 + c[AX_KAPPA] * (d1 * d1 + d2 * d2))
-    x = yt * yt
-    acc = 0.0
-    for i in range(int(c[CA_N]) - 1, -1, -1):
-        acc = acc * x + c[CA0 + i]
-    p5 = acc * yt
-    lim = c[P5_PEAK]
-    if yt != yt:
-        return yt
-    for _ in range(steps):
-        p5 = lim if not p5 < lim else p5          # min(lim, p5)
-        p5 = p5 if p5 > -lim else -lim            # max(-lim, ·)
-        f, df = axial_y_dy(c, p5)
-        if not df > 0.0:
-            break
-        p5 -= (f - yt) / df
-    if p5 == p5:
-        p5 = lim if not p5 < lim else p5
-        p5 = p5 if p5 > -lim else -lim
-    return p5
+    return axial_inverse(y5, p1, p2, p3, p4, c[AX_KAPPA], c[CA0:], int(c[CA_N]), c[P5_PEAK], steps, c[AX_ZC],
+                         c[AX_S], c[AX_W], c[AX_HW], c[AX_R], c[AX_E0])
 
 
 @njit
@@ -615,8 +467,8 @@ def recording_chain(c, m, C, t1, t2, t3, t4, t5, defl, have_rows, nz, k, W, D):
 
 @njit
 def compose_sample(c, t, theta, hand, D, M, E, has_true, C_true, joints, out, C4):
-    """Compiled twin of the arithmetic of ``Recorder.add``: T = ``pose_rows(θ)`` (A1.2), (A1.3),
-    (A1.8), then with ``tr400.compose_rows`` C = (T·M)·ᴹD (2.11) if ``hand`` else C = T·E (4.1);
+    """The arithmetic of ``Recorder.add`` on arrays: T = ``pose_rows(θ)`` (A1.2), (A1.3), (A1.8),
+    then with ``tr400.compose_elements`` C = (T·M)·ᴹD (2.11) if ``hand`` else C = T·E (4.1);
     the stored row [t, p (3), R (9, row-major), joints (5)] and, if ``has_true``, the recording
     error against C_true: |C − C_true|² and the axis angle acos(z_C·z_true) (clamped as
     ``max(-1, min(1, ·))``). ``out``: (3, 18) — C's rows in ``out[0, :12]``, the two errors in
@@ -626,24 +478,9 @@ def compose_sample(c, t, theta, hand, D, M, E, has_true, C_true, joints, out, C4
     wrist_rows(c, theta[0], theta[1], theta[2], theta[3], theta[4], T)
     for step in range(2 if hand else 1):
         B = (M if hand else E) if step == 0 else D
-        a00, a01, a02, ax = T[0], T[1], T[2], T[3]
-        a10, a11, a12, ay = T[4], T[5], T[6], T[7]
-        a20, a21, a22, az = T[8], T[9], T[10], T[11]
-        b00, b01, b02, bx = B[0, 0], B[0, 1], B[0, 2], B[0, 3]
-        b10, b11, b12, by = B[1, 0], B[1, 1], B[1, 2], B[1, 3]
-        b20, b21, b22, bz = B[2, 0], B[2, 1], B[2, 2], B[2, 3]
-        T[0] = a00 * b00 + a01 * b10 + a02 * b20
-        T[1] = a00 * b01 + a01 * b11 + a02 * b21
-        T[2] = a00 * b02 + a01 * b12 + a02 * b22
-        T[3] = a00 * bx + a01 * by + a02 * bz + ax
-        T[4] = a10 * b00 + a11 * b10 + a12 * b20
-        T[5] = a10 * b01 + a11 * b11 + a12 * b21
-        T[6] = a10 * b02 + a11 * b12 + a12 * b22
-        T[7] = a10 * bx + a11 * by + a12 * bz + ay
-        T[8] = a20 * b00 + a21 * b10 + a22 * b20
-        T[9] = a20 * b01 + a21 * b11 + a22 * b21
-        T[10] = a20 * b02 + a21 * b12 + a22 * b22
-        T[11] = a20 * bx + a21 * by + a22 * bz + az
+        _pose_into(tr400.compose_elements(T[0], T[1], T[2], T[3], T[4], T[5], T[6], T[7], T[8], T[9], T[10], T[11],
+                                          B[0, 0], B[0, 1], B[0, 2], B[0, 3], B[1, 0], B[1, 1], B[1, 2], B[1, 3],
+                                          B[2, 0], B[2, 1], B[2, 2], B[2, 3]), T)
     R = out[2]
     R[0] = t
     R[1], R[2], R[3] = T[3], T[7], T[11]

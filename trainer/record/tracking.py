@@ -14,12 +14,10 @@ import numpy as np
 
 from robot_models import tr400
 
-
-class InvalidMeasurement(Exception):
-    """The sensor's measurements cannot be trusted (lost signals, implausible values)."""
+from trainer.engine.loop import InvalidMeasurement, ReferenceSource  # noqa: F401 (InvalidMeasurement: re-exported)
 
 
-class SensorTracking:
+class SensorTracking(ReferenceSource):
     """Record-mode reference: the robot tracks the operator's marker through the sensor.
 
     ``operator``: an :class:`trainer.record.operators.OperatorMotion`; ``sensor``: the measurement model
@@ -59,6 +57,17 @@ class SensorTracking:
 
     def marker_pose(self, t: float) -> np.ndarray:
         return self.operator.pose(t)
+
+    def start_pose(self) -> np.ndarray:
+        """The operator's first marker pose (the session starts the sensor centred on it)."""
+        return self.marker_pose(0.0)
+
+    def sensor_reading(self) -> tuple:
+        """(p, ᴹd) of the last period (6 + 6 values)."""
+        return self.last_p, self.last_d
+
+    def place_marker(self, session, t: float) -> None:
+        self.marker_at(session, t)
 
     def marker_at(self, session, t: float) -> np.ndarray:
         """Where the marker truly is at t (the operator's pose, after any injected fault); kept in ``C``."""
@@ -174,10 +183,10 @@ class _CompiledChain:
         """(constants, noise block, row, rows cached?) for one call, or None (Python must run)."""
         s = self.ref.sensor
         if self.noise:
-            buf = s._noise
-            k = s._noise_k
-            if buf is None or k >= len(buf) or s._noise_src is not s.rng or len(buf[0]) != self.n:
+            pending = s.pending_noise()
+            if pending is None:
                 return None
+            buf, k = pending
             if buf is not self._nz_src:
                 self._nz, self._nz_src = np.array(buf), buf
         else:
@@ -185,7 +194,7 @@ class _CompiledChain:
         arm = session.cfg.arm
         if arm is not self.arm:
             self.c, self.arm = self.sk.sensor_constants(s, arm), arm
-        rows = session._sensor_rows
+        rows = session.known_sensor_rows()
         if rows is not None:
             r0, r1, r2 = rows
             self.W[self.sk.W_S] = [*r0, *r1, *r2]
@@ -197,10 +206,10 @@ class _CompiledChain:
         ref.last_p = W[sk.W_P][:6]
         ref.last_y = W[sk.W_Y][:self.n]
         if self.noise:
-            ref.sensor._noise_k += 1
+            ref.sensor.take_noise_row()
         if not have_rows:
             S = W[sk.W_S]
-            session._sensor_rows = (S[0:4], S[4:8], S[8:12])
+            session.share_sensor_rows((S[0:4], S[4:8], S[8:12]))
 
     def error(self, session, C: np.ndarray, theta):
         """e as ``SensorTracking.error`` gives it, or None."""
@@ -210,7 +219,7 @@ class _CompiledChain:
         k, have_rows = setup
         if type(theta) is not np.ndarray or theta.dtype != np.float64:
             theta = np.asarray(theta, dtype=float)
-        th = session._th
+        th = session.joint_state()[0]
         st = self.sk.tracking_chain(self.c, self.m_track, C, th[0], th[1], th[2], th[3], th[4],
                                     session.bank.link3_deflection(), have_rows, self._nz, k, theta, self.W)
         if st:
@@ -229,7 +238,7 @@ class _CompiledChain:
         if setup is None:
             return None
         k, have_rows = setup
-        th = session._th
+        th = session.joint_state()[0]
         D = np.empty((4, 4))
         st = self.sk.recording_chain(self.c, self.m_rec, C, th[0], th[1], th[2], th[3], th[4],
                                      session.bank.link3_deflection(), have_rows, self._nz, k, self.W, D)
