@@ -44,12 +44,9 @@ REC = ["record", "--operator", "hold", "--duration", "0.1"]
     (["step", "--duration", "1e-9", "--plot", "s.png"], 2, ["shorter than one control period"]),
     (["record", "--duration", "1e-9", "--out", "r.motion.json"], 2, ["shorter than one control period"]),
     (["step", "--plot", "x.json"], 2, ["--plot x.json", "not an image"]),
-<<<<<<< HEAD
     (["step", "--seed", "-1"], 2, ["--seed -1", "sim.seed = -1", "outside"]),
     (["sweep", "--seed", "-1", "--grid", "duration=0.02"], 2, ["--seed must be >= 0"]),
-=======
     (["playback", "one.motion.json"], 3, ["one.motion.json", "1 sample(s)", "at least 2"]),
->>>>>>> main
     (["playback", "two.motion.json", "--time-factor", "2"], 2, ["--time-factor 2", "--timing scaled"]),
 ])
 def test_bad_values_are_one_line_and_the_right_exit(folder, capsys, argv, code, words):
