@@ -3,7 +3,7 @@
     python -m benchmarks.mcap [--seconds 4] [--chunk 0.25] [--repeat 2]
 
 Two record sessions on the zigzag run in this one process, interleaved ``--chunk`` simulated
-seconds at a time: one plain, one with :class:`trainer.files.mcap_log.McapRunLog` subscribed to
+seconds at a time: one plain, one with :class:`trainer.exchange.mcap_log.McapRunLog` subscribed to
 its telemetry (interleaved so that the shared machine's changing speed falls on both alike).
 The in-loop cost is the ratio of the summed chunk times (a chunk may or may not hold one of the
 writer's batches, so a median of chunks would miss them); the end-of-run cost (the last rows,
@@ -26,7 +26,7 @@ def measure(seconds: float, chunk: float, repeat: int, compression: str = "lz4")
     ratios, finish_frac, walls = [], [], {"plain": [], "mcap": []}
     sums = {"plain": 0.0, "mcap": 0.0}
     self_timed = []
-    from trainer.files.mcap_log import McapRunLog
+    from trainer.exchange.mcap_log import McapRunLog
 
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(repeat):

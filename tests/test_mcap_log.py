@@ -9,7 +9,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from trainer.config import make_config
 from trainer.engine.telemetry import N_COLUMNS
-from trainer.files.mcap_log import TELEMETRY_FIELDS, McapRunLog
+from trainer.exchange.mcap_log import TELEMETRY_FIELDS, McapRunLog
 from trainer.record.operators import make_operator
 from trainer.record.run import record_run
 from trainer.cli import main

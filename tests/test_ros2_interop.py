@@ -6,7 +6,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
 from trainer.cli import main
-from trainer.files import ros2
+from trainer.exchange import ros2
 from trainer.files.motion_file import load_program, save_program
 from trainer.playback import plan_playback
 from trainer.playback.synthetic import zigzag_program

@@ -2,7 +2,7 @@
 
 Formats: ``ros2-bag`` (a ROS 2 bag folder via rosbags: JointTrajectory + PoseStamped tool poses),
 ``joint-trajectory-yaml`` (the JointTrajectory as ``ros2 topic echo`` prints it), ``csv-joints``
-(t, joint angles, rates, accelerations). See :mod:`trainer.files.ros2` for joints and topics.
+(t, joint angles, rates, accelerations). See :mod:`trainer.exchange.ros2` for joints and topics.
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def run(args) -> int:
     import os
 
     from trainer.errors import ConfigError
-    from trainer.files import ros2
+    from trainer.exchange import ros2
     from trainer.files.atomic import atomic_write_bytes
     from trainer.files.motion_file import load_program
     from trainer.playback import plan_playback

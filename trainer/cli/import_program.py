@@ -21,7 +21,7 @@ def run(args) -> int:
     import os
 
     from trainer.files.motion_file import save_program
-    from trainer.files.ros2 import read_program
+    from trainer.exchange.ros2 import read_program
 
     check_args_outputs(args, [("--out", args.out)], [("bag", args.bag)])
     if os.path.abspath(args.out).startswith(os.path.abspath(args.bag) + os.sep):

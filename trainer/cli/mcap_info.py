@@ -21,7 +21,7 @@ def mcap_observers(args, program_path=None) -> list:
     path = getattr(args, "mcap", None)
     if path is None:
         return []
-    from trainer.files.mcap_log import McapRunLog
+    from trainer.exchange.mcap_log import McapRunLog
 
     return [McapRunLog(path, program_path=program_path, name=f"tr400 {args.command}")]
 
@@ -29,7 +29,7 @@ def mcap_observers(args, program_path=None) -> list:
 def run(args) -> int:
     import json
 
-    from trainer.files.mcap_log import read_channels
+    from trainer.exchange.mcap_log import read_channels
 
     channels = read_channels(args.file)
     if args.json:

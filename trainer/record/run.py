@@ -53,7 +53,7 @@ def record_run(cfg: Config, operator, duration: float | None = None, stop=None, 
     stop: an object with ``is_set()`` (e.g. :class:`threading.Event`), checked after every
     control step; when set the run ends there and ``report["interrupted"]`` is True.
     observers: objects with ``attach(session)`` (before the run) and ``finish(result)`` (after
-    it), e.g. :class:`trainer.files.mcap_log.McapRunLog`."""
+    it), e.g. :class:`trainer.exchange.mcap_log.McapRunLog`."""
     from robot_models.errors import IKError
 
     try:

@@ -16,7 +16,7 @@ Encodings, chosen per channel for what reads it and for what it costs the loop:
   and ``/tf_static`` (``world`` z-up → ``tr400_base`` y-up, as the simulation places it);
   ``/program/path`` and ``/executed/path`` (``geometry_msgs/msg/PoseArray``, CDR). These are the
   ROS 2 messages Foxglove's 3D panel and PlotJuggler know; their layout is fixed, so they too are
-  encoded by numpy (:mod:`trainer.files.cdr_batch`, checked against ``rosbags``' serializer).
+  encoded by numpy (:mod:`trainer.exchange.cdr_batch`, checked against ``rosbags``' serializer).
 * ``/log`` (``foxglove.Log``: start, the protective-stop reason, end), ``/safety`` (state at
   start and at a stop), ``/report`` (the run's figures, as ``--report`` writes them) and
   ``/robot_description`` (the URDF, ``{"data": …}``) — JSON with JSON schemas (Foxglove's own
@@ -40,7 +40,7 @@ import time
 import numpy as np
 
 from trainer.engine.telemetry import COLUMNS, cols
-from trainer.files.cdr_batch import HEADER as _CDR_HEADER, pose_array, tf_messages
+from trainer.exchange.cdr_batch import HEADER as _CDR_HEADER, pose_array, tf_messages
 
 try:  # orjson is a dependency; the standard library does the same, slower
     import orjson
