@@ -310,3 +310,19 @@ def test_the_window_view_is_read_only(model):
     with pytest.raises(AttributeError):
         v.session  # noqa: B018  (the view does not hand out the session)
     model.stop()
+
+
+def test_playback_approaches_from_where_the_last_run_left_the_robot(model):
+    # Issue 17 item 7: the approach starts at the robot's pose after the previous run, not at home.
+    model.set_rate(math.inf)
+    model.start_record("zigzag")
+    _run(model, 0.6)
+    model.stop()
+    left = np.array(model.run.robot_theta)
+    assert np.abs(left - np.asarray(model.cfg.arm.home)).max() > 1e-3  # the zigzag moved it
+    program = model.programs[0].program
+    plan = model.plan_playback(program)
+    assert plan.approach is not None
+    np.testing.assert_allclose(plan.approach.sample(0.0)[0], left, atol=1e-9)
+    home_plan = model.plan_playback(program, start=list(model.cfg.arm.home))
+    assert abs(plan.approach_s - home_plan.approach_s) > 1e-3  # a different move, measured apart

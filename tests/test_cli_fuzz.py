@@ -104,6 +104,7 @@ COMMANDS = {
     "import": [_opt("--topic", ["/tr400/joint_trajectory", "/nope"]), _opt("--out", OUTPUTS)],
     "urdf": [_opt("--out", OUTPUTS), _opt("--scene", OUTPUTS)],
     "mcap-info": [_flag("--json")],
+    "film": [_opt("--executed", INPUTS), _opt("--frame", ["0,0,0,0,0,0", "abc", "nan,0,0,0,0,0"]), _opt("--png", OUTPUTS)],
     "sensor-table": [],
     "sweep-speed": [_opt("--operator", ["line", "nope"] + INPUTS), _num("--tol", ["0.5"]), _opt("--preset", PRESETS)],
     "sweep": [_opt("--grid", ["duration=0.02", "hydraulics.beta=5e8,1e9", "x=1", "nope"]),
@@ -112,10 +113,10 @@ COMMANDS = {
     "regress": [_opt("--junit", OUTPUTS), _opt("--json", OUTPUTS), _opt("--out-dir", OUTPUTS),
                 _opt("--only", ["s", "x"]), _opt("--tag", ["fast", "x"])],
 }
-POSITIONAL = {"playback": INPUTS, "recover": INPUTS, "export": INPUTS, "import": INPUTS, "mcap-info": INPUTS, "analyze": ["5.3", "8.4", "9.9", ""], "regress": INPUTS}
+POSITIONAL = {"playback": INPUTS, "recover": INPUTS, "export": INPUTS, "import": INPUTS, "mcap-info": INPUTS, "film": INPUTS, "analyze": ["5.3", "8.4", "9.9", ""], "regress": INPUTS}
 DURATION = {"record", "step", "demo", "sweep-speed", "sweep"}
 # what a command reads: positional and these flags
-INPUT_FLAGS = {"--operator", "--tool", "--scenario"}
+INPUT_FLAGS = {"--operator", "--tool", "--scenario", "--executed"}
 
 
 @st.composite
@@ -212,6 +213,6 @@ def test_fuzz_draws_cover_every_command():
     from trainer.cli import build_parser
 
     sub = next(a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
-    mine = set(sub.choices) - {"film"}  # (film joins with issue 19)
+    mine = set(sub.choices)
     assert mine <= set(COMMANDS), mine - set(COMMANDS)
     assert np.all([c in COMMANDS for c in HEAVY])

@@ -36,7 +36,7 @@ class AppModel:
         self.library = ProgramLibrary(autosave_dir)
         self.recovery = Recovery(self.library)
         self.run = RunControl(cfg, self.library, self.recovery, budget_s=budget_s, clock=clock)
-        self.planner = Planner(self.run.cfg)
+        self.planner = Planner(self.run.cfg, where=lambda: self.run.robot_theta)
         self.view = RunView(self.run)
 
     # ---- read-only state (the run's) ----

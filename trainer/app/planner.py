@@ -15,12 +15,18 @@ from trainer.errors import TrainerError
 class Planner:
     """``request(program, **kw)`` → ``concurrent.futures.Future`` of a plan (or ``(plan, PlanView)``)."""
 
-    def __init__(self, cfg):
+    def __init__(self, cfg, where=None):
         self.cfg = cfg
+        self.where = where  # () -> the robot's joint angles now (rad), or None at home
         self.pool = None
 
     def defaults(self, kw: dict) -> dict:
+        """The run's arm and hydraulics, and the approach's start: where the last run left the robot."""
         kw.setdefault("arm", self.cfg.arm)
+        if self.where is not None and "start" not in kw:
+            theta = self.where()
+            if theta is not None:
+                kw["start"] = list(theta)
         if hasattr(self.cfg, "hydraulics"):
             kw.setdefault("hydraulics", self.cfg.hydraulics)
         return kw

@@ -82,6 +82,7 @@ class RunControl:
         self.duration: float | None = None
         self.messages: collections.deque[Message] = collections.deque()
         self.last_result = None
+        self.robot_theta = None  # where the last run left the robot (θ1…θ5, rad); None: at home
         self._rtf = collections.deque()
         self._count = 0
         self.max_tick_wall_s = 0.0
@@ -288,6 +289,7 @@ class RunControl:
         self.state = RunState.FINISHED
         if s is None:
             return
+        self.robot_theta = [float(v) for v in s.joint_state()[0]]  # the next playback's approach starts here
         try:
             res = s.result()
         except Exception as exc:
