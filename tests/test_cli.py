@@ -22,12 +22,19 @@ def test_help_lists_every_subcommand_module():
 
     import trainer.cli as cli
 
+    import argparse
+    import importlib
+
     res = run("--help")
     assert res.returncode == 0
     modules = [m.name for m in pkgutil.iter_modules(cli.__path__) if not m.name.startswith("_")]
     assert len(modules) > 5
-    listed = res.stdout.replace("_", "-")
-    missing = [m for m in modules if m.replace("_", "-") not in listed]
+    missing = []
+    for m in modules:  # the command each module registers (its name may differ from the module's)
+        scratch = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(f"trainer.cli.{m}").register(scratch)
+        missing += [f"{m}: {name}" for name in scratch.choices if name not in res.stdout]
+        assert scratch.choices, f"{m} registers no command"
     assert not missing, f"subcommands missing from --help: {missing}"
 
 
