@@ -326,3 +326,19 @@ def test_playback_approaches_from_where_the_last_run_left_the_robot(model):
     np.testing.assert_allclose(plan.approach.sample(0.0)[0], left, atol=1e-9)
     home_plan = model.plan_playback(program, start=list(model.cfg.arm.home))
     assert abs(plan.approach_s - home_plan.approach_s) > 1e-3  # a different move, measured apart
+
+
+def test_the_parameter_set_reaches_every_run(model):
+    # Issue 21: --params in the GUI: the identified set's overrides are in the next run's config.
+    from trainer.parameter_sets import overrides
+
+    printed = model.run.run_config()
+    model.set_params("identified")
+    ident = model.run.run_config(preset="5")
+    changed = overrides("identified")
+    assert changed, "the identified set overrides something"
+    assert ident.hydraulics.beta != printed.hydraulics.beta or ident.sim.dt != printed.sim.dt
+    assert ident.control.preset == "5"
+    with pytest.raises(Exception):
+        model.set_params("nope")
+    assert model.run.params == "identified"

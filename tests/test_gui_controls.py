@@ -151,3 +151,14 @@ def test_startup_draws_the_robot_first_then_opens_the_main_window(qtbot, tmp_pat
     assert isinstance(win, MainWindow) and win.isVisible() and not start.isVisible()
     win.ask_unsaved = lambda n: "discard"
     win.close()
+
+
+def test_the_parameter_set_is_chosen_in_the_record_panel(window):
+    box = window.record_panel.params
+    assert [box.itemText(i) for i in range(box.count())] == ["printed", "identified"]
+    assert box.toolTip()
+    box.setCurrentText("identified")
+    assert window.model.run.params == "identified"
+    assert window.model.run.run_config().sim.dt == 0.0005  # the identified set's hardware timing
+    box.setCurrentText("printed")
+    assert window.model.run.params == "printed"

@@ -269,7 +269,8 @@ class MainWindow(QtWidgets.QMainWindow):
                              (lib.save_requested, self._save_clicked), (lib.save_as_requested, self._save_as_clicked),
                              (lib.export_requested, self._export_clicked), (lib.rename_requested, self._rename),
                              (lib.delete_requested, self.delete_program),
-                             (self.speed.currentIndexChanged, self._speed_changed)):
+                             (self.speed.currentIndexChanged, self._speed_changed),
+                             (rp.params.currentTextChanged, self.model.set_params)):
             signal.connect(slot)
         self._show_gains(rp.preset.currentText())
 

@@ -279,6 +279,12 @@ class RecordPanel(QtWidgets.QWidget):
         self.preset.setToolTip("The servo controllers: 1–6 Table A4.1, zn-* Ziegler–Nichols, fb-* with "
                                "pressure and velocity feedback (8.4; fb-pi follows the fastest strokes)")
         form.addRow("controller preset", self.preset)
+        self.params = QtWidgets.QComboBox()
+        self.params.addItems(["printed", "identified"])
+        self.params.setToolTip("The model's parameter set for record and playback: printed (the dissertation's "
+                               "constants) or identified (fitted so that Table A4.1 behaves as the experiments "
+                               "did; docs/fidelity.md); as --params on the command line")
+        form.addRow("parameter set", self.params)
         self.rate = QtWidgets.QDoubleSpinBox()
         self.rate.setRange(1.0, 1000.0)
         self.rate.setValue(80.0)

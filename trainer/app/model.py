@@ -109,6 +109,10 @@ class AppModel:
         apply_gains(self.run.session, gains)
 
     # ---- planning ----
+    def set_params(self, name: str) -> None:
+        """The parameter set (``printed`` or ``identified``) the next runs start from."""
+        self.run.set_params(name)
+
     def plan_playback(self, program, **kw):
         """A playback plan for ``program`` on this thread (``trainer.playback.plan_playback`` keywords)."""
         return self.planner.plan_now(program, **kw)

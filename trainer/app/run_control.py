@@ -83,6 +83,7 @@ class RunControl:
         self.messages: collections.deque[Message] = collections.deque()
         self.last_result = None
         self.robot_theta = None  # where the last run left the robot (θ1…θ5, rad); None: at home
+        self.params = "printed"  # the parameter set every run starts from (trainer/parameter_sets)
         self._rtf = collections.deque()
         self._count = 0
         self.max_tick_wall_s = 0.0
@@ -97,8 +98,23 @@ class RunControl:
             raise ConfigError(f"speed must be positive, got {rate:g}")
         self.rate = rate
 
+    def set_params(self, name: str) -> None:
+        """The parameter set of the next runs: ``printed`` (the dissertation's constants) or
+        ``identified`` (fitted to Appendix A4's experiments), as ``--params`` on the command line."""
+        from trainer.parameter_sets import overrides as set_overrides
+
+        set_overrides(name)  # an unknown name is refused here, not at the next Start
+        self.params = name
+
     def run_config(self, preset: str | None = None, overrides=()) -> Config:
+        from trainer.parameter_sets import overrides as set_overrides
+
         cfg = clone(self.cfg)
+        if self.params != "printed":
+            from trainer.config import apply_override
+
+            for o in set_overrides(self.params):
+                apply_override(cfg, o)
         if preset is not None:
             if not hasattr(cfg, "control"):
                 raise ConfigError("controller presets need the control section (trainer.engine.control)")
