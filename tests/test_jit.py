@@ -41,7 +41,10 @@ try:
     r = s.run(1.5)
 finally:
     s.close()
-plan = plan_playback(r.program, frame=frame_from_flag("0.05,0,-0.05,0,5,0"), arm=cfg.arm, hydraulics=cfg.hydraulics)
+# timing pinned: the default for a program with a trigger became `process` (issue 19), a change of
+# timing, not of the engine's numbers
+plan = plan_playback(r.program, frame=frame_from_flag("0.05,0,-0.05,0,5,0"), timing="recorded", arm=cfg.arm,
+                     hydraulics=cfg.hydraulics)
 p = playback_run(cfg, plan)
 print(_jit.ENABLED, digest(r.telemetry.snapshot().data, r.program.position, r.program.joints),
       digest(p.telemetry.snapshot().data, p.program.position))
