@@ -58,3 +58,18 @@ def test_a_program_without_trigger_plays_at_its_recorded_timing_by_default(recor
     prog.spray = None
     plan = plan_playback(prog, arm=cfg.arm, hydraulics=cfg.hydraulics)
     assert plan.figures["timing"] == "recorded"
+
+
+@pytest.mark.slow
+def test_a_program_cut_off_mid_stroke_stops_spraying_when_it_ends():
+    # Found by hand: a recording stopped while the gun sprays; the robot settles at the program's end
+    # after its trajectory, and the gun must not keep painting that point (the coat was 37 % off).
+    cfg = make_config()
+    res = record_run(cfg, Zigzag(), duration=2.0)
+    assert res.program.spray[-1] > 0  # it ends spraying
+    plan = plan_playback(res.program, frame=frame_from_flag("0.05,0.05,0,0,0,5"), arm=cfg.arm,
+                         hydraulics=cfg.hydraulics)
+    run = playback_run(cfg, plan)
+    rep = paint_playback(plan, res.program, run, cfg.paint)
+    assert rep["spray_on_s"] == pytest.approx(res.report["spray_on_s"], rel=0.05)
+    assert rep["film_diff_rms_rel"] < 0.05

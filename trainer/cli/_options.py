@@ -136,3 +136,18 @@ class reporting:
 
             print(f"tr400: could not write --report {self.args.report}: {werr}", file=sys.stderr)
         return False
+
+
+def print_run_tail(rep: dict, written: str) -> None:
+    """The last lines of a record or playback summary: the coat, a protective stop, where the
+    program (``written`` names it) and the MCAP log went."""
+    if rep.get("film_mean_m") is not None:
+        from trainer.paint.report import film_line
+
+        print(film_line(rep))
+    if rep.get("stop_reason"):
+        print(f"  PROTECTIVE STOP at {rep['stop_time_s']:.3f} s: {rep['stop_reason']}")
+    if rep.get("out"):
+        print(f"  {written} written to {rep['out']}")
+    if rep.get("mcap"):
+        print(f"  MCAP log written to {rep['mcap']}")

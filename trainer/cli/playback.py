@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, reporting
+from trainer.cli._options import add_common, add_preset, check_args_outputs, config_from_args, print_run_tail, reporting
 from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
@@ -138,13 +138,4 @@ def _print(r: dict) -> None:
         print("  NOT OK: " + "; ".join(r.get("not_ok", [])))
     elif r.get("ok"):
         print("  ok: within every tolerance")
-    if r.get("film_mean_m") is not None:
-        from trainer.paint.report import film_line
-
-        print(film_line(r))
-    if r.get("stop_reason"):
-        print(f"  PROTECTIVE STOP at {r['stop_time_s']:.3f} s: {r['stop_reason']}")
-    if r.get("out"):
-        print(f"  executed program written to {r['out']}")
-    if r.get("mcap"):
-        print(f"  MCAP log written to {r['mcap']}")
+    print_run_tail(r, "executed program")

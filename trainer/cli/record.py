@@ -5,7 +5,7 @@ import os
 import signal
 import sys
 
-from trainer.cli._options import add_common, add_preset, check_args_outputs, check_duration, config_from_args, reporting
+from trainer.cli._options import add_common, add_preset, check_args_outputs, check_duration, config_from_args, print_run_tail, reporting
 from trainer.cli._progress import RunProgress, add_quiet
 from trainer.cli.mcap_info import add_mcap, mcap_observers
 
@@ -157,13 +157,4 @@ def _print(rep: dict) -> None:
           f"max {mm('recording_position_error_max_m')}")
     if rep.get("max_pressure_pa") is not None:
         print(f"  pressures: {rep['min_pressure_pa'] / 1e5:.1f} .. {rep['max_pressure_pa'] / 1e5:.1f} bar")
-    if rep.get("film_mean_m") is not None:
-        from trainer.paint.report import film_line
-
-        print(film_line(rep))
-    if rep.get("stop_reason"):
-        print(f"  PROTECTIVE STOP at {rep['stop_time_s']:.3f} s: {rep['stop_reason']}")
-    if rep.get("out"):
-        print(f"  program written to {rep['out']}")
-    if rep.get("mcap"):
-        print(f"  MCAP log written to {rep['mcap']}")
+    print_run_tail(rep, "program")

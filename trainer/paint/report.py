@@ -54,7 +54,10 @@ def executed_spray(plan, program, t, rate_hz: float | None = None) -> np.ndarray
     s = plan.trajectory.path_state(t)[0]
     tp = plan.prepared.t0 + np.asarray(s, dtype=float)
     i = np.clip(np.searchsorted(program.t, tp + 1e-9, side="right") - 1, 0, len(program.t) - 1)
-    return np.asarray(program.spray, dtype=float)[i]
+    # the program ends with its trajectory: the gun is off while the robot settles after it
+    # (a program cut off mid-stroke would otherwise keep spraying onto its last point)
+    done = t > float(plan.trajectory.duration) + 1e-9
+    return np.where(done, 0.0, np.asarray(program.spray, dtype=float)[i])
 
 
 def playback_film_report(program, executed, params: PaintParams) -> dict:
