@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 from trainer.cli._options import add_common, check_args_outputs, config_from_args, maybe_report
+from trainer.cli._progress import add_quiet
 
 
 def register(sub) -> None:
@@ -12,6 +13,7 @@ def register(sub) -> None:
     p.add_argument("--figures", metavar="DIR", help="draw the seed's figures from the models as PNG into DIR")
     p.add_argument("--fidelity", metavar="MD", help="write the fidelity page (Markdown), e.g. docs/fidelity.md")
     add_common(p)
+    add_quiet(p)
     p.set_defaults(func=run)
 
 
@@ -43,7 +45,13 @@ def run(args) -> int:
     if args.figures:
         from trainer.studies.seed_figures import write_all
 
-        paths = write_all(cfg, args.figures, log)
+        from trainer.cli._progress import bar
+
+        progress = bar(len(FIGURE_FILES), "figures", args, unit="figure")
+        try:
+            paths = write_all(cfg, args.figures, log if progress.disable else progress.write, done=progress.update)
+        finally:
+            progress.close()
         print(f"{len(paths)} figures written to {args.figures}")
     if args.fidelity:
         from trainer.files.atomic import atomic_write_text

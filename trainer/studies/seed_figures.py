@@ -342,17 +342,20 @@ def table_a5_6(cfg: Config, outdir: str) -> str:
     return path
 
 
-def write_all(cfg: Config, outdir: str, log=None) -> list[str]:
-    """Every figure above into ``outdir`` (created if missing); returns the paths."""
+def write_all(cfg: Config, outdir: str, log=None, done=None) -> list[str]:
+    """Every figure above into ``outdir`` (created if missing); returns the paths. ``done(n)``, if
+    given, is told how many figures each group wrote (a progress bar)."""
     os.makedirs(outdir, exist_ok=True)
-    paths = step_figures(outdir, log)
-    paths.append(fig_a3_1(cfg, outdir))
-    paths.append(table_a5_4(cfg, outdir))
-    paths.append(table_a5_2(cfg, outdir))
-    paths += radial_mappings(cfg, outdir)
-    paths += inversion_error_figures(cfg, outdir)
-    paths.append(table_a5_6(cfg, outdir))
-    paths += analysis_figures(cfg, outdir)
+    paths: list[str] = []
+    groups = (lambda: step_figures(outdir, log), lambda: [fig_a3_1(cfg, outdir)],
+              lambda: [table_a5_4(cfg, outdir)], lambda: [table_a5_2(cfg, outdir)],
+              lambda: radial_mappings(cfg, outdir), lambda: inversion_error_figures(cfg, outdir),
+              lambda: [table_a5_6(cfg, outdir)], lambda: analysis_figures(cfg, outdir))
+    for group in groups:
+        new = group()
+        paths += new
+        if done is not None:
+            done(len(new))
     return paths
 
 
