@@ -68,6 +68,10 @@ def run(seconds: float, every: float, journal: bool, warmup: float) -> dict:
         w0 = time.perf_counter()
         t = 0.0
         base = None
+        from trainer.cli._progress import bar
+
+        progress = bar(round(seconds), "simulated", unit="s")  # on a terminal only (stderr)
+        say = print if progress.disable else progress.write
         while t < seconds - 1e-9:
             t = min(seconds, t + every)
             # control_step directly: Session.run() ends with result(), which builds the whole
@@ -81,7 +85,9 @@ def run(seconds: float, every: float, journal: bool, warmup: float) -> dict:
             curve.append((round(s.t, 3), round(m, 2), round(time.perf_counter() - w0, 1)))
             if base is None and s.t >= warmup - 1e-9:
                 base = (s.t, m)
-            print(f"  t = {s.t:8.1f} s simulated   RSS {m:8.1f} MB   wall {time.perf_counter() - w0:7.1f} s", flush=True)
+            say(f"  t = {s.t:8.1f} s simulated   RSS {m:8.1f} MB   wall {time.perf_counter() - w0:7.1f} s")
+            progress.update(round(s.t) - progress.n)
+        progress.close()
         end_t, end_m = s.t, curve[-1][1]
         samples = len(s.recorder)
         store_mb = sum(b.nbytes for b in s.recorder._store._done) / 2**20 + s.recorder._store._raw.nbytes / 2**20
