@@ -112,3 +112,14 @@ def test_engine_errors_speak_the_engines_names_and_the_cli_says_its_flags(args, 
     res = run(*args)
     assert res.returncode == 2
     assert res.stderr.count("\n") == 1 and flag in res.stderr
+
+
+def test_playback_takes_a_csv_as_another_tool_prints_it(tmp_path):
+    csv = tmp_path / "other.csv"
+    csv.write_text("t, x, y, z, qx, qy, qz, qw\r\n0.0, 0.0, 0.30, 1.75, 0, 0, 0, 1\r\n"
+                   "0.5, 0.05, 0.30, 1.75, 0, 0, 0, 1\r\n1.0, 0.10, 0.30, 1.75, 0, 0, 0, 1\r\n")
+    res = run("playback", str(csv))
+    assert res.returncode == 0, res.stderr
+    assert "of program in" in res.stdout
+    missing = run("playback", str(tmp_path / "typo.csv"))
+    assert missing.returncode == 2 and "cannot read program" in missing.stderr

@@ -73,3 +73,19 @@ def test_a_program_cut_off_mid_stroke_stops_spraying_when_it_ends():
     rep = paint_playback(plan, res.program, run, cfg.paint)
     assert rep["spray_on_s"] == pytest.approx(res.report["spray_on_s"], rel=0.05)
     assert rep["film_diff_rms_rel"] < 0.05
+
+
+@pytest.mark.slow
+def test_a_program_without_a_trigger_paints_only_while_it_plays(tmp_path):
+    # The gun is assumed on for a program without a trigger — while the program plays, not while
+    # the robot settles at its end (a CSV from another tool has no trigger: its coat was 39 % off).
+    cfg = make_config()
+    res = record_run(cfg, Zigzag(), duration=2.0)
+    prog = copy.deepcopy(res.program)
+    prog.spray = None
+    plan = plan_playback(prog, arm=cfg.arm, hydraulics=cfg.hydraulics)
+    run = playback_run(cfg, plan)
+    rep = paint_playback(plan, prog, run, cfg.paint)
+    assert rep["spray_assumed"]
+    assert rep["spray_on_s"] == pytest.approx(prog.duration, abs=0.05)
+    assert rep["film_diff_rms_rel"] < 0.05

@@ -30,7 +30,7 @@ def run(args) -> int:
     from trainer.errors import ConfigError
     from trainer.exchange import ros2
     from trainer.files.atomic import atomic_write_bytes
-    from trainer.files.motion_file import load_program
+    from trainer.files.motion_file import load_operator_file
     from trainer.playback import plan_playback
 
     if args.format == "ros2-bag":  # a folder: the policy's file checks do not apply
@@ -52,7 +52,7 @@ def run(args) -> int:
     from trainer.playback.retime import DEFAULT_TIMING
 
     cfg = config_from_args(args)
-    program = load_program(args.program)
+    program = load_operator_file(args.program, "program")  # a motion file or a CSV
     timing = args.timing or DEFAULT_TIMING
     plan = plan_playback(program, timing=timing, velocity_scale=args.velocity_scale, arm=cfg.arm,
                          hydraulics=cfg.hydraulics)

@@ -68,7 +68,7 @@ def run(args) -> int:
 
 def _run(args, report: dict) -> int:
     from trainer.engine.faults import parse_fault
-    from trainer.files.motion_file import load_program, save_program
+    from trainer.files.motion_file import load_operator_file, save_program
     from trainer.playback import frame_from_flag, plan_playback
     from trainer.playback.run import playback_run
 
@@ -81,7 +81,7 @@ def _run(args, report: dict) -> int:
     faults = [parse_fault(f) for f in args.fault]
     B = frame_from_flag(args.frame) if args.frame is not None else None
     F = _tool(args.tool) if args.tool is not None else None
-    program = load_program(args.program)
+    program = load_operator_file(args.program, "program")  # a motion file or a CSV, told apart by content
     if len(program) < MIN_SAMPLES:
         raise PlaybackError(f"{args.program}: {len(program)} sample(s); playback needs at least {MIN_SAMPLES} "
                             "(a start and an end; two play as a straight move)")

@@ -764,10 +764,11 @@ def import_csv(path, **kw) -> MotionProgram:
     return parse_csv_bytes(read_limited(path, "CSV file"), str(path), **kw)
 
 
-def load_operator_file(path) -> MotionProgram:
-    """An operator motion for record mode: a motion file or a CSV, told apart by content
-    (a JSON object starts with ``{``). MotionFileError on anything wrong."""
-    return parse_operator_bytes(read_limited(path, "operator file"), str(path))
+def load_operator_file(path, what: str = "operator file") -> MotionProgram:
+    """An operator motion for record mode, or a program to play back (``what`` names it in
+    messages): a motion file or a CSV, told apart by content (a JSON object starts with ``{``).
+    MotionFileError on anything wrong."""
+    return parse_operator_bytes(read_limited(path, what), str(path))
 
 
 def parse_operator_bytes(data: bytes, source="<operator>") -> MotionProgram:

@@ -45,18 +45,18 @@ def executed_spray(plan, program, t, rate_hz: float | None = None) -> np.ndarray
     at the path position the plan is at (the path parameter is the recorded time,
     ``trainer.playback.prepare``). The executed program's time starts at its first sample after
     the approach (``trainer.playback.run.executed_program``; samples at k/rate_hz)."""
-    if program.spray is None:
-        return None
     t = np.asarray(t, dtype=float)
     approach = float(getattr(plan, "approach_s", 0.0) or 0.0)
     if approach > 0 and rate_hz:
         t = t + (math.ceil((approach - 1e-9) * rate_hz) / rate_hz - approach)
+    # the program ends with its trajectory: the gun is off while the robot settles after it
+    # (a program cut off mid-stroke, or one without a trigger, would keep spraying its last point)
+    done = t > float(plan.trajectory.duration) + 1e-9
+    if program.spray is None:  # no trigger: the gun is taken as on while the program plays
+        return np.where(done, 0.0, 1.0)
     s = plan.trajectory.path_state(t)[0]
     tp = plan.prepared.t0 + np.asarray(s, dtype=float)
     i = np.clip(np.searchsorted(program.t, tp + 1e-9, side="right") - 1, 0, len(program.t) - 1)
-    # the program ends with its trajectory: the gun is off while the robot settles after it
-    # (a program cut off mid-stroke would otherwise keep spraying onto its last point)
-    done = t > float(plan.trajectory.duration) + 1e-9
     return np.where(done, 0.0, np.asarray(program.spray, dtype=float)[i])
 
 
