@@ -71,7 +71,7 @@ def run(seconds: float, every: float, journal: bool, warmup: float) -> dict:
         from trainer.cli._progress import bar
 
         progress = bar(round(seconds), "simulated", unit="s")  # on a terminal only (stderr)
-        say = print if progress.disable else progress.write
+        say = (lambda line: print(line, flush=True)) if progress.disable else progress.write
         while t < seconds - 1e-9:
             t = min(seconds, t + every)
             # control_step directly: Session.run() ends with result(), which builds the whole

@@ -107,20 +107,16 @@ class RunControl:
         self.params = name
 
     def run_config(self, preset: str | None = None, overrides=()) -> Config:
+        from trainer.config import apply_override
         from trainer.parameter_sets import overrides as set_overrides
 
         cfg = clone(self.cfg)
-        if self.params != "printed":
-            from trainer.config import apply_override
-
-            for o in set_overrides(self.params):
-                apply_override(cfg, o)
+        for o in set_overrides(self.params):  # none for the printed set
+            apply_override(cfg, o)
         if preset is not None:
             if not hasattr(cfg, "control"):
                 raise ConfigError("controller presets need the control section (trainer.engine.control)")
             cfg.control.preset = str(preset)
-        from trainer.config import apply_override
-
         for a in overrides:
             apply_override(cfg, a)
         return cfg
