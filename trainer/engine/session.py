@@ -29,8 +29,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from robot_models import tr400
+from robot_models import _jit, tr400
 from robot_models.errors import SensorRangeError, SingularityError
+from robot_models.hydraulics import S_P1
 
 from trainer.config import Config
 from trainer.errors import ConfigError
@@ -45,6 +46,12 @@ from trainer.engine.telemetry import COLUMNS, Telemetry, col, cols
 _P_SLICE = slice(col("p1"), col("d6") + 1)
 _RAD_COL = col("radial_dev")
 _MARKER_SLICE = slice(col("marker_x"), col("marker_x") + 3)
+_TOOL_SLICE = slice(col("tool_x"), col("tool_x") + 3)
+_PATH_COL = col("path_err")
+_E_SLICE = cols("e", 5)
+_STATE_SLICE = slice(col("theta1"), col("dtheta5") + 1)
+_PRESSURE_SLICE = slice(col("pa1"), col("pb5") + 1)
+_U_SLICE = cols("u", 5)
 assert COLUMNS[1:13] == [f"p{i}" for i in range(1, 7)] + [f"d{i}" for i in range(1, 7)]
 assert COLUMNS[13:] == (["e1", "e2", "e3", "e4", "e5"] + [f"theta{i}" for i in range(1, 6)]
                         + [f"dtheta{i}" for i in range(1, 6)] + [f"pa{i}" for i in range(1, 6)]
@@ -118,7 +125,8 @@ class Session:
         self._u = [0.0] * 5
         self._u_cmd = self._u  # the controller's command; _u is what the spools do (faults may differ)
         self._e = np.zeros(5)
-        self._p_meas = None
+        self._p_meas = None  # the pressure readings of the last step, unless they are in bank.state:
+        self._readings_in_state = False  # ... (bank.readings(): the state's, not a fault's)
         self._stats = _Stats()
         #: whether the period's physics steps go through the hooks of faults and probes
         #: (per-model calls) or through :func:`trainer.engine.servo_step.servo_step` (one call)
@@ -195,7 +203,8 @@ class Session:
         th = self.measured_theta()
         inv_ks = self.bank.inv_ks[2]
         if inv_ks:
-            p = self._p_meas if self._p_meas is not None else self.bank.pressures
+            p = (self._p_meas if self._p_meas is not None else
+                 self.bank.readings() if self._readings_in_state else self.bank.pressures)
             D3 = self.bank.servos[2].geometry(float(th[2]))[2]
             q3 = D3 * (float(p[2][0]) - float(p[2][1])) * inv_ks
             th[2] -= q3
@@ -220,9 +229,12 @@ class Session:
             return self._protective_stop(StopEvent(t, str(exc), "sensor"))
         if not all(map(math.isfinite, e)):
             return self._protective_stop(StopEvent(t, "non-finite joint error", "non-finite"))
-        ev = self.supervisor.check(t, theta, dtheta, self.bank.pressure_list())
-        if ev is None:
-            ev = self.supervisor.check_devices(t, self._u_cmd, self._u, self._p_meas)
+        if self._p_meas is None and self._readings_in_state:  # the bank's state holds the readings
+            ev = self.supervisor.check_state(t, theta, dtheta, self.bank.state, self._u_cmd, self._u)
+        else:
+            ev = self.supervisor.check(t, theta, dtheta, self.bank.pressure_list())
+            if ev is None:
+                ev = self.supervisor.check_devices(t, self._u_cmd, self._u, self._p_meas)
         if ev is None and self.bank.supply_pressure < 0.5 * self.supply_nominal:
             ev = StopEvent(t, f"supply pressure lost ({self.bank.supply_pressure / 1e5:.1f} bar of "
                               f"{self.supply_nominal / 1e5:.0f} bar)", "supply")
@@ -325,7 +337,7 @@ class Session:
             (t1, w1, _, _), (t2, w2, _, _), (q3, w3, _, _), (t4, w4, _, _), (t5, w5, _, _) = get_states(
                 robot, ji, physicsClientId=client)
             t3, w3 = t2 + q3, w2 + w3  # q_to_theta: θ3 = q2 + q3 (ArmSim.read_state_lists)
-        self._p_meas = bank.readings()
+        self._p_meas, self._readings_in_state = None, True  # in bank.state (bank.readings())
         self._u_cmd = self._u = ctrl.last_command()
         self.steps, self.t = steps, steps * dt
         self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
@@ -345,28 +357,33 @@ class Session:
         self.recorder.add(self.t, self.recording_theta(), D, C_true, joints=self.measured_theta())
 
     def _telemetry_row(self) -> None:
-        """One telemetry row (the layout of ``telemetry.COLUMNS``), built as one list of floats
-        and written with one assignment. Values a reference does not provide (no sensor in
-        playback, no marker yet) keep the previous row's."""
+        """One telemetry row (the layout of ``telemetry.COLUMNS``), written slice by slice into the
+        scratch row and committed. Values a reference does not provide (no sensor in playback, no
+        marker yet) keep the previous row's."""
         tel = self.telemetry
         r = tel.row
         ref = self.reference
+        stats = self._stats
+        r[0] = self.t
         reading = ref.sensor_reading()
         if reading is not None:
             p, d = reading
             rad = max(math.hypot(p[0], p[1]), math.hypot(p[2], p[3]))
-            self._stats.deviation(rad, abs(p[4]))
-            pd = [*p, *d]
-        else:
-            pd, rad = r[_P_SLICE].tolist(), r[_RAD_COL]
+            stats.deviation(rad, abs(p[4]))
+            r[_P_SLICE] = [*p, *d]
+            r[_RAD_COL] = rad
+        r[_E_SLICE] = self._e
+        r[_STATE_SLICE] = self._th + self._dth
+        P = _jit.floats(self.bank.state, S_P1, S_P1 + 10)  # p1 ×5, p2 ×5: the columns pa1…pb5
+        r[_PRESSURE_SLICE] = P
+        stats.pressure_range(min(P), max(P))
+        r[_U_SLICE] = self._u
         C = ref.C
-        marker = C[:3, 3].tolist() if C is not None else r[_MARKER_SLICE].tolist()
-        bank = self.bank
-        P1, P2 = bank.chamber_pressures()
-        self._stats.pressure_lists(P1, P2)
+        if C is not None:
+            r[_MARKER_SLICE] = C[:3, 3]
         S0, S1, S2 = self.true_sensor_rows()
-        r[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P1, *P2, *self._u, *marker,
-                S0[3], S1[3], S2[3], ref.path_error, rad]
+        r[_TOOL_SLICE] = S0[3], S1[3], S2[3]
+        r[_PATH_COL] = ref.path_error
         tel.commit()
 
     def _protective_stop(self, ev: StopEvent) -> bool:
@@ -466,10 +483,12 @@ class _Stats:
         self.p_max = max(self.p_max, float(P.max()))
         self.p_min = min(self.p_min, float(P.min()))
 
-    def pressure_lists(self, P1: list, P2: list) -> None:
-        """:meth:`pressure` for the chamber pressures as two lists of floats (Pa)."""
-        self.p_max = max(self.p_max, max(P1), max(P2))
-        self.p_min = min(self.p_min, min(P1), min(P2))
+    def pressure_range(self, lo: float, hi: float) -> None:
+        """:meth:`pressure` for the lowest and highest chamber pressure of a period (Pa)."""
+        if hi > self.p_max:
+            self.p_max = hi
+        if lo < self.p_min:
+            self.p_min = lo
 
     def figures(self) -> dict:
         return {
