@@ -256,6 +256,31 @@ def inner_command(theta, dtheta, pm, o, CS, IP):
             _servo_command(CS, IP, 3), _servo_command(CS, IP, 4))
 
 
+# Columns of the feed-forward plan (ServoController.feedforward_plan), one row per servo: the
+# displacement D(θ) (is cylinder, A·a or D), the valve's kv, "fb" and its gv, gτ, "table" on
+# servos 1–3 and its ct.
+F_CYL, F_DISP, F_KV, F_FB, F_GV, F_GTAU, F_TABLE, F_CT = range(8)
+
+
+@jit
+def valve_feedforward(theta, dtheta_ref, tau_ref, FP, out):
+    """The valve feed-forward of :meth:`ServoController.feedforward` into ``out`` (5): per servo
+    u = D(θ)·θ̇_ref/kv (A3.14), (A3.21), D(θ) = A·a·cos θ or the vane's D, + gv·θ̇_ref + gτ·τ_ref
+    (8.4) for "fb", + ct·τ_ref/D (A4.1) for "table"; ``theta`` rad, ``dtheta_ref`` rad/s,
+    ``tau_ref`` N m (5 each), ``FP`` the plan (columns ``F_*``)."""
+    for j in range(5):
+        r = FP[j]
+        D = r[F_DISP] * math.cos(theta[j]) if r[F_CYL] != 0.0 else r[F_DISP]
+        w = dtheta_ref[j]
+        tq = tau_ref[j]
+        u = D * w / r[F_KV]
+        if r[F_FB] != 0.0:
+            u += r[F_GV] * w + r[F_GTAU] * tq
+        elif r[F_TABLE] != 0.0 and D != 0.0:
+            u += r[F_CT] * tq / D
+        out[j] = u
+
+
 def _pressure_steps(period: float, dt: float) -> int:
     """Physics steps per ``control.pressure_period`` (0: the period is off)."""
     if not period:
@@ -343,14 +368,23 @@ class ServoController:
         #: loop's and the pressure period's steps) and the positional loop's (``Q_*``)
         self.inner_plan = _jit.table(rows)
         self.positional_plan = _jit.table(pos)
+        #: per servo the feed-forward's constants (columns ``F_*``, :func:`valve_feedforward`)
+        self.feedforward_plan = _jit.table(
+            [[1.0 if self._is_cyl[j] else 0.0, self._disp[j], self._servos[j].params.kv,
+              1.0 if g.kind == "fb" else 0.0, g.g_v, g.g_tau, 1.0 if g.kind == "table" and j < 3 else 0.0, g.ct]
+             for j, g in enumerate(gains)])
 
-    def set_error(self, e, u_ff=None) -> None:
-        """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)
-        (:func:`positional_update`)."""
+    def _replan_if_changed(self) -> None:
+        """:meth:`_plan` again if a gain was swapped in by assignment to :attr:`gains`."""
         planned, gains = self._planned, self.gains
         if (gains[0] is not planned[0] or gains[1] is not planned[1] or gains[2] is not planned[2]
                 or gains[3] is not planned[3] or gains[4] is not planned[4]):
             self._plan()
+
+    def set_error(self, e, u_ff=None) -> None:
+        """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)
+        (:func:`positional_update`)."""
+        self._replan_if_changed()
         positional_update(_jit.vector(e), _ZERO5 if u_ff is None else _jit.vector(u_ff), self.state,
                           self.positional_plan, self.T, self.params.anti_windup)
 
@@ -390,25 +424,12 @@ class ServoController:
         velocity feedback gv·θ̇_ref and the torque feedback gτ·τ_ref of (8.4) ("fb"), or
         ct·Δp_ref of (A4.1) ("table"). ``theta`` rad, ``dtheta_ref`` rad/s, ``tau_ref`` N m
         (the torque the reference motion needs, e.g. M(θ)·θ̈_ref; default 0).
+        (:func:`valve_feedforward` with :attr:`feedforward_plan`.)
         """
-        out = np.zeros(5)
-        # plain floats: this runs every 1 ms step of a playback
-        th = theta.tolist() if isinstance(theta, np.ndarray) else [float(v) for v in theta]
-        wr = dtheta_ref.tolist() if isinstance(dtheta_ref, np.ndarray) else [float(v) for v in dtheta_ref]
-        tr = ([0.0] * 5 if tau_ref is None else
-              tau_ref.tolist() if isinstance(tau_ref, np.ndarray) else [float(v) for v in tau_ref])
-        cos, disp, is_cyl = math.cos, self._disp, self._is_cyl
-        for j, g in enumerate(self.gains):
-            sv = self._servos[j]
-            D = disp[j] * cos(th[j]) if is_cyl[j] else disp[j]  # D(θ) of the servo's geometry (A3.14)
-            w = wr[j]
-            tq = tr[j]
-            u = D * w / sv.params.kv
-            if g.kind == "fb":
-                u += g.g_v * w + g.g_tau * tq
-            elif g.kind == "table" and j < 3 and D:
-                u += g.ct * tq / D
-            out[j] = u
+        self._replan_if_changed()
+        out = np.empty(5)
+        valve_feedforward(_jit.vector(theta), _jit.vector(dtheta_ref), _ZERO5 if tau_ref is None else _jit.vector(tau_ref),
+                          self.feedforward_plan, out)
         return out
 
     # ---- figures ----

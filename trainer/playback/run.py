@@ -34,7 +34,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from robot_models import tr400
+from robot_models import _jit, tr400
+from robot_models._jit import jit
 
 from trainer.config import Config
 from trainer.engine.control import TABLE_A41
@@ -91,6 +92,17 @@ def verdict(report: dict, tol: Tolerances | None = None) -> tuple[bool, list[str
     return not why, why
 
 
+@jit
+def tool_tips(TH, a2, a3, D, B, W, out):
+    """The tool tip (m, base frame) for each row θ of ``TH`` (N, 5) into ``out`` (N, 3): the
+    sensor frame's pose (:func:`robot_models.tr400.pose_elements`, (A1.20)) applied to the tip
+    ``W`` (3, m, in the sensor frame); ``a2``, ``a3``, ``D``, ``B``: the arm's lengths (m)."""
+    for k in range(TH.shape[0]):
+        r = tr400.pose_elements(TH[k, 0], TH[k, 1], TH[k, 2], TH[k, 3], TH[k, 4], a2, a3, D, B)
+        for i in range(3):
+            out[k, i] = r[4 * i] * W[0] + r[4 * i + 1] * W[1] + r[4 * i + 2] * W[2] + r[4 * i + 3]
+
+
 class TrajectoryTracking(ReferenceSource):
     """Playback reference: the approach, then θ_ref(t) of a :class:`trainer.playback.plan.PlaybackPlan`."""
 
@@ -120,6 +132,7 @@ class TrajectoryTracking(ReferenceSource):
         self.path_error = 0.0
         self._W_offset = plan.frames.sensor_offset  # sensor frame of tr400.sensor_pose → tool tip
         self._W_rows = np.asarray(self._W_offset, dtype=float)[:3].tolist()
+        self._W_tip = _jit.vector(np.asarray(self._W_offset, dtype=float)[:3, 3])  # the tool tip in the sensor frame, m
         P = plan.desired_poses
         self._pts, self._axes = _densify(P[:, :3, 3], P[:, :3, 2])
         self._tree = cKDTree(self._pts)
@@ -139,8 +152,8 @@ class TrajectoryTracking(ReferenceSource):
         # ±50 bar limit cycle.
         th_ref, dth_ref, tau_ref = self._reference(session, t)
         u_ff = session.ctrl.feedforward(theta, dth_ref, tau_ref)
-        self._measure_path(session, th_ref)
-        return th_ref - theta, u_ff
+        self._measure_path(session)
+        return (th_ref - theta).tolist(), u_ff
 
     #: control periods of the reference sampled in one vectorised call (~50 kB a block)
     BLOCK = 256
@@ -157,18 +170,19 @@ class TrajectoryTracking(ReferenceSource):
         blk = self._block
         if blk is None or not 0 <= k - blk[0] < len(blk[1]) or blk[1][k - blk[0]] != t:
             if (k * n_sub) * dt != t:  # off the control grid
-                out = self._reference_at(np.asarray([t]), 0)
+                out = self._reference_at(np.asarray([t]), 0, session.cfg.arm)
                 self._along = out[3:]
                 return out[:3]
             tt = (np.arange(k, k + self.BLOCK) * n_sub) * dt
-            blk = self._block = (k, tt, *self._reference_at(tt, None))
+            blk = self._block = (k, tt, *self._reference_at(tt, None, session.cfg.arm))
         i = k - blk[0]
-        self._along = (blk[5][i], blk[6][i], blk[7][i])
+        self._along = (blk[5][i], blk[6][i], blk[7][i], blk[8][i])
         return blk[2][i], blk[3][i], blk[4][i]
 
-    def _reference_at(self, tt: np.ndarray, row: int | None):
+    def _reference_at(self, tt: np.ndarray, row: int | None, arm):
         """θ_ref, θ̇_ref, τ_ref, and for the measurement: the program's point at s(t) (3,), in a
-        hold (bool), past the approach (bool); per time of ``tt`` (or its row ``row``)."""
+        hold (bool), past the approach (bool), the time reference's tool tip (3,, m; the tool W on
+        the sensor frame at θ_ref); per time of ``tt`` (or its row ``row``)."""
         ta = self.approach_s
         tp = tt - ta
         th, dth, ddth = self.traj.sample(tp)
@@ -183,7 +197,9 @@ class TrajectoryTracking(ReferenceSource):
         for a, b in self._holds:
             hold |= (s >= a) & (s <= b)
         active = tp >= 0
-        out = (th, dth, tau, prog, hold, active)
+        tips = np.empty((len(tt), 3))
+        tool_tips(np.ascontiguousarray(th, dtype=float), arm.a2, arm.a3, arm.D, arm.B, self._W_tip, tips)
+        out = (th, dth, tau, prog, hold, active, tips)
         return out if row is None else tuple(x[row] for x in out)
 
     #: executed tool points measured against the desired path in one vectorised query (a k-d
@@ -191,7 +207,7 @@ class TrajectoryTracking(ReferenceSource):
     #: meanwhile get their path error when the batch is measured, ≤ 32 control periods later
     PATH_BATCH = 32
 
-    def _measure_path(self, session: Session, th_ref: np.ndarray) -> None:
+    def _measure_path(self, session: Session) -> None:
         """Executed tool (true pose) vs the desired path; also vs the time reference.
 
         The tool tip X = (T·M)·W and its axis, and the time reference's tip, from the poses' rows
@@ -203,15 +219,13 @@ class TrajectoryTracking(ReferenceSource):
             X.append([r0 * w00 + r1 * w10 + r2 * w20, r0 * w01 + r1 * w11 + r2 * w21,
                       r0 * w02 + r1 * w12 + r2 * w22, r0 * wx + r1 * wy + r2 * wz + p])
         self.C = np.array([X[0], X[1], X[2], [0.0, 0.0, 0.0, 1.0]])
-        ref = [r0 * wx + r1 * wy + r2 * wz + p
-               for r0, r1, r2, p in tr400.pose_rows(th_ref.tolist(), session.cfg.arm, sensor=True)]
         self._tel = session.telemetry
-        prog, hold, active = self._along
+        prog, hold, active, ref = self._along
         if not active:  # the approach: not part of the program's figures
             return
         # this period's telemetry row is the next one committed
         self._pending.append((session.telemetry.total_rows, [X[0][3], X[1][3], X[2][3]],
-                              (X[0][2], X[1][2], X[2][2]), ref, prog.tolist(), bool(hold)))
+                              (X[0][2], X[1][2], X[2][2]), ref.tolist(), prog.tolist(), bool(hold)))
         if len(self._pending) >= self.PATH_BATCH:
             self._flush_path()
 
