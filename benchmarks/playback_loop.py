@@ -4,7 +4,8 @@
 recorded zigzag in a new frame (trajectory reference at the playback control period, servos,
 PyBullet, recording of the executed program, telemetry). Interleaved in ``--chunk`` simulated
 seconds; the median of the per-chunk ratios is reported (the machine's speed moves; the ratio
-taken chunk by chunk does not).
+taken chunk by chunk does not). Wall-clock time and this process's CPU time are both
+measured; on a shared machine the CPU-time ratio is the steadier one.
 
     python -m benchmarks.playback_loop [--seconds 4] [--chunk 0.25] [--repeat 2]
 
@@ -34,13 +35,16 @@ class PlaybackLoop:
         self.s = build_playback_session(cfg, plan)
         self.s.run(0.1)  # warm-up (caches, compiled code)
 
-    def run(self, sim_seconds: float) -> float:
+    def run(self, sim_seconds: float) -> tuple[float, float]:
+        """(wall, CPU) µs per simulated ms over ``sim_seconds``."""
         s = self.s
-        t0, n0 = time.perf_counter(), s.steps
+        t0, c0, n0 = time.perf_counter(), time.process_time(), s.steps
         s.run(s.t + sim_seconds)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         if s.stop is not None:
             raise RuntimeError(f"the benchmark run stopped: {s.stop.reason}")
-        return (time.perf_counter() - t0) / (s.steps - n0) * 1e6
+        n = s.steps - n0
+        return wall / n * 1e6, cpu / n * 1e6
 
     def close(self) -> None:
         self.s.close()
@@ -54,26 +58,34 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if not (0 < args.chunk <= args.seconds <= 5.5) or args.repeat < 1:
         ap.error("need 0 < --chunk <= --seconds <= 5.5 (the playback lasts about 6 s) and --repeat >= 1")
-    floors, fulls, ratios = [], [], []
+    floors, fulls, ratios, cpu_ratios = [], [], [], []
     for _ in range(args.repeat):
         floor, pb = FloorLoop(), PlaybackLoop()
         try:
             for _ in range(max(1, int(round(args.seconds / args.chunk)))):
-                f, b = floor.run(args.chunk)[0], pb.run(args.chunk)
+                f, b = floor.run(args.chunk), pb.run(args.chunk)
                 floors.append(f)
                 fulls.append(b)
-                ratios.append(b / f)
+                ratios.append(b[0] / f[0])
+                cpu_ratios.append(b[1] / f[1])
         finally:
             floor.close()
             pb.close()
     from robot_models import _jit
 
+    def med(runs, i):
+        return statistics.median(r[i] for r in runs)
+
+    def spread(r):
+        q = statistics.quantiles(r, n=4) if len(r) > 1 else None
+        return f" (quartiles {q[0]:.2f}-{q[2]:.2f})" if q else ""
+
     print(f"compiled code: {'on' if _jit.enabled() else 'off (TR400_JIT=0 or no Numba)'}")
-    print(f"(a) floor, bare PyBullet loop : {statistics.median(floors):8.1f} us per simulated ms")
-    print(f"(b) playback loop             : {statistics.median(fulls):8.1f} us per simulated ms")
-    q = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else None
-    spread = f" (quartiles {q[0]:.2f}-{q[2]:.2f})" if q else ""
-    print(f"ratio playback/floor: {statistics.median(ratios):.2f}{spread} (target <= 2.5); "
+    print("                                wall clock                | CPU time")
+    print(f"(a) floor, bare PyBullet loop : {med(floors, 0):8.1f} us per simulated ms | {med(floors, 1):7.1f} us")
+    print(f"(b) playback loop             : {med(fulls, 0):8.1f} us per simulated ms | {med(fulls, 1):7.1f} us")
+    print(f"ratio playback/floor: {statistics.median(ratios):.2f}{spread(ratios)} wall, "
+          f"{statistics.median(cpu_ratios):.2f}{spread(cpu_ratios)} CPU (target <= 2.5); "
           f"median of {len(ratios)} interleaved {args.chunk:g} s chunks")
     return 0
 

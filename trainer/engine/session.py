@@ -35,6 +35,7 @@ from robot_models.hydraulics import S_P1
 
 from trainer.config import Config
 from trainer.errors import ConfigError
+from trainer.engine.control import C_OUT
 from trainer.engine.safety import SafetyParams, StopEvent, Supervisor
 from trainer.engine.loop import InvalidMeasurement, Probe, ReferenceSource, SampleRecorder
 from trainer.engine.sim import JOINT_INDICES, ArmSim, pb
@@ -123,7 +124,9 @@ class Session:
         #: callables ``probe(session)`` run after every physics step (e.g. the step experiment's 1 ms data)
         self.probes = list(probes)
         self._u = [0.0] * 5
-        self._u_cmd = self._u  # the controller's command; _u is what the spools do (faults may differ)
+        # the controller's command; _u is what the spools do (faults may differ); None (both): the
+        # controller's last commands, in its state (ServoController.last_command)
+        self._u_cmd = self._u
         self._e = np.zeros(5)
         self._p_meas = None  # the pressure readings of the last step, unless they are in bank.state:
         self._readings_in_state = False  # ... (bank.readings(): the state's, not a fault's)
@@ -131,6 +134,9 @@ class Session:
         #: whether the period's physics steps go through the hooks of faults and probes
         #: (per-model calls) or through :func:`trainer.engine.servo_step.servo_step` (one call)
         self._hooked = bool(self.faults or self.probes)
+        #: what _physics takes from the bank, controller and sim each period, while they keep their
+        #: state containers (the bank's noise flag and the spring balance are fixed for a session)
+        self._fixed = None
 
     # ---- set-up ----
     def initial_theta(self) -> np.ndarray:
@@ -188,7 +194,7 @@ class Session:
 
     def valve_commands(self) -> list:
         """The valve commands the spools follow now (5 floats in [−1, 1])."""
-        return list(self._u)
+        return self.ctrl.last_command() if self._u is None else list(self._u)
 
     def measured_theta(self) -> np.ndarray:
         """What the joint-angle sensors read: the actuator (lever) angles, θ3 + τ3/ks (7.40)."""
@@ -303,13 +309,14 @@ class Session:
         step's pressure readings first (the step then uses them) and the sample is taken."""
         rec, sim, rng, dt, bank, ctrl = self.recorder, self.sim, self.rng, self.dt, self.bank, self.ctrl
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
-        S, K, noisy = bank.state, bank.step_constants(dt), bank.noisy
+        K, noisy = bank.step_constants(dt), bank.noisy
         NZ, left = bank.noise_rows(rng)  # rows left in the pressure-noise block
-        CS, IP = ctrl.state, ctrl.inner_plan
-        g2, g3 = sim.balance_constants()
-        step = servo_step
-        robot, client, ji, torque_mode = sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL
-        set_torques, pb_step, get_states = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates
+        fixed = self._fixed
+        if fixed is None or fixed[0] is not bank.state or fixed[1] is not ctrl.state or fixed[2] is not ctrl.inner_plan:
+            fixed = self._fixed = (bank.state, ctrl.state, ctrl.inner_plan, *sim.balance_constants(),
+                                   servo_step, sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL,
+                                   pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates)
+        S, CS, IP, g2, g3, step, robot, client, ji, torque_mode, set_torques, pb_step, get_states = fixed
         t1, t2, t3, t4, t5 = self._th
         w1, w2, w3, w4, w5 = self._dth
         steps = self.steps
@@ -338,7 +345,7 @@ class Session:
                 robot, ji, physicsClientId=client)
             t3, w3 = t2 + q3, w2 + w3  # q_to_theta: θ3 = q2 + q3 (ArmSim.read_state_lists)
         self._p_meas, self._readings_in_state = None, True  # in bank.state (bank.readings())
-        self._u_cmd = self._u = ctrl.last_command()
+        self._u_cmd = self._u = None  # the controller's last commands, in ctrl.state (last_command())
         self.steps, self.t = steps, steps * dt
         self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
         self._sensor_rows = None
@@ -377,7 +384,8 @@ class Session:
         P = _jit.floats(self.bank.state, S_P1, S_P1 + 10)  # p1 ×5, p2 ×5: the columns pa1…pb5
         r[_PRESSURE_SLICE] = P
         stats.pressure_range(min(P), max(P))
-        r[_U_SLICE] = self._u
+        u = self._u
+        r[_U_SLICE] = self.ctrl.state[C_OUT:C_OUT + 5] if u is None else u
         C = ref.C
         if C is not None:
             r[_MARKER_SLICE] = C[:3, 3]
