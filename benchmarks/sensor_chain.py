@@ -39,14 +39,14 @@ def measure(calls: int, repeat: int) -> dict:
         ref, rec = _refs(s, jit)
         s.reference, s.recorder = ref, rec
         theta = s.measured_theta()
-        ref.error(s, t0, theta)          # warm-up (fits, compile or cache load)
+        ref.error(s.context, t0, theta)        # warm-up (fits, compile or cache load)
         s._record_sample()
         err, smp = [], []
         for _ in range(repeat):
             w = time.perf_counter()
             for i in range(calls):
                 s._sensor_rows = None
-                ref.error(s, t0 + (i % 5) * 1e-3, theta)
+                ref.error(s.context, t0 + (i % 5) * 1e-3, theta)
             err.append((time.perf_counter() - w) / calls * 1e6)
             w = time.perf_counter()
             for i in range(calls):

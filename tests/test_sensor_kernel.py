@@ -187,9 +187,9 @@ def _same_call(session, op, refs, C, th, cached: bool, what: str = "error"):
         if cached:            # the session has the sensor frame of this state already
             session.true_sensor_rows()
         if what == "error":
-            res = _outcome(lambda: ref.error(session, 0.5, theta))
+            res = _outcome(lambda: ref.error(session.context, 0.5, theta))
         else:
-            res = _outcome(lambda: ref.measured_deviation(session, 0.5))
+            res = _outcome(lambda: ref.measured_deviation(session.context, 0.5))
         results.append(res)
         rows.append(session.true_sensor_rows())
     (ka, va), (kb, vb) = results

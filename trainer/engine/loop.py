@@ -3,7 +3,10 @@ its probes (:class:`trainer.engine.session.Session`).
 
 The loop calls these and nothing else of them; a source says what it does not provide by the
 defaults of :class:`ReferenceSource` (no sensor reading, no start pose, no figures), never by
-lacking an attribute.
+lacking an attribute. A source sees the loop through a :class:`LoopContext`: what it reads
+(joint state, sensor frame, link 3's deflection, the arm, the period), what it may do (place the
+marker, share the sensor frame it computed, ask for a valve feed-forward) and the fault hooks on
+what it measures; not the session.
 """
 from __future__ import annotations
 
@@ -16,6 +19,63 @@ import numpy as np
 class InvalidMeasurement(Exception):
     """The sensor's measurements cannot be trusted (lost signals, implausible values); the loop
     stops the robot (a protective stop of kind "sensor")."""
+
+
+class LoopContext:
+    """What a reference source sees of the session loop (built once per session, no per-period
+    allocation): the entries below and nothing else.
+
+    - ``arm``: the arm's parameters (:class:`robot_models.tr400.TR400Params`); ``dt``: the physics
+      step (s); ``n_sub``: physics steps per control period; ``telemetry``: the ring buffer (a
+      source may fill in a column of rows already written, e.g. playback's path error);
+    - ``joint_state()``: (θ, θ̇) now, two lists of 5 floats (rad, rad/s), read only;
+    - ``true_sensor_rows()`` / ``true_sensor_pose()``: where the sensor housing truly is (three
+      rows [R | p] of floats / 4×4); ``known_sensor_rows()``: those rows if already computed for
+      this physics state, else None; ``share_sensor_rows(rows)``: rows a source computed itself;
+    - ``link3_deflection()``: link 3's quasi-static deflection τ3/ks (rad, (7.29));
+    - ``set_marker_pose(C)``: put the tool-marker body at C (4×4 or its three top rows);
+    - ``feedforward(theta, dtheta_ref, tau_ref)``: the controller's valve feed-forward (5,);
+    - ``faulted``: whether faults are injected; ``modify_marker(t, C)``, ``modify_measurement(t,
+      y)``: the faults' changes to the marker pose and to the sensor's measurements.
+    """
+
+    __slots__ = ("arm", "dt", "n_sub", "telemetry", "joint_state", "true_sensor_rows", "true_sensor_pose",
+                 "known_sensor_rows", "share_sensor_rows", "link3_deflection", "set_marker_pose",
+                 "feedforward", "_session")
+
+    def __init__(self, session):
+        self._session = session  # for the fault hooks, which take the session
+        self.arm, self.dt, self.n_sub, self.telemetry = session.cfg.arm, session.dt, session.n_sub, session.telemetry
+        self.joint_state = session.joint_state
+        self.true_sensor_rows = session.true_sensor_rows
+        self.true_sensor_pose = session.true_sensor_pose
+        self.known_sensor_rows = session.known_sensor_rows
+        self.share_sensor_rows = session.share_sensor_rows
+        self.link3_deflection = session.bank.link3_deflection
+        self.set_marker_pose = session.sim.set_marker_pose
+        self.feedforward = session.ctrl.feedforward
+
+    @property
+    def faulted(self) -> bool:
+        """Whether faults are injected (their hooks below then change what the source measures)."""
+        return bool(self._session.faults)
+
+    def modify_marker(self, t: float, C: np.ndarray) -> np.ndarray:
+        """The marker pose C (4×4) at ``t`` s after the injected faults."""
+        s = self._session
+        for f in s.faults:
+            C = f.modify_marker(s, t, C)
+        return C
+
+    def modify_measurement(self, t: float, y) -> list:
+        """The sensor's measurements ``y`` at ``t`` s after the injected faults (a list of floats)."""
+        s = self._session
+        if not s.faults:
+            return y
+        y = np.array(y)
+        for f in s.faults:
+            y = f.modify_measurement(s, t, y)
+        return [float(v) for v in y]
 
 
 class ReferenceSource(ABC):
@@ -34,7 +94,7 @@ class ReferenceSource(ABC):
     path_error: float = 0.0
 
     @abstractmethod
-    def error(self, session, t: float, theta) -> tuple:
+    def error(self, ctx: LoopContext, t: float, theta) -> tuple:
         """(joint errors e (5,) rad, valve feed-forward (5,) or None) at time ``t`` s for the
         joint sensors' angles ``theta`` (rad). May raise SensorRangeError, SingularityError or
         :class:`InvalidMeasurement` (a protective stop)."""
@@ -47,10 +107,10 @@ class ReferenceSource(ABC):
         """(internal deviation p (6,), deviation vector ᴹd (6,)) of the last period, or None (no sensor)."""
         return None
 
-    def place_marker(self, session, t: float) -> None:
+    def place_marker(self, ctx: LoopContext, t: float) -> None:
         """Put the marker at its pose at ``t`` (before a recorded sample of an assisted recording)."""
 
-    def measured_deviation(self, session, t: float) -> np.ndarray:
+    def measured_deviation(self, ctx: LoopContext, t: float) -> np.ndarray:
         """ᴹD as the sensor measures it at ``t`` (hand-operated recording, (2.11))."""
         raise InvalidMeasurement("this reference has no sensor to measure the deviation with")
 
@@ -77,4 +137,4 @@ class SampleRecorder(Protocol):
 #: A probe, called with the session after every physics step (e.g. the step experiment's 1 ms data).
 Probe = Callable[[object], None]
 
-__all__ = ["InvalidMeasurement", "Probe", "ReferenceSource", "SampleRecorder"]
+__all__ = ["InvalidMeasurement", "LoopContext", "Probe", "ReferenceSource", "SampleRecorder"]

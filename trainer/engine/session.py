@@ -37,7 +37,7 @@ from trainer.config import Config
 from trainer.errors import ConfigError
 from trainer.engine.control import C_OUT
 from trainer.engine.safety import SafetyParams, StopEvent, Supervisor
-from trainer.engine.loop import InvalidMeasurement, Probe, ReferenceSource, SampleRecorder
+from trainer.engine.loop import InvalidMeasurement, LoopContext, Probe, ReferenceSource, SampleRecorder
 from trainer.engine.sim import JOINT_INDICES, ArmSim, pb
 from trainer.engine.servo_step import servo_step
 from trainer.engine.telemetry import COLUMNS, Telemetry, col, cols
@@ -137,6 +137,8 @@ class Session:
         #: what _physics takes from the bank, controller and sim each period, while they keep their
         #: state containers (the bank's noise flag and the spring balance are fixed for a session)
         self._fixed = None
+        #: what the reference source sees of this loop (:class:`~trainer.engine.loop.LoopContext`)
+        self.context = LoopContext(self)
 
     # ---- set-up ----
     def initial_theta(self) -> np.ndarray:
@@ -226,7 +228,7 @@ class Session:
         for f in self.faults:
             f.before_control(self, t)
         try:
-            e, u_ff = self.reference.error(self, t, self.measured_theta())
+            e, u_ff = self.reference.error(self.context, t, self.measured_theta())
         except SensorRangeError as exc:
             return self._protective_stop(StopEvent(t, f"marker left the sensor range: {exc}", "sensor-range"))
         except SingularityError as exc:
@@ -354,10 +356,10 @@ class Session:
         ref = self.reference
         try:
             if self.recorder.mode == "hand-operated":
-                D = ref.measured_deviation(self, self.t)  # also puts the marker at its pose at t
+                D = ref.measured_deviation(self.context, self.t)  # also puts the marker at its pose at t
             else:
                 D = None
-                ref.place_marker(self, self.t)
+                ref.place_marker(self.context, self.t)
         except (SensorRangeError, InvalidMeasurement):
             return  # the supervision stops the robot at the next control period
         C_true = ref.C if self.true_marker else None

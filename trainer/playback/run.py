@@ -43,7 +43,7 @@ from trainer.engine.control import TABLE_A41
 TABLE_PRESETS = tuple(TABLE_A41)
 from trainer.files.program import MotionProgram
 from trainer.record.recorder import Recorder
-from trainer.engine.loop import ReferenceSource
+from trainer.engine.loop import LoopContext, ReferenceSource
 from trainer.engine.session import RunResult, Session
 from trainer.engine.telemetry import col
 
@@ -143,38 +143,38 @@ class TrajectoryTracking(ReferenceSource):
         self._n = 0
         self._sum_e2 = self._max_e = self._max_axis = self._sum_tr2 = self._max_tr = 0.0
 
-    def error(self, session: Session, t: float, theta: np.ndarray):
+    def error(self, ctx: LoopContext, t: float, theta: np.ndarray):
         # ``theta``: the joint sensors (the lever angle θ3 + τ3/ks for servo 3, (7.40)). With the
         # loop closed on them every 1 ms (``control.playback_period``) the servos are plain joint
         # servos. Closing it every 5 ms makes servo 3 chatter: the lever angle moves with the torque
         # at once, a pressure path sampled at 5 ms about 5× the designed torque feedback (8.5);
         # closing it on a chord-angle estimate (θ3 − D·Δp/ks) turns that path positive and leaves a
         # ±50 bar limit cycle.
-        th_ref, dth_ref, tau_ref = self._reference(session, t)
-        u_ff = session.ctrl.feedforward(theta, dth_ref, tau_ref)
-        self._measure_path(session)
+        th_ref, dth_ref, tau_ref = self._reference(ctx, t)
+        u_ff = ctx.feedforward(theta, dth_ref, tau_ref)
+        self._measure_path(ctx)
         return (th_ref - theta).tolist(), u_ff
 
     #: control periods of the reference sampled in one vectorised call (~50 kB a block)
     BLOCK = 256
 
-    def _reference(self, session: Session, t: float):
+    def _reference(self, ctx: LoopContext, t: float):
         """(θ_ref, θ̇_ref, τ_ref) at t: rad, rad/s, and τ_ref = M(θ_ref)·θ̈_ref in N m, (5,) each.
 
         The loop asks at t = k·Tc (k whole); the trajectory and the mass matrix are evaluated for
         :data:`BLOCK` such periods at once (the same numbers as one call per period, without a
         spline evaluation and a mass matrix per 1 ms step); any other t is evaluated alone.
         """
-        n_sub, dt = session.n_sub, session.dt
+        n_sub, dt = ctx.n_sub, ctx.dt
         k = int(round(t / (n_sub * dt)))
         blk = self._block
         if blk is None or not 0 <= k - blk[0] < len(blk[1]) or blk[1][k - blk[0]] != t:
             if (k * n_sub) * dt != t:  # off the control grid
-                out = self._reference_at(np.asarray([t]), 0, session.cfg.arm)
+                out = self._reference_at(np.asarray([t]), 0, ctx.arm)
                 self._along = out[3:]
                 return out[:3]
             tt = (np.arange(k, k + self.BLOCK) * n_sub) * dt
-            blk = self._block = (k, tt, *self._reference_at(tt, None, session.cfg.arm))
+            blk = self._block = (k, tt, *self._reference_at(tt, None, ctx.arm))
         i = k - blk[0]
         self._along = (blk[5][i], blk[6][i], blk[7][i], blk[8][i])
         return blk[2][i], blk[3][i], blk[4][i]
@@ -207,7 +207,7 @@ class TrajectoryTracking(ReferenceSource):
     #: meanwhile get their path error when the batch is measured, ≤ 32 control periods later
     PATH_BATCH = 32
 
-    def _measure_path(self, session: Session) -> None:
+    def _measure_path(self, ctx: LoopContext) -> None:
         """Executed tool (true pose) vs the desired path; also vs the time reference.
 
         The tool tip X = (T·M)·W and its axis, and the time reference's tip, from the poses' rows
@@ -215,16 +215,16 @@ class TrajectoryTracking(ReferenceSource):
         """
         (w00, w01, w02, wx), (w10, w11, w12, wy), (w20, w21, w22, wz) = self._W_rows
         X = []
-        for r0, r1, r2, p in session.true_sensor_rows():
+        for r0, r1, r2, p in ctx.true_sensor_rows():
             X.append([r0 * w00 + r1 * w10 + r2 * w20, r0 * w01 + r1 * w11 + r2 * w21,
                       r0 * w02 + r1 * w12 + r2 * w22, r0 * wx + r1 * wy + r2 * wz + p])
         self.C = np.array([X[0], X[1], X[2], [0.0, 0.0, 0.0, 1.0]])
-        self._tel = session.telemetry
+        self._tel = ctx.telemetry
         prog, hold, active, ref = self._along
         if not active:  # the approach: not part of the program's figures
             return
         # this period's telemetry row is the next one committed
-        self._pending.append((session.telemetry.total_rows, [X[0][3], X[1][3], X[2][3]],
+        self._pending.append((ctx.telemetry.total_rows, [X[0][3], X[1][3], X[2][3]],
                               (X[0][2], X[1][2], X[2][2]), ref.tolist(), prog.tolist(), bool(hold)))
         if len(self._pending) >= self.PATH_BATCH:
             self._flush_path()

@@ -20,6 +20,8 @@ from trainer.engine.loop import InvalidMeasurement, ReferenceSource  # noqa: F40
 class SensorTracking(ReferenceSource):
     """Record-mode reference: the robot tracks the operator's marker through the sensor.
 
+    (``session`` in the methods below: the loop's :class:`~trainer.engine.loop.LoopContext`.)
+
     ``operator``: an :class:`trainer.record.operators.OperatorMotion`; ``sensor``: the measurement model
     (``robot_models.sensor.DeviationSensor``); ``S``: optional 5×5 coordination matrix (6.17).
     """
@@ -72,8 +74,8 @@ class SensorTracking(ReferenceSource):
     def marker_at(self, session, t: float) -> np.ndarray:
         """Where the marker truly is at t (the operator's pose, after any injected fault); kept in ``C``."""
         C = self.marker_pose(t)
-        for f in session.faults:
-            C = f.modify_marker(session, t, C)
+        if session.faulted:
+            C = session.modify_marker(t, C)
         self.C = C
         return C
 
@@ -89,16 +91,13 @@ class SensorTracking(ReferenceSource):
     def _measure_at(self, session, t: float, C: np.ndarray) -> list:
         """:meth:`measure` with the marker pose C(t) already taken (:meth:`marker_at`)."""
         C_rows = C.tolist()
-        session.sim.set_marker_pose(C_rows)
+        session.set_marker_pose(C_rows)
         D = tr400.relative_pose_rows(session.true_sensor_rows(), C_rows)
         p = self._sm.internal_deviation_rows(D, self.sensor.geometry)
         self.last_p = p
         y = self.sensor.measure_list(p)
-        if session.faults:
-            y = np.array(y)
-            for f in session.faults:
-                y = f.modify_measurement(session, t, y)
-            y = [float(v) for v in y]
+        if session.faulted:
+            y = session.modify_measurement(t, y)
         if not all(map(math.isfinite, y)):
             raise InvalidMeasurement("sensor signals lost (non-finite measurement)")
         self.last_y = y
@@ -112,7 +111,7 @@ class SensorTracking(ReferenceSource):
         where it reports a failure, the Python chain below runs and raises as it always did.
         """
         kernel = self._kernel
-        if kernel is not None and not session.faults:
+        if kernel is not None and not session.faulted:
             C = self.marker_at(session, t)
             e = kernel.error(session, C, theta)
             if e is not None:
@@ -127,7 +126,7 @@ class SensorTracking(ReferenceSource):
                                      f"sensor's {lim * 1e3:.0f} mm radial range")
         d = self._sm.deviation_vector_list(p_hat, self.sensor.geometry)
         self.last_d = d
-        e = tr400.joint_error_list(theta, d, session.cfg.arm)
+        e = tr400.joint_error_list(theta, d, session.arm)
         if self.S is not None:
             e = self.S @ np.array(e)
         return e, None
@@ -139,7 +138,7 @@ class SensorTracking(ReferenceSource):
         reports a failure) the Python chain.
         """
         kernel = self._kernel
-        if kernel is not None and not session.faults:
+        if kernel is not None and not session.faulted:
             C = self.marker_at(session, t)
             D = kernel.measured_deviation(session, C)
             if D is not None:
@@ -191,14 +190,14 @@ class _CompiledChain:
                 self._nz, self._nz_src = np.array(buf), buf
         else:
             k = 0
-        arm = session.cfg.arm
+        arm = session.arm
         if arm is not self.arm:
             self.c, self.arm = self.sk.sensor_constants(s, arm), arm
         rows = session.known_sensor_rows()
         if rows is not None:
             r0, r1, r2 = rows
             self.W[self.sk.W_S] = [*r0, *r1, *r2]
-        session.sim.set_marker_pose(C)
+        session.set_marker_pose(C)
         return k, rows is not None
 
     def _done(self, session, W, have_rows) -> None:
@@ -221,7 +220,7 @@ class _CompiledChain:
             theta = np.asarray(theta, dtype=float)
         th = session.joint_state()[0]
         st = self.sk.tracking_chain(self.c, self.m_track, C, th[0], th[1], th[2], th[3], th[4],
-                                    session.bank.link3_deflection(), have_rows, self._nz, k, theta, self.W)
+                                    session.link3_deflection(), have_rows, self._nz, k, theta, self.W)
         if st:
             return None
         W = self.W.tolist()
@@ -241,7 +240,7 @@ class _CompiledChain:
         th = session.joint_state()[0]
         D = np.empty((4, 4))
         st = self.sk.recording_chain(self.c, self.m_rec, C, th[0], th[1], th[2], th[3], th[4],
-                                     session.bank.link3_deflection(), have_rows, self._nz, k, self.W, D)
+                                     session.link3_deflection(), have_rows, self._nz, k, self.W, D)
         if st:
             return None
         self._done(session, self.W.tolist(), have_rows)

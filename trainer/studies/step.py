@@ -74,10 +74,10 @@ class StepReference(ReferenceSource):
         self.duration = float(duration)
         self.last_p = None
 
-    def error(self, session, t: float, theta):
-        session.sim.set_marker_pose(self.C)
-        D = tr400.invert_pose(session.true_sensor_pose()) @ self.C
-        return tr400.joint_error(theta, tr400.delta_vector(D), session.cfg.arm), None
+    def error(self, ctx, t: float, theta):
+        ctx.set_marker_pose(self.C)
+        D = tr400.invert_pose(ctx.true_sensor_pose()) @ self.C
+        return tr400.joint_error(theta, tr400.delta_vector(D), ctx.arm), None
 
 
 class StepRun:
@@ -251,9 +251,9 @@ class RampReference(StepReference):
         th[self.servo - 1] += self.rate * t
         return tr400.sensor_pose(th, self.arm)
 
-    def error(self, session, t: float, theta):
+    def error(self, ctx, t: float, theta):
         self.C = self.pose_at(t)
-        return super().error(session, t, theta)
+        return super().error(ctx, t, theta)
 
 
 def run_ramp(cfg: Config, servo: int = 3, speed: float = 0.1, preset: str | None = None,
