@@ -40,19 +40,9 @@ from trainer.engine.safety import SafetyParams, StopEvent, Supervisor
 from trainer.engine.loop import InvalidMeasurement, LoopContext, Probe, ReferenceSource, SampleRecorder
 from trainer.engine.sim import JOINT_INDICES, ArmSim, pb
 from trainer.engine.servo_step import servo_step
-from trainer.engine.telemetry import COLUMNS, Telemetry, col, cols
+from trainer.engine.telemetry import COLUMNS, Telemetry
 
-# The telemetry row is written in COLUMNS order (Session._telemetry_row); these are the
-# slots it may carry over from the previous row.
-_P_SLICE = slice(col("p1"), col("d6") + 1)
-_RAD_COL = col("radial_dev")
-_MARKER_SLICE = slice(col("marker_x"), col("marker_x") + 3)
-_TOOL_SLICE = slice(col("tool_x"), col("tool_x") + 3)
-_PATH_COL = col("path_err")
-_E_SLICE = cols("e", 5)
-_STATE_SLICE = slice(col("theta1"), col("dtheta5") + 1)
-_PRESSURE_SLICE = slice(col("pa1"), col("pb5") + 1)
-_U_SLICE = cols("u", 5)
+# The telemetry row is written in COLUMNS order (Session._telemetry_row).
 assert COLUMNS[1:13] == [f"p{i}" for i in range(1, 7)] + [f"d{i}" for i in range(1, 7)]
 assert COLUMNS[13:] == (["e1", "e2", "e3", "e4", "e5"] + [f"theta{i}" for i in range(1, 6)]
                         + [f"dtheta{i}" for i in range(1, 6)] + [f"pa{i}" for i in range(1, 6)]
@@ -131,6 +121,8 @@ class Session:
         self._p_meas = None  # the pressure readings of the last step, unless they are in bank.state:
         self._readings_in_state = False  # ... (bank.readings(): the state's, not a fault's)
         self._stats = _Stats()
+        # the telemetry values a reference may not give every period: the last ones given
+        self._tel_pd, self._tel_rad, self._tel_marker = [0.0] * 12, 0.0, [0.0] * 3
         #: whether the period's physics steps go through the hooks of faults and probes
         #: (per-model calls) or through :func:`trainer.engine.servo_step.servo_step` (one call)
         self._hooked = bool(self.faults or self.probes)
@@ -366,34 +358,34 @@ class Session:
         self.recorder.add(self.t, self.recording_theta(), D, C_true, joints=self.measured_theta())
 
     def _telemetry_row(self) -> None:
-        """One telemetry row (the layout of ``telemetry.COLUMNS``), written slice by slice into the
-        scratch row and committed. Values a reference does not provide (no sensor in playback, no
-        marker yet) keep the previous row's."""
+        """One telemetry row (the layout of ``telemetry.COLUMNS``), built as one list of floats
+        and written with one assignment. Values a reference does not provide (no sensor in
+        playback, no marker yet) keep the previous row's."""
         tel = self.telemetry
-        r = tel.row
         ref = self.reference
         stats = self._stats
-        r[0] = self.t
         reading = ref.sensor_reading()
         if reading is not None:
             p, d = reading
             rad = max(math.hypot(p[0], p[1]), math.hypot(p[2], p[3]))
             stats.deviation(rad, abs(p[4]))
-            r[_P_SLICE] = [*p, *d]
-            r[_RAD_COL] = rad
-        r[_E_SLICE] = self._e
-        r[_STATE_SLICE] = self._th + self._dth
-        P = _jit.floats(self.bank.state, S_P1, S_P1 + 10)  # p1 ×5, p2 ×5: the columns pa1…pb5
-        r[_PRESSURE_SLICE] = P
-        stats.pressure_range(min(P), max(P))
-        u = self._u
-        r[_U_SLICE] = self.ctrl.state[C_OUT:C_OUT + 5] if u is None else u
+            self._tel_pd = pd = [*p, *d]
+            self._tel_rad = rad
+        else:
+            pd, rad = self._tel_pd, self._tel_rad
         C = ref.C
         if C is not None:
-            r[_MARKER_SLICE] = C[:3, 3]
+            self._tel_marker = marker = C[:3, 3].tolist()
+        else:
+            marker = self._tel_marker
+        P = _jit.floats(self.bank.state, S_P1, S_P1 + 10)  # p1 ×5, p2 ×5: the columns pa1…pb5
+        stats.pressure_range(min(P), max(P))
+        u = self._u
+        if u is None:
+            u = _jit.floats(self.ctrl.state, C_OUT, C_OUT + 5)
         S0, S1, S2 = self.true_sensor_rows()
-        r[_TOOL_SLICE] = S0[3], S1[3], S2[3]
-        r[_PATH_COL] = ref.path_error
+        tel.row[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P, *u, *marker,
+                      S0[3], S1[3], S2[3], ref.path_error, rad]
         tel.commit()
 
     def _protective_stop(self, ev: StopEvent) -> bool:
