@@ -120,10 +120,7 @@ class TrajectoryTracking(ReferenceSource):
         self._s_prog = np.asarray(dt_, dtype=float) - prep.t0
         self._p_prog = plan.desired_poses[:, :3, 3]
         self._holds = np.asarray(prep.holds, dtype=float).reshape(-1, 2)
-        self._arc = 0.0
-        self._arc_last = self._end = None
-        self._along = (None, False, False)
-        self._sum_ax2 = self._max_along = self._max_hold = 0.0
+        self._along = None
         self.program_arc_m = plan.figures.get("program_arc_length_m")
         if self.program_arc_m is None:
             from trainer.playback.plan import chord_length
@@ -131,17 +128,16 @@ class TrajectoryTracking(ReferenceSource):
         self.C = None
         self.path_error = 0.0
         self._W_offset = plan.frames.sensor_offset  # sensor frame of tr400.sensor_pose → tool tip
-        self._W_rows = np.asarray(self._W_offset, dtype=float)[:3].tolist()
+        self._W = _jit.table(np.asarray(self._W_offset, dtype=float)[:3])
         self._W_tip = _jit.vector(np.asarray(self._W_offset, dtype=float)[:3, 3])  # the tool tip in the sensor frame, m
         P = plan.desired_poses
         self._pts, self._axes = _densify(P[:, :3, 3], P[:, :3, 2])
         self._tree = cKDTree(self._pts)
-        # running figures (a long playback keeps no per-sample lists): n, Σe², max e, max axis, Σtr², max tr
-        self._pending = []  # (telemetry row, executed tool point, its axis, the time reference's point)
+        # running figures (a long playback keeps no per-sample lists): the layout A_* of path_figures
+        self._fig = np.zeros(N_A)
+        self._pending = []  # (telemetry row, executed tool pose C, the reference's arrays, their row)
         self._tel = None
-        self._block = None  # (k0, t (B,), θ_ref (B,5), θ̇_ref (B,5), τ_ref (B,5)) from k0·Tc on
-        self._n = 0
-        self._sum_e2 = self._max_e = self._max_axis = self._sum_tr2 = self._max_tr = 0.0
+        self._block = None  # (k0, t (B,), θ_ref (B,5), θ̇_ref (B,5), τ_ref (B,5), …) from k0·Tc on
 
     def error(self, ctx: LoopContext, t: float, theta: np.ndarray):
         # ``theta``: the joint sensors (the lever angle θ3 + τ3/ks for servo 3, (7.40)). With the
@@ -170,19 +166,19 @@ class TrajectoryTracking(ReferenceSource):
         blk = self._block
         if blk is None or not 0 <= k - blk[0] < len(blk[1]) or blk[1][k - blk[0]] != t:
             if (k * n_sub) * dt != t:  # off the control grid
-                out = self._reference_at(np.asarray([t]), 0, ctx.arm)
-                self._along = out[3:]
-                return out[:3]
+                out = self._reference_at(np.asarray([t]), ctx.arm)
+                self._along = (out[3:], 0)
+                return out[0][0], out[1][0], out[2][0]
             tt = (np.arange(k, k + self.BLOCK) * n_sub) * dt
-            blk = self._block = (k, tt, *self._reference_at(tt, None, ctx.arm))
+            blk = self._block = (k, tt, *self._reference_at(tt, ctx.arm))
         i = k - blk[0]
-        self._along = (blk[5][i], blk[6][i], blk[7][i], blk[8][i])
+        self._along = (blk[5:], i)  # (program point, hold, past the approach, reference tip) at row i
         return blk[2][i], blk[3][i], blk[4][i]
 
-    def _reference_at(self, tt: np.ndarray, row: int | None, arm):
+    def _reference_at(self, tt: np.ndarray, arm):
         """θ_ref, θ̇_ref, τ_ref, and for the measurement: the program's point at s(t) (3,), in a
         hold (bool), past the approach (bool), the time reference's tool tip (3,, m; the tool W on
-        the sensor frame at θ_ref); per time of ``tt`` (or its row ``row``)."""
+        the sensor frame at θ_ref); per time of ``tt``."""
         ta = self.approach_s
         tp = tt - ta
         th, dth, ddth = self.traj.sample(tp)
@@ -199,8 +195,7 @@ class TrajectoryTracking(ReferenceSource):
         active = tp >= 0
         tips = np.empty((len(tt), 3))
         tool_tips(np.ascontiguousarray(th, dtype=float), arm.a2, arm.a3, arm.D, arm.B, self._W_tip, tips)
-        out = (th, dth, tau, prog, hold, active, tips)
-        return out if row is None else tuple(x[row] for x in out)
+        return th, dth, tau, prog, hold, active, tips
 
     #: executed tool points measured against the desired path in one vectorised query (a k-d
     #: tree query costs ~27 µs a call, ~1 µs a point in a batch); the telemetry rows written
@@ -210,83 +205,138 @@ class TrajectoryTracking(ReferenceSource):
     def _measure_path(self, ctx: LoopContext) -> None:
         """Executed tool (true pose) vs the desired path; also vs the time reference.
 
-        The tool tip X = (T·M)·W and its axis, and the time reference's tip, from the poses' rows
-        as plain floats (this runs every 1 ms); ``C`` keeps the executed tool pose (4×4).
+        ``C`` keeps the executed tool pose (4×4): the sensor frame's true rows times the tool
+        offset W (:func:`tool_pose`); the pose joins the batch measured by :meth:`_flush_path`.
         """
-        (w00, w01, w02, wx), (w10, w11, w12, wy), (w20, w21, w22, wz) = self._W_rows
-        X = []
-        for r0, r1, r2, p in ctx.true_sensor_rows():
-            X.append([r0 * w00 + r1 * w10 + r2 * w20, r0 * w01 + r1 * w11 + r2 * w21,
-                      r0 * w02 + r1 * w12 + r2 * w22, r0 * wx + r1 * wy + r2 * wz + p])
-        self.C = np.array([X[0], X[1], X[2], [0.0, 0.0, 0.0, 1.0]])
+        (a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23) = ctx.true_sensor_rows()
+        C = np.empty((4, 4))
+        tool_pose(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, self._W, C)
+        self.C = C
         self._tel = ctx.telemetry
-        prog, hold, active, ref = self._along
-        if not active:  # the approach: not part of the program's figures
+        src, i = self._along
+        if not src[2][i]:  # the approach: not part of the program's figures
             return
         # this period's telemetry row is the next one committed
-        self._pending.append((ctx.telemetry.total_rows, [X[0][3], X[1][3], X[2][3]],
-                              (X[0][2], X[1][2], X[2][2]), ref.tolist(), prog.tolist(), bool(hold)))
+        self._pending.append((ctx.telemetry.total_rows, C, src, i))
         if len(self._pending) >= self.PATH_BATCH:
             self._flush_path()
 
     def _flush_path(self) -> None:
-        """Measure the pending points: running figures, ``path_error`` (the latest), telemetry."""
+        """Measure the pending points: running figures (:func:`path_figures`), ``path_error``
+        (the latest), the telemetry's path error column."""
         pend, self._pending = self._pending, []
         if not pend:
             return
-        D, I = self._tree.query(np.array([p[1] for p in pend]))
+        Cs = np.array([p[1] for p in pend])
+        X = np.ascontiguousarray(Cs[:, :3, 3])
+        D, I = self._tree.query(X)
+        # the program's point, hold and the reference's tip of each pending row, run by run of one block
+        prog, hold, ref = [], [], []
+        start = 0
+        for k in range(1, len(pend) + 1):
+            if k == len(pend) or pend[k][2] is not pend[start][2]:
+                src, idx = pend[start][2], [p[3] for p in pend[start:k]]
+                prog.append(src[0][idx])
+                hold.append(src[1][idx])
+                ref.append(src[3][idx])
+                start = k
+        path_figures(np.asarray(D, dtype=float), np.asarray(I, dtype=np.int64), X,
+                     np.ascontiguousarray(Cs[:, :3, 2]), np.concatenate(ref), np.concatenate(prog),
+                     np.concatenate(hold).astype(float), self._axes, self._fig)
         tel = self._tel
         committed = tel.total_rows
-        rows, vals = [], []
-        axes = self._axes
-        step2 = 1e-6  # (1 mm)²: the chord of plan.chord_length
-        for (row, x, ax, ref, prog, hold), d, i in zip(pend, D.tolist(), I.tolist()):
-            a = axes[i].tolist()
-            c = ax[0] * a[0] + ax[1] * a[1] + ax[2] * a[2]
-            axis = math.acos(max(-1.0, min(1.0, c)))
-            tr = math.sqrt((ref[0] - x[0]) ** 2 + (ref[1] - x[1]) ** 2 + (ref[2] - x[2]) ** 2)
-            self._n += 1
-            self._sum_e2 += d * d
-            self._max_e = max(self._max_e, d)
-            self._max_axis = max(self._max_axis, axis)
-            self._sum_tr2 += tr * tr
-            self._max_tr = max(self._max_tr, tr)
-            self._sum_ax2 += axis * axis
-            al = math.sqrt((prog[0] - x[0]) ** 2 + (prog[1] - x[1]) ** 2 + (prog[2] - x[2]) ** 2)
-            self._max_along = max(self._max_along, al)
-            if hold:
-                self._max_hold = max(self._max_hold, al)
-            last = self._arc_last
-            if last is None:
-                self._arc_last = x
-            else:
-                dd = (x[0] - last[0]) ** 2 + (x[1] - last[1]) ** 2 + (x[2] - last[2]) ** 2
-                if dd >= step2:
-                    self._arc += math.sqrt(dd)
-                    self._arc_last = x
-            self._end = x
-            if row < committed:
-                rows.append(row)
-                vals.append(d)
-        self.path_error = d  # the row being written now (the last pending) takes it directly
-        tel.set_column(rows, _PATH_ERR_COL, vals)
+        rows = [p[0] for p in pend]
+        keep = [j for j, r in enumerate(rows) if r < committed]
+        self.path_error = float(D[-1])  # the row being written now (the last pending) takes it directly
+        tel.set_column([rows[j] for j in keep], _PATH_ERR_COL, D[keep].tolist())
 
     def figures(self) -> dict:
         self._flush_path()
-        n = max(self._n, 1)
-        arc = self._arc
-        if self._arc_last is not None and self._n:
-            arc += math.dist(self._arc_last, self._end)
+        (n, sum_e2, max_e, max_axis, sum_tr2, max_tr, sum_ax2, max_along, max_hold, arc,
+         has_last, *last_end) = self._fig.tolist()
+        n = int(n)
+        if has_last and n:
+            arc += math.dist(last_end[:3], last_end[3:])
+        n = max(n, 1)
         prog_arc = self.program_arc_m
-        return {"tool_path_error_rms_m": math.sqrt(self._sum_e2 / n), "tool_path_error_max_m": self._max_e,
-                "tool_path_error_along_max_m": self._max_along,
-                "tool_axis_error_max_rad": self._max_axis,
-                "tool_axis_error_rms_rad": math.sqrt(self._sum_ax2 / n),
-                "hold_error_max_m": self._max_hold if len(self._holds) else None,
+        return {"tool_path_error_rms_m": math.sqrt(sum_e2 / n), "tool_path_error_max_m": max_e,
+                "tool_path_error_along_max_m": max_along,
+                "tool_axis_error_max_rad": max_axis,
+                "tool_axis_error_rms_rad": math.sqrt(sum_ax2 / n),
+                "hold_error_max_m": max_hold if len(self._holds) else None,
                 "arc_length_m": arc, "program_arc_length_m": prog_arc,
                 "arc_length_ratio": arc / prog_arc if prog_arc > 1e-3 else 1.0,
-                "tool_tracking_error_rms_m": math.sqrt(self._sum_tr2 / n),
-                "tool_tracking_error_max_m": self._max_tr}
+                "tool_tracking_error_rms_m": math.sqrt(sum_tr2 / n),
+                "tool_tracking_error_max_m": max_tr}
+
+
+@jit
+def tool_pose(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, W, C):
+    """The executed tool pose C (4×4, base frame, into ``C``) = [rows; 0 0 0 1]·W for the sensor
+    frame's rows [R | p] (12 floats, m) and the tool offset ``W`` (its top three rows)."""
+    rows = ((a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23))
+    for i in range(3):
+        r0, r1, r2, p = rows[i]
+        for j in range(3):
+            C[i, j] = r0 * W[0][j] + r1 * W[1][j] + r2 * W[2][j]
+        C[i, 3] = r0 * W[0][3] + r1 * W[1][3] + r2 * W[2][3] + p
+    C[3, 0] = 0.0
+    C[3, 1] = 0.0
+    C[3, 2] = 0.0
+    C[3, 3] = 1.0
+
+
+# The running figures of path_figures: points measured, Σe², max e (path), max axis error, Σtr²,
+# max tr (vs the time reference), Σaxis², max along, max in a hold (m, rad), the arc length (m),
+# whether a last arc point exists, that point (3) and the latest point (3).
+(A_N, A_SUM_E2, A_MAX_E, A_MAX_AXIS, A_SUM_TR2, A_MAX_TR, A_SUM_AX2, A_MAX_ALONG, A_MAX_HOLD, A_ARC,
+ A_HAS_LAST, A_LAST, A_END) = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 14
+N_A = 17
+
+
+@jit
+def path_figures(D, I, X, AX, REF, PROG, HOLD, axes, A):
+    """The running figures ``A`` (layout ``A_*``) after the executed tool points ``X`` (n, 3; m)
+    with axes ``AX`` (n, 3): their distance ``D`` (m) from the desired path's nearest point
+    ``I`` (whose axis is ``axes[I]``), the axis angle there (rad), the distance from the time
+    reference's tip ``REF`` and from the program's point at the same path parameter ``PROG``
+    (``HOLD``: 1 in a hold), the arc length in ≥ 1 mm chords (plan.chord_length)."""
+    step2 = 1e-6  # (1 mm)²
+    for k in range(len(D)):
+        d = D[k]
+        a = axes[I[k]]
+        c = AX[k][0] * a[0] + AX[k][1] * a[1] + AX[k][2] * a[2]
+        if not c < 1.0:
+            c = 1.0
+        if not c > -1.0:
+            c = -1.0
+        axis = math.acos(c)
+        x0, x1, x2 = X[k][0], X[k][1], X[k][2]
+        tr = math.sqrt((REF[k][0] - x0) ** 2 + (REF[k][1] - x1) ** 2 + (REF[k][2] - x2) ** 2)
+        A[A_N] += 1.0
+        A[A_SUM_E2] += d * d
+        if d > A[A_MAX_E]:
+            A[A_MAX_E] = d
+        if axis > A[A_MAX_AXIS]:
+            A[A_MAX_AXIS] = axis
+        A[A_SUM_TR2] += tr * tr
+        if tr > A[A_MAX_TR]:
+            A[A_MAX_TR] = tr
+        A[A_SUM_AX2] += axis * axis
+        al = math.sqrt((PROG[k][0] - x0) ** 2 + (PROG[k][1] - x1) ** 2 + (PROG[k][2] - x2) ** 2)
+        if al > A[A_MAX_ALONG]:
+            A[A_MAX_ALONG] = al
+        if HOLD[k] != 0.0 and al > A[A_MAX_HOLD]:
+            A[A_MAX_HOLD] = al
+        if A[A_HAS_LAST] == 0.0:
+            A[A_HAS_LAST] = 1.0
+            A[A_LAST], A[A_LAST + 1], A[A_LAST + 2] = x0, x1, x2
+        else:
+            dd = (x0 - A[A_LAST]) ** 2 + (x1 - A[A_LAST + 1]) ** 2 + (x2 - A[A_LAST + 2]) ** 2
+            if dd >= step2:
+                A[A_ARC] += math.sqrt(dd)
+                A[A_LAST], A[A_LAST + 1], A[A_LAST + 2] = x0, x1, x2
+        A[A_END], A[A_END + 1], A[A_END + 2] = x0, x1, x2
 
 
 def _densify(points: np.ndarray, axes: np.ndarray, step: float = 5e-4) -> tuple[np.ndarray, np.ndarray]:
