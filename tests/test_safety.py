@@ -78,3 +78,32 @@ def test_a_valve_that_does_not_follow_and_an_impossible_reading_are_device_fault
     P[0][1] = -1e6
     ev = sup.check_devices(0.0, u, list(u), P)
     assert ev is not None and ev.kind == "pressure-sensor" and "servo 1 chamber B" in ev.reason
+
+
+@pytest.mark.parametrize("case", ["ok", "nan", "at-limit", "implausible"])
+def test_the_check_on_a_bank_state_gives_the_verdicts_of_the_checks_on_lists(case):
+    from robot_models import _jit
+    from robot_models.hydraulics import N_S, S_P1, S_P2, S_PM
+
+    P = _ok_pressures()
+    R = [list(r) for r in P]
+    if case == "nan":
+        P[4][1] = math.nan
+    elif case == "at-limit":
+        P[1][0] = 7e6
+    elif case == "implausible":
+        R[2][1] = 9e6
+    S = [0.0] * N_S
+    for j in range(5):
+        S[S_P1 + j], S[S_P2 + j] = P[j]
+        S[S_PM + 2 * j], S[S_PM + 2 * j + 1] = R[j]
+    S = _jit.vector(S)
+    _, arm = _sup()
+    th = [0.5 * (lo + hi) for lo, hi in zip(arm.theta_min, arm.theta_max)]
+    by_state, by_lists = _sup()[0], _sup()[0]
+    u = [0.0] * 5
+    for t in (0.0, 0.5, 1.2):  # the pressure at its limit stops after pressure_limit_time (1 s)
+        a = by_state.check_state(t, th, [0.0] * 5, S, u, u)
+        b = by_lists.check(t, th, [0.0] * 5, P) or by_lists.check_devices(t, u, u, R)
+        assert (a is None) == (b is None) and (a is None or (a.reason, a.kind) == (b.reason, b.kind))
+    assert (a is None) == (case == "ok")

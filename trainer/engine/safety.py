@@ -70,6 +70,14 @@ def implausible_reading(R, o, lo, hi):
     return -1
 
 
+@jit
+def state_flags(S, margin, ps, lo, hi):
+    """:func:`chamber_flags` on a :class:`~robot_models.hydraulics.ServoBank` state ``S`` and
+    :func:`implausible_reading` on its reading slots, in one call: (non-finite, at limit, bad)."""
+    nonfinite, at_limit = chamber_flags(S, S_P1, S_P2, margin, ps)
+    return nonfinite, at_limit, implausible_reading(S, S_PM, lo, hi)
+
+
 class Supervisor:
     """Keeps the little state the checks need (how long a pressure has sat at its limit)."""
 
@@ -89,14 +97,15 @@ class Supervisor:
         state ``S`` (its chamber pressures and, as the pressure readings, its reading slots):
         what the session asks every control period, without building the pressure lists."""
         ev = self._check_joints(t, theta, dtheta)
-        if ev is None:
-            nonfinite, at_limit = chamber_flags(S, S_P1, S_P2, self._margin, self.ps)
-            ev = self._pressure_event(t, nonfinite, at_limit, _state_pairs, S)
+        if ev is not None:
+            return ev
+        lo, hi = self._plausible
+        nonfinite, at_limit, bad = state_flags(S, self._margin, self.ps, lo, hi)
+        ev = self._pressure_event(t, nonfinite, at_limit, _state_pairs, S)
         if ev is None:
             ev = self._valve_event(t, u_cmd, u_spool)
-        if ev is None:
-            lo, hi = self._plausible
-            ev = self._reading_event(t, implausible_reading(S, S_PM, lo, hi), _jit.floats, S, S_PM, S_PM + 6)
+        if ev is None and bad >= 0:
+            ev = self._reading_event(t, bad, _jit.floats, S, S_PM, S_PM + 6)
         return ev
 
     def check_devices(self, t: float, u_cmd, u_spool, p_meas) -> StopEvent | None:
