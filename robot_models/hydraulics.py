@@ -598,6 +598,11 @@ class ServoBank:
         pm = _jit.floats(self.state, S_PM, S_PM + 10)
         return [pm[0:2], pm[2:4], pm[4:6], pm[6:8], pm[8:10]]
 
+    def reading(self, j: int) -> tuple[float, float]:
+        """Servo ``j``'s last pressure readings (p1, p2) as floats (Pa)."""
+        S = self.state
+        return float(S[S_PM + 2 * j]), float(S[S_PM + 2 * j + 1])
+
     def measured_pressures(self, rng: np.random.Generator) -> np.ndarray:
         """Chamber pressures as the pressure sensors read them, (5, 2) Pa, with Gaussian noise
         (:meth:`noise_rows`)."""

@@ -194,19 +194,25 @@ class Session:
         """What the joint-angle sensors read: the actuator (lever) angles, θ3 + τ3/ks (7.40)."""
         return self.bank.actuator_angles(self._th)
 
-    def recording_theta(self) -> np.ndarray:
+    def recording_theta(self, measured: np.ndarray | None = None) -> np.ndarray:
         """Angles for T in C = T·M·ᴹD, corrected for link 3's bending from the measured pressures.
 
         q3 = τ3/ks with τ3 = D·(p1 − p2) from the pressure sensors (7.29); the chord angle is
         θ3 − q3 and the tip turns by −q3 (A2.14), folded into θ4 as in :meth:`true_sensor_pose`.
+        ``measured``: :meth:`measured_theta` if already taken (not changed).
         """
-        th = self.measured_theta()
+        th = self.measured_theta() if measured is None else measured.copy()
         inv_ks = self.bank.inv_ks[2]
         if inv_ks:
-            p = (self._p_meas if self._p_meas is not None else
-                 self.bank.readings() if self._readings_in_state else self.bank.pressures)
+            p = self._p_meas
+            if p is not None:
+                p1, p2 = float(p[2][0]), float(p[2][1])
+            elif self._readings_in_state:
+                p1, p2 = self.bank.reading(2)
+            else:
+                p1, p2 = self.bank.pressure_list()[2]
             D3 = self.bank.servos[2].geometry(float(th[2]))[2]
-            q3 = D3 * (float(p[2][0]) - float(p[2][1])) * inv_ks
+            q3 = D3 * (p1 - p2) * inv_ks
             th[2] -= q3
             th[3] -= q3
         return th
@@ -320,7 +326,8 @@ class Session:
                 self.steps, self.t = steps, steps * dt
                 self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
                 self._sensor_rows = None
-                self._p_meas = bank.measured_pressure_list(rng)
+                bank.read_pressures(rng)  # this step's readings, into bank.state
+                self._p_meas, self._readings_in_state = None, True
                 NZ, left = bank.noise_block()
                 read = False
                 self._record_sample()
@@ -355,7 +362,8 @@ class Session:
         except (SensorRangeError, InvalidMeasurement):
             return  # the supervision stops the robot at the next control period
         C_true = ref.C if self.true_marker else None
-        self.recorder.add(self.t, self.recording_theta(), D, C_true, joints=self.measured_theta())
+        joints = self.measured_theta()
+        self.recorder.add(self.t, self.recording_theta(joints), D, C_true, joints=joints)
 
     def _telemetry_row(self) -> None:
         """One telemetry row (the layout of ``telemetry.COLUMNS``), built as one list of floats
