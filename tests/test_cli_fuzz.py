@@ -139,8 +139,8 @@ def invocations(draw):
 def _hostile(argv) -> bool:
     """True if argv surely fails before any work (an existing output without --force)."""
     outs = {"--report", "--out", "--plot", "--json", "--junit"}
-    return "--force" not in argv and any(a in outs and b in ("notes.txt", "prog.motion.json")
-                                         for a, b in zip(argv, argv[1:]))
+    last = {a: b for a, b in zip(argv, argv[1:]) if a in outs}  # argparse: the last one counts
+    return "--force" not in argv and any(b in ("notes.txt", "prog.motion.json") for b in last.values())
 
 
 def _inputs_of(argv) -> set:
