@@ -60,6 +60,14 @@ def vector(values) -> "np.ndarray | list":
     return [float(v) for v in values]
 
 
+def operand(values) -> "np.ndarray | list":
+    """``values`` (a flat float sequence) in the form of :func:`vector`, without a copy where it is
+    in that form already (an input the jitted function only reads)."""
+    if ENABLED:
+        return np.asarray(values, dtype=float)
+    return values if type(values) is list else [float(v) for v in values]
+
+
 def table(rows) -> "np.ndarray | list":
     """A 2-D float container (rows of constants): float64 array if compiled, list of tuples if not."""
     if ENABLED:
@@ -78,4 +86,4 @@ def floats(container, start: int, stop: int) -> list:
     return part.tolist() if isinstance(part, np.ndarray) else part
 
 
-__all__ = ["ENABLED", "enabled", "jit", "vector", "table", "block", "floats"]
+__all__ = ["ENABLED", "enabled", "jit", "vector", "operand", "table", "block", "floats"]

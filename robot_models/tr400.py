@@ -201,8 +201,8 @@ def pose_rows(theta, p: TR400Params | None = None, sensor: bool = False) -> tupl
     """The top three rows of :func:`wrist_pose` (or :func:`sensor_pose` if ``sensor``) as lists of
     4 plain floats, [R | p] (m): the same numbers without building an array, for per-period code."""
     p = p or DEFAULT
-    t1, t2, t3, t4, t5 = (float(v) for v in theta[:5])
-    r = pose_elements(t1, t2, t3, t4, t5, p.a2, p.a3, p.D, p.B if sensor else 0.0)
+    t1, t2, t3, t4, t5 = theta[:5]
+    r = pose_elements(float(t1), float(t2), float(t3), float(t4), float(t5), p.a2, p.a3, p.D, p.B if sensor else 0.0)
     return [r[0], r[1], r[2], r[3]], [r[4], r[5], r[6], r[7]], [r[8], r[9], r[10], r[11]]
 
 

@@ -385,7 +385,7 @@ class ServoController:
         """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)
         (:func:`positional_update`)."""
         self._replan_if_changed()
-        positional_update(_jit.vector(e), _ZERO5 if u_ff is None else _jit.vector(u_ff), self.state,
+        positional_update(_jit.operand(e), _ZERO5 if u_ff is None else _jit.operand(u_ff), self.state,
                           self.positional_plan, self.T, self.params.anti_windup)
 
     def command(self, theta, dtheta, p_meas) -> np.ndarray:
@@ -428,7 +428,8 @@ class ServoController:
         """
         self._replan_if_changed()
         out = np.empty(5)
-        valve_feedforward(_jit.vector(theta), _jit.vector(dtheta_ref), _ZERO5 if tau_ref is None else _jit.vector(tau_ref),
+        valve_feedforward(_jit.operand(theta), _jit.operand(dtheta_ref),
+                          _ZERO5 if tau_ref is None else _jit.operand(tau_ref),
                           self.feedforward_plan, out)
         return out
 
