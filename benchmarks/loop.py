@@ -17,7 +17,8 @@ so that a change in the machine's speed (this 2-core machine is shared; its spee
 process's CPU time (``process_time``) are both measured; the wall-clock figures are the ones
 quoted.
 
-``TR400_JIT=0`` runs the engine without its compiled kernels (``trainer/jit.py``), for comparison.
+``TR400_JIT=0`` runs the engine without its compiled code (``robot_models/_jit.py``), for comparison
+(target: within 4× of the floor).
 """
 from __future__ import annotations
 
@@ -131,10 +132,12 @@ def measure(seconds: float, chunk: float, repeat: int) -> dict:
             subs.close()
             jour.close()
     med = {k: (statistics.median(r[0] for r in v), statistics.median(r[1] for r in v)) for k, v in runs.items()}
-    cpu_ratio = statistics.median(b[1] / f[1] for b, f in zip(runs["full"], runs["floor"]))
+    cpu_ratios = [b[1] / f[1] for b, f in zip(runs["full"], runs["floor"])]
+    cpu_ratio = statistics.median(cpu_ratios)
     return {"median": med, "ratio": statistics.median(ratios), "ratio_subs": statistics.median(ratios_subs),
             "ratio_journal": statistics.median(ratios_journal),
             "ratio_cpu": cpu_ratio, "ratio_quartiles": statistics.quantiles(ratios, n=4) if len(ratios) > 1 else None,
+            "ratio_cpu_quartiles": statistics.quantiles(cpu_ratios, n=4) if len(cpu_ratios) > 1 else None,
             "runs": runs}
 
 
@@ -158,9 +161,11 @@ def main(argv=None) -> int:
     print(f"(b) full record loop (zigzag)      : {fu:8.1f} us per simulated ms ({1000 / fu:6.1f}x real time) | {fuc:7.1f} us")
     print(f"(c) full loop + 3 telemetry subscr.: {su:8.1f} us per simulated ms ({1000 / su:6.1f}x real time) | {suc:7.1f} us")
     print(f"(d) full loop + crash journal      : {ju:8.1f} us per simulated ms ({1000 / ju:6.1f}x real time) | {juc:7.1f} us")
-    q = m["ratio_quartiles"]
+    q, qc = m["ratio_quartiles"], m["ratio_cpu_quartiles"]
     spread = f" (quartiles {q[0]:.2f}-{q[2]:.2f})" if q else ""
-    print(f"ratio full/floor: {m['ratio']:.2f}{spread} wall, {m['ratio_cpu']:.2f} CPU (target <= 2.5); "
+    spread_cpu = f" (quartiles {qc[0]:.2f}-{qc[2]:.2f})" if qc else ""
+    print(f"ratio full/floor: {m['ratio']:.2f}{spread} wall, {m['ratio_cpu']:.2f}{spread_cpu} CPU "
+          f"(target <= 2.0, issue 18; interpreted <= 4); "
           f"with subscribers {m['ratio_subs']:.2f}; median of {len(m['runs']['floor'])} interleaved "
           f"{args.chunk:g} s chunks")
     print(f"cost of the crash journal: journal/full {m['ratio_journal']:.3f} wall (median of the chunk ratios)")
