@@ -127,7 +127,7 @@ class Session:
         #: (per-model calls) or through :func:`trainer.engine.servo_step.servo_step` (one call)
         self._hooked = bool(self.faults or self.probes)
         #: what _physics takes from the bank, controller and sim each period, while they keep their
-        #: state containers (the bank's noise flag and the spring balance are fixed for a session)
+        #: state containers (the sim's spring balance and PyBullet handles are fixed for a session)
         self._fixed = None
         #: what the reference source sees of this loop (:class:`~trainer.engine.loop.LoopContext`)
         self.context = LoopContext(self)
