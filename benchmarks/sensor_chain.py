@@ -1,4 +1,4 @@
-"""The record-mode sensor chain, Python against its compiled twin (trainer/sensor_kernel.py).
+"""The record-mode sensor chain, interpreted (``TR400_JIT=0``) against compiled, each in its own process.
 
 Per control period: ``SensorTracking.error`` (marker pose, FK, ᴹD, p, y = Q(p) + noise, the
 tracking inverse, ᴹd, e = J⁻¹·ᴹd); per recorded sample: ``Session._record_sample`` (the same
@@ -11,22 +11,17 @@ cache cleared before each call as the loop has it; medians of ``--repeat`` runs 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
+import sys
 import time
 
 
-def _refs(session, jit: bool):
-    from trainer.record.recorder import Recorder
-    from trainer.record.tracking import SensorTracking
-
-    r, rec = session.reference, session.recorder
-    ref = SensorTracking(r.operator, r.sensor, r.tracking_method, r.recording_method, S=r.S,
-                         tracking_iterations=r.tracking_iterations,
-                         recording_iterations=r.recording_iterations, jit=jit)
-    return ref, Recorder(rec.mode, rec.rate_hz, rec.arm, rec.M, jit=jit)
-
-
 def measure(calls: int, repeat: int) -> dict:
+    """(µs per error() call, µs per recorded sample, compiled?) in this process's mode."""
+    from robot_models import _jit
     from trainer.config import make_config
     from trainer.record.operators import make_operator
     from trainer.record.run import build_record_session
@@ -34,28 +29,36 @@ def measure(calls: int, repeat: int) -> dict:
     s = build_record_session(make_config(), make_operator("zigzag"))
     s.run(0.5)
     t0 = s.t
-    out = {}
-    for jit in (False, True):
-        ref, rec = _refs(s, jit)
-        s.reference, s.recorder = ref, rec
-        theta = s.measured_theta()
-        ref.error(s, t0, theta)          # warm-up (fits, compile or cache load)
-        s._record_sample()
-        err, smp = [], []
-        for _ in range(repeat):
-            w = time.perf_counter()
-            for i in range(calls):
-                s._sensor_rows = None
-                ref.error(s, t0 + (i % 5) * 1e-3, theta)
-            err.append((time.perf_counter() - w) / calls * 1e6)
-            w = time.perf_counter()
-            for i in range(calls):
-                s._sensor_rows = None
-                s._record_sample()
-            smp.append((time.perf_counter() - w) / calls * 1e6)
-        out["compiled" if jit else "python"] = (statistics.median(err), statistics.median(smp), ref.compiled)
+    ref = s.reference
+    theta = s.measured_theta()
+    ref.error(s, t0, theta)          # warm-up (fits, compile or cache load)
+    s._record_sample()
+    err, smp = [], []
+    for _ in range(repeat):
+        w = time.perf_counter()
+        for i in range(calls):
+            s._sensor_rows = None
+            ref.error(s, t0 + (i % 5) * 1e-3, theta)
+        err.append((time.perf_counter() - w) / calls * 1e6)
+        w = time.perf_counter()
+        for i in range(calls):
+            s._sensor_rows = None
+            s._record_sample()
+        smp.append((time.perf_counter() - w) / calls * 1e6)
     s.close()
-    return out
+    return {"error_us": statistics.median(err), "sample_us": statistics.median(smp), "compiled": _jit.enabled()}
+
+
+def _in_process(calls: int, repeat: int, env_jit: str | None) -> dict:
+    """:func:`measure` in a fresh process (compiled or not is decided once per process)."""
+    env = dict(os.environ)
+    env.pop("TR400_JIT", None)
+    if env_jit is not None:
+        env["TR400_JIT"] = env_jit
+    code = ("import json, sys; from benchmarks.sensor_chain import measure; "
+            f"print(json.dumps(measure({int(calls)}, {int(repeat)})))")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.splitlines()[-1])
 
 
 def main(argv=None) -> int:
@@ -63,8 +66,8 @@ def main(argv=None) -> int:
     ap.add_argument("--calls", type=int, default=2000)
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
-    r = measure(args.calls, args.repeat)
-    (pe, ps, _), (ce, cs, on) = r["python"], r["compiled"]
+    py, co = (_in_process(args.calls, args.repeat, env) for env in ("0", None))
+    pe, ps, ce, cs, on = py["error_us"], py["sample_us"], co["error_us"], co["sample_us"], co["compiled"]
     print(f"{'':28s}{'python':>10s}{'compiled':>10s}{'ratio':>8s}   (us per call)")
     print(f"{'error() per control period':28s}{pe:10.1f}{ce:10.1f}{pe / ce:8.1f}")
     print(f"{'per recorded sample':28s}{ps:10.1f}{cs:10.1f}{ps / cs:8.1f}")

@@ -1,18 +1,25 @@
-"""The compiled sensor chain (trainer/sensor_kernel.py) equals the Python models, bit for bit.
+"""The compiled sensor chain (trainer/record/sensor_kernel.py) equals the Python models, bit for bit.
 
-(a) piece by piece and per call of SensorTracking.error / measured_deviation over random and
-hypothesis poses, near the range limits and past them (same exception, same message);
-(b) whole record runs with the compiled chain on and off give the same telemetry, program
-and report (exactly: numba without fastmath does the same IEEE arithmetic as CPython).
+(a) piece by piece, in this process;
+(b) per call of SensorTracking.error / measured_deviation over random poses, near the range
+limits and past them (same exception, same message), the recorder's pose arithmetic, and whole
+record runs (same telemetry, program and report): the probe at the end of this file, run in two
+processes, one compiled and one with ``TR400_JIT=0`` (the switch is made once per process, in
+robot_models/_jit.py), prints a digest of everything it saw; the two digests are equal
+(exactly: numba without fastmath does the same IEEE arithmetic as CPython).
 """
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
 
 from robot_models import tr400
 from robot_models.errors import SensorRangeError
@@ -26,6 +33,8 @@ from trainer.record.operators import make_operator  # noqa: E402
 from trainer.record.recorder import Recorder  # noqa: E402
 from trainer.record.run import build_record_session  # noqa: E402
 from trainer.record.tracking import SensorTracking  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 ARM = tr400.TR400Params()
 METHODS = ("poly0", "poly2", "poly4", "newton", "newton3", "sequential", "iterative")
@@ -138,10 +147,10 @@ def test_kinematics_twins_equal_the_python_kinematics():
 
 
 # ---------------------------------------------------------------------------
-# (a) per call, through SensorTracking on a real session
+# (b) per call and whole runs: the probe, compiled against TR400_JIT=0
 # ---------------------------------------------------------------------------
 class _FixedPose:
-    """An operator that holds the marker where the test puts it."""
+    """An operator that holds the marker where the probe puts it."""
 
     duration = 1.0
 
@@ -152,21 +161,21 @@ class _FixedPose:
         return self.C.copy()
 
 
-@pytest.fixture(scope="module")
-def session():
-    s = build_record_session(make_config(), make_operator("zigzag"))
-    s.run(0.2)          # link 3 bent, the noise block drawn
-    yield s
-    s.close()
+class _Digest:
+    """sha256 over everything fed to it (floats as their IEEE bytes, the rest as text)."""
 
+    def __init__(self):
+        self.h = hashlib.sha256()
 
-def _pair(session, variant="default", tracking="poly2", recording="iterative", S=None, **changes):
-    """Two SensorTracking references, Python and compiled, on identically seeded sensors."""
-    op = _FixedPose(session.reference.marker_pose(0.0))
-    refs = [SensorTracking(op, _sensor(variant, **changes), tracking, recording, S=S, tracking_iterations=2,
-                           recording_iterations=4, jit=j) for j in (False, True)]
-    assert not refs[0].compiled and refs[1].compiled
-    return op, refs
+    def add(self, *values):
+        for v in values:
+            if isinstance(v, (np.ndarray, list, tuple)) and not any(isinstance(x, str) for x in np.ravel(v)):
+                self.h.update(np.ascontiguousarray(v, dtype=float).tobytes())
+            else:
+                self.h.update(repr(v).encode())
+
+    def hex(self):
+        return self.h.hexdigest()[:16]
 
 
 def _outcome(fn):
@@ -176,39 +185,24 @@ def _outcome(fn):
         return type(exc).__name__, str(exc)
 
 
-def _same_call(session, op, refs, C, th, cached: bool, what: str = "error"):
-    """Call both references at the same state; assert the same result (or exception) and state."""
-    op.C = C
+def _call(session, ref, C, th, cached: bool, what: str, dig: _Digest) -> str:
+    """One call of ``ref`` at the given state; its result (or exception) and state into ``dig``."""
+    ref.operator.C = C
     session._th = list(th)
+    session._sensor_rows = None
+    if cached:            # the session has the sensor frame of this state already
+        session.true_sensor_rows()
     theta = session.measured_theta()
-    results, rows = [], []
-    for ref in refs:
-        session._sensor_rows = None
-        if cached:            # the session has the sensor frame of this state already
-            session.true_sensor_rows()
-        if what == "error":
-            res = _outcome(lambda: ref.error(session, 0.5, theta))
-        else:
-            res = _outcome(lambda: ref.measured_deviation(session, 0.5))
-        results.append(res)
-        rows.append(session.true_sensor_rows())
-    (ka, va), (kb, vb) = results
-    assert ka == kb, (va, vb)
-    if ka == "ok":
-        if what == "error":
-            assert list(va[0]) == list(vb[0]) and va[1] is vb[1] is None
-        else:
-            np.testing.assert_array_equal(va, vb)
+    if what == "error":
+        kind, value = _outcome(lambda: ref.error(session, 0.5, theta))
+        if kind == "ok":
+            assert value[1] is None
+            value = value[0]
     else:
-        assert va == vb
-    assert rows[0] == rows[1]
-    a, b = refs
-    assert list(a.last_p) == list(b.last_p)
-    assert list(a.last_d) == list(b.last_d)
-    assert (a.last_y is None and b.last_y is None) or list(a.last_y) == list(b.last_y)
-    assert a.sensor._noise_k == b.sensor._noise_k
-    assert a.sensor.rng.bit_generator.state == b.sensor.rng.bit_generator.state
-    return ka
+        kind, value = _outcome(lambda: ref.measured_deviation(session, 0.5))
+    dig.add(kind, value, session.true_sensor_rows(), ref.last_p, ref.last_d, ref.last_y, ref.sensor._noise_k,
+            ref.sensor.rng.bit_generator.state["state"])
+    return kind
 
 
 def _marker(session, th, p, tilt_over=False):
@@ -220,127 +214,127 @@ def _marker(session, th, p, tilt_over=False):
     return S @ D
 
 
-@pytest.mark.parametrize("variant,tracking,recording", [
-    ("default", "poly2", "iterative"),
-    ("9.25-roll-gains", "newton", "sequential"),
-    ("uncoupled", "poly4", "newton3"),
-])
-def test_error_and_measured_deviation_per_call_equal_the_python_chain(session, variant, tracking, recording):
-    op, refs = _pair(session, variant, tracking, recording)
-    th0 = list(session._th)
-    rng = np.random.default_rng(4)
-    kinds = {}
-    for i in range(400):
-        th = [v + dv for v, dv in zip(th0, rng.normal(0, 0.05, 5))]
-        r1, r2 = rng.uniform(0, 1.05 * LIM, 2)
-        p = _p(r1, rng.uniform(0, 7), r2, rng.uniform(0, 7), rng.uniform(-0.034, 0.034), rng.normal(0, 0.3))
-        if i % 50 == 7:
-            th[4] = math.pi / 2 - 0.01        # wrist singularity (A1.13)
-        if i % 50 == 11:
-            p[0] = LIM * (1 - 1e-16)          # at the edge of (4.3)
-        C = _marker(session, th, p, tilt_over=(i % 50 == 13))
-        if i % 50 == 17:
-            C = C * math.nan
-        k = _same_call(session, op, refs, C, th, cached=bool(i % 3), what="error" if i % 4 else "measured")
-        kinds[k] = kinds.get(k, 0) + 1
-    assert kinds["ok"] > 250 and kinds["SensorRangeError"] > 20 and kinds["SingularityError"] >= 4
+def _ref(session, variant, tracking, recording, S=None, **changes):
+    op = _FixedPose(session.reference.marker_pose(0.0))
+    return SensorTracking(op, _sensor(variant, **changes), tracking, recording, S=S, tracking_iterations=2,
+                          recording_iterations=4)
 
 
-def test_implausible_measurement_and_coordination_matrix_per_call(session):
-    S = np.diag([1.0, 0.9, 0.8, 1.1, 1.0])
-    # (10.19) on the plain reduction (9.25) with much noise near the housing: p̂ outside at times
-    op, refs = _pair(session, "default", "iterative", S=S, noise_std=0.05, reduction="9.25")
+def _per_call(session, out: dict) -> None:
     th0 = list(session._th)
-    rng = np.random.default_rng(5)
-    kinds = {}
+    for variant, tracking, recording in (("default", "poly2", "iterative"), ("9.25-roll-gains", "newton", "sequential"),
+                                         ("uncoupled", "poly4", "newton3")):
+        ref, dig, kinds = _ref(session, variant, tracking, recording), _Digest(), {}
+        rng = np.random.default_rng(4)
+        for i in range(400):
+            th = [v + dv for v, dv in zip(th0, rng.normal(0, 0.05, 5))]
+            r1, r2 = rng.uniform(0, 1.05 * LIM, 2)
+            p = _p(r1, rng.uniform(0, 7), r2, rng.uniform(0, 7), rng.uniform(-0.034, 0.034), rng.normal(0, 0.3))
+            if i % 50 == 7:
+                th[4] = math.pi / 2 - 0.01        # wrist singularity (A1.13)
+            if i % 50 == 11:
+                p[0] = LIM * (1 - 1e-16)          # at the edge of (4.3)
+            C = _marker(session, th, p, tilt_over=(i % 50 == 13))
+            if i % 50 == 17:
+                C = C * math.nan
+            k = _call(session, ref, C, th, bool(i % 3), "error" if i % 4 else "measured", dig)
+            kinds[k] = kinds.get(k, 0) + 1
+        out[f"calls-{variant}"] = (dig.hex(), kinds)
+    # (10.19) on the plain reduction (9.25) with much noise near the housing: p̂ outside at times;
+    # a coordination matrix S (6.17)
+    ref = _ref(session, "default", "iterative", "iterative", S=np.diag([1.0, 0.9, 0.8, 1.1, 1.0]), noise_std=0.05,
+               reduction="9.25")
+    dig, kinds, rng = _Digest(), {}, np.random.default_rng(5)
     for _ in range(200):
         p = _p(rng.uniform(0.009, 0.0119), 1.0, rng.uniform(0, 0.0119), 2.0, 0.0, 0.0)
-        k = _same_call(session, op, refs, _marker(session, th0, p), th0, cached=False)
+        k = _call(session, ref, _marker(session, th0, p), th0, False, "error", dig)
         kinds[k] = kinds.get(k, 0) + 1
-    assert kinds.get("InvalidMeasurement", 0) > 10 and kinds.get("ok", 0) > 10
+    out["calls-implausible"] = (dig.hex(), kinds)
 
 
-@settings(max_examples=150, deadline=None)
-@given(st.floats(0.0, 0.0125), st.floats(0.0, 6.3), st.floats(0.0, 0.0125), st.floats(0.0, 6.3),
-       st.floats(-0.034, 0.034), st.floats(-0.5, 0.5), st.booleans())
-def test_error_per_call_hypothesis(session, r1, a1, r2, a2, p5, p6, cached):
-    op, refs = _HYP_REFS.get(id(session)) or _HYP_REFS.setdefault(id(session), _pair(session))
-    th = list(session._th)
-    _same_call(session, op, refs, _marker(session, th, _p(r1, a1, r2, a2, p5, p6)), th, cached)
-
-
-_HYP_REFS: dict = {}
-
-
-# ---------------------------------------------------------------------------
-# (a') the recorder's pose arithmetic
-# ---------------------------------------------------------------------------
-@pytest.mark.parametrize("mode", ["hand-operated", "assisted"])
-def test_recorder_twin_equals_python_recorder(mode):
+def _recorder(out: dict) -> None:
     M = tr400.sensor_mount(ARM)
-    E = M @ tr400.homogeneous(tr400.rot_x(0.1), [0.0, 0.01, 0.2]) if mode == "assisted" else None
-    recs = [Recorder(mode, 80.0, ARM, M, E=E, jit=j) for j in (False, True)]
-    assert not recs[0].compiled and recs[1].compiled
-    rng = np.random.default_rng(6)
-    for i in range(300):
-        theta = rng.uniform(ARM.theta_min, ARM.theta_max)
-        D = deviation_transform(list(rng.normal(0, 0.005, 6)))
-        C_true = tr400.sensor_pose(theta, ARM) @ deviation_transform(list(rng.normal(0, 0.005, 6)))
-        joints = theta + rng.normal(0, 1e-3, 5)
-        t = i / 80.0
-        outs = [r.add(t, theta, D if mode == "hand-operated" else None, C_true if i % 5 else None, joints=joints)
-                for r in recs]
-        np.testing.assert_array_equal(outs[0], outs[1])
-        assert recs[0].next_t == recs[1].next_t
-    a, b = (r.program() for r in recs)
-    for f in ("t", "position", "quaternion", "joints"):
-        np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
-    assert recs[0].error_figures() == recs[1].error_figures()
+    for mode in ("hand-operated", "assisted"):
+        E = M @ tr400.homogeneous(tr400.rot_x(0.1), [0.0, 0.01, 0.2]) if mode == "assisted" else None
+        rec, dig = Recorder(mode, 80.0, ARM, M, E=E), _Digest()
+        rng = np.random.default_rng(6)
+        for i in range(300):
+            theta = rng.uniform(ARM.theta_min, ARM.theta_max)
+            D = deviation_transform(list(rng.normal(0, 0.005, 6)))
+            C_true = tr400.sensor_pose(theta, ARM) @ deviation_transform(list(rng.normal(0, 0.005, 6)))
+            joints = theta + rng.normal(0, 1e-3, 5)
+            C = rec.add(i / 80.0, theta, D if mode == "hand-operated" else None, C_true if i % 5 else None,
+                        joints=joints)
+            dig.add(C, rec.next_t)
+        prog = rec.program()
+        dig.add(prog.t, prog.position, prog.quaternion, prog.joints, sorted(rec.error_figures().items()))
+        out[f"recorder-{mode}"] = dig.hex()
 
 
-# ---------------------------------------------------------------------------
-# (b) whole record runs
-# ---------------------------------------------------------------------------
-def _run(sets, jit, duration, S=None, mode="hand-operated", speed=1.0):
-    cfg = make_config(list(sets))
-    op = make_operator("zigzag", speed)
-    s = build_record_session(cfg, op, mode=mode, S=S)
-    r = s.reference
-    s.reference = SensorTracking(op, r.sensor, r.tracking_method, r.recording_method, S=S,
-                                 tracking_iterations=r.tracking_iterations,
-                                 recording_iterations=r.recording_iterations, jit=jit)
-    s.recorder = Recorder(mode, s.recorder.rate_hz, cfg.arm, s.recorder.M, jit=jit)
-    assert s.reference.compiled == jit and s.recorder.compiled == jit
+def _runs(out: dict) -> None:
+    from trainer.config import make_config
+
+    cases = {"default": ((), None, "hand-operated", 2.5, 1.0),
+             "9.25-roll-newton3-sequential-noise-S": (
+                 ("sensor.reduction=9.25", "sensor.roll=true", "sensor.tracking_inverse=newton3",
+                  "sensor.recording_inverse=sequential", "sensor.noise_std=1e-3"), np.diag([1.0, 0.9, 0.9, 1.0, 1.0]),
+                 "hand-operated", 2.5, 1.0),
+             "assisted-poly4": (("sensor.tracking_inverse=poly4",), None, "assisted", 2.5, 1.0),
+             # an operator too fast to follow: the stop (its reason, its time) as well
+             "lost": ((), None, "hand-operated", 2.0, 8.0)}
+    for name, (sets, S, mode, duration, speed) in cases.items():
+        s = build_record_session(make_config(list(sets)), make_operator("zigzag", speed), mode=mode, S=S)
+        try:
+            r = s.run(duration)
+        finally:
+            s.close()
+        dig = _Digest()
+        dig.add(r.telemetry.snapshot().data, r.program.t, r.program.position, r.program.quaternion, r.program.joints,
+                sorted((k, v) for k, v in r.report.items() if k not in ("wall_time_s", "real_time_factor")))
+        out[f"run-{name}"] = (dig.hex(), len(r.program), None if r.stop is None else r.stop.kind)
+
+
+def probe() -> dict:
+    """Everything the per-call sweeps, the recorder and the runs gave, as digests and counts."""
+    from robot_models import _jit
+    from trainer.config import make_config
+
+    out = {"compiled": _jit.enabled()}
+    session = build_record_session(make_config(), make_operator("zigzag"))
     try:
-        return s.run(duration)
+        session.run(0.2)          # link 3 bent, the noise block drawn
+        out["chain-compiled"] = _ref(session, "default", "poly2", "iterative").compiled
+        _per_call(session, out)
     finally:
-        s.close()
+        session.close()
+    _recorder(out)
+    _runs(out)
+    return out
 
 
-@pytest.mark.parametrize("sets,S,mode", [
-    ((), None, "hand-operated"),
-    (("sensor.reduction=9.25", "sensor.roll=true", "sensor.tracking_inverse=newton3",
-      "sensor.recording_inverse=sequential", "sensor.noise_std=1e-3"), np.diag([1.0, 0.9, 0.9, 1.0, 1.0]),
-     "hand-operated"),
-    (("sensor.tracking_inverse=poly4",), None, "assisted"),
-])
-def test_record_run_compiled_equals_python(sets, S, mode):
-    a, b = (_run(sets, jit, 2.5, S, mode) for jit in (False, True))
-    assert a.stop is None and b.stop is None
-    np.testing.assert_array_equal(a.telemetry.snapshot().data, b.telemetry.snapshot().data)
-    for f in ("t", "position", "quaternion", "joints"):
-        np.testing.assert_array_equal(getattr(a.program, f), getattr(b.program, f))
-    assert len(a.program) == 200
-    strip = ("wall_time_s", "real_time_factor")
-    assert {k: v for k, v in a.report.items() if k not in strip} == {k: v for k, v in b.report.items()
-                                                                     if k not in strip}
+def _probe(env_jit: str | None) -> dict:
+    env = dict(os.environ)
+    env.pop("TR400_JIT", None)
+    if env_jit is not None:
+        env["TR400_JIT"] = env_jit
+    res = subprocess.run([sys.executable, os.path.abspath(__file__)], cwd=ROOT, env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    return json.loads(res.stdout.splitlines()[-1])
 
 
-def test_record_run_that_loses_the_marker_stops_the_same_way():
-    # an operator too fast to follow: the stop comes from the compiled chain's status, the
-    # message from the Python models
-    a, b = (_run((), jit, 2.0, speed=8.0) for jit in (False, True))
-    assert a.stop is not None and a.stop.kind == "sensor-range"
-    assert (a.stop.reason, a.stop.time_s) == (b.stop.reason, b.stop.time_s)
-    np.testing.assert_array_equal(a.telemetry.snapshot().data, b.telemetry.snapshot().data)
-    np.testing.assert_array_equal(a.program.position, b.program.position)
+def test_compiled_chain_recorder_and_record_runs_equal_the_interpreted_ones():
+    compiled, interpreted = _probe(None), _probe("0")
+    assert compiled.pop("compiled") and compiled.pop("chain-compiled")
+    assert not interpreted.pop("compiled") and not interpreted.pop("chain-compiled")
+    assert compiled == interpreted
+    kinds = compiled["calls-default"][1]
+    assert kinds["ok"] > 250 and kinds["SensorRangeError"] > 20 and kinds["SingularityError"] >= 4
+    kinds = compiled["calls-implausible"][1]
+    assert kinds.get("InvalidMeasurement", 0) > 10 and kinds.get("ok", 0) > 10
+    assert [compiled[f"run-{n}"][1:] for n in ("default", "assisted-poly4")] == [[200, None]] * 2
+    assert compiled["run-lost"][2] == "sensor-range"
+
+
+if __name__ == "__main__":
+    print(json.dumps(probe()))

@@ -69,14 +69,13 @@ class Session:
     ``reference``: :class:`SensorTracking` (record) or a trajectory source (playback);
     ``recorder``: a :class:`trainer.record.recorder.Recorder` or None; ``start_theta``: where the robot
     starts (default: by IK so that the marker sits centred in the sensor at t = 0). ``probes``
-    and ``faults`` hook in between the models' calls and get them one by one. ``jit`` is
-    accepted for callers and ignored: compiled or not is decided in one place,
-    :mod:`robot_models._jit`.
+    and ``faults`` hook in between the models' calls and get them one by one. Compiled or not is
+    decided in one place, :mod:`robot_models._jit` (``TR400_JIT``).
     """
 
     def __init__(self, cfg: Config, reference: ReferenceSource, recorder: SampleRecorder | None = None,
                  start_theta=None, telemetry_capacity: int = 12000, safety: SafetyParams | None = None,
-                 faults=(), true_marker=True, probes: tuple[Probe, ...] = (), jit: bool | None = None):
+                 faults=(), true_marker=True, probes: tuple[Probe, ...] = ()):
         from robot_models.hydraulics import ServoBank
 
         from trainer.engine.control import ServoController

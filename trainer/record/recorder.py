@@ -19,7 +19,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from robot_models import tr400
+from robot_models import _jit, tr400
 
 from trainer.files.program import MotionProgram
 
@@ -79,7 +79,7 @@ class Recorder:
     """
 
     def __init__(self, mode: str, rate_hz: float, arm: tr400.TR400Params, M: np.ndarray,
-                 E: np.ndarray | None = None, journal=None, jit: bool | None = None, trigger=None):
+                 E: np.ndarray | None = None, journal=None, trigger=None):
         if mode not in ("hand-operated", "assisted"):
             raise ValueError(f"unknown recording mode {mode!r}")
         if not rate_hz > 0:
@@ -103,10 +103,7 @@ class Recorder:
         self._sum_axis_err2 = 0.0  # rad², Σ angle(z_C, z_true)²
         # the compiled pose arithmetic (trainer.record.sensor_kernel.compose_sample); None: Python
         self._kernel = None
-        if jit is None:
-            from trainer.engine import jit as jit_mod
-            jit = jit_mod.enabled()
-        if jit:
+        if _jit.enabled():   # the one switch (TR400_JIT)
             from trainer.record import sensor_kernel
             self._kernel = sensor_kernel.compose_sample
             self._kc = sensor_kernel.arm_constants(arm)

@@ -29,8 +29,7 @@ def make_sensor(cfg: Config, rng):
 
 
 def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rate_hz: float | None = None,
-                         journal=None, faults=(), recording_method: str | None = None, S=None,
-                         jit: bool | None = None) -> Session:
+                         journal=None, faults=(), recording_method: str | None = None, S=None) -> Session:
     if mode not in ("hand-operated", "assisted"):
         raise ConfigError(f"mode must be hand-operated or assisted, got {mode!r}", parameter="mode")
     rate = cfg.sim.record_rate_hz if rate_hz is None else float(rate_hz)
@@ -41,10 +40,10 @@ def build_record_session(cfg: Config, operator, mode: str = "hand-operated", rat
     ref = SensorTracking(operator, sensor, cfg.sensor.tracking_inverse,
                          recording_method or cfg.sensor.recording_inverse, S=S,
                          tracking_iterations=cfg.sensor.tracking_iterations,
-                         recording_iterations=cfg.sensor.recording_iterations, jit=jit)
+                         recording_iterations=cfg.sensor.recording_iterations)
     M = tr400.sensor_mount(cfg.arm)
-    recorder = Recorder(mode, rate, cfg.arm, M, journal=journal, jit=jit, trigger=getattr(operator, "spray", None))
-    return Session(cfg, ref, recorder, faults=faults, jit=jit)
+    recorder = Recorder(mode, rate, cfg.arm, M, journal=journal, trigger=getattr(operator, "spray", None))
+    return Session(cfg, ref, recorder, faults=faults)
 
 
 def record_run(cfg: Config, operator, duration: float | None = None, stop=None, observers=(), **kw) -> RunResult:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from robot_models import tr400
+from robot_models import _jit, tr400
 
 from trainer.engine.loop import InvalidMeasurement, ReferenceSource  # noqa: F401 (InvalidMeasurement: re-exported)
 
@@ -25,8 +25,7 @@ class SensorTracking(ReferenceSource):
     """
 
     def __init__(self, operator, sensor, tracking_method: str, recording_method: str, S=None,
-                 tracking_iterations: int | None = None, recording_iterations: int | None = None,
-                 jit: bool | None = None):
+                 tracking_iterations: int | None = None, recording_iterations: int | None = None):
         from robot_models import sensor as sensor_mod
 
         self.operator = operator
@@ -42,10 +41,7 @@ class SensorTracking(ReferenceSource):
         self.last_d = np.zeros(6)
         self.C = None
         self._kernel = None
-        if jit is None:
-            from trainer.engine import jit as jit_mod
-            jit = jit_mod.enabled()
-        if jit:
+        if _jit.enabled():   # the one switch (TR400_JIT); off: the Python chain below
             from trainer.record import sensor_kernel
             if sensor_kernel.supported(sensor):
                 self._kernel = _CompiledChain(self, sensor_kernel)
