@@ -13,7 +13,6 @@ import pytest
 
 from trainer.cli import main as cli
 from trainer.errors import ConfigError
-from trainer.studies.regress.runner import CRASH_ENV
 from trainer.studies.regress.scenario import discover, parse_expectation, validate_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -71,6 +70,7 @@ def test_shipped_suite_is_valid_and_covers_the_claims():
     ({"mode": "record", "expect": ["stop_reason is null"]}, "expect[0]"),
     ({"mode": "record", "expect": ["overshoot ~= 0.1"]}, "expect[0]"),
     ({"mode": "record", "duration": "long"}, "duration"),
+    ({"mode": "step", "_crash": "sigkill"}, "unknown field(s) _crash"),   # the tests' crashes are not in the schema
 ])
 def test_validator_names_file_and_field(obj, field):
     with pytest.raises(ConfigError) as ei:
@@ -159,10 +159,14 @@ def test_baseline_update_then_unchanged(tmp_path, capsys):
 
 
 def test_killed_worker_and_failed_producer(tmp_path, monkeypatch, capsys):
-    monkeypatch.setenv(CRASH_ENV, "1")
+    from trainer.studies.regress import suite as suite_mod
+
+    from crash_injection import crashing_execute
+
+    monkeypatch.setattr(suite_mod, "execute", crashing_execute)   # b-killed and d-rec crash (forked workers)
     suite = _write_suite(tmp_path / "suite", [
-        _step("a-ok"), _step("b-killed", _crash="sigkill"), _step("c-ok"),
-        {"name": "d-rec", "mode": "record", "duration": 0.2, "record": {"operator": "hold"}, "_crash": "raise"},
+        _step("a-ok"), _step("b-killed"), _step("c-ok"),
+        {"name": "d-rec", "mode": "record", "duration": 0.2, "record": {"operator": "hold"}},
         {"name": "e-play", "mode": "playback", "playback": {"program": {"scenario": "d-rec"}}},
     ])
     junit = tmp_path / "j.xml"

@@ -9,9 +9,11 @@ import pytest
 from trainer.cli import main as cli
 from trainer.errors import ConfigError
 from trainer.studies.regress.backends import DaskBackend, ProcessBackend, run_all
-from trainer.studies.regress.runner import CRASH_ENV, execute
+from trainer.studies.regress.runner import execute
 from trainer.studies.regress.scenario import validate_scenario
 from trainer.studies.regress.sweep import apply_point, parse_grid, parse_range, plot_sweep, points, run_sweep
+
+from crash_injection import crashing_execute
 
 STEP = validate_scenario({"name": "sw", "mode": "step", "duration": 0.15, "step": {"servo": 3, "size_mm": 5}},
                          "test").spec
@@ -59,7 +61,7 @@ def test_apply_point_run_keys_and_set_paths():
         apply_point(STEP, {"operator.speed": "2"}, 0)
 
 
-def test_process_pool_and_dask_give_identical_tables_and_survive_killed_workers(tmp_path, monkeypatch, capsys):
+def test_process_pool_and_dask_give_identical_tables_and_survive_killed_workers(tmp_path, capsys):
     out, png = tmp_path / "pool", tmp_path / "sweep.png"
     assert cli(SWEEP_ARGS + ["-j", "2", "--out", str(out), "--plot", str(png)]) == 0
     capsys.readouterr()
@@ -71,28 +73,26 @@ def test_process_pool_and_dask_give_identical_tables_and_survive_killed_workers(
     assert js["runs"] == 4 and js["failed"] == 0 and "wall_time_s" not in js["rows"][0]
     assert png.stat().st_size > 10_000
 
-    monkeypatch.setenv(CRASH_ENV, "1")  # before the workers start: they inherit it
-    payloads = [{"spec": dict(STEP, name=f"p{i}", _crash="sigkill" if i == 1 else None)} for i in range(4)]
+    payloads = [{"spec": dict(STEP, name="p1-killed" if i == 1 else f"p{i}")} for i in range(4)]
     with DaskBackend("local", jobs=2) as dask_backend:
         res = run_sweep(STEP, GRID, dask_backend)
         assert res.to_csv() == pool_csv  # same seeds, same table, whichever backend
-        ans = run_all(execute, payloads, dask_backend)
+        ans = run_all(crashing_execute, payloads, dask_backend)
     assert [a["status"] for a in ans] == ["ok", "failed", "ok", "ok"]
     assert "worker process died" in ans[1]["error"]
 
     with ProcessBackend(jobs=2) as pool:
-        ans = run_all(execute, payloads, pool)
+        ans = run_all(crashing_execute, payloads, pool)
     assert [a["status"] for a in ans] == ["ok", "failed", "ok", "ok"]
     assert "worker process died" in ans[1]["error"] and ans[1]["attempts"] == 2
     assert len({a["report"]["rise_time_s"] for a in ans if a["status"] == "ok"}) == 1
 
 
-def test_raising_run_is_reported_and_others_finish(monkeypatch):
-    monkeypatch.setenv(CRASH_ENV, "1")
-    payloads = [{"spec": dict(STEP, name="a")}, {"spec": dict(STEP, name="b", _crash="raise")},
+def test_raising_run_is_reported_and_others_finish():
+    payloads = [{"spec": dict(STEP, name="a")}, {"spec": dict(STEP, name="b-raises")},
                 {"spec": dict(STEP, name="c", set=["hydraulics.nope=1"])}]
     with ProcessBackend(jobs=1) as pool:
-        ans = run_all(execute, payloads, pool)
+        ans = run_all(crashing_execute, payloads, pool)
     assert [a["status"] for a in ans] == ["ok", "failed", "error"]
     assert "deliberate crash" in ans[1]["error"] and "hydraulics.nope" in ans[2]["error"]
 

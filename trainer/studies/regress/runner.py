@@ -22,15 +22,12 @@ from __future__ import annotations
 
 import math
 import os
-import signal
 import tempfile
 import time
 import traceback
 
 #: Report keys measured in wall-clock time (they differ between runs of the same seed).
 TIMING_KEYS = frozenset({"wall_time_s", "real_time_factor", "retime_wall_s", "plan_wall_s", "wall_s"})
-#: Environment variable that arms the scenarios' ``_crash`` field (tests only).
-CRASH_ENV = "TR400_CRASH_TESTS"
 
 
 def _clean(v):
@@ -168,12 +165,6 @@ def execute(payload: dict) -> dict:
     """Worker entry point (picklable, top level): run ``payload`` and answer (module docstring)."""
     w0 = time.perf_counter()
     spec = payload["spec"]
-    crash = spec.get("_crash")
-    if crash and os.environ.get(CRASH_ENV) == "1":
-        if crash == "sigkill":
-            os.kill(os.getpid(), signal.SIGKILL)
-        if crash == "raise":
-            raise RuntimeError(f"scenario {spec.get('name')!r}: deliberate crash for the tests")
     try:
         rep, text, _ = run_spec(spec, payload.get("overrides", ()), payload.get("seed"),
                                 payload.get("program_text"), bool(payload.get("want_program")))

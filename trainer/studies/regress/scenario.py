@@ -39,7 +39,7 @@ from trainer.errors import ConfigError
 MODES = ("record", "playback", "step")
 BASELINE_NAME = "baseline.json"  # a suite folder's baseline file; never read as a scenario
 _TOP = {"name", "description", "claim", "tags", "mode", "preset", "set", "params", "seed", "faults", "duration",
-        "record", "playback", "step", "expect", "track", "_crash"}
+        "record", "playback", "step", "expect", "track"}
 _RECORD = {"operator", "speed", "mode", "rate_hz"}
 _PLAYBACK = {"program", "frame", "tool", "timing", "velocity_scale", "time_factor"}
 _STEP = {"servo", "size_mm"}
@@ -213,7 +213,7 @@ def validate_scenario(obj, source: str, default_name: str = "scenario") -> Scena
     """
     _need(isinstance(obj, dict), source, "a scenario is a JSON object")
     extra = sorted(set(obj) - _TOP)
-    _need(not extra, source, f"unknown field(s) {', '.join(extra)} (known: {', '.join(sorted(_TOP - {'_crash'}))})")
+    _need(not extra, source, f"unknown field(s) {', '.join(extra)} (known: {', '.join(sorted(_TOP))})")
     name = obj.get("name", default_name)
     _need(isinstance(name, str) and re.fullmatch(r"[A-Za-z0-9_.\-]+", name or "") is not None, f"{source}: name",
           f"must be letters, digits, '.', '_' or '-', got {name!r}")
@@ -247,11 +247,9 @@ def validate_scenario(obj, source: str, default_name: str = "scenario") -> Scena
     _need(isinstance(raw_expect, list), f"{where}expect", "must be a list of strings")
     expect = [parse_expectation(e, f"{where}expect[{i}]") for i, e in enumerate(raw_expect)]
     track = _strings(obj, "track", where.rstrip())
-    crash = obj.get("_crash")
-    _need(crash in (None, "sigkill", "raise"), f"{where}_crash", "must be sigkill or raise (tests only)")
     spec = {"name": name, "mode": mode, "preset": None if preset is None else str(preset), "set": sets,
             "seed": seed, "faults": faults, "duration": duration,
-            "record": dict(rec), "playback": json.loads(json.dumps(pb)), "step": dict(st), "_crash": crash}
+            "record": dict(rec), "playback": json.loads(json.dumps(pb)), "step": dict(st)}
     _resolve_paths(spec, mode, source)
     return Scenario(name=name, mode=mode, spec=spec, expect=expect, track=track, tags=tags,
                     description=obj.get("description", ""), claim=obj.get("claim", ""), source=source)
