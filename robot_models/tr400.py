@@ -228,12 +228,13 @@ def pose_elements(t1, t2, t3, t4, t5, a2, a3, D, B):
 def compose_rows(A, B) -> tuple[list, list, list]:
     """Top three rows of A·B for poses given as three rows [R | p] of plain floats (lists, or the
     first three rows of 4×4 arrays): pose composition (2.1) without numpy."""
-    (a00, a01, a02, ax), (a10, a11, a12, ay), (a20, a21, a22, az) = A[0], A[1], A[2]
-    (b00, b01, b02, bx), (b10, b11, b12, by), (b20, b21, b22, bz) = B[0], B[1], B[2]
-    r = compose_elements(float(a00), float(a01), float(a02), float(ax), float(a10), float(a11), float(a12),
-                         float(ay), float(a20), float(a21), float(a22), float(az), float(b00), float(b01),
-                         float(b02), float(bx), float(b10), float(b11), float(b12), float(by), float(b20),
-                         float(b21), float(b22), float(bz))
+    return _on_rows(compose_elements, A, B)
+
+
+def _on_rows(elements, A, B) -> tuple[list, list, list]:
+    """``elements`` (:func:`compose_elements` or :func:`relative_elements`) on the top three rows of
+    A and B, as floats; its 12 results as three rows."""
+    r = elements(*(float(v) for v in (*A[0][:4], *A[1][:4], *A[2][:4], *B[0][:4], *B[1][:4], *B[2][:4])))
     return [r[0], r[1], r[2], r[3]], [r[4], r[5], r[6], r[7]], [r[8], r[9], r[10], r[11]]
 
 
@@ -252,16 +253,21 @@ def compose_elements(a00, a01, a02, ax, a10, a11, a12, ay, a20, a21, a22, az,
 def relative_pose_rows(A, B) -> tuple[list, list, list]:
     """Top three rows of A⁻¹·B (2.5) for poses given as three rows [R | p] of plain floats
     (lists, or the first three rows of 4×4 arrays): the relative pose without numpy, e.g. ᴹD of
-    marker and sensor (2.11) every control period."""
-    (a00, a01, a02, ax), (a10, a11, a12, ay), (a20, a21, a22, az) = A[0], A[1], A[2]
-    (b00, b01, b02, bx), (b10, b11, b12, by), (b20, b21, b22, bz) = B[0], B[1], B[2]
+    marker and sensor (2.11)."""
+    return _on_rows(relative_elements, A, B)
+
+
+@jit
+def relative_elements(a00, a01, a02, ax, a10, a11, a12, ay, a20, a21, a22, az,
+                      b00, b01, b02, bx, b10, b11, b12, by, b20, b21, b22, bz):
+    """The top three rows of A⁻¹·B (12 floats, row by row) from those of A and B (rotation, m): (2.5)."""
     dx, dy, dz = bx - ax, by - ay, bz - az
-    return ([a00 * b00 + a10 * b10 + a20 * b20, a00 * b01 + a10 * b11 + a20 * b21,
-             a00 * b02 + a10 * b12 + a20 * b22, a00 * dx + a10 * dy + a20 * dz],
-            [a01 * b00 + a11 * b10 + a21 * b20, a01 * b01 + a11 * b11 + a21 * b21,
-             a01 * b02 + a11 * b12 + a21 * b22, a01 * dx + a11 * dy + a21 * dz],
-            [a02 * b00 + a12 * b10 + a22 * b20, a02 * b01 + a12 * b11 + a22 * b21,
-             a02 * b02 + a12 * b12 + a22 * b22, a02 * dx + a12 * dy + a22 * dz])
+    return (a00 * b00 + a10 * b10 + a20 * b20, a00 * b01 + a10 * b11 + a20 * b21,
+            a00 * b02 + a10 * b12 + a20 * b22, a00 * dx + a10 * dy + a20 * dz,
+            a01 * b00 + a11 * b10 + a21 * b20, a01 * b01 + a11 * b11 + a21 * b21,
+            a01 * b02 + a11 * b12 + a21 * b22, a01 * dx + a11 * dy + a21 * dz,
+            a02 * b00 + a12 * b10 + a22 * b20, a02 * b01 + a12 * b11 + a22 * b21,
+            a02 * b02 + a12 * b12 + a22 * b22, a02 * dx + a12 * dy + a22 * dz)
 
 
 def wrist_pose(theta, params: TR400Params | None = None) -> np.ndarray:
@@ -278,17 +284,33 @@ def sensor_pose(theta, params: TR400Params | None = None) -> np.ndarray:
 
 
 def _check_singular(theta, p: TR400Params) -> tuple[float, float, float, float]:
-    t2, t3 = float(theta[1]), float(theta[2])
-    reach = p.a2 * math.sin(t2) + p.a3 * math.cos(t3)
-    c23 = math.cos(t2 - t3)
-    c5 = math.cos(float(theta[4]))
-    if abs(reach) < SINGULAR_REACH_M:
+    near, reach, c23, s23, c5 = singular_terms(float(theta[1]), float(theta[2]), float(theta[4]), p.a2, p.a3)
+    if near == 1:
         raise SingularityError("reach", f"reach singularity: a2*sin(θ2) + a3*cos(θ3) = {reach:.4f} m (wrist on the base axis, A1.5)")
-    if abs(c23) < SINGULAR_ELBOW:
+    if near == 2:
         raise SingularityError("elbow", f"elbow singularity: cos(θ2 − θ3) = {c23:.4f} (links 2 and 3 aligned, A1.5)")
-    if abs(c5) < SINGULAR_WRIST:
+    if near == 3:
         raise SingularityError("wrist", f"wrist singularity: cos(θ5) = {c5:.4f} (axis 4 along the tool axis, A1.13)")
-    return reach, c23, math.sin(t2 - t3), c5
+    return reach, c23, s23, c5
+
+
+@jit
+def singular_terms(t2, t3, t5, a2, a3):
+    """(near, reach, c23, s23, c5) at θ2, θ3, θ5 (rad): which singularity θ is near — 0 none, 1 the
+    reach (A1.5), 2 the elbow (A1.5), 3 the wrist (A1.13) (:data:`SINGULAR_REACH_M`, …) — and
+    the terms :func:`joint_correction` takes: reach = a2 sin θ2 + a3 cos θ3 (m), cos and
+    sin(θ2 − θ3), cos θ5."""
+    reach = a2 * math.sin(t2) + a3 * math.cos(t3)
+    c23 = math.cos(t2 - t3)
+    c5 = math.cos(t5)
+    near = 0
+    if abs(reach) < SINGULAR_REACH_M:
+        near = 1
+    elif abs(c23) < SINGULAR_ELBOW:
+        near = 2
+    elif abs(c5) < SINGULAR_WRIST:
+        near = 3
+    return near, reach, c23, math.sin(t2 - t3), c5
 
 
 def joint_error(theta, d_M, params: TR400Params | None = None) -> np.ndarray:

@@ -44,6 +44,10 @@ Reduction (9.25): y is first mapped back to the (9.26) values (:func:`radial.unl
 folds near the housing (off the axes y → 0 as e → a1 − a2), so this inverse is good to
 e ≈ 7.5 mm only; the experiments' (9.29), the default, is invertible over the whole range.
 Non-finite y gives NaN, never an exception.
+
+Every method is written once, in :func:`invert_packed` over the packed parameters
+(:mod:`.packed`), compiled or Python as :mod:`robot_models._jit` decides; :class:`SensorInverse`
+does the fits, packs each method's constants once and calls it.
 """
 from __future__ import annotations
 
@@ -56,8 +60,12 @@ from scipy.optimize import minimize_scalar
 from robot_models import _jit
 from robot_models._jit import jit
 
+from . import packed as pk
 from .axial import AxialModel, axial_y_dy
-from .radial import unleak
+from .packed import (AX_E0, AX_HW, AX_KAPPA, AX_R, AX_S, AX_W, AX_ZC, G_A1, G_B, LEAKAGE, LEAKY, M_C0, M_CA0, M_CODE,
+                     M_K, M_N, M_NCA, M_NN, M_NPOLY, M_P5_PEAK, M_POLY0, MIS_C, MIS_S, NEWTON, POLY, ROLL, ROT_K,
+                     SEQUENTIAL, G_A2)
+from .radial import radial_measurement, unleak
 
 
 # ---------------------------------------------------------------------------
@@ -206,16 +214,109 @@ def axial_inverse(y5, p1, p2, p3, p4, kappa, poly, npoly, lim, steps, zc, S, w, 
     return p5
 
 
-def _horner(coef: tuple, x: float) -> float:
-    acc = 0.0
-    for c in reversed(coef):
-        acc = acc * x + c
-    return acc
+@jit
+def _planes(c, m, y1, y2, y3, y4, lo, hi):
+    """Both radial planes, p1…p4, from (y1/lo, y2/hi, y3/lo, y4/hi) by the method of ``m``
+    (:func:`plane_inverse`): the rotational coupling 1 ∓ γ divided out (10.16), (10.22)
+    (lo = hi = 1: decoupled, and the division exact)."""
+    leaky, nn, c0, a1, K = c[LEAKY] != 0.0, int(m[M_NN]), m[M_C0], c[G_A1], m[M_K]
+    poly, npoly = m[M_POLY0:], int(m[M_NPOLY])
+    p1, p2 = plane_inverse(y1 / lo, y2 / hi, leaky, c[LEAKAGE], nn, c0, a1, K, poly, npoly, c[MIS_C], c[MIS_S])
+    p3, p4 = plane_inverse(y3 / lo, y4 / hi, leaky, c[LEAKAGE], nn, c0, a1, K, poly, npoly, c[MIS_C], c[MIS_S])
+    return p1, p2, p3, p4
+
+
+@jit
+def _coupling(c, p1, p2, p3, p4):
+    """(1 − γ, 1 + γ), γ = k·(δ1² − δ2²) (10.9) at the estimate p1…p4, δ from (3.2)."""
+    b = c[G_B]
+    de1, de2 = (p4 - p2) / b, (p1 - p3) / b
+    gam = c[ROT_K] * (de1 * de1 - de2 * de2)
+    return 1.0 - gam, 1.0 + gam
+
+
+@jit
+def _radial_q(c, p1, p2, p3, p4):
+    """(y1…y4) of Q at p1…p4 (:func:`radial_measurement`) on the measurement constants."""
+    return radial_measurement(p1, p2, p3, p4, c[MIS_C], c[MIS_S], c[G_A1], c[G_A2], c[LEAKY] != 0.0, c[LEAKAGE],
+                              c[ROT_K], c[G_B])
+
+
+@jit
+def _res4(q1, q2, q3, q4, y):
+    """max(|q_i − y_i|, i = 1…4) with Python's max semantics (NaN included)."""
+    r = abs(q1 - y[0])
+    for v in (abs(q2 - y[1]), abs(q3 - y[2]), abs(q4 - y[3])):
+        if v > r:
+            r = v
+    return r
+
+
+@jit
+def _iterate(c, m, y, p1, p2, p3, p4):
+    """(10.19) on the radial partition (y1…y4 depend on p1…p4 only, (10.11)) from p1…p4: the step
+    J⁻¹Δy through the Newton inverse with the coupling at the current estimate divided out
+    (10.20); steps that do not reduce max|Δy| halved up to 3 times, or refused."""
+    q1, q2, q3, q4 = _radial_q(c, p1, p2, p3, p4)
+    res = _res4(q1, q2, q3, q4, y)
+    for _ in range(int(m[M_N])):
+        if not res > 1e-12:                 # converged (or NaN: nothing to improve)
+            break
+        lo, hi = _coupling(c, p1, p2, p3, p4) if c[ROT_K] != 0.0 else (1.0, 1.0)
+        a1, a2, a3, a4 = _planes(c, m, y[0], y[1], y[2], y[3], lo, hi)
+        b1, b2, b3, b4 = _planes(c, m, q1, q2, q3, q4, lo, hi)
+        s1, s2, s3, s4 = a1 - b1, a2 - b2, a3 - b3, a4 - b4
+        accepted = False
+        t1, t2, t3, t4 = p1, p2, p3, p4
+        u1, u2, u3, u4 = q1, q2, q3, q4
+        res_t = res
+        for _half in range(3):
+            t1, t2, t3, t4 = p1 + s1, p2 + s2, p3 + s3, p4 + s4
+            u1, u2, u3, u4 = _radial_q(c, t1, t2, t3, t4)
+            res_t = _res4(u1, u2, u3, u4, y)
+            if res_t < res:
+                accepted = True
+                break
+            s1, s2, s3, s4 = 0.5 * s1, 0.5 * s2, 0.5 * s3, 0.5 * s4
+        if not accepted:
+            break
+        p1, p2, p3, p4 = t1, t2, t3, t4
+        q1, q2, q3, q4 = u1, u2, u3, u4
+        res = res_t
+    return p1, p2, p3, p4
+
+
+@jit
+def invert_packed(c, m, y, out):
+    """p̂ (6 values) into ``out`` from y (6 values; y6 read only with the roll measured) on the
+    measurement constants ``c`` by the method of ``m`` (:mod:`.packed`): poly (10.6), (10.7) and
+    newton (10.5), decoupled; sequential (10.13), (10.22), γ divided out twice; iterative (10.19),
+    (10.20) (:func:`_iterate`); then p5 by (10.7), (10.14) with 0/1/2/3 axial Newton steps
+    (:func:`axial_inverse`), and p6."""
+    code = int(m[M_CODE])
+    p1, p2, p3, p4 = _planes(c, m, y[0], y[1], y[2], y[3], 1.0, 1.0)
+    if code == POLY:
+        steps = 0
+    elif code == NEWTON:
+        steps = 1
+    elif code == SEQUENTIAL:
+        for _ in range(2 if c[ROT_K] != 0.0 else 0):
+            lo, hi = _coupling(c, p1, p2, p3, p4)
+            p1, p2, p3, p4 = _planes(c, m, y[0], y[1], y[2], y[3], lo, hi)
+        steps = 2
+    else:
+        p1, p2, p3, p4 = _iterate(c, m, y, p1, p2, p3, p4)
+        steps = 3
+    out[0], out[1], out[2], out[3] = p1, p2, p3, p4
+    out[4] = axial_inverse(y[4], p1, p2, p3, p4, c[AX_KAPPA], m[M_CA0:], int(m[M_NCA]), m[M_P5_PEAK], steps,
+                           c[AX_ZC], c[AX_S], c[AX_W], c[AX_HW], c[AX_R], c[AX_E0])
+    out[5] = y[5] if c[ROLL] != 0.0 else 0.0
 
 
 # ---------------------------------------------------------------------------
 class SensorInverse:
-    """The inverse measurement functions of one :class:`DeviationSensor` (fits done here, once)."""
+    """The inverse measurement functions of one :class:`DeviationSensor`: the fits, done here once,
+    and each method's packed constants (:func:`.packed.method_constants`) for :func:`invert_packed`."""
 
     def __init__(self, sensor):
         self.s = sensor
@@ -227,120 +328,36 @@ class SensorInverse:
         self._ca_poly, self._p5_peak = _axial_fits(
             (ax.zc, ax.S, ax.B, ax.w, ax.r),
             max(sensor.axial_limit if math.isfinite(sensor.axial_limit) else 0.5 * g.b, 1e-3), sensor.axial_order)
-        self._c0 = {}
-        #: the polynomials as the containers :func:`plane_inverse` takes (none for Newton)
-        self._poly_c = {k: (_jit.vector(v), len(v)) for k, v in self._poly.items()}
-        self._no_poly = (_jit.vector([0.0]), 0)
-        self._ca_c = (_jit.vector(self._ca_poly), len(self._ca_poly))
+        self._methods: dict = {}
+        self._y = _jit.vector([0.0] * 6)
+        self._out = _jit.vector([0.0] * 6)
 
-    # ---- building blocks ----
-    def _c_newton(self, y2: float, n: int) -> float:
-        c0 = self._c0.get(n)
-        if c0 is None:
-            c0 = self._c0[n] = newton_start(self.a1, self.a2, n)
-        return _newton_c(c0, y2, self.a1, self.K, n)
-
-    def _plane(self, u: float, v: float, kind: str, n: int):
-        """(p_i, p_i+1) of one plane from its (y_i, y_i+1), decoupled from rotation (:func:`plane_inverse`)."""
-        s = self.s
-        if kind == "newton":
-            c0 = self._c0.get(n)
-            if c0 is None:
-                c0 = self._c0[n] = newton_start(self.a1, self.a2, n)
-            poly, npoly, nn = *self._no_poly, n
-        else:
-            c0 = 0.0
-            poly, npoly = self._poly_c[kind]
-            nn = 0
-        return plane_inverse(float(u), float(v), s.reduction == "9.25", s.leakage, nn, c0, self.a1, self.K,
-                             poly, npoly, s._ca, s._sa)
-
-    def _axial(self, y5: float, p1: float, p2: float, p3: float, p4: float, steps: int) -> float:
-        """p5 from y5 by (10.7) with the coupling (10.14), then ``steps`` Newton steps on the model."""
-        s, ax = self.s, self.s.axial
-        poly, n = self._ca_c
-        return axial_inverse(float(y5), float(p1), float(p2), float(p3), float(p4), float(s.axial_coupling), poly, n,
-                             self._p5_peak, steps, ax.zc, ax.S, ax.w, ax.B, ax.r, ax._e0)
-
-    def _decoupled(self, y, kind: str, n: int, axial_steps: int) -> list:
-        p1, p2 = self._plane(y[0], y[1], kind, n)
-        p3, p4 = self._plane(y[2], y[3], kind, n)
-        p5 = self._axial(y[4], p1, p2, p3, p4, axial_steps)
-        p6 = y[5] if self.s.roll and len(y) > 5 else 0.0
-        return [p1, p2, p3, p4, p5, p6]
-
-    def _sequential(self, y) -> list:
-        s = self.s
-        p1, p2 = self._plane(y[0], y[1], "newton", 3)
-        p3, p4 = self._plane(y[2], y[3], "newton", 3)
-        k = s.rotational_coupling
-        if k:
-            for _ in range(2):   # (10.22): γ from the current estimate, divided out of y
-                de1, de2 = (p4 - p2) / self.b, (p1 - p3) / self.b
-                gam = k * (de1 * de1 - de2 * de2)
-                lo, hi = 1.0 - gam, 1.0 + gam
-                p1, p2 = self._plane(y[0] / lo, y[1] / hi, "newton", 3)
-                p3, p4 = self._plane(y[2] / lo, y[3] / hi, "newton", 3)
-        p5 = self._axial(y[4], p1, p2, p3, p4, 2)
-        p6 = y[5] if s.roll and len(y) > 5 else 0.0
-        return [p1, p2, p3, p4, p5, p6]
-
-    def _radial(self, y, p, n: int) -> list:
-        """p1…p4 from y1…y4 by Newton (n iterations), with the rotational coupling at the
-        estimate ``p`` divided out (10.16), (10.22) (``p`` None: decoupled)."""
-        k = self.s.rotational_coupling
-        y1, y2, y3, y4 = y[0], y[1], y[2], y[3]
-        if k and p is not None:
-            de1, de2 = (p[3] - p[1]) / self.b, (p[0] - p[2]) / self.b
-            gam = k * (de1 * de1 - de2 * de2)
-            lo, hi = 1.0 - gam, 1.0 + gam
-            y1, y2, y3, y4 = y1 / lo, y2 / hi, y3 / lo, y4 / hi
-        return [*self._plane(y1, y2, "newton", n), *self._plane(y3, y4, "newton", n)]
-
-    def _iterative(self, y, iterations: int) -> list:
-        """(10.19) on the radial part (y1…y4 depend on p1…p4 only, (10.11)), then p5, p6 (10.13)."""
-        Q = self.s.radial_list
-        p = self._radial(y, None, 2)
-        q = Q(*p)
-        res = max(abs(q[i] - y[i]) for i in range(4))
-        for _ in range(iterations):
-            if not res > 1e-12:          # converged (or NaN: nothing to improve)
-                break
-            # J⁻¹·Δy (10.19) through the inverse that knows the coupling at the current p
-            Py = self._radial(y, p, 2)
-            Pq = self._radial(q, p, 2)
-            step = [Py[i] - Pq[i] for i in range(4)]
-            for _half in range(3):       # refuse steps that do not reduce the residual
-                trial = [p[i] + step[i] for i in range(4)]
-                q_t = Q(*trial)
-                res_t = max(abs(q_t[i] - y[i]) for i in range(4))
-                if res_t < res:
-                    break
-                step = [0.5 * v for v in step]
-            else:
-                break
-            p, q, res = trial, q_t, res_t
-        p5 = self._axial(y[4], p[0], p[1], p[2], p[3], 3)
-        p6 = y[5] if self.s.roll and len(y) > 5 else 0.0
-        return [*p, p5, p6]
+    def method(self, name: str, n: int | None = None):
+        """The packed constants of method ``name`` with ``n`` iterations (as :func:`parse_method`
+        gives them), built once."""
+        key = (name, n)
+        m = self._methods.get(key)
+        if m is None:
+            code = pk.CODES[name]
+            nn = pk.newton_steps(code, n)
+            m = self._methods[key] = pk.method_constants(
+                name, n, newton_start(self.a1, self.a2, nn) if nn else 0.0, self.K, self._p5_peak, self._ca_poly,
+                self._poly[name] if code == POLY else ())
+        return m
 
     # ---- entry point ----
     def invert(self, y, method: str, iterations: int | None = None) -> np.ndarray:
         return np.array(self.invert_list(y, method, iterations))
 
     def invert_list(self, y, method: str, iterations: int | None = None) -> list:
-        """p̂ as a list of 6 floats (see :meth:`DeviationSensor.invert`)."""
+        """p̂ as a list of 6 floats (see :meth:`DeviationSensor.invert`; :func:`invert_packed`)."""
         yl = y.tolist() if isinstance(y, np.ndarray) else [float(v) for v in y]
         if len(yl) < 5:
             raise ValueError(f"y needs 5 (or 6) values, got {len(yl)}")
-        if method.startswith("poly"):
-            p = self._decoupled(yl, method, 0, 0)
-        elif method == "newton":
-            p = self._decoupled(yl, "newton", iterations or 2, 1)
-        elif method == "sequential":
-            p = self._sequential(yl)
-        elif method == "iterative":
-            p = self._iterative(yl, iterations or 4)
-        else:  # parse_method has vetted the name
+        if method not in pk.CODES:   # parse_method has vetted the name
             raise ValueError(f"unknown inversion method {method!r}")
-        return p
+        yv = self._y
+        for i in range(6):
+            yv[i] = yl[i] if i < len(yl) else 0.0
+        invert_packed(self.s.packed, self.method(method, iterations), yv, self._out)
+        return _jit.floats(self._out, 0, 6)

@@ -132,9 +132,14 @@ def deviation_vector(p, geometry: SensorGeometry | None = None) -> np.ndarray:
 
 def deviation_vector_list(p: list, geometry: SensorGeometry | None = None) -> list:
     """:func:`deviation_vector` for p as a list of 6 floats; returns a list of 6 floats."""
-    b = (geometry or _DEFAULT).b
     p1, p2, p3, p4, p5, p6 = p
-    return [0.5 * (p1 + p3), 0.5 * (p2 + p4), p5, (p4 - p2) / b, (p1 - p3) / b, p6]
+    return list(deviation_vector_of(p1, p2, p3, p4, p5, p6, (geometry or _DEFAULT).b))
+
+
+@jit
+def deviation_vector_of(p1, p2, p3, p4, p5, p6, b):
+    """ᴹd (6-tuple; m, m, m, rad, rad, rad) from p (3.2); ``b``: coil distance (m)."""
+    return 0.5 * (p1 + p3), 0.5 * (p2 + p4), p5, (p4 - p2) / b, (p1 - p3) / b, p6
 
 
 def J_pM(geometry: SensorGeometry | None = None) -> np.ndarray:

@@ -20,6 +20,11 @@
 ``measure(p)`` adds the range checks (4.3), (4.4), the uncalibrated gain errors and the
 seeded noise (plain floats; 8 erf for the axial channel). The costs of all of these are measured
 by ``python -m benchmarks.sensor_chain``, not stated here.
+
+All of it is written once, as functions over the packed parameters (:mod:`.packed`):
+:func:`range_status`, :func:`model_packed`, :func:`measure_packed` (compiled or Python, as
+:mod:`robot_models._jit` decides); :class:`DeviationSensor` packs its parameters when it is built
+(they are fixed from then on), calls them and raises the errors they report.
 """
 from __future__ import annotations
 
@@ -27,14 +32,18 @@ import math
 
 import numpy as np
 
+from robot_models import _jit
 from robot_models._jit import jit
 from robot_models.errors import SensorRangeError
 
-from .axial import AxialModel
+from .axial import AxialModel, axial_y_dy
 from .geometry import SensorGeometry
 from .kinematics import _floats6
+from .packed import (AX_E0, AX_HW, AX_KAPPA, AX_LIMIT, AX_R, AX_S, AX_W, AX_ZC, G_A1, G_A2, G_B, GAIN0, GAINS_ON,
+                     LEAKAGE, LEAKY, MIS_C, MIS_S, NEED_NOISE, NOISE_ON, OK, RAD_LIMIT2, RANGE, ROLL, ROT_K,
+                     measurement_constants)
 from .params import REDUCTIONS, SensorParams, parse_method
-from .radial import radial_ideal, radial_leaky
+from .radial import radial_measurement  # noqa: F401  (Q's radial part; also imported from here)
 
 
 class DeviationSensor:
@@ -43,7 +52,8 @@ class DeviationSensor:
     Lengths in m, angles in rad; y is dimensionless. ``rng`` is a numpy Generator
     (injected; if ``None`` and noise is on, ``default_rng(0)`` — never global state).
     ``axial_limit`` (m, default b/2 (4.4)): |p5| beyond it raises :class:`SensorRangeError`;
-    pass ``math.inf`` to measure the saturating range too.
+    pass ``math.inf`` to measure the saturating range too. The parameters are packed when the
+    sensor is built (``packed``, :mod:`.packed`) and fixed from then on.
     """
 
     def __init__(self, geometry: SensorGeometry | None = None, leakage: float = 0.56,
@@ -74,10 +84,13 @@ class DeviationSensor:
         self.axial_order = int(axial_order)
         self.axial = AxialModel(0.5 * g.b, g.S, axial_half_width, axial_fringe, axial_leakage)
         self._ca, self._sa = math.cos(self.misalignment), math.sin(self.misalignment)
-        self._gains = any(v != 0.0 for v in self.gain_error)
         self._inverse = None
         self._noise, self._noise_src, self._noise_k = None, None, 0
         self._parsed: dict = {}
+        #: the measurement constants of :func:`measure_packed` (:func:`.packed.measurement_constants`)
+        self.packed = measurement_constants(self)
+        self._y = _jit.vector([0.0] * 6)
+        self._no_noise = _jit.block(np.zeros((1, 6)))
 
     @classmethod
     def from_params(cls, params: SensorParams | None = None, rng: np.random.Generator | None = None):
@@ -103,14 +116,10 @@ class DeviationSensor:
                                        self.reduction != "9.29", self.leakage, float(self.rotational_coupling), g.b))
 
     def model_list(self, p) -> list:
-        """Q(p) as a list of plain floats (see :meth:`model`)."""
-        p1, p2, p3, p4, p5, p6 = p if isinstance(p, list) and len(p) == 6 else _floats6(p)
-        y = self.radial_list(p1, p2, p3, p4)
-        d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
-        y.append(self.axial.y(p5) * (1.0 + self.axial_coupling * (d1 * d1 + d2 * d2)))
-        if self.roll:
-            y.append(p6)
-        return y
+        """Q(p) as a list of plain floats (see :meth:`model`; :func:`model_packed`)."""
+        pl = p if isinstance(p, list) and len(p) == 6 else _floats6(p)
+        n = model_packed(self.packed, _jit.vector(pl), self._y)
+        return _jit.floats(self._y, 0, n)
 
     def model(self, p) -> np.ndarray:
         """The noise-free coupled measurement function y = Q(p) (10.10), no range check.
@@ -127,15 +136,16 @@ class DeviationSensor:
         ``limit_m`` and ``excess_m``.
         """
         p1, p2, p3, p4, p5, _ = p if isinstance(p, list) and len(p) == 6 else _floats6(p)
+        broken = range_status(self.packed, p1, p2, p3, p4, p5)
         lim = self.geometry.radial_limit
-        for plane, (u, v) in ((1, (p1, p2)), (2, (p3, p4))):
-            e = math.hypot(u, v)
-            if not e < lim:   # also catches NaN
-                where = "+b/2" if plane == 1 else "-b/2"
-                _raise(f"marker touches the housing in measurement plane {plane} (z = {where}): radial "
-                       f"deviation {e * 1e3:.2f} mm >= a1 - a2 = {lim * 1e3:.2f} mm by "
-                       f"{(e - lim) * 1e3:.2f} mm (4.3)", plane, e, lim)
-        if not abs(p5) <= self.axial_limit:
+        if broken in (1, 2):
+            plane = broken
+            e = math.hypot(p1, p2) if plane == 1 else math.hypot(p3, p4)
+            where = "+b/2" if plane == 1 else "-b/2"
+            _raise(f"marker touches the housing in measurement plane {plane} (z = {where}): radial "
+                   f"deviation {e * 1e3:.2f} mm >= a1 - a2 = {lim * 1e3:.2f} mm by "
+                   f"{(e - lim) * 1e3:.2f} mm (4.3)", plane, e, lim)
+        if broken == 3:
             _raise(f"axial deviation p5 = {p5 * 1e3:.2f} mm is beyond the +/-{self.axial_limit * 1e3:.2f} mm "
                    f"range (4.4) by {(abs(p5) - self.axial_limit) * 1e3:.2f} mm", "axial", abs(p5),
                    self.axial_limit)
@@ -152,35 +162,41 @@ class DeviationSensor:
     NOISE_BLOCK = 256
 
     def measure_list(self, p) -> list:
-        """:meth:`measure` returning a list of floats: the engine's per-period call."""
+        """:meth:`measure` returning a list of floats (:func:`measure_packed`)."""
         pl = p if type(p) is list and len(p) == 6 else _floats6(p)
-        self.check_range(pl)
-        y = self.model_list(pl)
-        if self._gains:
-            y = [v * (1.0 + gi) for v, gi in zip(y, self.gain_error)]
-        if self.noise_std > 0.0:
-            n = len(y)
-            buf = self._noise
-            if buf is None or self._noise_k >= len(buf) or self._noise_src is not self.rng or len(buf[0]) != n:
-                self._noise = buf = self.rng.normal(0.0, self.noise_std, (self.NOISE_BLOCK, n)).tolist()
-                self._noise_src = self.rng
-                self._noise_k = 0
-            w = buf[self._noise_k]
-            self._noise_k += 1
-            y = [v + w[i] for i, v in enumerate(y)]
-        return y
+        pv = _jit.vector(pl)
+        buf, k = self.noise_row()
+        st = measure_packed(self.packed, pv, buf, k, self._y)
+        if st == NEED_NOISE:
+            buf, k = self.draw_noise()
+            st = measure_packed(self.packed, pv, buf, k, self._y)
+        if st == RANGE:
+            self.check_range(pl)      # raises, with the plane and the excess
+        if k >= 0:
+            self.take_noise_row()
+        return _jit.floats(self._y, 0, self.n_outputs)
 
-    def pending_noise(self):
-        """(noise block, row) that the next :meth:`measure_list` adds, or None when it would draw
-        a new block first (or adds no noise): for a compiled chain that measures on its behalf."""
+    def noise_row(self) -> tuple:
+        """(noise block, row) whose row the next measurement adds; row −1 when a new block is due
+        first (:meth:`draw_noise`; :func:`measure_packed` reports NEED_NOISE once the range is
+        checked) or the sensor adds no noise."""
         buf, k = self._noise, self._noise_k
         if (self.noise_std <= 0.0 or buf is None or k >= len(buf) or self._noise_src is not self.rng
                 or len(buf[0]) != self.n_outputs):
-            return None
+            return self._no_noise, -1
         return buf, k
 
+    def draw_noise(self) -> tuple:
+        """Draw the next noise block from ``rng`` (:data:`NOISE_BLOCK` rows, std ``noise_std``);
+        returns (block, 0)."""
+        self._noise = _jit.block(self.rng.normal(0.0, self.noise_std, (self.NOISE_BLOCK, self.n_outputs)))
+        self._noise_src = self.rng
+        self._noise_k = 0
+        return self._noise, 0
+
     def take_noise_row(self) -> None:
-        """The row of :meth:`pending_noise` has been used (by a chain that measured on this sensor's behalf)."""
+        """The row of :meth:`noise_row` has been added (by :meth:`measure_list` or a chain that
+        measured on this sensor's behalf)."""
         self._noise_k += 1
 
     # ---- inversion (see inversion.py) ----
@@ -215,21 +231,54 @@ def _raise(message: str, plane, value: float, limit: float):
 
 
 @jit
-def radial_measurement(p1, p2, p3, p4, ca, sa, a1, a2, leaky, leakage, k_rot, b):
-    """(y1, y2, y3, y4) of Q (10.10) from p1…p4 (m): the misalignment α (cos ``ca``, sin ``sa``)
-    (A5.3), per plane (9.26) (:func:`radial_ideal`) or, ``leaky``, (9.28) with λ = ``leakage``
-    (:func:`radial_leaky`); the rotational coupling (10.9) with k = ``k_rot`` (rad⁻²), ``b`` m."""
-    q1, q2 = ca * p1 - sa * p2, sa * p1 + ca * p2
-    q3, q4 = ca * p3 - sa * p4, sa * p3 + ca * p4
-    if leaky:
-        y1, y2 = radial_leaky(q1, q2, a1, a2, leakage)
-        y3, y4 = radial_leaky(q3, q4, a1, a2, leakage)
-    else:
-        y1, y2 = radial_ideal(q1, q2, a1, a2)
-        y3, y4 = radial_ideal(q3, q4, a1, a2)
-    if k_rot != 0.0:
-        de1, de2 = (p4 - p2) / b, (p1 - p3) / b
-        gam = k_rot * (de1 * de1 - de2 * de2)
-        y1, y3 = y1 * (1.0 - gam), y3 * (1.0 - gam)
-        y2, y4 = y2 * (1.0 + gam), y4 * (1.0 + gam)
-    return y1, y2, y3, y4
+def range_status(c, p1, p2, p3, p4, p5):
+    """Which range p breaks, on the measurement constants ``c`` (:mod:`.packed`): 0 none; 1 or 2 the
+    radial limit (4.3) in measurement plane 1 (z = +b/2) or 2, |(p_i, p_i+1)|² ≥ (a1 − a2)²
+    (squares: the same decision compiled and interpreted); 3 the axial limit (4.4). NaN breaks."""
+    lim2 = c[RAD_LIMIT2]
+    if not p1 * p1 + p2 * p2 < lim2:
+        return 1
+    if not p3 * p3 + p4 * p4 < lim2:
+        return 2
+    if not abs(p5) <= c[AX_LIMIT]:
+        return 3
+    return 0
+
+
+@jit
+def model_packed(c, p, y):
+    """Q(p) (10.10) on the measurement constants ``c`` into ``y``: radial (9.26)/(9.28) with the
+    misalignment and the rotational coupling (10.9) (:func:`radial_measurement`), axial
+    (9.32)-(9.37) × (1 + κ·d²) (10.8), y6 = p6 with the roll measured. Returns the number of
+    values (5 or 6); no range check."""
+    p1, p2, p3, p4, p5 = p[0], p[1], p[2], p[3], p[4]
+    y[0], y[1], y[2], y[3] = radial_measurement(p1, p2, p3, p4, c[MIS_C], c[MIS_S], c[G_A1], c[G_A2],
+                                                c[LEAKY] != 0.0, c[LEAKAGE], c[ROT_K], c[G_B])
+    d1, d2 = 0.5 * (p1 + p3), 0.5 * (p2 + p4)
+    y5 = axial_y_dy(p5, c[AX_ZC], c[AX_S], c[AX_W], c[AX_HW], c[AX_R], c[AX_E0])[0]
+    y[4] = y5 * (1.0 + c[AX_KAPPA] * (d1 * d1 + d2 * d2))
+    if c[ROLL] != 0.0:
+        y[5] = p[5]
+        return 6
+    return 5
+
+
+@jit
+def measure_packed(c, p, nz, k, y):
+    """The measurement y of p (6 values, m/rad) into ``y``: range (4.3), (4.4) (:func:`range_status`),
+    Q(p) (:func:`model_packed`), gain errors, then row ``k`` of the noise block ``nz``. Returns
+    OK; RANGE (p out of range, nothing measured); NEED_NOISE when noise is on and ``k`` is −1
+    (the caller draws a block and calls again)."""
+    if range_status(c, p[0], p[1], p[2], p[3], p[4]) != 0:
+        return RANGE
+    if c[NOISE_ON] != 0.0 and k < 0:
+        return NEED_NOISE
+    n = model_packed(c, p, y)
+    if c[GAINS_ON] != 0.0:
+        for i in range(n):
+            y[i] = y[i] * (1.0 + c[GAIN0 + i])
+    if c[NOISE_ON] != 0.0:
+        row = nz[k]
+        for i in range(n):
+            y[i] = y[i] + row[i]
+    return OK

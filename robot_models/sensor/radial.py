@@ -14,6 +14,9 @@ finite at e = 0 where u and v of (9.12) are not —:
 
 Reconstructed: the bracket of (9.28) prints as [1 − (a1/(u e p1))²]; derived again from
 (9.24) + H0 and (9.25) it is [1 − (a1·p1/(u e))²], which is what reproduces Table A5.2.
+
+:func:`radial_measurement` is Q's radial part, both planes from p1…p4: the misalignment, one of
+the two reductions per plane, the rotational coupling (10.9).
 """
 from __future__ import annotations
 
@@ -57,3 +60,24 @@ def unleak(y1: float, y2: float, leakage: float, iterations: int = 4) -> tuple[f
         w = leakage / math.sqrt(r) if r > 1e-12 else leakage * 1e6
         z1, z2 = y1 * (1.0 + w * (1.0 - z1 * z1)), y2 * (1.0 + w * (1.0 - z2 * z2))
     return z1, z2
+
+
+@jit
+def radial_measurement(p1, p2, p3, p4, ca, sa, a1, a2, leaky, leakage, k_rot, b):
+    """(y1, y2, y3, y4) of Q (10.10) from p1…p4 (m): the misalignment α (cos ``ca``, sin ``sa``)
+    (A5.3), per plane (9.26) (:func:`radial_ideal`) or, ``leaky``, (9.28) with λ = ``leakage``
+    (:func:`radial_leaky`); the rotational coupling (10.9) with k = ``k_rot`` (rad⁻²), ``b`` m."""
+    q1, q2 = ca * p1 - sa * p2, sa * p1 + ca * p2
+    q3, q4 = ca * p3 - sa * p4, sa * p3 + ca * p4
+    if leaky:
+        y1, y2 = radial_leaky(q1, q2, a1, a2, leakage)
+        y3, y4 = radial_leaky(q3, q4, a1, a2, leakage)
+    else:
+        y1, y2 = radial_ideal(q1, q2, a1, a2)
+        y3, y4 = radial_ideal(q3, q4, a1, a2)
+    if k_rot != 0.0:
+        de1, de2 = (p4 - p2) / b, (p1 - p3) / b
+        gam = k_rot * (de1 * de1 - de2 * de2)
+        y1, y3 = y1 * (1.0 - gam), y3 * (1.0 - gam)
+        y2, y4 = y2 * (1.0 + gam), y4 * (1.0 + gam)
+    return y1, y2, y3, y4

@@ -22,6 +22,7 @@ from scipy.spatial.transform import Rotation
 from robot_models import _jit, tr400
 
 from trainer.files.program import MotionProgram
+from trainer.record import record_chain
 
 
 #: samples per storage block of the recorder (see :class:`_SampleStore`)
@@ -90,8 +91,6 @@ class Recorder:
         self.arm = arm
         self.M = np.asarray(M, dtype=float)
         self.E = self.M.copy() if E is None else np.asarray(E, dtype=float)
-        self._M_rows = self.M[:3].tolist()
-        self._E_rows = self.E[:3].tolist()
         self.journal = journal
         self._trigger = trigger
         self._spray: list[float] = []
@@ -101,18 +100,16 @@ class Recorder:
         self._sum_pos_err2 = 0.0   # m², Σ |C − C_true|²
         self._max_pos_err = 0.0    # m
         self._sum_axis_err2 = 0.0  # rad², Σ angle(z_C, z_true)²
-        # the compiled pose arithmetic (trainer.record.sensor_kernel.compose_sample); None: Python
-        self._kernel = None
-        if _jit.enabled():   # the one switch (TR400_JIT)
-            from trainer.record import sensor_kernel
-            self._kernel = sensor_kernel.compose_sample
-            self._kc = sensor_kernel.arm_constants(arm)
-            self._kout = np.zeros((3, 18))
+        # the pose arithmetic of a sample: trainer.record.record_chain.compose_sample
+        self._a = record_chain.arm_constants(arm)
+        self._out = _jit.block(np.zeros((3, 18)))
+        self._C4 = _jit.block(np.zeros((4, 4)))
+        self._Mx, self._Ex = _jit.block(self.M), _jit.block(self.E)
 
     @property
     def compiled(self) -> bool:
-        """Whether :meth:`add` composes C with the compiled twin (trainer.record.sensor_kernel)."""
-        return self._kernel is not None
+        """Whether :meth:`add` runs compiled (:mod:`robot_models._jit`)."""
+        return _jit.enabled()
 
     def due(self, t: float) -> bool:
         return t >= self.next_t - 1e-9
@@ -124,32 +121,27 @@ class Recorder:
         ``theta``: the angles T is computed from (rad); ``D_measured``: ᴹD from the accurate
         inverse (hand-operated); ``C_true``: where the marker truly was, for the error figures;
         ``joints``: the joint-sensor readings stored with the sample (default ``theta``).
-        Returns C (4×4). The poses are composed on plain floats (three rows [R | p]).
+        Returns C (4×4), composed by :func:`trainer.record.record_chain.compose_sample`.
         """
         joints = theta if joints is None else joints
         if self._trigger is not None:
             self._spray.append(float(self._trigger(t)))
-        if self._kernel is not None:
-            return self._add_compiled(t, theta, D_measured, C_true, joints)
-        T = tr400.pose_rows(theta, self.arm)
-        if self.mode == "hand-operated":
-            D = D_measured.tolist() if isinstance(D_measured, np.ndarray) else D_measured
-            C = tr400.compose_rows(tr400.compose_rows(T, self._M_rows), D)  # (2.11)
-        else:
-            C = tr400.compose_rows(T, self._E_rows)  # (4.1)
-        (c00, c01, c02, cx), (c10, c11, c12, cy), (c20, c21, c22, cz) = C
-        jl = [float(v) for v in joints]
+        hand = self.mode == "hand-operated"
+        out, C4 = self._out, self._C4
         t = float(t)
-        self._store.append([t, cx, cy, cz, c00, c01, c02, c10, c11, c12, c20, c21, c22, *jl])
-        if C_true is not None:
-            (_, _, a02, ax), (_, _, a12, ay), (_, _, a22, az) = C_true[:3].tolist()
-            dx, dy, dz = cx - ax, cy - ay, cz - az
-            c = c02 * a02 + c12 * a12 + c22 * a22
-            self._count_error(dx * dx + dy * dy + dz * dz, math.acos(max(-1.0, min(1.0, c))))
+        has_true = C_true is not None
+        record_chain.compose_sample(self._a, t, _jit.vector(theta), hand, _jit.block(np.asarray(D_measured, dtype=float))
+                                    if hand else self._Ex, self._Mx, self._Ex, has_true,
+                                    _jit.block(C_true) if has_true else self._Mx, _jit.vector(joints), out, C4)
+        self._store.append(out[2])
+        head = _jit.floats(out[0], 0, 14)
+        if has_true:
+            self._count_error(head[12], head[13])
         if self.journal is not None:
-            self.journal.append(t, [cx, cy, cz], tr400.quat_from_matrix(C), jl)
+            self.journal.append(t, [head[3], head[7], head[11]],
+                                tr400.quat_from_matrix((head[0:4], head[4:8], head[8:12])), _jit.floats(out[2], 13, 18))
         self._schedule_next(t)
-        return np.array([*C, [0.0, 0.0, 0.0, 1.0]])
+        return np.array(C4)
 
     def _count_error(self, e2: float, axis: float) -> None:
         """One sample's recording error: |C − C_true|² (m²) and the axis angle (rad)."""
@@ -162,26 +154,6 @@ class Recorder:
         """The next sample on the fixed grid k/rate (the loop may land up to one physics step late)."""
         k = math.floor(t * self.rate_hz + 1e-6) + 1
         self.next_t = k * self.period
-
-    def _add_compiled(self, t, theta, D_measured, C_true, joints) -> np.ndarray:
-        """:meth:`add` with the pose arithmetic, the stored row and the error terms in one call of
-        ``sensor_kernel.compose_sample`` (the same numbers; tests/test_sensor_kernel.py)."""
-        hand = self.mode == "hand-operated"
-        out, C4 = self._kout, np.empty((4, 4))
-        t = float(t)
-        has_true = C_true is not None
-        self._kernel(self._kc, t, np.asarray(theta, dtype=float), hand,
-                     np.asarray(D_measured, dtype=float) if hand else self.E, self.M, self.E, has_true,
-                     C_true if has_true else self.M, np.asarray(joints, dtype=float), out, C4)
-        self._store.append(out[2])
-        if has_true:
-            self._count_error(*out[0, 12:14].tolist())
-        if self.journal is not None:
-            v = out[0].tolist()
-            self.journal.append(t, [v[3], v[7], v[11]], tr400.quat_from_matrix((v[0:4], v[4:8], v[8:12])),
-                                out[2, 13:18].tolist())
-        self._schedule_next(t)
-        return C4
 
     def __len__(self) -> int:
         return self._store.n

@@ -5,14 +5,19 @@ pose C(t), takes the true relative pose ᴹD of marker and housing, turns it int
 deviation p, the measurements y (with noise), the cheap inverse p̂, the deviation vector ᴹd (3.2)
 and the joint errors e = J⁻¹·ᴹd (A1.24, A1.14), optionally through a coordination matrix S (6.17).
 At each recorded sample it gives ᴹD through the accurate inverse (2.11).
+
+Both run the one record chain (:mod:`trainer.record.record_chain`, compiled or not as
+:mod:`robot_models._jit` decides); this module hands it the session's state and turns the status
+it returns into the exception the session stops on, with the models' own message.
 """
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from robot_models import _jit, tr400
+from robot_models.sensor import packed as pk
+
+from trainer.record import record_chain as rc
 
 from trainer.engine.loop import InvalidMeasurement, ReferenceSource  # noqa: F401 (InvalidMeasurement: re-exported)
 
@@ -27,6 +32,8 @@ class SensorTracking(ReferenceSource):
     def __init__(self, operator, sensor, tracking_method: str, recording_method: str, S=None,
                  tracking_iterations: int | None = None, recording_iterations: int | None = None):
         from robot_models import sensor as sensor_mod
+        from robot_models.sensor.inversion import SensorInverse
+        from robot_models.sensor.params import parse_method
 
         self.operator = operator
         self.sensor = sensor
@@ -40,16 +47,19 @@ class SensorTracking(ReferenceSource):
         self.last_p = np.zeros(6)
         self.last_d = np.zeros(6)
         self.C = None
-        self._kernel = None
-        if _jit.enabled():   # the one switch (TR400_JIT); off: the Python chain below
-            from trainer.record import sensor_kernel
-            if sensor_kernel.supported(sensor):
-                self._kernel = _CompiledChain(self, sensor_kernel)
+        if sensor._inverse is None:
+            sensor._inverse = SensorInverse(sensor)
+        self._m_track = sensor._inverse.method(*parse_method(tracking_method, tracking_iterations))
+        self._m_rec = sensor._inverse.method(*parse_method(recording_method, recording_iterations))
+        self._arm = self._a = None
+        self._W = rc.work_array()
+        self._Wl = self._W
+        self._D = _jit.block(np.zeros((4, 4)))
 
     @property
     def compiled(self) -> bool:
-        """Whether error() and measured_deviation() run the compiled chain (trainer.record.sensor_kernel)."""
-        return self._kernel is not None
+        """Whether the record chain runs compiled (:mod:`robot_models._jit`)."""
+        return _jit.enabled()
 
     def marker_pose(self, t: float) -> np.ndarray:
         return self.operator.pose(t)
@@ -73,30 +83,84 @@ class SensorTracking(ReferenceSource):
         self.C = C
         return C
 
+    # ---- the chain ----
+    def _front(self, session, C, chain, *tail):
+        """Run ``chain`` (:func:`rc.measure_front` or a whole chain) on the session's state with the
+        marker at C; returns its status, with the sensor's noise and the session's sensor frame
+        kept as the models would (a new noise block drawn when due, the used row taken)."""
+        arm = session.cfg.arm
+        if arm is not self._arm:
+            self._a, self._arm = rc.arm_constants(arm), arm
+        W = self._W
+        rows = session.known_sensor_rows()
+        if rows is not None:
+            r0, r1, r2 = rows
+            W[rc.W_S][:] = [*r0, *r1, *r2]
+        session.sim.set_marker_pose(C)
+        Cx = C if _jit.ENABLED else C.tolist()
+        th = session.joint_state()[0]
+        defl = session.bank.link3_deflection()
+        sensor = self.sensor
+        nz, k = sensor.noise_row()
+        st = chain(self._a, sensor.packed, *tail[:1], Cx, th[0], th[1], th[2], th[3], th[4], defl, rows is not None,
+                   nz, k, *tail[1:], W)
+        if st == pk.NEED_NOISE:
+            nz, k = sensor.draw_noise()
+            st = chain(self._a, sensor.packed, *tail[:1], Cx, th[0], th[1], th[2], th[3], th[4], defl,
+                       rows is not None, nz, k, *tail[1:], W)
+        self._Wl = Wl = W.tolist() if _jit.ENABLED else W     # the rows as lists of floats, read once
+        if rows is None:
+            S = Wl[rc.W_S]
+            session.share_sensor_rows((S[0:4], S[4:8], S[8:12]))
+        if st != pk.TILT:
+            self.last_p = Wl[rc.W_P][:6]
+            if st != pk.RANGE and k >= 0:
+                sensor.take_noise_row()
+        return st
+
+    def _raise(self, session, st: int, theta=None) -> None:
+        """The exception of a failed chain, with the models' own message."""
+        W = self._W
+        if st == pk.TILT:     # internal_deviation_rows raises, naming the tilt
+            S = _jit.floats(W[rc.W_S], 0, 12)
+            self._sm.internal_deviation_rows(tr400.relative_pose_rows((S[0:4], S[4:8], S[8:12]), self.C.tolist()),
+                                             self.sensor.geometry)
+        if st == pk.RANGE:    # check_range raises, naming the plane and the excess
+            self.sensor.check_range(_jit.floats(W[rc.W_P], 0, 6))
+        if st == pk.NON_FINITE:
+            raise InvalidMeasurement("sensor signals lost (non-finite measurement)")
+        if st == pk.IMPLAUSIBLE:
+            lim = self.sensor.geometry.radial_limit
+            raise InvalidMeasurement("implausible measurement: the inverted deviation is outside the "
+                                     f"sensor's {lim * 1e3:.0f} mm radial range")
+        if st == pk.JOINT:    # joint_error_list raises, naming the singularity
+            tr400.joint_error_list(theta, _jit.floats(W[rc.W_D], 0, 6), session.cfg.arm)
+        raise RuntimeError(f"record chain: status {st} not raised")   # not reached: every status has its error
+
     def measure(self, session, t: float) -> list:
         """Move the marker to C(t); return the measurements y (raises SensorRangeError).
 
-        The chain runs on plain floats (lists): ᴹD = (T·M)⁻¹·C (2.11) from the rows of the two
-        poses, p (3.5)-(3.15), y = Q(p) + noise; the fault hooks see y as an array, as before.
-        ``last_p`` (true p) and ``last_y`` are lists of floats.
+        ᴹD = (T·M)⁻¹·C (2.11), p (3.5)-(3.15), y = Q(p) + noise (:func:`rc.measure_front`); the
+        fault hooks see y as an array. ``last_p`` (true p) and ``last_y`` are lists of floats.
         """
         return self._measure_at(session, t, self.marker_at(session, t))
 
     def _measure_at(self, session, t: float, C: np.ndarray) -> list:
-        """:meth:`measure` with the marker pose C(t) already taken (:meth:`marker_at`)."""
-        C_rows = C.tolist()
-        session.sim.set_marker_pose(C_rows)
-        D = tr400.relative_pose_rows(session.true_sensor_rows(), C_rows)
-        p = self._sm.internal_deviation_rows(D, self.sensor.geometry)
-        self.last_p = p
-        y = self.sensor.measure_list(p)
+        """:meth:`measure` with the marker pose C(t) already taken (:meth:`marker_at`); the
+        (faulted) y is left in the work array for the rest of the chain."""
+        st = self._front(session, C, rc.measure_front)
+        if st != pk.OK:
+            self._raise(session, st)
+        W, n = self._W, self.sensor.n_outputs
+        y = _jit.floats(W[rc.W_Y], 0, n)
         if session.faults:
             y = np.array(y)
             for f in session.faults:
                 y = f.modify_measurement(session, t, y)
             y = [float(v) for v in y]
-        if not all(map(math.isfinite, y)):
-            raise InvalidMeasurement("sensor signals lost (non-finite measurement)")
+            W[rc.W_Y][:n] = y
+        if rc.finite_y(self.sensor.packed, W[rc.W_Y]) != pk.OK:
+            self._raise(session, pk.NON_FINITE)
         self.last_y = y
         return y
 
@@ -104,141 +168,47 @@ class SensorTracking(ReferenceSource):
         """Joint errors e (5 floats, rad) from the measurements at t, through the tracking inverse;
         ``last_d`` (the deviation vector ᴹd (3.2)) is a list of floats.
 
-        Compiled (``self.compiled``, no faults): one call of ``sensor_kernel.tracking_chain``;
-        where it reports a failure, the Python chain below runs and raises as it always did.
+        Without faults one call of :func:`rc.tracking_chain`; with faults the front, the faults'
+        hooks on y, then :func:`rc.tracking_back`.
         """
-        kernel = self._kernel
-        if kernel is not None and not session.faults:
-            C = self.marker_at(session, t)
-            e = kernel.error(session, C, theta)
-            if e is not None:
-                return e, None
-            y = self._measure_at(session, t, C)
+        C = self.marker_at(session, t)
+        th = theta if _jit.ENABLED else [float(v) for v in theta]
+        if _jit.ENABLED and (type(th) is not np.ndarray or th.dtype != np.float64):
+            th = np.asarray(th, dtype=float)
+        W = self._W
+        if session.faults:
+            self._measure_at(session, t, C)
+            st = rc.tracking_back(self._a, self.sensor.packed, self._m_track, th, W)
+            Wl = W.tolist() if _jit.ENABLED else W
         else:
-            y = self.measure(session, t)
-        p_hat = self.sensor.invert_list(y, method=self.tracking_method, iterations=self.tracking_iterations)
-        lim = self.sensor.geometry.a1 - self.sensor.geometry.a2
-        if max(math.hypot(p_hat[0], p_hat[1]), math.hypot(p_hat[2], p_hat[3])) >= lim:
-            raise InvalidMeasurement("implausible measurement: the inverted deviation is outside the "
-                                     f"sensor's {lim * 1e3:.0f} mm radial range")
-        d = self._sm.deviation_vector_list(p_hat, self.sensor.geometry)
-        self.last_d = d
-        e = tr400.joint_error_list(theta, d, session.cfg.arm)
+            st = self._front(session, C, rc.tracking_chain, self._m_track, th)
+            Wl = self._Wl
+            if st in (pk.OK, pk.IMPLAUSIBLE, pk.JOINT):
+                self.last_y = Wl[rc.W_Y][:self.sensor.n_outputs]
+        if st == pk.JOINT or st == pk.OK:
+            self.last_d = Wl[rc.W_D][:6]
+        if st != pk.OK:
+            self._raise(session, st, theta)
+        e = Wl[rc.W_E][:5]
         if self.S is not None:
             e = self.S @ np.array(e)
         return e, None
 
     def measured_deviation(self, session, t: float) -> np.ndarray:
-        """ᴹD from the latest measurements through the accurate inverse (for recording).
-
-        Compiled (no faults): one call of ``sensor_kernel.recording_chain``, else (or where it
-        reports a failure) the Python chain.
-        """
-        kernel = self._kernel
-        if kernel is not None and not session.faults:
-            C = self.marker_at(session, t)
-            D = kernel.measured_deviation(session, C)
-            if D is not None:
-                return D
-            y = self._measure_at(session, t, C)
+        """ᴹD (4×4) from the latest measurements through the accurate inverse (for recording):
+        without faults one call of :func:`rc.recording_chain`."""
+        C = self.marker_at(session, t)
+        W, D = self._W, self._D
+        if session.faults:
+            self._measure_at(session, t, C)
+            rc.deviation_into(self.sensor.packed, self._m_rec, W[rc.W_Y], W[rc.W_PHAT], D)
         else:
-            y = self.measure(session, t)
-        p = self.sensor.invert_list(y, method=self.recording_method, iterations=self.recording_iterations)
-        return self._sm.deviation_transform(p, self.sensor.geometry)
+            st = self._front(session, C, rc.recording_chain, self._m_rec, D)
+            if st != pk.OK:
+                self._raise(session, st)
+            self.last_y = self._Wl[rc.W_Y][:self.sensor.n_outputs]
+        return np.array(D)
 
     @property
     def duration(self) -> float:
         return self.operator.duration
-
-
-class _CompiledChain:
-    """The compiled record chain of one :class:`SensorTracking` (``trainer.record.sensor_kernel``).
-
-    It takes the marker pose C, the PyBullet angles and link 3's deflection from the session
-    (the sensor frame is computed in the kernel, as ``Session.true_sensor_rows`` does, and handed
-    back to the session's cache), and the noise row the sensor's ``measure_list`` would add next
-    (the same block, the same sequence; when a new block is due, the Python chain draws it).
-    Its methods return None where the Python chain must run instead (a failure to raise, or
-    the noise block to refill); they then leave the sensor's state as it was.
-    """
-
-    def __init__(self, ref: SensorTracking, sk):
-        self.ref, self.sk = ref, sk
-        sensor = ref.sensor
-        self.m_track = sk.method_constants(sensor, ref.tracking_method, ref.tracking_iterations)
-        self.m_rec = sk.method_constants(sensor, ref.recording_method, ref.recording_iterations)
-        self.n = sensor.n_outputs
-        self.noise = sensor.noise_std > 0.0
-        self.arm = None
-        self.c = None
-        self.W = sk.work_array()
-        self._nz_src = None
-        self._nz = np.zeros((1, 6))
-
-    def _setup(self, session, C):
-        """(constants, noise block, row, rows cached?) for one call, or None (Python must run)."""
-        s = self.ref.sensor
-        if self.noise:
-            pending = s.pending_noise()
-            if pending is None:
-                return None
-            buf, k = pending
-            if buf is not self._nz_src:
-                self._nz, self._nz_src = np.array(buf), buf
-        else:
-            k = 0
-        arm = session.cfg.arm
-        if arm is not self.arm:
-            self.c, self.arm = self.sk.sensor_constants(s, arm), arm
-        rows = session.known_sensor_rows()
-        if rows is not None:
-            r0, r1, r2 = rows
-            self.W[self.sk.W_S] = [*r0, *r1, *r2]
-        session.sim.set_marker_pose(C)
-        return k, rows is not None
-
-    def _done(self, session, W, have_rows) -> None:
-        ref, sk = self.ref, self.sk
-        ref.last_p = W[sk.W_P][:6]
-        ref.last_y = W[sk.W_Y][:self.n]
-        if self.noise:
-            ref.sensor.take_noise_row()
-        if not have_rows:
-            S = W[sk.W_S]
-            session.share_sensor_rows((S[0:4], S[4:8], S[8:12]))
-
-    def error(self, session, C: np.ndarray, theta):
-        """e as ``SensorTracking.error`` gives it, or None."""
-        setup = self._setup(session, C)
-        if setup is None:
-            return None
-        k, have_rows = setup
-        if type(theta) is not np.ndarray or theta.dtype != np.float64:
-            theta = np.asarray(theta, dtype=float)
-        th = session.joint_state()[0]
-        st = self.sk.tracking_chain(self.c, self.m_track, C, th[0], th[1], th[2], th[3], th[4],
-                                    session.bank.link3_deflection(), have_rows, self._nz, k, theta, self.W)
-        if st:
-            return None
-        W = self.W.tolist()
-        self._done(session, W, have_rows)
-        self.ref.last_d = W[self.sk.W_D][:6]
-        e = W[self.sk.W_E][:5]
-        if self.ref.S is not None:
-            e = self.ref.S @ np.array(e)
-        return e
-
-    def measured_deviation(self, session, C: np.ndarray):
-        """ᴹD (4×4) as ``SensorTracking.measured_deviation`` gives it, or None."""
-        setup = self._setup(session, C)
-        if setup is None:
-            return None
-        k, have_rows = setup
-        th = session.joint_state()[0]
-        D = np.empty((4, 4))
-        st = self.sk.recording_chain(self.c, self.m_rec, C, th[0], th[1], th[2], th[3], th[4],
-                                     session.bank.link3_deflection(), have_rows, self._nz, k, self.W, D)
-        if st:
-            return None
-        self._done(session, self.W.tolist(), have_rows)
-        return D

@@ -1,12 +1,13 @@
-"""The compiled sensor chain (trainer/record/sensor_kernel.py) equals the Python models, bit for bit.
+"""The record chain (trainer/record/record_chain.py and the sensor functions it calls) gives the
+same results compiled and interpreted, bit for bit.
 
-(a) piece by piece, in this process;
-(b) per call of SensorTracking.error / measured_deviation over random poses, near the range
-limits and past them (same exception, same message), the recorder's pose arithmetic, and whole
-record runs (same telemetry, program and report): the probe at the end of this file, run in two
-processes, one compiled and one with ``TR400_JIT=0`` (the switch is made once per process, in
-robot_models/_jit.py), prints a digest of everything it saw; the two digests are equal
-(exactly: numba without fastmath does the same IEEE arithmetic as CPython).
+The probe at the end of this file, run in two processes, one compiled and one with
+``TR400_JIT=0`` (the switch is made once per process, in robot_models/_jit.py), prints a digest
+of everything it saw: (a) the sensor's public calls (measure, model, every inverse; range
+errors and their messages) and (b) per call of SensorTracking.error / measured_deviation over
+random poses, near the range limits and past them (same exception, same message, same state),
+the recorder's pose arithmetic, and whole record runs (same telemetry, program and report).
+The two digests are equal (numba without fastmath does the same IEEE arithmetic as CPython).
 """
 from __future__ import annotations
 
@@ -27,7 +28,6 @@ from robot_models.sensor import DeviationSensor, SensorParams, deviation_transfo
 
 import numba  # noqa: F401,E402  (declared dependency: a broken install fails, it does not skip)
 
-from trainer.record import sensor_kernel as sk  # noqa: E402
 from trainer.config import make_config  # noqa: E402
 from trainer.record.operators import make_operator  # noqa: E402
 from trainer.record.recorder import Recorder  # noqa: E402
@@ -58,92 +58,48 @@ def _p(r1, a1, r2, a2, p5, p6):
 
 
 # ---------------------------------------------------------------------------
-# (a) the pieces
+# (a) the sensor's public calls, every method, in and out of range
 # ---------------------------------------------------------------------------
-@pytest.mark.parametrize("variant", list(VARIANTS))
-def test_inverse_twins_equal_the_python_inverses(variant):
-    s = _sensor(variant, noise_std=0.0)
-    c = sk.sensor_constants(s, ARM)
-    rng = np.random.default_rng(1)
-    ys = []
-    for _ in range(150):
-        r1, r2 = rng.uniform(0, 1.05 * LIM, 2)
-        p = _p(r1, rng.uniform(0, 2 * np.pi), r2, rng.uniform(0, 2 * np.pi), rng.uniform(-0.035, 0.035),
-               rng.uniform(-1, 1))
-        ys.append(s.model_list(p) if r1 < LIM and r2 < LIM else list(rng.uniform(-1.2, 1.2, 6)))
-    ys += [[0.0] * 6, [math.nan] * 6, [1.5, 0.2, -0.3, 0.99, 2.0, 0.0], [0.999, 0.0, 0.0, -0.999, -0.95, 0.0]]
-    out = np.zeros(6)
-    for method in METHODS:
-        m = sk.method_constants(s, method, 3 if method == "newton" else 5)
-        for y in ys:
-            y = y[:s.n_outputs]
-            sk.invert(c, m, np.array(y + [0.0] * (6 - len(y))), out)
-            want = s.invert_list(y, method, 3 if method == "newton" else 5)
-            np.testing.assert_array_equal(out, want, err_msg=f"{method} at y = {y}")
+def _sensor_calls(out: dict) -> None:
+    """measure_list (range errors and their messages, noise), model_list and invert_list over the
+    variants and every method, on random and edge inputs (NaN, beyond contact, saturation)."""
+    for variant in VARIANTS:
+        s, dig, raised = _sensor(variant), _Digest(), 0
+        rng = np.random.default_rng(1)
+        for _ in range(300):
+            r1, r2 = rng.uniform(0, 1.05 * LIM, 2)
+            p = _p(r1, rng.uniform(0, 7), r2, rng.uniform(0, 7), rng.uniform(-0.035, 0.035), rng.uniform(-1, 1))
+            kind, y = _outcome(lambda: s.measure_list(p))
+            dig.add(kind, y, s.model_list(p))
+            if kind != "ok":
+                raised += 1
+                y = list(rng.uniform(-1.2, 1.2, 6))[:s.n_outputs]
+            for method in METHODS:
+                dig.add(s.invert_list(y, method, 3 if method == "newton" else 5))
+        for y in ([0.0] * 6, [math.nan] * 6, [1.5, 0.2, -0.3, 0.99, 2.0, 0.0], [0.999, 0.0, 0.0, -0.999, -0.95, 0.0]):
+            for method in METHODS:
+                dig.add(s.invert_list(y[:s.n_outputs], method))
+        for e in (LIM, np.nextafter(LIM, 0), np.nextafter(LIM, 1), LIM * (1 - 1e-15)):   # the edge of (4.3)
+            for p in (_p(e, 0.3, 0.0, 0.0, 0.0, 0.0), _p(0.001, 0.3, e, 2.0, 0.0, 0.0)):
+                dig.add(*_outcome(lambda: s.measure_list(p)))
+        out[f"sensor-{variant}"] = (dig.hex(), raised)
 
 
-@pytest.mark.parametrize("variant", list(VARIANTS))
-def test_measure_twin_equals_measure_list_with_its_noise_and_range_errors(variant):
-    s_py, s_jit = _sensor(variant), _sensor(variant)
-    c = sk.sensor_constants(s_jit, ARM)
-    rng = np.random.default_rng(2)
-    y = np.zeros(6)
-    cases = []
-    for _ in range(300):
-        r1, r2 = rng.uniform(0, 1.1 * LIM, 2)
-        cases.append(_p(r1, rng.uniform(0, 7), r2, rng.uniform(0, 7), rng.uniform(-0.036, 0.036), rng.normal()))
-    for e in (LIM, np.nextafter(LIM, 0), np.nextafter(LIM, 1), LIM * (1 - 1e-15)):   # the edge of (4.3)
-        cases.append(_p(e, 0.3, 0.0, 0.0, 0.0, 0.0))
-        cases.append(_p(0.001, 0.3, e, 2.0, 0.0, 0.0))
-    cases += [[0.0, 0.0, 0.0, 0.0, 0.033, 0.0], [0.0, 0.0, 0.0, 0.0, np.nextafter(0.033, 1), 0.0],
-              [math.nan] * 6]
-    s_py.measure_list([0.0] * 6)
-    s_jit.measure_list([0.0] * 6)     # both draw their first noise block
-    raised = 0
-    for p in cases:
-        try:
-            want = s_py.measure_list(p)
-        except SensorRangeError:
-            want = None
-            raised += 1
-        st_ = sk.measure(c, np.array(p), np.array(s_jit._noise), s_jit._noise_k, y)
-        if want is None:
-            assert st_ == sk.RANGE
-            continue
-        if st_ != sk.OK:   # only within 1e-15 of the limit may the kernel hand over to Python
-            assert max(math.hypot(p[0], p[1]), math.hypot(p[2], p[3])) >= LIM * (1 - 2e-15)
-            s_jit.measure_list(p)
-            continue
-        s_jit._noise_k += 1
-        np.testing.assert_array_equal(y[:s_py.n_outputs], want, err_msg=f"p = {p}")
-        if s_jit._noise_k == s_jit.NOISE_BLOCK:
-            s_jit._noise_k = 0
-            s_jit._noise = s_jit.rng.normal(0.0, s_jit.noise_std, (s_jit.NOISE_BLOCK, s_jit.n_outputs)).tolist()
-    assert raised > 50
-
-
-def test_kinematics_twins_equal_the_python_kinematics():
-    rng = np.random.default_rng(3)
-    c = sk.sensor_constants(_sensor("default"), ARM)
-    out = np.zeros(12)
-    D = np.empty((4, 4))
-    e = np.zeros(5)
-    for _ in range(300):
-        th = [float(v) for v in rng.uniform(ARM.theta_min, ARM.theta_max)]
-        sk.sensor_rows(c, *th, out)
-        rows = tr400.pose_rows(th, ARM, sensor=True)
-        np.testing.assert_array_equal(out, [*rows[0], *rows[1], *rows[2]])
-        p = list(rng.normal(0, 0.01, 6))
-        sk.deviation_transform(c, np.array(p), D)
-        np.testing.assert_array_equal(D, deviation_transform(p))
-        C = tr400.sensor_pose(th, ARM) @ deviation_transform(p)
-        status, *pk = sk.internal_deviation(c, out, C)
-        from robot_models.sensor import internal_deviation_rows
-        assert status == sk.OK
-        assert pk == internal_deviation_rows(tr400.relative_pose_rows(rows, C.tolist()))
-        d = list(rng.normal(0, 0.01, 6))
-        assert sk.joint_error(c, np.array(th), np.array(d), e) == sk.OK
-        assert e.tolist() == tr400.joint_error_list(th, d, ARM)
+def test_the_sensor_range_check_names_the_plane_and_draws_no_noise_when_it_fails():
+    s = _sensor("default")
+    s.measure_list([0.0] * 6)
+    state, k = s.rng.bit_generator.state, s._noise_k
+    with pytest.raises(SensorRangeError, match="plane 2") as ei:
+        s.measure_list(_p(0.001, 0.3, LIM, 2.0, 0.0, 0.0))
+    assert ei.value.plane == 2 and ei.value.excess_m >= 0.0
+    assert (s.rng.bit_generator.state, s._noise_k) == (state, k)     # nothing drawn, no row used
+    for _ in range(s.NOISE_BLOCK - 1):
+        s.measure_list([0.0] * 6)
+    with pytest.raises(SensorRangeError, match="axial"):
+        s.measure_list([0.0, 0.0, 0.0, 0.0, 0.04, 0.0])
+    assert s.rng.bit_generator.state == state                          # the next block is drawn only when used
+    s.measure_list([0.0] * 6)
+    assert s.rng.bit_generator.state != state and s._noise_k == 1
 
 
 # ---------------------------------------------------------------------------
@@ -300,6 +256,7 @@ def probe() -> dict:
     from trainer.config import make_config
 
     out = {"compiled": _jit.enabled()}
+    _sensor_calls(out)
     session = build_record_session(make_config(), make_operator("zigzag"))
     try:
         session.run(0.2)          # link 3 bent, the noise block drawn
