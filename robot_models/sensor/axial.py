@@ -43,27 +43,10 @@ class AxialModel:
         self.zc, self.S, self.B, self.w, self.r = centre, length, half_width, fringe, leakage
         self._e0 = self._window(0.0)
 
-    def _I(self, t: float) -> float:
-        w = self.w
-        u = t / w
-        return t * math.erf(u) + w / _SQRT_PI * math.exp(-u * u)
-
-    def _F(self, z: float) -> float:
-        """∫₀ᶻ Ψ/Φ dz (m): 0.5·(I(z + B) − I(z − B)), :meth:`_I` written out (it runs 8× per y5)."""
-        w, B = self.w, self.B
-        k = w / _SQRT_PI
-        a, b = z + B, z - B
-        ua, ub = a / w, b / w
-        return 0.5 * ((a * math.erf(ua) + k * math.exp(-ua * ua)) - (b * math.erf(ub) + k * math.exp(-ub * ub)))
-
-    def _psi(self, z: float) -> float:
-        w = self.w
-        return 0.5 * (math.erf((z + self.B) / w) - math.erf((z - self.B) / w))
-
     def _window(self, p5: float) -> float:
         """Flux integral over the window centred at +zc, moved by p5 (∝ ε9, (9.34))."""
         h = 0.5 * self.S
-        return self._F(self.zc + h + p5) - self._F(self.zc - h + p5)
+        return flux_profile(self.zc + h + p5, self.w, self.B)[0] - flux_profile(self.zc - h + p5, self.w, self.B)[0]
 
     def y(self, p5: float) -> float:
         """y5 (9.37) at axial displacement p5 (m), no radial coupling (:func:`axial_y_dy`)."""
@@ -81,7 +64,7 @@ class AxialModel:
 @jit
 def flux_profile(z: float, w: float, B: float) -> tuple[float, float]:
     """(∫₀ᶻ Ψ/Φ dz in m, Ψ/Φ) at z (m) of the profile ½[erf((z + B)/w) − erf((z − B)/w)]: one erf
-    per edge shared by both (:meth:`AxialModel._F`, :meth:`AxialModel._psi`)."""
+    per edge shared by both (the integral gives :meth:`AxialModel._window`, both :func:`axial_y_dy`)."""
     k = w / _SQRT_PI
     a, b = z + B, z - B
     ua, ub = a / w, b / w
