@@ -230,6 +230,8 @@ def _recorder(out: dict) -> None:
 def _runs(out: dict) -> None:
     from trainer.config import make_config
 
+    from trainer.engine.faults import parse_fault
+
     cases = {"default": ((), None, "hand-operated", 2.5, 1.0),
              "9.25-roll-newton3-sequential-noise-S": (
                  ("sensor.reduction=9.25", "sensor.roll=true", "sensor.tracking_inverse=newton3",
@@ -237,9 +239,13 @@ def _runs(out: dict) -> None:
                  "hand-operated", 2.5, 1.0),
              "assisted-poly4": (("sensor.tracking_inverse=poly4",), None, "assisted", 2.5, 1.0),
              # an operator too fast to follow: the stop (its reason, its time) as well
-             "lost": ((), None, "hand-operated", 2.0, 8.0)}
+             "lost": ((), None, "hand-operated", 2.0, 8.0),
+             # faults: the chain in pieces, the hooks on the marker and on y in between
+             "faults": ((), None, "hand-operated", 2.0, 1.0)}
     for name, (sets, S, mode, duration, speed) in cases.items():
-        s = build_record_session(make_config(list(sets)), make_operator("zigzag", speed), mode=mode, S=S)
+        faults = [parse_fault("sensor-noise-burst@0.5"), parse_fault("marker-jump@1.5")] if name == "faults" else ()
+        s = build_record_session(make_config(list(sets)), make_operator("zigzag", speed), mode=mode, S=S,
+                                 faults=faults)
         try:
             r = s.run(duration)
         finally:
@@ -290,7 +296,7 @@ def test_compiled_chain_recorder_and_record_runs_equal_the_interpreted_ones():
     kinds = compiled["calls-implausible"][1]
     assert kinds.get("InvalidMeasurement", 0) > 10 and kinds.get("ok", 0) > 10
     assert [compiled[f"run-{n}"][1:] for n in ("default", "assisted-poly4")] == [[200, None]] * 2
-    assert compiled["run-lost"][2] == "sensor-range"
+    assert compiled["run-lost"][2] == "sensor-range" and compiled["run-faults"][1:] == [120, "sensor-range"]
 
 
 if __name__ == "__main__":

@@ -84,10 +84,11 @@ class SensorTracking(ReferenceSource):
         return C
 
     # ---- the chain ----
-    def _front(self, session, C, chain, *tail):
-        """Run ``chain`` (:func:`rc.measure_front` or a whole chain) on the session's state with the
-        marker at C; returns its status, with the sensor's noise and the session's sensor frame
-        kept as the models would (a new noise block drawn when due, the used row taken)."""
+    def _front(self, session, C, chain, method=None, extra=None):
+        """Run ``chain`` on the session's state with the marker at C: :func:`rc.measure_front`, or a
+        whole chain with its inversion ``method`` and its ``extra`` argument (θ or the ᴹD output).
+        Returns the status, with the sensor's noise and the session's sensor frame kept as the
+        models keep them (a new noise block drawn when due, the used row taken)."""
         arm = session.cfg.arm
         if arm is not self._arm:
             self._a, self._arm = rc.arm_constants(arm), arm
@@ -101,13 +102,14 @@ class SensorTracking(ReferenceSource):
         th = session.joint_state()[0]
         defl = session.bank.link3_deflection()
         sensor = self.sensor
+        head = (self._a, sensor.packed) if method is None else (self._a, sensor.packed, method)
+        tail = (W,) if extra is None else (extra, W)
+        state = (Cx, th[0], th[1], th[2], th[3], th[4], defl, rows is not None)
         nz, k = sensor.noise_row()
-        st = chain(self._a, sensor.packed, *tail[:1], Cx, th[0], th[1], th[2], th[3], th[4], defl, rows is not None,
-                   nz, k, *tail[1:], W)
+        st = chain(*head, *state, nz, k, *tail)
         if st == pk.NEED_NOISE:
             nz, k = sensor.draw_noise()
-            st = chain(self._a, sensor.packed, *tail[:1], Cx, th[0], th[1], th[2], th[3], th[4], defl,
-                       rows is not None, nz, k, *tail[1:], W)
+            st = chain(*head, *state, nz, k, *tail)
         self._Wl = Wl = W.tolist() if _jit.ENABLED else W     # the rows as lists of floats, read once
         if rows is None:
             S = Wl[rc.W_S]
@@ -172,9 +174,7 @@ class SensorTracking(ReferenceSource):
         hooks on y, then :func:`rc.tracking_back`.
         """
         C = self.marker_at(session, t)
-        th = theta if _jit.ENABLED else [float(v) for v in theta]
-        if _jit.ENABLED and (type(th) is not np.ndarray or th.dtype != np.float64):
-            th = np.asarray(th, dtype=float)
+        th = _jit.vector(theta)
         W = self._W
         if session.faults:
             self._measure_at(session, t, C)
