@@ -3,8 +3,10 @@
     python -m benchmarks.gui [--seconds 8] [--offscreen] [--json FILE] [--profile] [--startup]
 
 **Start-up** first (``--startup``: only that): seconds from launching a process to the first
-paint of the window with the robot drawn (``ui.startup``) and to the usable main window, against
-a bare PySide6 window's first paint in the same run (best of three, alternating).
+paint of the window with the robot drawn (``ui.startup``) and to the usable main window (its
+Start button painted and enabled), against a bare PySide6 window's first paint in the same run
+(best of three, alternating); then Start is clicked at once, and the time until the recording
+runs says what the loading behind the window still makes a user wait.
 
 Opens the real window (:class:`ui.main_window.MainWindow`), records a slow zigzag (operator speed
 0.2 ×, so the run outlasts the measurement even at maximum speed) with every live
@@ -155,8 +157,8 @@ import sys, time
 t0 = time.perf_counter()
 from PySide6 import QtCore, QtWidgets
 kind = sys.argv[1]
-app = QtWidgets.QApplication([])
 if kind == "bare":
+    app = QtWidgets.QApplication([])
     w = QtWidgets.QMainWindow()
     w.setCentralWidget(QtWidgets.QLabel("a bare PySide6 window"))
     w.resize(1600, 1000)
@@ -169,11 +171,40 @@ if kind == "bare":
     f = F(); lab.installEventFilter(f)
     w.show()
 else:
+    import os, tempfile
+    os.environ.setdefault("TR400_AUTOSAVE_DIR", tempfile.mkdtemp(prefix="tr400-bench-startup-"))
+    from ui.app import make_app
+    app = make_app()
     from ui.startup import open_main_window
-    ready = {}
+    state = {}
+    class Usable(QtCore.QObject):
+        # the main window is usable when its Start button is painted, enabled; then it is clicked
+        def eventFilter(self, o, e):
+            if e.type() == QtCore.QEvent.Paint and o.isEnabled() and "win" in state and "usable" not in state:
+                state["usable"] = time.perf_counter()
+                QtCore.QTimer.singleShot(0, click)
+            return False
+    usable = Usable()
     def on_ready(win):
-        ready["t"] = time.perf_counter() - t0
-        QtCore.QTimer.singleShot(0, lambda: (print("USABLE", time.perf_counter() - t0, flush=True), app.quit()))
+        state["win"] = win
+        win.record_panel.start.installEventFilter(usable)
+    def click():
+        print("USABLE", state["usable"] - t0, flush=True)
+        win = state["win"]
+        gaps, last = [], [time.perf_counter()]
+        def beat():
+            now = time.perf_counter(); gaps.append(now - last[0]); last[0] = now
+            if win.model.state == "running" and win.model.session is not None and win.model.session.t > 0:
+                beater.stop()
+                print("RUNNING", now - state["clicked"], flush=True)
+                print("STALL", max(gaps), flush=True)
+                win.model.stop(); win.model.discard_unsaved(); win.ask_unsaved = lambda n: "discard"
+                app.quit()
+        beater = QtCore.QTimer(); beater.setInterval(5); beater.timeout.connect(beat)
+        state["beater"] = beater
+        state["clicked"] = time.perf_counter()
+        win.record_panel.start.click()
+        beater.start()
     s = open_main_window(app, on_ready=on_ready)
     def first():
         if s.painted_at is not None:
@@ -186,9 +217,12 @@ app.exec()
 
 
 def startup(repeats: int = 3) -> dict:
-    """Seconds from launching a process to (a) the first paint and (b) a usable window, for a
-    bare PySide6 window and for the application (robot drawn; main window shown), best of
-    ``repeats``, run alternately in one session so that the ratio is fair."""
+    """Seconds from launching a process to (a) the first paint and (b) a usable main window (its
+    Start button painted and enabled), for a bare PySide6 window and for the application (robot
+    drawn; main window shown), best of ``repeats``, run alternately in one session so that the
+    ratio is fair; and (c) from a click on Start the moment the window is usable until the
+    recording runs (what the compiled kernels and the simulation loading behind the window make
+    a user wait), with the longest event-loop stall meanwhile."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     env = dict(os.environ, PYTHONPATH=root + os.pathsep + os.environ.get("PYTHONPATH", ""))
     best: dict = {}
@@ -204,10 +238,13 @@ def startup(repeats: int = 3) -> dict:
                 best.setdefault(kind, {})
                 best[kind][k] = min(v, best[kind].get(k, float("inf")))
     bare, app = best["bare"], best["app"]
+    nan = float("nan")
     return {"bare_first_paint_s": round(bare["PAINTED"], 3), "app_first_paint_s": round(app["PAINTED"], 3),
-            "app_usable_s": round(app.get("USABLE", float("nan")), 3),
+            "app_usable_s": round(app.get("USABLE", nan), 3),
+            "click_to_running_s": round(app.get("RUNNING", nan), 3),
+            "stall_until_running_ms": round(app.get("STALL", nan) * 1e3, 1),
             "first_paint_ratio": round(app["PAINTED"] / bare["PAINTED"], 2),
-            "usable_ratio": round(app.get("USABLE", float("nan")) / bare["PAINTED"], 2)}
+            "usable_ratio": round(app.get("USABLE", nan) / bare["PAINTED"], 2)}
 
 
 def main(argv=None) -> int:
@@ -243,8 +280,9 @@ def main(argv=None) -> int:
         os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
     st = startup()
     print(f"start-up: first paint (the robot drawn) {st['app_first_paint_s']:.2f} s, usable main window "
-          f"{st['app_usable_s']:.2f} s; a bare PySide6 window {st['bare_first_paint_s']:.2f} s "
-          f"(ratios {st['first_paint_ratio']} and {st['usable_ratio']})")
+          f"(Start painted, enabled) {st['app_usable_s']:.2f} s; a bare PySide6 window {st['bare_first_paint_s']:.2f} s "
+          f"(ratios {st['first_paint_ratio']} and {st['usable_ratio']}); Start clicked then: recording after "
+          f"{st['click_to_running_s']:.2f} s, longest stall meanwhile {st['stall_until_running_ms']:.0f} ms")
     if a.startup:
         return 0
     res = run(a.seconds, a.profile)

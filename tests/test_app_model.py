@@ -342,3 +342,27 @@ def test_the_parameter_set_reaches_every_run(model):
     with pytest.raises(Exception):
         model.set_params("nope")
     assert model.run.params == "identified"
+
+
+def test_the_window_lists_the_planners_timings_without_importing_it():
+    from trainer.app.planner import TIMING_HELP, TIMING_MODES
+    from trainer.playback.retime import TIMINGS
+
+    assert TIMING_MODES == TIMINGS
+    assert all(TIMING_HELP[m].startswith(m + ":") for m in TIMING_MODES)
+
+
+def test_what_loads_behind_the_window_runs_on_the_engine_worker_and_a_start_waits_for_it(model):
+    from trainer.app.gains import preset_gain_table
+    from trainer.app.safety_text import preset_follow_speed
+
+    warm = model.warm_up()
+    fig = model.request_preset_figures("zn-p")
+    model.start_record("hold", background=True)  # queued behind both: never beside them
+    model.run._pending.result(timeout=120)
+    assert warm.done() and warm.exception() is None and fig.done()
+    rows, follow = fig.result()
+    assert rows == preset_gain_table(model.cfg, "zn-p") and follow == preset_follow_speed(model.cfg, "zn-p")
+    model.tick(0.01)
+    assert model.state == "running"
+    model.stop()

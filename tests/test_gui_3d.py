@@ -16,12 +16,14 @@ SCRIPT = textwrap.dedent("""
     app = make_app()
     from ui.main_window import MainWindow
     from trainer.app.model import AppModel
-    w = MainWindow(AppModel(autosave_dir=tempfile.mkdtemp()))
+    w = MainWindow(AppModel(autosave_dir=tempfile.mkdtemp()), lazy=True)  # as the application starts
+    first = w.view3d.kind
     w.show()
-    end = time.perf_counter() + 2.0
-    while time.perf_counter() < end:
+    end = time.perf_counter() + 60.0
+    while time.perf_counter() < end and (w.view3d.kind != "opengl" or not w.record_panel.gains.rowCount()):
         app.processEvents(); time.sleep(0.005)
     w.render(); app.processEvents()
+    print("FIRST", first, "ROWS", w.record_panel.gains.rowCount())
     img = w.view3d.grab_image()
     bg = img.pixelColor(2, 2)
     n = sum(1 for x in range(0, img.width(), 7) for y in range(0, img.height(), 7)
@@ -44,12 +46,15 @@ def xvfb():
 
 
 def test_opengl_view_draws_the_robot_under_xvfb(xvfb):
+    """The window starts with the software view and takes the OpenGL one once PyOpenGL is in."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     env = dict(os.environ, DISPLAY=xvfb, QT_QPA_PLATFORM="xcb")
     r = subprocess.run([sys.executable, "-c", SCRIPT % root], env=env, capture_output=True, text=True,
                        timeout=120, cwd=root)
     line = [ln for ln in r.stdout.splitlines() if ln.startswith("KIND")]
     assert r.returncode == 0 and line, r.stderr[-2000:]
+    first = [ln for ln in r.stdout.splitlines() if ln.startswith("FIRST")][0].split()
+    assert first[1] == "software" and int(first[3]) > 0, first  # drawn at once; the gains came in behind
     parts = line[0].split()
     assert parts[1] == "opengl"
     assert int(parts[3]) > 300 and int(parts[4]) > 300

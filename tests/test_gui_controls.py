@@ -1,5 +1,8 @@
 """The window's run controls, menus and program library, driven by keys and clicks (offscreen)."""
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -149,8 +152,23 @@ def test_startup_draws_the_robot_first_then_opens_the_main_window(qtbot, tmp_pat
     qtbot.waitUntil(lambda: bool(got), timeout=60000)
     win = got[0]
     assert isinstance(win, MainWindow) and win.isVisible() and not start.isVisible()
+    assert win.record_panel.start.isEnabled()
+    # the gains are computed behind the shown window, and come in
+    qtbot.waitUntil(lambda: win.record_panel.gains.rowCount() > 0, timeout=60000)
+    assert "computing" not in win.record_panel.gains.toolTip()
     win.ask_unsaved = lambda n: "discard"
     win.close()
+
+
+def test_the_main_window_imports_no_planner_optimiser_opengl_or_simulation():
+    """What the window needs at start-up leaves toppra, scipy's optimisers, PyOpenGL and
+    PyBullet to load behind it (``ui.startup``)."""
+    code = ("import sys, ui.main_window; heavy = ('toppra', 'scipy.optimize', 'scipy.spatial', 'OpenGL.GL', "
+            "'pyqtgraph.opengl', 'pybullet', 'matplotlib'); print([m for m in heavy if m in sys.modules])")
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120,
+                       cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr[-2000:]
 
 
 def test_the_parameter_set_is_chosen_in_the_record_panel(window):

@@ -13,7 +13,7 @@ from __future__ import annotations
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from trainer.config import Config, apply_override, clone
-from trainer.engine.control import PRESET_NAMES
+from trainer.params import PRESET_NAMES  # (not trainer.engine.control: that loads scipy at start-up)
 
 FIGURE_TEXT = {
     "5.3": "5.3  |h(jω)| of one servo, ωx, ωφ",

@@ -54,18 +54,10 @@ def run(argv=None) -> int:
         print(f"tr400: cannot open the desktop application: {reason}", file=sys.stderr)
         print("tr400: the headless commands need no display: python main.py --help", file=sys.stderr)
         return 1
-    from trainer.record import warmup
-
-    # compile the engine's kernels in a quiet side process (seconds, once per machine) while the
-    # window opens, so that the first run starts at once
-    warm = warmup.warm_up_in_background()
     app = make_app(argv)
     from .startup import open_main_window
 
-    # the robot is drawn at once; the engine and the plots load behind it (ui.startup)
+    # the robot is drawn at once; the main window next; the engine's compiled kernels, PyOpenGL
+    # and the gains load behind it, in this process (ui.startup)
     keep = open_main_window(app, on_ready=install_excepthook)  # noqa: F841  (alive while the loop runs)
-    try:
-        return app.exec()
-    finally:
-        if warm is not None and warm.poll() is None:
-            warm.kill()
+    return app.exec()

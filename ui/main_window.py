@@ -26,14 +26,14 @@ from __future__ import annotations
 import gc
 import math
 import os
+import sys
 import time
 
 import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from robot_models import tr400
-from trainer.app.model import (GAIN_FIELDS, SPEEDS, AppModel, Message, RunMode, RunState, explain,
-                               preset_gain_table, unplayable_lines)
+from trainer.app.model import GAIN_FIELDS, SPEEDS, AppModel, Message, RunMode, RunState, explain, unplayable_lines
 from trainer.app.safety_text import explain_stop, preset_follow_speed
 from trainer.engine.scene import RobotScene
 
@@ -43,7 +43,7 @@ from .dialogs import DiagnosticsDialog, about_text, shortcuts_text
 from .library_panel import LibraryPanel, entry_row
 from .playback_panel import PlaybackPanel
 from .plots import PlotDock
-from .record_panel import RecordPanel
+from .record_panel import GAINS_TIP, RecordPanel
 from .safety_banner import SafetyBanner
 from .stall import StallMeter
 from .view3d import make_view3d
@@ -58,6 +58,14 @@ PLOTS_MIN_PX = 380        # the plots' share of the centre beside the 3D view (e
 CONTROL_DOCK_PX = 356     # the control dock's width by default
 RECENT_MAX = 8            # files in File → Open Recent
 PROGRAM_FILES = "Programs (*.motion.json *.json *.csv);;Motion files (*.motion.json *.json);;CSV (*.csv)"
+
+
+def _import_opengl() -> None:
+    """(A thread at start-up) PyOpenGL and pyqtgraph's GL items: seconds of imports."""
+    try:
+        import pyqtgraph.opengl  # noqa: F401
+    except Exception:  # no PyOpenGL: the software view stays
+        pass
 
 
 def _retime(timer: QtCore.QTimer, interval_ms: int) -> None:
@@ -81,8 +89,15 @@ def settings_store() -> QtCore.QSettings:
 
 class MainWindow(QtWidgets.QMainWindow):
     def __init__(self, model: AppModel | None = None, prefer_opengl: bool = True,
-                 autosave_interval_s: float = 30.0, settings: QtCore.QSettings | None = None):
+                 autosave_interval_s: float = 30.0, settings: QtCore.QSettings | None = None,
+                 lazy: bool = False):
+        """``lazy`` (the application's start, ``ui.startup``): show the window first and load
+        behind it what a user does not need in its first seconds — the OpenGL view (the software
+        view draws the robot meanwhile), the preset's gain table, the compiled kernels."""
         super().__init__()
+        self._lazy = lazy
+        self._gains_pending = self._gl_loader = None
+        self._want_opengl = prefer_opengl and lazy
         self.model = model or AppModel()
         self.settings = settings if settings is not None else settings_store()
         self.setWindowTitle("TR400 direct-training simulator")
@@ -109,16 +124,17 @@ class MainWindow(QtWidgets.QMainWindow):
         self._restore_layout()
         self.render()
         # what exists now (modules, Qt wrappers, the scene) lives as long as the window: keep it
-        # out of the garbage collector's full passes, which otherwise pause the UI thread
-        gc.collect()
+        # out of the garbage collector's full passes, which otherwise pause the UI thread (a lazy
+        # window freezes without collecting first: that pass alone would delay its showing)
+        if not lazy:
+            gc.collect()
         gc.freeze()
 
     # ---- building ----
     def _build_centre(self, prefer_opengl: bool) -> None:
         """3D view (banner above it) and cross-section | plots, in a tab beside the analysis."""
-        self.view3d = make_view3d(self.scene, prefer_opengl=prefer_opengl)
-        self.view3d.setToolTip("The robot as simulated. Drag to orbit, wheel to zoom. Green: the "
-                               "operator's marker path; red: the robot's tool path; blue: the program in playback.")
+        self.view3d = make_view3d(self.scene, prefer_opengl=prefer_opengl and not self._lazy)
+        self._dress_view()
         self.cross = CrossSection()
         self.cross.setToolTip("The marker inside the sensor housing: the robot keeps it centred while it tracks")
         self.plot_dock = PlotDock()
@@ -130,13 +146,13 @@ class MainWindow(QtWidgets.QMainWindow):
         vb.setSpacing(2)
         vb.addWidget(self.banner)
         vb.addWidget(self.view3d, 1)
+        self._view_box = vb
         self.left_split = left = QtWidgets.QSplitter(QtCore.Qt.Vertical)
         left.setObjectName("left_split")
         left.addWidget(view_box)
         cbox = QtWidgets.QGroupBox("Sensor cross-section (marker in the housing)")
         QtWidgets.QVBoxLayout(cbox).addWidget(self.cross)
         left.addWidget(cbox)
-        self.view3d.setMinimumSize(300, 240)
         cbox.setMaximumHeight(230)
         left.setStretchFactor(0, 4)
         left.setStretchFactor(1, 1)
@@ -153,6 +169,62 @@ class MainWindow(QtWidgets.QMainWindow):
         self.centre_tabs.addTab(self.analysis_tab, "Analysis")
         self.centre_tabs.setTabToolTip(1, "The dissertation's control-analysis figures for the gains being tried")
         self.setCentralWidget(self.centre_tabs)
+
+    def _dress_view(self) -> None:
+        self.view3d.setToolTip("The robot as simulated. Drag to orbit, wheel to zoom. Green: the "
+                               "operator's marker path; red: the robot's tool path; blue: the program in playback.")
+        self.view3d.setMinimumSize(300, 240)
+
+    # ---- loading behind the shown window (lazy) ----
+    def _load_behind(self) -> None:
+        """Start loading what the lazy window left out: PyOpenGL in a thread (the OpenGL view
+        replaces the software view when it is in), the compiled kernels on the engine's worker."""
+        if self._want_opengl:
+            import threading
+
+            self._want_opengl = False
+            self._gl_loader = threading.Thread(target=_import_opengl, name="opengl import", daemon=True)
+            self._gl_loader.start()
+        self._warm_future = self._guard("loading the engine", self.model.warm_up)
+
+    def _poll_behind(self) -> None:
+        """(Every status refresh) take in what finished loading behind the window."""
+        pend = self._gains_pending
+        if pend is not None and pend[1].done():
+            self._gains_pending = None
+            try:
+                self._gain_cache[pend[0]] = pend[1].result()
+            except Exception as exc:
+                self.record_panel.gains.setToolTip(str(exc))
+            else:
+                self._show_gains(self.record_panel.preset.currentText())
+        warm = getattr(self, "_warm_future", None)
+        if warm is not None and warm.done():
+            self._warm_future = None
+            if warm.exception() is not None:  # the first run will say it again, with its words
+                print(f"tr400: warming up the engine: {warm.exception()}", file=sys.stderr)
+            gc.freeze()  # the loaded kernels and modules, like the window, out of the full passes
+        if self._gl_loader is not None and not self._gl_loader.is_alive():
+            self._gl_loader = None
+            self._upgrade_view()
+
+    def _upgrade_view(self) -> None:
+        """The OpenGL view in place of the software one (same place, same paths and ghost)."""
+        from .view3d import GLView3D, opengl_available
+
+        if self.view3d.kind == "opengl" or not opengl_available():
+            return
+        try:
+            new = GLView3D(self.scene)
+        except Exception:  # a driver that makes a context but not this view: keep the software view
+            return
+        old, self.view3d = self.view3d, new
+        self._dress_view()
+        self._view_box.replaceWidget(old, new)
+        old.hide()
+        old.deleteLater()
+        new.set_ghost(self._ghost)
+        self._drawn_key = None  # the robot, its paths and the stop drawn again on the next frame
 
     def _build_controls(self) -> None:
         """The control dock: Record and Playback tabs above the program library."""
@@ -391,18 +463,23 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # ---- record ----
     def _show_gains(self, preset: str) -> None:
-        try:
-            if preset not in self._gain_cache:
-                self._gain_cache[preset] = preset_gain_table(self.model.cfg, preset)
-            rows = self._gain_cache[preset]
-        except Exception as exc:  # the control section may be missing in a partial engine
-            self.record_panel.gains.setToolTip(str(exc))
-            return
+        """The preset's gain table and following speed; computed on the engine's worker when
+        the window is lazy (the table fills when they are in), else here."""
+        if preset not in self._gain_cache:
+            if self._lazy:
+                if self._gains_pending is None or self._gains_pending[0] != preset:
+                    self._gains_pending = (preset, self.model.request_preset_figures(preset))
+                    self.record_panel.gains.setToolTip("computing the preset's gains …")
+                return
+            try:
+                self._gain_cache[preset] = self.model.preset_figures(preset)
+            except Exception as exc:  # the control section may be missing in a partial engine
+                self.record_panel.gains.setToolTip(str(exc))
+                return
+        rows, follow = self._gain_cache[preset]
+        self.record_panel.gains.setToolTip(GAINS_TIP)
         self.record_panel.gains.show_gains(rows, GAIN_FIELDS)
-        try:
-            self.record_panel.set_follow_speed(preset_follow_speed(self.model.cfg, preset))
-        except Exception:
-            self.record_panel.set_follow_speed(None)
+        self.record_panel.set_follow_speed(follow)
 
     def _start_stop_clicked(self, *_):
         """The Start button (and Ctrl+R): start recording, or stop the run that goes."""
@@ -810,6 +887,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._draw_run_controls(st)
         self._refresh_programs()
         self._poll_plan()
+        self._poll_behind()
         while m.messages:
             self.show_message(m.messages.popleft())
         if self.diagnostics.isVisible():
@@ -861,6 +939,14 @@ class MainWindow(QtWidgets.QMainWindow):
             self._restore_splitters()
             self._recovery_offered = True
             QtCore.QTimer.singleShot(0, self.offer_recovery)
+            if self._lazy:  # after the window's first paint: loading must not delay it
+                self.centre_tabs.installEventFilter(self)
+
+    def eventFilter(self, obj, ev):
+        if obj is self.centre_tabs and ev.type() == QtCore.QEvent.Paint:
+            self.centre_tabs.removeEventFilter(self)
+            QtCore.QTimer.singleShot(0, self._load_behind)
+        return False
 
     def ask_recover(self, paths: list[str]) -> str:
         """Ask what to do with left-over journals/autosaves: "recover", "discard" or "later"."""

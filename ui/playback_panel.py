@@ -13,18 +13,7 @@ from PySide6 import QtCore, QtWidgets
 
 from .plots import VelocityProfiles
 
-try:
-    from trainer.playback.retime import TIMINGS as TIMING_MODES
-except ImportError:  # pragma: no cover
-    TIMING_MODES = ("optimal", "recorded", "scaled")
-
-#: What each timing mode does, in words (``trainer.playback.retime``).
-TIMING_HELP = {
-    "optimal": "optimal: as fast as the joints' velocity and torque limits allow (toppra), "
-               "whatever the recording's pace.",
-    "recorded": "recorded: the operator's own pace, slowed only where it would break a limit.",
-    "scaled": "scaled: the recorded pace stretched by a time factor, still slowed where a limit would break.",
-}
+from trainer.app.planner import TIMING_HELP, TIMING_MODES
 
 
 def _spin(lo, hi, step, suffix, decimals=1):
@@ -155,8 +144,24 @@ class PlaybackPanel(QtWidgets.QWidget):
                                  "this frame and tool")
         self.problems.hide()
         lay.addWidget(self.problems)
-        self.profiles = VelocityProfiles()
-        lay.addWidget(self.profiles, 1)
+        # the profiles' two plots are made when first shown or used (they cost the start-up
+        # a good share of the window's making, and sit on a tab that is not shown at first)
+        self._profiles = None
+        self._profiles_box = QtWidgets.QVBoxLayout()
+        self._profiles_box.setContentsMargins(0, 0, 0, 0)
+        lay.addLayout(self._profiles_box, 1)
+
+    @property
+    def profiles(self) -> VelocityProfiles:
+        """The original and retimed velocity profiles (made at the first use)."""
+        if self._profiles is None:
+            self._profiles = VelocityProfiles()
+            self._profiles_box.addWidget(self._profiles)
+        return self._profiles
+
+    def showEvent(self, ev):
+        super().showEvent(ev)
+        self.profiles  # noqa: B018  (made now, so the panel's layout has it)
 
     def _timing_changed(self, mode: str) -> None:
         self.timing_help.setText(TIMING_HELP.get(mode, ""))

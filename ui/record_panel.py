@@ -15,10 +15,7 @@ from trainer.errors import ConfigError
 from trainer.record.operators import BUILTINS
 from trainer.record.operator_interactive import InteractiveLimits
 
-try:
-    from trainer.engine.control import PRESET_NAMES
-except ImportError:  # pragma: no cover - the control module is part of the engine
-    PRESET_NAMES = ("1", "2", "3", "4", "5", "6", "zn-p", "zn-pi", "fb-p", "fb-pi")
+from trainer.params import PRESET_NAMES
 
 INTERACTIVE = "interactive (pad)"
 FROM_FILE = "from file…"
@@ -153,6 +150,8 @@ def gain_text(v: float) -> str:
         t = f"{m}e{int(e)}"
     return t
 
+
+GAINS_TIP = "The preset's gains per servo; edit a cell to try another value (applied at Start)"
 
 #: Short row names of the gain table (the full name and unit are the row's tooltip).
 GAIN_SYMBOLS = {"g_tau": "gτ", "g_v": "gv"}
@@ -292,7 +291,7 @@ class RecordPanel(QtWidgets.QWidget):
         self.rate.setToolTip("Samples per second written to the program")
         form.addRow("recording rate", self.rate)
         self.gains = GainsTable()
-        self.gains.setToolTip("The preset's gains per servo; edit a cell to try another value (applied at Start)")
+        self.gains.setToolTip(GAINS_TIP)
         self.speed_warning = QtWidgets.QLabel()
         self.speed_warning.setWordWrap(True)
         self.speed_warning.setStyleSheet("color: #8a4b00; background: #fff3cd; padding: 4px;")

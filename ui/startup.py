@@ -1,9 +1,14 @@
-"""Start-up in two steps: a window with the robot drawn at once, the full application behind it.
+"""Start-up in steps: a window with the robot drawn at once, the usable main window next, the
+rest behind it.
 
-Importing the engine and the plotting libraries (scipy, toppra, pyqtgraph, …) takes seconds.
 :class:`StartupWindow` needs only Qt, numpy and the robot's URDF: it paints the robot in its
-home pose (the software 3D view) within a fraction of that, while a thread imports the rest;
-then the full :class:`ui.main_window.MainWindow` takes its place, at the same geometry.
+home pose (the software 3D view) at once, while a thread imports what the main window needs
+(pyqtgraph, the application model: :data:`HEAVY_MODULES`). Then the
+:class:`ui.main_window.MainWindow` takes its place, at the same geometry, built *lazy*: what a
+user does not need in the first seconds loads behind it — PyOpenGL (the OpenGL view replaces
+the software view), the preset's gain table, the compiled kernels and the simulation (a warm-up
+run on the engine's worker; a Start meanwhile waits for it), toppra and scipy's optimisers (in
+the planner's and the analysis' worker processes, at their first use).
 """
 from __future__ import annotations
 
@@ -12,9 +17,9 @@ import time
 
 from PySide6 import QtCore, QtWidgets
 
-#: What the main window needs, imported off the UI thread while the start-up window shows.
-HEAVY_MODULES = ("numpy", "scipy.optimize", "pyqtgraph", "pyqtgraph.opengl", "trainer.app.model",
-                 "trainer.playback", "trainer.record.operators", "ui.main_window")
+#: What the main window needs, imported off the UI thread while the start-up window shows
+#: (not toppra, scipy's optimisers, PyOpenGL or PyBullet: those load behind the main window).
+HEAVY_MODULES = ("numpy", "pyqtgraph", "trainer.app.model", "trainer.record.operators", "ui.main_window")
 
 
 class StartupWindow(QtWidgets.QMainWindow):
@@ -89,7 +94,7 @@ def open_main_window(app, startup: StartupWindow | None = None, on_ready=None):
             return
         from .main_window import MainWindow
 
-        win = MainWindow()
+        win = MainWindow(lazy=True)
         win.setGeometry(startup.geometry())
         win.show()
         startup.close()

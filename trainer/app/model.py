@@ -108,6 +108,31 @@ class AppModel:
             raise ConfigError("no run: gains are applied when a recording starts")
         apply_gains(self.run.session, gains)
 
+    # ---- behind the window at start-up ----
+    def preset_figures(self, preset: str):
+        """``(gain table, following speed v_P m/s or None)`` of ``preset`` for the current
+        configuration (the controller design: seconds on a cold process)."""
+        from trainer.app.safety_text import preset_follow_speed
+
+        rows = preset_gain_table(self.cfg, preset)
+        try:
+            follow = preset_follow_speed(self.cfg, preset)
+        except Exception:  # a preset the control module cannot describe: no warning, not no table
+            follow = None
+        return rows, follow
+
+    def request_preset_figures(self, preset: str):
+        """A ``Future`` of :meth:`preset_figures`, computed on the engine's worker thread."""
+        return self.run.worker().submit(self.preset_figures, preset)
+
+    def warm_up(self):
+        """Load the compiled kernels and the simulation behind the window: a 20 ms record run
+        (``trainer.record.warmup``) on the engine's worker thread, which also builds the sessions,
+        so a Start given meanwhile waits for it rather than competing with it. A ``Future``."""
+        from trainer.record import warmup
+
+        return self.run.worker().submit(warmup.warm_up)
+
     # ---- planning ----
     def set_params(self, name: str) -> None:
         """The parameter set (``printed`` or ``identified``) the next runs start from."""

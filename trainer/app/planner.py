@@ -11,6 +11,20 @@ from dataclasses import dataclass
 
 from trainer.errors import TrainerError
 
+#: The playback timings (``trainer.playback.retime.TIMINGS``, the same order; a test keeps them
+#: equal), here so that the window lists them without importing the planner (toppra, scipy).
+TIMING_MODES = ("recorded", "optimal", "scaled", "process")
+
+#: What each timing does, in words, where it is chosen.
+TIMING_HELP = {
+    "optimal": "optimal: as fast as the joints' velocity and torque limits allow (toppra), "
+               "whatever the recording's pace.",
+    "recorded": "recorded: the operator's own pace, slowed only where it would break a limit.",
+    "scaled": "scaled: the recorded pace stretched by a time factor, still slowed where a limit would break.",
+    "process": "process: the recorded pace wherever the gun sprays (so the coat stays as taught), "
+               "as fast as the limits allow where it is off (approach, turns, pauses).",
+}
+
 
 class Planner:
     """``request(program, **kw)`` → ``concurrent.futures.Future`` of a plan (or ``(plan, PlanView)``)."""

@@ -17,8 +17,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
-
 from trainer.record.operators import PANEL_CENTRE, OperatorMotion, _panel_rotation
 
 
@@ -56,6 +54,9 @@ class InteractiveOperator(OperatorMotion):
         self._vel = np.zeros(3)
         self._R = self.R0.copy()
         self._t = 0.0
+        from scipy.spatial.transform import Rotation  # (here: the window's pad needs the limits, not scipy)
+
+        self._Rotation = Rotation
 
     # ---- the GUI side ----
     def set_target(self, u=None, v=None, w=None, tilt_x=None, tilt_y=None) -> None:
@@ -77,7 +78,7 @@ class InteractiveOperator(OperatorMotion):
         """The 4×4 base-frame pose the marker is heading for."""
         u, v, w, a, b = self._target
         H = np.eye(4)
-        H[:3, :3] = self.R0 @ Rotation.from_euler("xy", [a, b]).as_matrix()
+        H[:3, :3] = self.R0 @ self._Rotation.from_euler("xy", [a, b]).as_matrix()
         H[:3, 3] = self.centre + u * self.R0[:, 0] + v * self.R0[:, 1] + w * self.R0[:, 2]
         return H
 
@@ -105,9 +106,9 @@ class InteractiveOperator(OperatorMotion):
             dv *= L.accel_mps2 * dt / n
         self._vel = self._vel + dv
         self._pos = self._pos + self._vel * dt
-        rv = Rotation.from_matrix(goal[:3, :3] @ self._R.T).as_rotvec()
+        rv = self._Rotation.from_matrix(goal[:3, :3] @ self._R.T).as_rotvec()
         w_des = rv / L.time_constant_s
         n = np.linalg.norm(w_des)
         if n > L.rate_radps:
             w_des *= L.rate_radps / n
-        self._R = Rotation.from_rotvec(w_des * dt).as_matrix() @ self._R
+        self._R = self._Rotation.from_rotvec(w_des * dt).as_matrix() @ self._R

@@ -21,7 +21,6 @@ import bisect
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
 
 from trainer.errors import ConfigError
 
@@ -293,6 +292,8 @@ class ProgramOperator(OperatorMotion):
     name = "file"
 
     def __init__(self, program):
+        from scipy.spatial.transform import Rotation, Slerp  # (here: the window lists operators without scipy)
+
         self._t = np.asarray(program.t, dtype=float) - float(program.t[0])
         self._p = np.asarray(program.position, dtype=float)
         self._slerp = Slerp(self._t, Rotation.from_quat(program.quaternion)) if len(self._t) > 1 else None
