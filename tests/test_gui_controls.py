@@ -61,6 +61,37 @@ def test_start_becomes_stop_and_space_pauses_escape_stops(window, qtbot):
     assert window.model.state == RunState.FINISHED and len(window.model.programs) == 2
 
 
+def test_holding_t_sprays_during_an_interactive_recording_and_is_recorded(window, qtbot):
+    rp, m = window.record_panel, window.model
+    rp.operator.setCurrentText("interactive (pad)")
+    m.set_rate(math.inf)
+    assert window.start_record()
+    qtbot.waitUntil(lambda: m.state == RunState.RUNNING and m.session.t > 0.3, timeout=30000)
+    window.activateWindow()
+    qtbot.keyPress(window.centre_tabs, QtCore.Qt.Key_T)  # anywhere in the window, not only the pad
+    assert rp.pad.spraying
+    t_on = m.session.t
+    img = rp.pad.grab().toImage()  # the cursor is the spray colour now
+    assert any(img.pixelColor(x, y).red() > 200 and img.pixelColor(x, y).green() < 140
+               for x in range(0, img.width(), 2) for y in range(0, img.height(), 2))
+    qtbot.waitUntil(lambda: m.session.t > t_on + 0.4, timeout=30000)
+    qtbot.keyRelease(window.centre_tabs, QtCore.Qt.Key_T)
+    t_off = m.session.t
+    assert not rp.pad.spraying
+    qtbot.waitUntil(lambda: m.session.t > t_off + 0.3, timeout=30000)
+    rp.spray_button.click()  # the button latches the trigger on
+    assert rp.pad.spraying
+    t_latch = m.session.t
+    qtbot.waitUntil(lambda: m.session.t > t_latch + 0.2, timeout=30000)
+    m.stop()
+    prog = m.programs[-1].program
+    t, spray = np.asarray(prog.t) - prog.t[0], np.asarray(prog.spray)
+    edge = 0.05  # s: the samples next to a key event may fall either side of it
+    assert (spray[t < t_on - edge] == 0).all() and (spray[(t > t_on + edge) & (t < t_off - edge)] == 1).all()
+    assert (spray[(t > t_off + edge) & (t < t_latch - edge)] == 0).all() and (spray[t > t_latch + edge] == 1).all()
+    assert ((t > t_on + edge) & (t < t_off - edge)).sum() > 20
+
+
 def test_menus_hold_the_file_commands_and_help(window):
     menus = {m.title().replace("&", ""): m for m in (a.menu() for a in window.menuBar().actions()) if m}
     assert set(menus) >= {"File", "Run", "View", "Help"}
@@ -74,6 +105,9 @@ def test_menus_hold_the_file_commands_and_help(window):
     assert "Dessen" in about and "1988" in about and "0." in about  # the version and the dissertation
     keys = shortcuts_text(window)
     assert "Space" in keys and "Esc" in keys and "Ctrl+S" in keys
+    from ui.record_panel import PAD_KEYS
+
+    assert "T (hold)" in shortcuts_text(window, PAD_KEYS)  # the pad's trigger is in Help too
     assert not any("stall" in w.text().lower() for w in window.findChildren(type(window.status_time)))
 
 

@@ -25,13 +25,17 @@ def about_text() -> str:
             f"new frames.<br><br>Built from: {DISSERTATION}.")
 
 
-def shortcuts_text(window) -> str:
-    """Every action of ``window`` that has a shortcut, one line each."""
+def shortcuts_text(window, extra=()) -> str:
+    """Every action of ``window`` that has a shortcut, one line each, then ``extra`` (key, what)."""
     rows = []
     for a in window.actions():
         seq = a.shortcut().toString()
         if seq:
             rows.append(f"{seq:<14} {a.text().replace('&', '')}")
+    if extra:
+        rows.append("")
+        rows.append("Interactive operator (pad):")
+        rows += [f"{k:<14} {what}" for k, what in extra]
     return "\n".join(rows)
 
 

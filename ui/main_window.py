@@ -43,7 +43,7 @@ from .dialogs import DiagnosticsDialog, about_text, shortcuts_text
 from .library_panel import LibraryPanel, entry_row
 from .playback_panel import PlaybackPanel
 from .plots import PlotDock
-from .record_panel import GAINS_TIP, RecordPanel
+from .record_panel import GAINS_TIP, PAD_KEYS, RecordPanel
 from .safety_banner import SafetyBanner
 from .stall import StallMeter
 from .view3d import make_view3d
@@ -459,7 +459,7 @@ class MainWindow(QtWidgets.QMainWindow):
         QtWidgets.QMessageBox.about(self, "About tr400-trainer", about_text())
 
     def _show_shortcuts(self) -> None:
-        QtWidgets.QMessageBox.information(self, "Keyboard shortcuts", shortcuts_text(self))
+        QtWidgets.QMessageBox.information(self, "Keyboard shortcuts", shortcuts_text(self, PAD_KEYS))
 
     # ---- record ----
     def _show_gains(self, preset: str) -> None:
@@ -941,6 +941,20 @@ class MainWindow(QtWidgets.QMainWindow):
             QtCore.QTimer.singleShot(0, self.offer_recovery)
             if self._lazy:  # after the window's first paint: loading must not delay it
                 self.centre_tabs.installEventFilter(self)
+
+    # the pad's trigger: T anywhere in the window that does not take the key itself
+    def keyPressEvent(self, ev):
+        if not (self.record_panel.pad_box.isVisible() and self.record_panel.pad.trigger_key(ev, True)):
+            super().keyPressEvent(ev)
+
+    def keyReleaseEvent(self, ev):
+        if not (self.record_panel.pad_box.isVisible() and self.record_panel.pad.trigger_key(ev, False)):
+            super().keyReleaseEvent(ev)
+
+    def changeEvent(self, ev):
+        super().changeEvent(ev)
+        if ev.type() == QtCore.QEvent.ActivationChange and not self.isActiveWindow():
+            self.record_panel.pad.hold_trigger(False)  # its release would go to another window
 
     def eventFilter(self, obj, ev):
         if obj is self.centre_tabs and ev.type() == QtCore.QEvent.Paint:

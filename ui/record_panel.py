@@ -38,15 +38,26 @@ def builtin_speed(name: str, factor: float) -> float | None:
     return _SPEEDS[key]
 
 
+#: The pad's keys and mouse, for Help → Keyboard shortcuts.
+PAD_KEYS = (("T (hold)", "spray while held: the interactive operator's gun trigger"),
+            ("drag", "move the marker in the stroke plane (on the pad)"),
+            ("wheel", "move the marker along the gun axis (on the pad)"))
+TRIGGER_KEY = QtCore.Qt.Key_T
+SPRAY_RGB = (230, 100, 20)   # the cursor's colour while the gun sprays
+
+
 class OperatorPad(QtWidgets.QWidget):
     """A 2D pad: the target (u, v) in the stroke plane; wheel = depth w. Emits ``moved(u, v, w)`` in m.
 
     The stroke plane is drawn in its true proportions (``2·u_m`` by ``2·v_m``) with a mm scale,
     inside a margin so the cursor is never cut at the edges; ``tilt`` (rad, about x and y) is
-    shown with the position and depth.
+    shown with the position and depth. The gun trigger: hold T (as a gun's trigger is held) or
+    latch the Spray button; while it sprays the cursor is a paint-coloured spray cone
+    (``spraying``; ``trigger_changed(bool)``).
     """
 
     moved = QtCore.Signal(float, float, float)
+    trigger_changed = QtCore.Signal(bool)
     MARGIN = 22  # px around the plane: the cursor and the scale's labels
 
     def __init__(self, limits: InteractiveLimits | None = None, parent=None):
@@ -54,10 +65,48 @@ class OperatorPad(QtWidgets.QWidget):
         self.lim = limits or InteractiveLimits()
         self.u = self.v = self.w = 0.0
         self.tilt = (0.0, 0.0)
+        self._held = self._latched = False
         self.setMinimumSize(220, 190)
         self.setCursor(QtCore.Qt.CrossCursor)
+        self.setFocusPolicy(QtCore.Qt.StrongFocus)  # the trigger key reaches it once clicked
         self.setToolTip("Drag to move the marker in the stroke plane (true proportions, mm); the wheel moves "
-                        "it along the gun axis (depth)")
+                        "it along the gun axis (depth); hold T to spray")
+
+    # ---- the trigger ----
+    @property
+    def spraying(self) -> bool:
+        """The gun sprays: T held or the Spray button latched."""
+        return self._held or self._latched
+
+    def _set_trigger(self, held=None, latched=None) -> None:
+        was = self.spraying
+        self._held = self._held if held is None else bool(held)
+        self._latched = self._latched if latched is None else bool(latched)
+        if self.spraying != was:
+            self.trigger_changed.emit(self.spraying)
+            self.update()
+
+    def hold_trigger(self, on: bool) -> None:
+        self._set_trigger(held=on)
+
+    def latch_trigger(self, on: bool) -> None:
+        self._set_trigger(latched=on)
+
+    def trigger_key(self, ev, pressed: bool) -> bool:
+        """Take a T press/release (not the keyboard's auto-repeat); True if it was the trigger."""
+        if ev.key() != TRIGGER_KEY or ev.modifiers() & ~QtCore.Qt.KeypadModifier:
+            return False
+        if not ev.isAutoRepeat():
+            self.hold_trigger(pressed)
+        return True
+
+    def keyPressEvent(self, ev):
+        if not self.trigger_key(ev, True):
+            super().keyPressEvent(ev)
+
+    def keyReleaseEvent(self, ev):
+        if not self.trigger_key(ev, False):
+            super().keyReleaseEvent(ev)
 
     def plane_rect(self) -> QtCore.QRectF:
         """Where the stroke plane is drawn: the largest rectangle of its proportions inside the margin."""
@@ -124,8 +173,18 @@ class OperatorPad(QtWidgets.QWidget):
         x = r.left() + (self.u / self.lim.u_m + 1) * 0.5 * r.width()
         y = r.top() + (1 - self.v / self.lim.v_m) * 0.5 * r.height()
         rad = 5 + 14 * (self.w - self.lim.w_min_m) / (self.lim.w_max_m - self.lim.w_min_m)
-        p.setPen(QtGui.QPen(QtGui.QColor(20, 110, 20), 2))
-        p.setBrush(QtGui.QColor(60, 170, 60, 90))
+        if self.spraying:  # a spray cone: the paint's colour, rays out of the gun's spot
+            c = QtGui.QColor(*SPRAY_RGB)
+            p.setPen(QtGui.QPen(c, 1.5))
+            for k in range(12):
+                a = k * math.pi / 6
+                p.drawLine(QtCore.QPointF(x + 0.5 * rad * math.cos(a), y + 0.5 * rad * math.sin(a)),
+                           QtCore.QPointF(x + 1.6 * rad * math.cos(a), y + 1.6 * rad * math.sin(a)))
+            p.setPen(QtGui.QPen(c.darker(140), 2))
+            p.setBrush(QtGui.QColor(*SPRAY_RGB, 170))
+        else:
+            p.setPen(QtGui.QPen(QtGui.QColor(20, 110, 20), 2))
+            p.setBrush(QtGui.QColor(60, 170, 60, 90))
         p.drawEllipse(QtCore.QPointF(x, y), rad, rad)
         p.setPen(QtGui.QColor(60, 60, 60))
         p.setFont(QtGui.QFont(p.font().family(), 8))
@@ -134,6 +193,12 @@ class OperatorPad(QtWidgets.QWidget):
                    f"u {self.u * 1e3:+.0f} mm  v {self.v * 1e3:+.0f} mm  depth {self.w * 1e3:+.0f} mm  "
                    f"tilt {tx:+.0f}°/{ty:+.0f}°")
         p.drawText(QtCore.QRectF(4, 2, self.width() - 8, 14), QtCore.Qt.AlignRight, "mm")
+        if self.spraying:
+            p.setPen(QtGui.QColor(*SPRAY_RGB).darker(130))
+            f = QtGui.QFont(p.font().family(), 8)
+            f.setBold(True)
+            p.setFont(f)
+            p.drawText(QtCore.QRectF(4, 2, self.width() - 8, 14), QtCore.Qt.AlignLeft, "SPRAYING")
         p.end()
 
 
@@ -305,6 +370,12 @@ class RecordPanel(QtWidgets.QWidget):
         pb = QtWidgets.QVBoxLayout(self.pad_box)
         self.pad = OperatorPad()
         pb.addWidget(self.pad)
+        self.spray_button = QtWidgets.QPushButton("Spray (or hold T)")
+        self.spray_button.setCheckable(True)
+        self.spray_button.setToolTip("The gun trigger: latched on while pressed in; or hold T over the window "
+                                     "(the pad clicked) to spray only while held. Recorded with each sample.")
+        self.spray_button.toggled.connect(self.pad.latch_trigger)
+        pb.addWidget(self.spray_button)
         self.tilt_x = QtWidgets.QSlider(QtCore.Qt.Horizontal)
         self.tilt_y = QtWidgets.QSlider(QtCore.Qt.Horizontal)
         tl = QtWidgets.QFormLayout()
@@ -316,6 +387,7 @@ class RecordPanel(QtWidgets.QWidget):
             tl.addRow(f"{name} (deg)", s)
         pb.addLayout(tl)
         self.pad.moved.connect(lambda *a: self._emit_target())
+        self.pad.trigger_changed.connect(lambda *a: self._emit_target())
 
         lay = QtWidgets.QVBoxLayout(self)
         lay.addLayout(form)
@@ -346,7 +418,8 @@ class RecordPanel(QtWidgets.QWidget):
         self.pad.set_tilt(math.radians(self.tilt_x.value()), math.radians(self.tilt_y.value()))
         self.target_changed.emit({"u": self.pad.u, "v": self.pad.v, "w": self.pad.w,
                                   "tilt_x": math.radians(self.tilt_x.value()),
-                                  "tilt_y": math.radians(self.tilt_y.value())})
+                                  "tilt_y": math.radians(self.tilt_y.value()),
+                                  "spray": 1.0 if self.pad.spraying else 0.0})
 
     def settings(self) -> dict:
         op = self.operator.currentText()

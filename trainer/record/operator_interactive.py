@@ -10,6 +10,10 @@ Coordinates of the target: ``u`` lateral and ``v`` up in the stroke plane, ``w``
 gun axis (towards the panel), metres from ``trainer.record.operators.PANEL_CENTRE``; ``tilt_x`` and
 ``tilt_y`` in rad about the marker frame's x and y axes. Targets are clamped to
 :attr:`InteractiveLimits` (a box around the panel the arm can reach).
+
+The gun trigger (``spray``: flow fraction 0…1, the GUI's pad gives 0 or 1) acts at once, as a
+gun's trigger does; the recorder reads it with each sample (:meth:`InteractiveOperator.spray`).
+The gun starts off: a painter pulls the trigger when the gun points at the work.
 """
 from __future__ import annotations
 
@@ -54,13 +58,17 @@ class InteractiveOperator(OperatorMotion):
         self._vel = np.zeros(3)
         self._R = self.R0.copy()
         self._t = 0.0
+        self._spray = 0.0
         from scipy.spatial.transform import Rotation  # (here: the window's pad needs the limits, not scipy)
 
         self._Rotation = Rotation
 
     # ---- the GUI side ----
-    def set_target(self, u=None, v=None, w=None, tilt_x=None, tilt_y=None) -> None:
-        """Set any of the target coordinates (m, rad); values are clamped to the limits."""
+    def set_target(self, u=None, v=None, w=None, tilt_x=None, tilt_y=None, spray=None) -> None:
+        """Set any of the target coordinates (m, rad) and the trigger (``spray`` 0…1); values
+        are clamped to the limits."""
+        if spray is not None and math.isfinite(float(spray)):
+            self._spray = min(max(float(spray), 0.0), 1.0)
         L = self.lim
         vals = list(self._target)
         for i, (x, lim) in enumerate(((u, (-L.u_m, L.u_m)), (v, (-L.v_m, L.v_m)), (w, (L.w_min_m, L.w_max_m)),
@@ -83,6 +91,10 @@ class InteractiveOperator(OperatorMotion):
         return H
 
     # ---- the engine side ----
+    def spray(self, t: float) -> float:
+        """The trigger as the GUI set it last (flow fraction 0…1), whatever ``t``."""
+        return self._spray
+
     def pose(self, t: float) -> np.ndarray:
         dt = float(t) - self._t
         if dt > 0:
