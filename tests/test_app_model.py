@@ -366,3 +366,30 @@ def test_what_loads_behind_the_window_runs_on_the_engine_worker_and_a_start_wait
     model.tick(0.01)
     assert model.state == "running"
     model.stop()
+
+
+def test_a_jogged_robot_is_where_the_next_playback_starts_within_its_limits(model, tmp_path):
+    jog, arm = model.jog, model.cfg.arm
+    assert jog.theta == list(arm.home) and not jog.active
+    r = jog.ranges()
+    assert [(x.lo_rad, x.hi_rad) for x in r] == list(zip(arm.theta_min, arm.theta_max))
+    assert jog.set_joint(0, 99.0) == arm.theta_max[0]  # clamped to the limit
+    assert jog.set_joint(1, 0.5) == 0.5 and jog.active
+    with pytest.raises(ConfigError):
+        jog.set_joint(7, 0.0)
+    wanted = [0.4, 0.5, 0.1, 0.2, -0.2]
+    jog.set_theta(wanted)
+    from trainer.files.program import MotionProgram
+    from trainer.record.operators import make_operator
+
+    t = np.arange(0.0, 0.5, 1 / 80)
+    op = make_operator("line", 1.0)
+
+    plan = model.plan_playback(MotionProgram.from_poses(t, [op.pose(x) for x in t]))
+    np.testing.assert_allclose(plan.approach.sample(0.0)[0], wanted, atol=1e-9)  # the approach starts there
+    model.start_record("hold")
+    assert not jog.active  # a run: the robot is the run's
+    with pytest.raises(ConfigError, match="stop it first"):
+        jog.go_home()
+    model.stop()
+    assert jog.go_home() == list(arm.home) and model.run.robot_theta == list(arm.home)

@@ -214,3 +214,30 @@ def test_the_parameter_set_is_chosen_in_the_record_panel(window):
     assert window.model.run.run_config().sim.dt == 0.0005  # the identified set's hardware timing
     box.setCurrentText("printed")
     assert window.model.run.params == "printed"
+
+
+def test_the_jog_panel_moves_the_idle_robot_within_its_limits_and_waits_during_runs(window, qtbot):
+    jp, m, arm = window.jog_panel, window.model, window.model.cfg.arm
+    jp.spins[0].setValue(30.0)
+    assert m.run.robot_theta[0] == pytest.approx(math.radians(30.0))
+    assert jp.sliders[0].value() == 300  # the slider follows the spin box
+    jp.spins[1].setValue(999.0)  # beyond the limit: the box stops at it
+    assert m.run.robot_theta[1] == pytest.approx(arm.theta_max[1])
+    assert "…" in jp.spins[1].toolTip() and f"{math.degrees(arm.theta_max[1]):.1f}°" in jp.spins[1].toolTip()
+    window.render()
+    scene = window.scene
+    want = scene.world_poses(scene.link_poses_from_theta(np.asarray(m.run.robot_theta)), None)
+    if window.view3d.kind == "software":  # the view draws the robot where it was jogged to
+        n = len(scene.robot_visuals)
+        np.testing.assert_allclose(np.array(window.view3d._poses[:n]), np.array(want[:n]), atol=1e-12)
+    m.set_rate(math.inf)
+    assert window.start_record()
+    qtbot.waitUntil(lambda: m.state == RunState.RUNNING, timeout=30000)
+    window.render()
+    assert not jp.isEnabled()  # no jogging while a run moves the robot
+    m.stop()
+    window.render()
+    assert jp.isEnabled() and jp.spins[0].value() == pytest.approx(math.degrees(m.run.robot_theta[0]), abs=0.06)
+    qtbot.mouseClick(jp.home, QtCore.Qt.LeftButton)
+    assert m.run.robot_theta == list(arm.home)
+    assert [s.value() for s in jp.spins] == pytest.approx([math.degrees(v) for v in arm.home], abs=0.06)

@@ -40,6 +40,7 @@ from trainer.engine.scene import RobotScene
 from .analysis_tab import AnalysisTab
 from .cross_section import CrossSection
 from .dialogs import DiagnosticsDialog, about_text, shortcuts_text
+from .jog_panel import JogPanel
 from .library_panel import LibraryPanel, entry_row
 from .playback_panel import PlaybackPanel
 from .plots import PlotDock
@@ -233,6 +234,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.tabs = QtWidgets.QTabWidget()
         self.tabs.addTab(self._scrolled(self.record_panel), "Record")
         self.tabs.addTab(self._scrolled(self.playback_panel), "Playback")
+        self.jog_panel = JogPanel(self.model.jog.ranges())
+        self.jog_panel.show_theta(self.model.jog.theta)
+        self.tabs.addTab(self._scrolled(self.jog_panel), "Jog")
+        self.tabs.setTabToolTip(2, "Move the idle robot (home, or joint by joint) where a playback should start")
         self.library = LibraryPanel()
         progs = QtWidgets.QGroupBox("Programs")
         QtWidgets.QVBoxLayout(progs).addWidget(self.library)
@@ -341,6 +346,7 @@ class MainWindow(QtWidgets.QMainWindow):
                              (lib.save_requested, self._save_clicked), (lib.save_as_requested, self._save_as_clicked),
                              (lib.export_requested, self._export_clicked), (lib.rename_requested, self._rename),
                              (lib.delete_requested, self.delete_program),
+                             (self.jog_panel.jogged, self.jog_joint), (self.jog_panel.home_requested, self.jog_home),
                              (self.speed.currentIndexChanged, self._speed_changed),
                              (rp.params.currentTextChanged, self.model.set_params)):
             signal.connect(slot)
@@ -515,6 +521,20 @@ class MainWindow(QtWidgets.QMainWindow):
         if op is not None and hasattr(op, "set_target"):
             op.set_target(**target)
 
+    # ---- jog ----
+    def jog_joint(self, j: int, rad: float) -> None:
+        """Jog joint ``j`` (0…4) to ``rad``; the 3D view shows the robot there."""
+        if self._guard("jogging", self.model.jog.set_joint, j, rad) is not None:
+            self._jogged()
+
+    def jog_home(self) -> None:
+        if self._guard("jogging home", self.model.jog.go_home) is not None:
+            self._jogged()
+
+    def _jogged(self) -> None:
+        self.jog_panel.show_theta(self.model.jog.theta)
+        self.render(force=True)
+
     # ---- the program library ----
     def _refresh_programs(self) -> None:
         lib = self.model.library
@@ -670,7 +690,7 @@ class MainWindow(QtWidgets.QMainWindow):
             prog = self._selected_program()
             kw = self.playback_panel.plan_kwargs()
             self._plan = None
-            self._plan_key = (id(prog), repr(kw))
+            self._plan_key = (id(prog), repr(kw), repr(self.model.run.robot_theta))  # the approach starts there
             self._plan_future = self.model.request_plan(prog, with_view=True, **kw)
             self._run_after_plan = run_after
             self.playback_panel.summary.setText("planning…")
@@ -730,7 +750,7 @@ class MainWindow(QtWidgets.QMainWindow):
             prog = self._selected_program()
         except Exception:
             return None
-        return (id(prog), repr(self.playback_panel.plan_kwargs()))
+        return (id(prog), repr(self.playback_panel.plan_kwargs()), repr(self.model.run.robot_theta))
 
     def _run_stop_clicked(self) -> bool:
         """The Run playback button: run, or stop the run that goes."""
@@ -847,10 +867,10 @@ class MainWindow(QtWidgets.QMainWindow):
         m = self.model
         v = m.view
         snap = v.snapshot(PATH_SECONDS) if v.active else None
-        if v.active:
+        if v.active and not m.jog.active:
             self.view3d.update_scene(v.link_poses(self.scene.n_links), v.marker_pose())
-        else:
-            links = self.scene.link_poses_from_theta(self._home)
+        else:  # idle: home, or where it was jogged to
+            links = self.scene.link_poses_from_theta(np.asarray(m.jog.theta if m.jog.active else self._home))
             self.view3d.update_scene(links, links[5] @ np.eye(4))
         if snap is not None and len(snap.data):
             k = max(1, len(snap.data) // 500)
@@ -906,6 +926,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.pause_action.setText("Resume" if st.state == RunState.PAUSED else "Pause")
         self.pause_action.setEnabled(st.state in (RunState.RUNNING, RunState.PAUSED))
         self.stop_action.setEnabled(active)
+        if self.jog_panel.isEnabled() == active:  # no jogging while a run moves the robot
+            self.jog_panel.setEnabled(not active)
+            if not active:  # where the run left it
+                self.jog_panel.show_theta(self.model.jog.theta)
 
     def diagnostic_figures(self) -> dict:
         """Developer figures for the diagnostics dialog (ms)."""

@@ -9,6 +9,7 @@ Qt-free (the window only drives it and draws from it), so it is tested without a
 - :class:`trainer.app.recovery.Recovery`: the journal while recording, recovery at start;
 - :class:`trainer.app.planner.Planner`: playback planning in a worker process;
 - :class:`trainer.app.view.RunView`: the read-only view the window draws from;
+- :class:`trainer.app.jog.Jog`: the idle robot's joints, jogged where the next playback starts;
 
 and keeps the commands the window and the tests use in one place.
 """
@@ -17,6 +18,7 @@ from __future__ import annotations
 import time
 
 from trainer.app.gains import GAIN_FIELDS, apply_gains, preset_gain_table  # noqa: F401  (the editor's API)
+from trainer.app.jog import Jog
 from trainer.app.library import ProgramEntry, ProgramLibrary, default_autosave_dir  # noqa: F401
 from trainer.app.messages import Message, explain  # noqa: F401
 from trainer.app.planner import Planner, PlanView, plan_view, unplayable_lines, wanted_tool_path  # noqa: F401
@@ -38,6 +40,7 @@ class AppModel:
         self.run = RunControl(cfg, self.library, self.recovery, budget_s=budget_s, clock=clock)
         self.planner = Planner(self.run.cfg, where=lambda: self.run.robot_theta)
         self.view = RunView(self.run)
+        self.jog = Jog(self.run)
 
     # ---- read-only state (the run's) ----
     cfg = property(lambda self: self.run.cfg)
