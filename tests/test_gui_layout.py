@@ -83,3 +83,23 @@ def test_the_window_remembers_its_layout(window, qtbot, tmp_path):
     assert (again.width(), again.height()) == (1300, 820)
     assert abs(again.live_split.sizes()[0] - sizes[0]) <= 2
     again.close()
+
+
+def test_every_control_has_a_tooltip(window):
+    """Buttons, spin boxes, combo boxes, sliders and text fields, on every tab, each say what
+    they do (Qt's own parts of a control — a spin box's text field, scroll arrows — excepted)."""
+    from PySide6 import QtWidgets
+
+    qt_parts = {"qt_spinbox_lineedit", "qt_toolbar_ext_button", "qt_menubar_ext_button",
+                "qt_tableview_cornerbutton", "qt_dockwidget_closebutton"}
+    kinds = (QtWidgets.QAbstractButton, QtWidgets.QAbstractSpinBox, QtWidgets.QComboBox, QtWidgets.QSlider,
+             QtWidgets.QLineEdit)
+    seen, bare = 0, []
+    for kind in kinds:
+        for w in window.findChildren(kind):
+            if w.objectName() in qt_parts or isinstance(w.parent(), QtWidgets.QTabBar):
+                continue
+            seen += 1
+            if not w.toolTip().strip():
+                bare.append(f"{type(w).__name__} {getattr(w, 'text', lambda: '')()!r} in {type(w.parent()).__name__}")
+    assert seen > 40 and not bare, bare

@@ -254,6 +254,9 @@ class MainWindow(QtWidgets.QMainWindow):
         dock.setWidget(split)
         dock.setMinimumWidth(330)
         self.addDockWidget(QtCore.Qt.LeftDockWidgetArea, dock)
+        float_button = dock.findChild(QtWidgets.QAbstractButton, "qt_dockwidget_floatbutton")
+        if float_button is not None:
+            float_button.setToolTip("Detach the control dock into its own window (double-click its title to dock it)")
         self.control_dock = dock
 
     def _action(self, text: str, slot, shortcut=None, tip: str = "") -> QtGui.QAction:

@@ -113,6 +113,7 @@ class PlaybackPanel(QtWidgets.QWidget):
         self.timing_help = QtWidgets.QLabel()
         self.timing_help.setWordWrap(True)
         self.timing_help.setStyleSheet("color: #555;")
+        self.timing.setToolTip("How the program is timed when played back (each mode is explained below it)")
         self.timing.currentTextChanged.connect(self._timing_changed)
         form.addRow("timing", self.timing)
         form.addRow(self.timing_help)

@@ -401,6 +401,7 @@ class PlotDock(QtWidgets.QWidget):
         self.window.setRange(1.0, 60.0)
         self.window.setValue(self.plots.window_s)
         self.window.setSuffix(" s")
+        self.window.setToolTip("How many seconds of the past the plots show")
         self.window.valueChanged.connect(lambda v: setattr(self.plots, "window_s", float(v)))
         row.addWidget(self.window)
         row.addStretch(1)
