@@ -31,14 +31,40 @@ def test_hysteresis_widens_for_data_outside_and_narrows_for_data_too_small():
     assert y_range_with_hysteresis(None, 1.0, 3.0, pad=0.0) == (1.0, 3.0)     # no range yet
 
 
-def test_the_legend_band_on_top_stays_free_of_data():
-    from ui.plots import y_range_with_hysteresis
+def _legend_clear_of_data(plot, legend):
+    """The legend's scene rectangle and the plot's data area (its view box) do not overlap."""
+    leg, data = legend.sceneBoundingRect(), plot.vb.sceneBoundingRect()
+    assert legend.isVisible() and leg.width() > 20 and leg.height() > 5, leg
+    assert not leg.intersects(data), (plot.titleLabel.text, leg, data)
 
-    lo, hi = y_range_with_hysteresis(None, 0.0, 6.0, pad=0.0, top=0.25)
-    assert (lo, hi) == (0.0, pytest.approx(8.0))                # the data fill the lower 3/4
-    assert y_range_with_hysteresis((0.0, 8.0), 0.0, 5.9, top=0.25) is None
-    lo, hi = y_range_with_hysteresis((0.0, 8.0), 0.0, 6.5, pad=0.0, top=0.25)  # into the band: refit
-    assert hi - 0.25 * (hi - lo) >= 6.5
+
+def test_the_legends_are_outside_the_data_of_every_plot(qtbot):
+    from ui.app import make_app
+    from ui.plots import LivePlots, VelocityProfiles
+
+    make_app()
+    plots = LivePlots()
+    qtbot.addWidget(plots)
+    plots.resize(380, 900)  # the narrowest the plots get beside the 3D view
+    plots.show()
+    plots.refresh(_telemetry(400, np.radians(2.0)).snapshot(), 7e6)
+    qtbot.wait(20)
+    for p in (plots.dev, plots.pres, plots.err):
+        _legend_clear_of_data(p, p.legend)
+    plots.set_playback(True)
+    qtbot.wait(20)
+    _legend_clear_of_data(plots.path, plots.path.legend)
+    prof = VelocityProfiles()
+    qtbot.addWidget(prof)
+    prof.resize(330, 360)
+    prof.show()
+    t = np.linspace(0.0, 2.0, 200)
+    dq = np.column_stack([np.sin(t + k) for k in range(5)])
+    prof.show_profiles((t, dq), (t * 0.5, 2.0 * dq))
+    qtbot.wait(20)
+    assert prof.legend.layout.count() == 10  # five joints, named once for both plots
+    for p in prof.plots:
+        _legend_clear_of_data(p, prof.legend)
 
 
 def _telemetry(n: int, err_rad: float) -> Telemetry:

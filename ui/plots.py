@@ -9,7 +9,8 @@ machine under Xvfb, whatever the window length). What keeps a frame cheap:
 - the curves scroll past a fixed axis: x is the time before the newest sample (−window … 0 s);
   the y ranges change only when the data leaves them or fills less than 40 % of them
   (:func:`y_range_with_hysteresis`). So the axes stay put and are not re-rendered every frame;
-- the axes (with their grid) and the legends are cached as pixmaps (:func:`_cache`);
+- the axes (with their grid) and the legends are cached as pixmaps (:func:`_cache`); the
+  legends sit below each plot, outside its data (:func:`legend_outside`);
 - curves are bare :class:`LiveCurve` (PlotCurveItem) items, not PlotDataItems, given their
   bounding rectangles and told when their data is finite, so pyqtgraph does not scan each
   curve's data again;
@@ -64,6 +65,21 @@ def _label_axes(p, ylabel: str, xlabel: str) -> None:
     p.getAxis("left").setWidth(58)
 
 
+def legend_outside(p, cols: int, text_size: str = "8pt", layout=None, row: int | None = None):
+    """A legend laid out beside the data, never over it: below the plot's x axis, inside the
+    plot item's own layout (so it hides with the plot), or at ``row`` of ``layout`` (one legend
+    shared by plots stacked below it). It becomes ``p.legend``, so named curves enter it."""
+    leg = pg.LegendItem(offset=None, labelTextSize=text_size, colCount=cols, verSpacing=-9, horSpacing=6)
+    leg.layout.setContentsMargins(0, 0, 0, 0)
+    if layout is None:
+        p.layout.addItem(leg, 4, 1, alignment=QtCore.Qt.AlignHCenter)
+        p.layout.setRowStretchFactor(4, 0)
+    else:
+        layout.addItem(leg, row=row, col=0)
+    p.legend = leg
+    return leg
+
+
 def _plot(layout, row, title, ylabel, yunits, legend_cols: int = 5):
     p = layout.addPlot(row=row, col=0)
     p.setTitle(title, size="9pt")
@@ -71,8 +87,7 @@ def _plot(layout, row, title, ylabel, yunits, legend_cols: int = 5):
     p.showGrid(x=True, y=True, alpha=0.25)
     p.setMouseEnabled(x=False, y=False)
     p.disableAutoRange()  # ranges are set by refresh (see _fit_y)
-    leg = p.addLegend(offset=(-4, 2), labelTextSize="8pt", colCount=legend_cols, verSpacing=-6, horSpacing=6)
-    leg.setBrush(pg.mkBrush(255, 255, 255, 190))
+    legend_outside(p, legend_cols)
     _cache(p)
     return p
 
@@ -86,40 +101,26 @@ def _cache(p) -> None:
     p.legend.setCacheMode(QtWidgets.QGraphicsItem.DeviceCoordinateCache)
 
 
-def y_range_with_hysteresis(current, lo: float, hi: float, pad: float = 0.08, min_use: float = 0.4,
-                            top: float = 0.0):
+def y_range_with_hysteresis(current, lo: float, hi: float, pad: float = 0.08, min_use: float = 0.4):
     """The y range to show for data spanning [lo, hi], or None to keep ``current`` (lo, hi).
 
-    ``top``: the fraction of the range kept free above the data for the legend (it sits at the
-    top right, over the newest samples). The range is kept while the data stays inside the
-    part below that band and fills at least ``min_use`` of the range; otherwise the data's
-    span gets a margin ``pad`` (fraction of the span) each side, and the band on top
-(``min_use`` is of the part below the band). Changing
+    The range is kept while the data stays inside it and fills at least ``min_use`` of it;
+    otherwise the data's span gets a margin ``pad`` (fraction of the span) each side. Changing
     the range re-renders the axis, its tick labels and the grid (~3 ms of a dock's paint), so
-    a range that followed every refresh would cost that every frame.
+    a range that followed every refresh would cost that every frame. (The legends are outside
+    the data: no band is kept free for them.)
     """
     span = max(hi - lo, 1e-9)
-    top = min(max(float(top), 0.0), 0.5)
     if current is not None:
         c_lo, c_hi = float(current[0]), float(current[1])
-        width = c_hi - c_lo
-        if c_lo <= lo and hi <= c_hi - top * width and span >= min_use * (1.0 - top) * width:
+        if c_lo <= lo and hi <= c_hi and span >= min_use * (c_hi - c_lo):
             return None
     r_lo = lo - pad * span
-    return r_lo, r_lo + (1.0 + 2.0 * pad) * span / (1.0 - top)
-
-
-def _legend_band(plot) -> float:
-    """The fraction of the plot's height the legend takes at the top (with its offset)."""
-    vb_h = plot.vb.height()
-    if vb_h <= 1.0:
-        return 0.0
-    return (plot.legend.boundingRect().height() + 4.0) / vb_h
+    return r_lo, r_lo + (1.0 + 2.0 * pad) * span
 
 
 def _fit_y(plot, y, include=(), floor=None, pad: float = 0.08) -> None:
-    """Set the y range to the data (and the values ``include``), with a margin, room for the
-    legend above the data and hysteresis (:func:`y_range_with_hysteresis`); ``floor``: no lower
+    """Set the y range to the data (and the values ``include``), with a margin and hysteresis (:func:`y_range_with_hysteresis`); ``floor``: no lower
     limit below it (beyond the margin).
 
     Done here rather than by pyqtgraph's auto-range: that runs while painting and changes the
@@ -133,7 +134,7 @@ def _fit_y(plot, y, include=(), floor=None, pad: float = 0.08) -> None:
         return
     if floor is not None:
         lo = max(lo, floor)
-    rng = y_range_with_hysteresis(plot.viewRange()[1], lo, hi, pad, top=_legend_band(plot))
+    rng = y_range_with_hysteresis(plot.viewRange()[1], lo, hi, pad)
     if rng is not None:
         plot.setYRange(*rng, padding=0)
 
@@ -222,8 +223,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
             self.dev.addItem(pg.InfiniteLine(y, angle=0, pen=pg.mkPen(120, 120, 120, 160, style=pg.QtCore.Qt.DashLine)))
         names = ["p1", "p2", "p3", "p4 (radial)", "p5 (axial)"]
         self.dev_curves = [_curve(self.dev, _pen(COLOURS[i]), n) for i, n in enumerate(names)]
-        self.dev.setYRange(-15, 19, padding=0)  # headroom above the +12 mm band for the legend
-        self.dev.legend.setBrush(pg.mkBrush(None))  # the band shows through (curves here stay small)
+        self.dev.setYRange(-15, 15, padding=0)  # the ±12 mm band in view
 
         self.pres = _plot(self, 1, "Servo pressures, servos 1–3", "pressure (bar)", "bar", legend_cols=3)
         self.supply_line = pg.InfiniteLine(70.0, angle=0, pen=pg.mkPen(200, 0, 0, 150, style=pg.QtCore.Qt.DashLine),
@@ -344,16 +344,17 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
         self.plots = []
         self.curves = []  # per plot, the five joints' curves
         for row, title in enumerate(("Original timing", "Retimed")):
-            p = self.addPlot(row=row, col=0)  # stacked: each as wide as the panel
+            p = self.addPlot(row=row + 1, col=0)  # stacked: each as wide as the panel
             p.setTitle(title, size="9pt")
             _label_axes(p, "joint velocity (deg/s)", "t (s)")
             p.showGrid(x=True, y=True, alpha=0.25)
             p.setMouseEnabled(x=False, y=False)
-            leg = p.addLegend(offset=(-2, 2), labelTextSize="7pt", colCount=3, verSpacing=-8, horSpacing=2)
-            leg.setBrush(pg.mkBrush(255, 255, 255, 190))
+            if row == 0:  # one legend for both, above them: the same five joints in the same colours
+                self.legend = legend_outside(p, 5, "8pt", layout=self.ci, row=0)
             p.disableAutoRange()
             self.plots.append(p)
-            self.curves.append([p.plot(pen=_pen(COLOURS[i]), name=f"θ{i + 1}") for i in range(5)])
+            self.curves.append([p.plot(pen=_pen(COLOURS[i]), name=f"θ{i + 1}" if row == 0 else None)
+                                for i in range(5)])
         self.setMinimumHeight(340)
 
     def sizeHint(self):
@@ -384,7 +385,7 @@ class VelocityProfiles(pg.GraphicsLayoutWidget):
                 lo, hi = min(lo, float(np.nanmin(dq))), max(hi, float(np.nanmax(dq)))
         pad = 0.08 * max(hi - lo, 1e-6)
         for p in self.plots:
-            p.setYRange(lo - pad, hi + 2.5 * pad, padding=0)  # headroom for the legend
+            p.setYRange(lo - pad, hi + pad, padding=0)
 
 
 class PlotDock(QtWidgets.QWidget):
