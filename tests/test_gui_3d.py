@@ -29,6 +29,19 @@ SCRIPT = textwrap.dedent("""
     n = sum(1 for x in range(0, img.width(), 7) for y in range(0, img.height(), 7)
             if img.pixelColor(x, y) != bg)
     print("KIND", w.view3d.kind, "SIZE", img.width(), img.height(), "DRAWN", n)
+    def orange(img):  # the robot's links (lit), not the grey grid or the background
+        return sum(1 for x in range(0, img.width(), 4) for y in range(0, img.height(), 4)
+                   if (lambda c: c.red() > 120 and c.red() > 2 * c.blue() and c.green() < 0.8 * c.red())(img.pixelColor(x, y)))
+    from ui.view3d import GLView3D
+    second = GLView3D(w.scene)  # a second OpenGL window in the same process: its own context
+    second.resize(500, 400); second.show()
+    end = time.perf_counter() + 1.5
+    while time.perf_counter() < end:
+        app.processEvents(); time.sleep(0.005)
+    links = w.scene.link_poses_from_theta(w._home)
+    second.update_scene(links, None); app.processEvents()
+    print("ORANGE", orange(img), orange(second.grab_image()))
+    second.close()
     w.close()
 """)
 
@@ -59,6 +72,8 @@ def test_opengl_view_draws_the_robot_under_xvfb(xvfb):
     assert parts[1] == "opengl"
     assert int(parts[3]) > 300 and int(parts[4]) > 300
     assert int(parts[6]) > 100  # the robot, the panel and the grid differ from the background
+    orange = [ln for ln in r.stdout.splitlines() if ln.startswith("ORANGE")][0].split()
+    assert int(orange[1]) > 50 and int(orange[2]) > 50, orange  # the second window draws the robot too
 
 
 BANNER_SCRIPT = textwrap.dedent("""

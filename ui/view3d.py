@@ -85,44 +85,43 @@ def _housing_indices(scene: RobotScene) -> list[int]:
     return [i for i, v in enumerate(scene.visuals) if v.link == 5]
 
 
-_LIT = None
-
-
 def _lit_shader():
-    """A head-light shader: faces towards the camera are bright (pyqtgraph's 'shaded' is lit from behind)."""
-    global _LIT
-    if _LIT is None:
-        from pyqtgraph.opengl.shaders import FragmentShader, ShaderProgram, VertexShader
+    """A head-light shader: faces towards the camera are bright (pyqtgraph's 'shaded' is lit from behind).
 
-        _LIT = ShaderProgram("tr400-lit", [
-            VertexShader("""
-                uniform mat4 u_mvp;
-                uniform mat3 u_normal;
-                attribute vec4 a_position;
-                attribute vec3 a_normal;
-                attribute vec4 a_color;
-                varying vec4 v_color;
-                varying vec3 v_normal;
-                void main() {
-                    v_normal = normalize(u_normal * a_normal);
-                    v_color = a_color;
-                    gl_Position = u_mvp * a_position;
-                }
-            """),
-            FragmentShader("""
-                #ifdef GL_ES
-                precision mediump float;
-                #endif
-                varying vec4 v_color;
-                varying vec3 v_normal;
-                void main() {
-                    float p = abs(dot(normalize(v_normal), normalize(vec3(0.35, 0.55, 1.0))));
-                    vec3 rgb = v_color.rgb * (0.35 + 0.7 * p);
-                    gl_FragColor = vec4(min(rgb, vec3(1.0)), v_color.a);
-                }
-            """),
-        ])
-    return _LIT
+    A new program each call, for one view: a compiled program belongs to the OpenGL context it
+    was compiled in (pyqtgraph compiles it at its first use and keeps the id), so one program
+    shared by two views' contexts draws nothing in the second.
+    """
+    from pyqtgraph.opengl.shaders import FragmentShader, ShaderProgram, VertexShader
+
+    return ShaderProgram("tr400-lit", [
+        VertexShader("""
+            uniform mat4 u_mvp;
+            uniform mat3 u_normal;
+            attribute vec4 a_position;
+            attribute vec3 a_normal;
+            attribute vec4 a_color;
+            varying vec4 v_color;
+            varying vec3 v_normal;
+            void main() {
+                v_normal = normalize(u_normal * a_normal);
+                v_color = a_color;
+                gl_Position = u_mvp * a_position;
+            }
+        """),
+        FragmentShader("""
+            #ifdef GL_ES
+            precision mediump float;
+            #endif
+            varying vec4 v_color;
+            varying vec3 v_normal;
+            void main() {
+                float p = abs(dot(normalize(v_normal), normalize(vec3(0.35, 0.55, 1.0))));
+                vec3 rgb = v_color.rgb * (0.35 + 0.7 * p);
+                gl_FragColor = vec4(min(rgb, vec3(1.0)), v_color.a);
+            }
+        """),
+    ])
 
 
 def _gl_window_class():
@@ -217,6 +216,7 @@ class GLView3D(QtWidgets.QWidget):
         grid.setColor((150, 150, 160, 120))
         grid.translate(1.0, 0.0, -1.0)
         self.view.addItem(grid)
+        self.shader = _lit_shader()  # this view's own: compiled in its own context
         self.items = []       # one GLMeshItem per rigid body, in the order of self.groups
         self.groups = rigid_groups(scene)
         self._inv_origin = []  # per body: first visual's pose → the body's pose
@@ -226,7 +226,7 @@ class GLView3D(QtWidgets.QWidget):
         for g in self.groups:
             verts, faces, cols, owners, inv = merged_mesh(scene, g, 24)
             md = gl.MeshData(vertexes=verts, faces=faces, faceColors=cols.copy())
-            item = gl.GLMeshItem(meshdata=md, shader=_lit_shader(), smooth=False, glOptions="opaque")
+            item = gl.GLMeshItem(meshdata=md, shader=self.shader, smooth=False, glOptions="opaque")
             self.view.addItem(item)
             self.items.append(item)
             self._inv_origin.append(inv)
