@@ -20,10 +20,10 @@ SCRIPT = textwrap.dedent("""
     first = w.view3d.kind
     w.show()
     end = time.perf_counter() + 60.0
-    while time.perf_counter() < end and (w.view3d.kind != "opengl" or not w.record_panel.gains.rowCount()):
+    while time.perf_counter() < end and (w.view3d.kind != "opengl" or not w.record_panel.gains.gains()):
         app.processEvents(); time.sleep(0.005)
     w.render(); app.processEvents()
-    print("FIRST", first, "ROWS", w.record_panel.gains.rowCount())
+    print("FIRST", first, "ROWS", len(w.record_panel.gains.gains()))
     img = w.view3d.grab_image()
     bg = img.pixelColor(2, 2)
     n = sum(1 for x in range(0, img.width(), 7) for y in range(0, img.height(), 7)

@@ -188,7 +188,8 @@ def test_startup_draws_the_robot_first_then_opens_the_main_window(qtbot, tmp_pat
     assert isinstance(win, MainWindow) and win.isVisible() and not start.isVisible()
     assert win.record_panel.start.isEnabled()
     # the gains are computed behind the shown window, and come in
-    qtbot.waitUntil(lambda: win.record_panel.gains.rowCount() > 0, timeout=60000)
+    assert "computing" in win.record_panel.gains.item(0, 0).text() or win.record_panel.gains.gains()
+    qtbot.waitUntil(lambda: len(win.record_panel.gains.gains()) == 5, timeout=60000)
     assert "computing" not in win.record_panel.gains.toolTip()
     win.ask_unsaved = lambda n: "discard"
     win.close()

@@ -97,7 +97,8 @@ class MainWindow(QtWidgets.QMainWindow):
         view draws the robot meanwhile), the preset's gain table, the compiled kernels."""
         super().__init__()
         self._lazy = lazy
-        self._gains_pending = self._gl_loader = None
+        self._behind = False  # (lazy) loading behind the window has begun
+        self._gains_pending = self._gl_loader = self._warm_future = None
         self._want_opengl = prefer_opengl and lazy
         self.model = model or AppModel()
         self.settings = settings if settings is not None else settings_store()
@@ -135,6 +136,8 @@ class MainWindow(QtWidgets.QMainWindow):
     def _build_centre(self, prefer_opengl: bool) -> None:
         """3D view (banner above it) and cross-section | plots, in a tab beside the analysis."""
         self.view3d = make_view3d(self.scene, prefer_opengl=prefer_opengl and not self._lazy)
+        if self._want_opengl:
+            self.view3d.note = "software view while OpenGL loads"
         self._dress_view()
         self.cross = CrossSection()
         self.cross.setToolTip("The marker inside the sensor housing: the robot keeps it centred while it tracks")
@@ -178,15 +181,21 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # ---- loading behind the shown window (lazy) ----
     def _load_behind(self) -> None:
-        """Start loading what the lazy window left out: PyOpenGL in a thread (the OpenGL view
-        replaces the software view when it is in), the compiled kernels on the engine's worker."""
+        """Start loading what the lazy window left out, after its first paint, one after the
+        other where they would compete for the interpreter: the preset's gains (the Record tab
+        shows them), then the compiled kernels (engine worker) and PyOpenGL (a thread; the
+        OpenGL view replaces the software view when it is in)."""
+        self._behind = True
+        self._show_gains(self.record_panel.preset.currentText())
+        self._warm_future = self._guard("loading the engine", self.model.warm_up)
+
+    def _start_opengl_import(self) -> None:
         if self._want_opengl:
             import threading
 
             self._want_opengl = False
             self._gl_loader = threading.Thread(target=_import_opengl, name="opengl import", daemon=True)
             self._gl_loader.start()
-        self._warm_future = self._guard("loading the engine", self.model.warm_up)
 
     def _poll_behind(self) -> None:
         """(Every status refresh) take in what finished loading behind the window."""
@@ -195,11 +204,12 @@ class MainWindow(QtWidgets.QMainWindow):
             self._gains_pending = None
             try:
                 self._gain_cache[pend[0]] = pend[1].result()
-            except Exception as exc:
-                self.record_panel.gains.setToolTip(str(exc))
+            except Exception as exc:  # the control section may be missing in a partial engine
+                self.record_panel.gains.show_pending(f"no gains: {exc}")
             else:
                 self._show_gains(self.record_panel.preset.currentText())
-        warm = getattr(self, "_warm_future", None)
+            self._start_opengl_import()
+        warm = self._warm_future
         if warm is not None and warm.done():
             self._warm_future = None
             if warm.exception() is not None:  # the first run will say it again, with its words
@@ -476,9 +486,9 @@ class MainWindow(QtWidgets.QMainWindow):
         the window is lazy (the table fills when they are in), else here."""
         if preset not in self._gain_cache:
             if self._lazy:
-                if self._gains_pending is None or self._gains_pending[0] != preset:
+                self.record_panel.gains.show_pending("computing the preset's gains …")
+                if self._behind and (self._gains_pending is None or self._gains_pending[0] != preset):
                     self._gains_pending = (preset, self.model.request_preset_figures(preset))
-                    self.record_panel.gains.setToolTip("computing the preset's gains …")
                 return
             try:
                 self._gain_cache[preset] = self.model.preset_figures(preset)

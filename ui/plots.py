@@ -72,7 +72,7 @@ def legend_outside(p, cols: int, text_size: str = "8pt", layout=None, row: int |
     leg = pg.LegendItem(offset=None, labelTextSize=text_size, colCount=cols, verSpacing=-9, horSpacing=6)
     leg.layout.setContentsMargins(0, 0, 0, 0)
     if layout is None:
-        p.layout.addItem(leg, 4, 1, alignment=QtCore.Qt.AlignHCenter)
+        p.layout.addItem(leg, 4, 0, 1, 3, alignment=QtCore.Qt.AlignHCenter)  # under the axis too: narrow plots
         p.layout.setRowStretchFactor(4, 0)
     else:
         layout.addItem(leg, row=row, col=0)
@@ -214,7 +214,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self.t_now = 0.0  # s, simulated time of the newest sample drawn (x = 0)
         self.last_paint_s = 0.0
         self.max_paint_s = 0.0
-        self.dev = _plot(self, 0, "Sensor deviation", "p (mm)", "mm")
+        self.dev = _plot(self, 0, "Sensor deviation", "p (mm)", "mm", legend_cols=3)
         band = pg.LinearRegionItem((-RADIAL_RANGE_MM, RADIAL_RANGE_MM), orientation="horizontal", movable=False,
                                    brush=pg.mkBrush(60, 170, 60, 28), pen=pg.mkPen(60, 150, 60, 120))
         band.setZValue(-10)

@@ -190,7 +190,7 @@ class OperatorPad(QtWidgets.QWidget):
         p.setFont(QtGui.QFont(p.font().family(), 8))
         tx, ty = (math.degrees(a) for a in self.tilt)
         p.drawText(QtCore.QRectF(4, self.height() - 16, self.width() - 8, 14), QtCore.Qt.AlignLeft,
-                   f"u {self.u * 1e3:+.0f} mm  v {self.v * 1e3:+.0f} mm  depth {self.w * 1e3:+.0f} mm  "
+                   f"u {self.u * 1e3:+.0f}  v {self.v * 1e3:+.0f}  depth {self.w * 1e3:+.0f} mm  "
                    f"tilt {tx:+.0f}°/{ty:+.0f}°")
         p.drawText(QtCore.QRectF(4, 2, self.width() - 8, 14), QtCore.Qt.AlignRight, "mm")
         if self.spraying:
@@ -239,7 +239,19 @@ class GainsTable(QtWidgets.QTableWidget):
         self._rows: list[dict] = []
         self._names: list[str] = []
 
+    def show_pending(self, text: str) -> None:
+        """No gains yet: one row saying so (``gains()`` is then empty: the preset's own apply)."""
+        self._rows, self._names = [], []
+        self.setToolTip(text)
+        self.setRowCount(1)
+        self.setVerticalHeaderItem(0, QtWidgets.QTableWidgetItem(""))
+        item = QtWidgets.QTableWidgetItem(text)
+        item.setFlags(QtCore.Qt.ItemIsEnabled)
+        self.setItem(0, 0, item)
+        self.setSpan(0, 0, 1, self.columnCount())
+
     def show_gains(self, rows: list[dict], fields: dict) -> None:
+        self.clearSpans()
         self._rows = [dict(r) for r in rows]
         names = []
         for r in rows:
@@ -372,6 +384,8 @@ class RecordPanel(QtWidgets.QWidget):
         pb.addWidget(self.pad)
         self.spray_button = QtWidgets.QPushButton("Spray (or hold T)")
         self.spray_button.setCheckable(True)
+        self.spray_button.setStyleSheet("QPushButton:checked { background: rgb%s; color: white; font-weight: bold; }"
+                                        % (SPRAY_RGB,))
         self.spray_button.setToolTip("The gun trigger: latched on while pressed in; or hold T over the window "
                                      "(the pad clicked) to spray only while held. Recorded with each sample.")
         self.spray_button.toggled.connect(self.pad.latch_trigger)

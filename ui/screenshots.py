@@ -183,6 +183,7 @@ def take(out_dir: str, record_s: float = 6.0, playback_fraction: float = 0.55, s
     _pump(app, 0.3)
     _shot(app, win, out_dir, "analysis", out)
     win.centre_tabs.setCurrentIndex(0)
+    _pad_and_jog(app, win, out_dir, out)
     # 5. a protective stop: preset 1 cannot follow the 0.3 m/s zigzag
     win.tabs.setCurrentIndex(0)
     rp.preset.setCurrentText("1")
@@ -196,6 +197,33 @@ def take(out_dir: str, record_s: float = 6.0, playback_fraction: float = 0.55, s
     win.model.discard_unsaved()
     win.close()
     return out
+
+
+def _pad_and_jog(app, win, out_dir: str, out: dict) -> None:
+    """The pad spraying during an interactive recording; the Jog tab with the robot jogged."""
+    rp = win.record_panel
+    win.tabs.setCurrentIndex(0)
+    rp.operator.setCurrentText("interactive (pad)")
+    win.speed.setCurrentIndex(3)
+    if win.start_record() and _wait_for(app, lambda: win.model.state == "running", 60.0):
+        win.tabs.currentWidget().ensureWidgetVisible(rp.spray_button)
+        rp.spray_button.setChecked(True)  # the trigger latched: the cursor is a spray cone
+        for k in range(30):
+            rp.pad.set_uv(0.012 * k, 0.004 * k)
+            _pump(app, 0.04)
+        _shot(app, win, out_dir, "pad", out)
+        rp.spray_button.setChecked(False)
+    win.model.stop()
+    win.model.discard_unsaved()
+    rp.operator.setCurrentText("zigzag")
+    win.tabs.setCurrentWidget(win.tabs.widget(2))
+    jp = win.jog_panel
+    for j, deg in enumerate((35.0, 30.0, -20.0, 40.0, -30.0)):
+        jp.spins[j].setValue(deg)
+    _pump(app, 0.3)
+    _shot(app, win, out_dir, "jog", out)
+    win.jog_home()
+    win.tabs.setCurrentIndex(0)
 
 
 def main(argv=None) -> int:

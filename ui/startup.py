@@ -39,7 +39,7 @@ class StartupWindow(QtWidgets.QMainWindow):
         self.view.update_scene(links, links[5])
         box = QtWidgets.QWidget()
         lay = QtWidgets.QVBoxLayout(box)
-        self.label = QtWidgets.QLabel("Loading the engine and the plots …")
+        self.label = QtWidgets.QLabel("Opening the window …")
         self.label.setStyleSheet("font-size: 12pt; padding: 6px;")
         lay.addWidget(self.label)
         lay.addWidget(self.view, 1)

@@ -309,6 +309,7 @@ class SoftwareView3D(QtWidgets.QWidget):
     """Software view: the scene's triangles projected and filled with QPainter (no OpenGL)."""
 
     kind = "software"
+    note = "software view (no OpenGL)"  # the line at its foot (the start-up says OpenGL is loading)
 
     def __init__(self, scene: RobotScene, parent=None):
         super().__init__(parent)
@@ -426,7 +427,7 @@ class SoftwareView3D(QtWidgets.QWidget):
                 p.setPen(QtGui.QPen(colour, width))
                 p.drawPolyline(QtGui.QPolygonF([QtCore.QPointF(a, b) for a, b in zip(xs, ys)]))
         p.setPen(QtGui.QColor(90, 90, 90))
-        p.drawText(8, self.height() - 8, "software view (no OpenGL) — drag to orbit, wheel to zoom")
+        p.drawText(8, self.height() - 8, f"{self.note} — drag to orbit, wheel to zoom")
         p.end()
 
     def _triangles(self):
