@@ -1,6 +1,6 @@
 """Desktop-application benchmark: plot refresh rate and event-loop stalls while the engine runs.
 
-    python -m benchmarks.gui [--seconds 8] [--offscreen] [--json FILE] [--profile] [--startup]
+    python -m benchmarks.gui [--seconds 8] [--offscreen] [--json FILE] [--profile] [--startup [--against DIR]]
 
 **Start-up** first (``--startup``: only that): seconds from launching a process to the first
 paint of the window with the robot drawn (``ui.startup``) and to the usable main window (its
@@ -216,35 +216,54 @@ app.exec()
 """
 
 
-def startup(repeats: int = 3) -> dict:
+def startup(repeats: int = 3, against: str | None = None) -> dict:
     """Seconds from launching a process to (a) the first paint and (b) a usable main window (its
     Start button painted and enabled), for a bare PySide6 window and for the application (robot
     drawn; main window shown), best of ``repeats``, run alternately in one session so that the
     ratio is fair; and (c) from a click on Start the moment the window is usable until the
     recording runs (what the compiled kernels and the simulation loading behind the window make
-    a user wait), with the longest event-loop stall meanwhile."""
+    a user wait), with the longest event-loop stall meanwhile. ``against``: another checkout of
+    the project (e.g. the main branch) measured the same way in the same rounds (key "against")."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    env = dict(os.environ, PYTHONPATH=root + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    roots = {"bare": root, "app": root}
+    if against:
+        roots["against"] = os.path.abspath(against)
     best: dict = {}
     for _ in range(repeats):
-        for kind in ("bare", "app"):
+        for kind, where in roots.items():
+            env = dict(os.environ, PYTHONPATH=where + os.pathsep + os.environ.get("PYTHONPATH", ""))
             t0 = time.perf_counter()
-            r = subprocess.run([sys.executable, "-c", STARTUP_CHILD, kind], env=env, capture_output=True,
-                               text=True, timeout=300, cwd=root)
+            r = subprocess.run([sys.executable, "-c", STARTUP_CHILD, "bare" if kind == "bare" else "app"], env=env,
+                               capture_output=True, text=True, timeout=300, cwd=where)
             wall = time.perf_counter() - t0
             got = {ln.split()[0]: float(ln.split()[1]) for ln in r.stdout.splitlines() if ln[:1].isupper()}
             got["process_s"] = wall
             for k, v in got.items():
                 best.setdefault(kind, {})
                 best[kind][k] = min(v, best[kind].get(k, float("inf")))
-    bare, app = best["bare"], best["app"]
+    bare = best["bare"]
     nan = float("nan")
-    return {"bare_first_paint_s": round(bare["PAINTED"], 3), "app_first_paint_s": round(app["PAINTED"], 3),
-            "app_usable_s": round(app.get("USABLE", nan), 3),
-            "click_to_running_s": round(app.get("RUNNING", nan), 3),
-            "stall_until_running_ms": round(app.get("STALL", nan) * 1e3, 1),
-            "first_paint_ratio": round(app["PAINTED"] / bare["PAINTED"], 2),
-            "usable_ratio": round(app.get("USABLE", nan) / bare["PAINTED"], 2)}
+
+    def figures(app):
+        return {"bare_first_paint_s": round(bare["PAINTED"], 3), "app_first_paint_s": round(app.get("PAINTED", nan), 3),
+                "app_usable_s": round(app.get("USABLE", nan), 3),
+                "click_to_running_s": round(app.get("RUNNING", nan), 3),
+                "stall_until_running_ms": round(app.get("STALL", nan) * 1e3, 1),
+                "first_paint_ratio": round(app.get("PAINTED", nan) / bare["PAINTED"], 2),
+                "usable_ratio": round(app.get("USABLE", nan) / bare["PAINTED"], 2)}
+
+    out = figures(best["app"])
+    if against:
+        out["against"] = figures(best.get("against", {}))
+        out["against"]["root"] = roots["against"]
+    return out
+
+
+def _print_startup(st: dict, label: str = "start-up") -> None:
+    print(f"{label}: first paint (the robot drawn) {st['app_first_paint_s']:.2f} s, usable main window "
+          f"(Start painted, enabled) {st['app_usable_s']:.2f} s; a bare PySide6 window {st['bare_first_paint_s']:.2f} s "
+          f"(ratios {st['first_paint_ratio']} and {st['usable_ratio']}); Start clicked then: recording after "
+          f"{st['click_to_running_s']:.2f} s, longest stall meanwhile {st['stall_until_running_ms']:.0f} ms")
 
 
 def main(argv=None) -> int:
@@ -255,6 +274,8 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", action="store_true", help="print where the UI thread was in the longest stalls")
     ap.add_argument("--startup", action="store_true",
                     help="only the start-up time: first paint and usable window against a bare PySide6 window")
+    ap.add_argument("--against", metavar="DIR",
+                    help="with --startup: also measure another checkout (e.g. /work/main) in the same rounds")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.offscreen:
@@ -271,6 +292,7 @@ def main(argv=None) -> int:
             env = dict(os.environ, DISPLAY=disp, QT_QPA_PLATFORM="xcb")
             args = [sys.executable, "-m", "benchmarks.gui", "--child", "--seconds", str(a.seconds)]
             args += ["--startup"] if a.startup else []
+            args += ["--against", a.against] if a.against else []
             args += (["--json", a.json] if a.json else []) + (["--profile"] if a.profile else [])
             return subprocess.call(args, env=env)
         finally:
@@ -278,11 +300,10 @@ def main(argv=None) -> int:
             proc.wait(5)
     else:
         os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
-    st = startup()
-    print(f"start-up: first paint (the robot drawn) {st['app_first_paint_s']:.2f} s, usable main window "
-          f"(Start painted, enabled) {st['app_usable_s']:.2f} s; a bare PySide6 window {st['bare_first_paint_s']:.2f} s "
-          f"(ratios {st['first_paint_ratio']} and {st['usable_ratio']}); Start clicked then: recording after "
-          f"{st['click_to_running_s']:.2f} s, longest stall meanwhile {st['stall_until_running_ms']:.0f} ms")
+    st = startup(against=a.against)
+    _print_startup(st)
+    if a.against:
+        _print_startup(st["against"], f"start-up of {st['against']['root']}")
     if a.startup:
         return 0
     res = run(a.seconds, a.profile)

@@ -353,16 +353,24 @@ def test_the_window_lists_the_planners_timings_without_importing_it():
 
 
 def test_what_loads_behind_the_window_runs_on_the_engine_worker_and_a_start_waits_for_it(model):
+    import threading
+
     from trainer.app.gains import preset_gain_table
     from trainer.app.safety_text import preset_follow_speed
 
     warm = model.warm_up()
     fig = model.request_preset_figures("zn-p")
-    model.start_record("hold", background=True)  # queued behind both: never beside them
-    model.run._pending.result(timeout=120)
-    assert warm.done() and warm.exception() is None and fig.done()
-    rows, follow = fig.result()
+    assert warm.result(timeout=120) is None  # the kernels and the simulation loaded, no error
+    rows, follow = fig.result(timeout=120)
     assert rows == preset_gain_table(model.cfg, "zn-p") and follow == preset_follow_speed(model.cfg, "zn-p")
+    # a Start queues behind what the worker does (never beside it); a warm-up not begun is dropped
+    gate = threading.Event()
+    model.run.worker().submit(gate.wait, 60)
+    warm = model.warm_up()
+    model.start_record("hold", background=True)
+    assert warm.cancelled() and not model.run._pending.done()
+    gate.set()
+    model.run._pending.result(timeout=120)
     model.tick(0.01)
     assert model.state == "running"
     model.stop()

@@ -212,7 +212,7 @@ class MainWindow(QtWidgets.QMainWindow):
         warm = self._warm_future
         if warm is not None and warm.done():
             self._warm_future = None
-            if warm.exception() is not None:  # the first run will say it again, with its words
+            if not warm.cancelled() and warm.exception() is not None:  # the first run will say it again
                 print(f"tr400: warming up the engine: {warm.exception()}", file=sys.stderr)
             gc.freeze()  # the loaded kernels and modules, like the window, out of the full passes
         if self._gl_loader is not None and not self._gl_loader.is_alive():

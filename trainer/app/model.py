@@ -41,6 +41,7 @@ class AppModel:
         self.planner = Planner(self.run.cfg, where=lambda: self.run.robot_theta)
         self.view = RunView(self.run)
         self.jog = Jog(self.run)
+        self._warm = None  # the warm-up's Future (warm_up)
 
     # ---- read-only state (the run's) ----
     cfg = property(lambda self: self.run.cfg)
@@ -68,10 +69,19 @@ class AppModel:
         self.run.set_rate(rate)
 
     def start_record(self, operator, **kw) -> None:
+        self._skip_warm_up()
         self.run.start_record(operator, **kw)
 
     def start_playback(self, plan, **kw) -> None:
+        self._skip_warm_up()
         self.run.start_playback(plan, **kw)
+
+    def _skip_warm_up(self) -> None:
+        """A run's own start loads the kernels: a warm-up not begun yet is not needed."""
+        fut = self._warm
+        if fut is not None:
+            fut.cancel()  # (no effect once it runs: the start then waits for it)
+            self._warm = None
 
     def end_at(self, seconds: float) -> None:
         self.run.end_at(seconds)
@@ -134,7 +144,8 @@ class AppModel:
         so a Start given meanwhile waits for it rather than competing with it. A ``Future``."""
         from trainer.record import warmup
 
-        return self.run.worker().submit(warmup.warm_up)
+        self._warm = self.run.worker().submit(warmup.warm_up)
+        return self._warm
 
     # ---- planning ----
     def set_params(self, name: str) -> None:
