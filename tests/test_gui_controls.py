@@ -62,8 +62,16 @@ def test_start_becomes_stop_and_space_pauses_escape_stops(window, qtbot):
 
 
 def test_holding_t_sprays_during_an_interactive_recording_and_is_recorded(window, qtbot):
+    from PySide6 import QtWidgets
+
     rp, m = window.record_panel, window.model
-    rp.operator.setCurrentText("interactive (pad)")
+    window.activateWindow()
+    rp.operator.setFocus()
+    rp.operator.setCurrentText("interactive (pad)")  # chosen in the box, which would eat a T ...
+    qtbot.waitUntil(rp.pad.hasFocus, timeout=5000)    # ... so the pad takes the focus
+    qtbot.keyPress(QtWidgets.QApplication.focusWidget(), QtCore.Qt.Key_T)
+    assert rp.pad.spraying
+    qtbot.keyRelease(QtWidgets.QApplication.focusWidget(), QtCore.Qt.Key_T)
     m.set_rate(math.inf)
     assert window.start_record()
     qtbot.waitUntil(lambda: m.state == RunState.RUNNING and m.session.t > 0.3, timeout=30000)

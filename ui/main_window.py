@@ -516,6 +516,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
                 op = InteractiveOperator()
                 self.record_panel._emit_target()
+                self.record_panel.pad.setFocus()  # the trigger key T reaches it whatever had the focus
             self.model.start_record(op, mode=s["mode"], preset=s["preset"], rate_hz=s["rate_hz"],
                                     speed=s["speed"], gains=s["gains"], background=True)
             return True

@@ -419,6 +419,8 @@ class RecordPanel(QtWidgets.QWidget):
     def _operator_changed(self, text: str) -> None:
         self._form.setRowVisible(self.file_row, text == FROM_FILE)
         self.pad_box.setVisible(text == INTERACTIVE)
+        if text == INTERACTIVE:  # the pad next (the operator box would take the trigger key T)
+            QtCore.QTimer.singleShot(0, self.pad.setFocus)
         self.speed.setEnabled(text != INTERACTIVE)
         self._check_speed()
 
