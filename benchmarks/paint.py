@@ -2,9 +2,9 @@
 
 ``python -m benchmarks.paint [--repeat N] [--json FILE]``: the synthetic 60 s zigzag
 (``trainer.playback.synthetic``, 0.3 m/s, gun on throughout) on the panel's 2 mm grid, with
-the engine's kernel (compiled when Numba is on) and, as the baseline of the same run, the
-numpy model alone (``robot_models.paint.deposit_boxes``). Best of ``--repeat`` (the machine
-is shared). Target: the coat in ≤ 0.5 s.
+the deposition compiled (when Numba is on) and, as the baseline of the same run, the same
+source run by numpy (``robot_models.paint.deposit_boxes``, its ``py_func``). Best of
+``--repeat`` (the machine is shared). Target: the coat in ≤ 0.5 s.
 """
 from __future__ import annotations
 
@@ -33,18 +33,19 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     prog = zigzag_program(60.0, 80.0, speed=0.3)
     params = paint.PaintParams()
-    coat_mod.program_coat(prog, params)  # load the compiled kernel once
+    coat_mod.program_coat(prog, params)  # load the compiled deposition once
     engine_s = _best(lambda: coat_mod.program_coat(prog, params), args.repeat)
-    saved = coat_mod._compiled
-    coat_mod._compiled = None
+    saved = paint.deposit_boxes
+    compiled = hasattr(saved, "py_func")
+    paint.deposit_boxes = getattr(saved, "py_func", saved)
     try:
         numpy_s = _best(lambda: coat_mod.program_coat(prog, params), args.repeat)
     finally:
-        coat_mod._compiled = saved
+        paint.deposit_boxes = saved
     row = {"samples": len(prog), "coat_s": engine_s, "numpy_coat_s": numpy_s, "ratio": engine_s / numpy_s,
-           "compiled": saved is not None, "target_s": 0.5}
+           "compiled": compiled, "target_s": 0.5}
     print(f"coat of a 60 s / 80 Hz program ({len(prog)} samples, 2 mm grid): {engine_s:.3f} s "
-          f"({'compiled' if saved is not None else 'numpy'}); numpy model alone {numpy_s:.3f} s "
+          f"({'compiled' if compiled else 'numpy'}); the same source run by numpy {numpy_s:.3f} s "
           f"(ratio {row['ratio']:.2f}); target ≤ 0.5 s: {'met' if engine_s <= 0.5 else 'NOT met'}")
     if args.json:
         write_json(args.json, row)

@@ -27,7 +27,9 @@ longer than ``PaintParams.substep`` along the path, each deposited at its midpoi
 interval's trigger value (held from the sample, as a gun's trigger is read with each sample).
 Everything is in the *panel's own frame*: u, v in the panel plane (m, origin at a corner),
 w the outward normal of the painted face (towards the gun). The film is wet film thickness
-in m (volume per area).
+in m (volume per area). The deposition over the cells (:func:`deposit_boxes`) is written once,
+under the project's one compile switch (:mod:`robot_models._jit`): compiled by Numba when it is
+on, the same source run by numpy when it is off.
 
 Units: SI; flow in m³/s; the trigger (spray) a flow fraction 0…1.
 """
@@ -37,6 +39,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from robot_models._jit import jit
 
 
 @dataclass
@@ -110,14 +114,12 @@ def film_rate(grid: PanelGrid, nozzle, axis, params: PaintParams) -> np.ndarray:
     return out
 
 
-def coat(grid: PanelGrid, t, nozzle, axis, spray, params: PaintParams, out: np.ndarray | None = None,
-         kernel=None) -> np.ndarray:
+def coat(grid: PanelGrid, t, nozzle, axis, spray, params: PaintParams, out: np.ndarray | None = None) -> np.ndarray:
     """Wet film (m) on ``grid`` from a gun moving through samples (panel frame).
 
     t (N,) s increasing; nozzle (N, 3) m; axis (N, 3) (normalised here); spray (N,) flow
     fraction 0…1, held over the interval that starts at its sample. Adds into ``out`` if given.
-    The volume on the panel is ``film.sum() * grid.cell_area``. ``kernel``: a compiled twin of
-    :func:`deposit_boxes` with its signature (the engine passes one), else the numpy version.
+    The volume on the panel is ``film.sum() * grid.cell_area``.
     """
     t = np.asarray(t, dtype=float)
     p = np.asarray(nozzle, dtype=float)
@@ -141,7 +143,7 @@ def coat(grid: PanelGrid, t, nozzle, axis, spray, params: PaintParams, out: np.n
     A = a[k] + (a[k + 1] - a[k]) * frac[:, None]
     A /= np.linalg.norm(A, axis=1)[:, None]
     w = (s[k] * dt[k]) / np.repeat(n, n)
-    _deposit(film, grid, P, A, w, params, kernel)
+    _deposit(film, grid, P, A, w, params)
     return film
 
 
@@ -182,54 +184,35 @@ def _footprint_boxes(grid: PanelGrid, P, A, params: PaintParams):
     return i0, np.where(front, i1, i0), j0, np.where(front, j1, j0)
 
 
-CHUNK_CELLS = 1 << 20  # cells evaluated per vectorised chunk (bounded memory)
-
-
-def _deposit(film, grid: PanelGrid, P, A, weight, params: PaintParams, kernel=None) -> None:
+def _deposit(film, grid: PanelGrid, P, A, weight, params: PaintParams) -> None:
     """film += Σ_k weight_k · f(P_k, A_k) (P1, P2), weight in s (time × trigger fraction)."""
     i0, i1, j0, j1 = _footprint_boxes(grid, P, A, params)
     keep = (i1 > i0) & (j1 > j0) & (weight > 0)
     if not keep.any():
         return
-    args = (film, grid.cell, *(np.ascontiguousarray(x[keep]) for x in (P, A, weight, i0, i1, j0, j1)),
-            params.tan_half_angle ** 2, params.flow * params.efficiency * params.beta / math.pi, float(params.beta))
-    (kernel or deposit_boxes)(*args)
+    deposit_boxes(film, float(grid.cell), *(np.ascontiguousarray(x[keep]) for x in (P, A, weight, i0, i1, j0, j1)),
+                  params.tan_half_angle ** 2, params.flow * params.efficiency * params.beta / math.pi,
+                  float(params.beta))
 
 
+@jit
 def deposit_boxes(film, cell, P, A, weight, i0, i1, j0, j1, tan2, gain, beta) -> None:
     """film (nv, nu) += Σ_k weight_k · f(P_k, A_k) over each pose's cell box [i0, i1) × [j0, j1).
 
     (P1) with R = h·tan α_max written in the cone angle: f_n = Q·η·β/(π tan²α_max h²)·x^(β−1),
     x = 1 − tan²α / tan²α_max; times o_w/h (P2). ``gain`` = Q·η·β/π (m³/s), ``tan2`` = tan²α_max.
-    Vectorised over poses with similar boxes (one window size per chunk, bounded memory).
+
+    One pose at a time, over its box as array expressions: Numba compiles them into loops
+    (:func:`robot_models._jit.jit`), numpy runs them as they are. h, the axial distance of a cell,
+    is floored at 1 nm so that a cell beside or behind the nozzle gives x < 0 (no film) without a
+    division by zero: x > 0 needs the cell within ≈ h of the nozzle, where o_w ≤ h makes the film 0.
     """
-    nv, nu = film.shape
-    hv, hu = i1 - i0, j1 - j0
-    order = np.lexsort((hu, hv))  # similar footprints share one window size
-    start, K = 0, len(order)
-    while start < K:
-        lim_v, lim_u = int(hv[order[start]] * 1.25) + 1, int(hu[order[start]] * 1.25) + 1
-        stop = start + 1
-        while stop < K and hv[order[stop]] <= lim_v and hu[order[stop]] <= lim_u \
-                and (stop - start + 1) * lim_v * lim_u <= CHUNK_CELLS:
-            stop += 1
-        sel = order[start:stop]
-        start = stop
-        Wv, Wu = int(min(nv, hv[sel].max())), int(min(nu, hu[sel].max()))
-        r0, c0 = np.minimum(i0[sel], nv - Wv), np.minimum(j0[sel], nu - Wu)
-        du = (c0[:, None] + np.arange(Wu)[None, :] + 0.5) * cell - P[sel, 0:1]     # (k, Wu)
-        dv = (r0[:, None] + np.arange(Wv)[None, :] + 0.5) * cell - P[sel, 1:2]     # (k, Wv)
-        ow, a = P[sel, 2], A[sel]
-        # h = (p − o)·a, the axial distance of each cell; r2 = |p − o|²
-        h = (a[:, None, None, 0] * du[:, None, :] + a[:, None, None, 1] * dv[:, :, None]) - (a[:, 2] * ow)[:, None, None]
-        r2 = (du * du + (ow * ow)[:, None])[:, None, :] + (dv * dv)[:, :, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            h2 = h * h
-            x = (1.0 + 1.0 / tan2) - r2 / (tan2 * h2)  # 1 − tan²α / tan²α_max
-            x = np.where(h > 0, x, 0.0)
-            np.maximum(x, 0.0, out=x)
-            shape = (x > 0).astype(float) if beta == 1.0 else (x if beta == 2.0 else x ** (beta - 1.0))
-            f = shape * ((gain / tan2 * weight[sel] * ow)[:, None, None] / (h2 * h))  # (P1)·o_w/h (P2)
-        f = np.where(x > 0, f, 0.0)
-        for m in range(len(sel)):
-            film[r0[m]:r0[m] + Wv, c0[m]:c0[m] + Wu] += f[m]
+    c1 = 1.0 + 1.0 / tan2
+    for k in range(P.shape[0]):
+        ow = P[k, 2]
+        du = ((np.arange(j0[k], j1[k]) + 0.5) * cell - P[k, 0]).reshape(1, -1)
+        dv = ((np.arange(i0[k], i1[k]) + 0.5) * cell - P[k, 1]).reshape(-1, 1)
+        h = np.maximum(A[k, 0] * du + (A[k, 1] * dv - A[k, 2] * ow), 1e-9)  # (p − o)·a
+        x = np.maximum(c1 - (du * du + (dv * dv + ow * ow)) / (h * h * tan2), 0.0)  # 1 − tan²α/tan²α_max
+        shape = x if beta == 2.0 else (x > 0.0) * x ** (beta - 1.0)
+        film[i0[k]:i1[k], j0[k]:j1[k]] += shape * ((gain / tan2 * weight[k] * ow) / (h * h * h))  # (P1)·o_w/h (P2)

@@ -4,9 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot_models import paint
+from robot_models import _jit, paint
 from robot_models.paint import PaintParams, PanelGrid, coat, film_rate
-from trainer.paint import kernel
 from trainer.paint.coat import LiveCoat, film_difference, film_figures, operator_coat, program_coat
 from trainer.paint.panel import panel_pose
 from trainer.files.program import MotionProgram
@@ -97,13 +96,19 @@ def test_a_gun_behind_the_panel_or_pointing_away_paints_nothing():
     assert film_rate(GRID, [0.6, 0.4, 0.25], [0, 0, 1], p).sum() == 0
 
 
-@pytest.mark.skipif(kernel.deposit is None, reason="compiled kernels off")
-def test_the_compiled_kernel_equals_the_numpy_model():
-    p = PaintParams(beta=2.5)
+@pytest.mark.skipif(not _jit.ENABLED, reason="compiled kernels off (TR400_JIT=0)")
+@pytest.mark.parametrize("beta", [1.0, 2.0, 2.5])
+def test_the_deposition_compiled_and_run_by_numpy_agree(beta, monkeypatch):
+    """One source (robot_models.paint.deposit_boxes), two executions: Numba's loops and numpy's
+    array expressions give the same film."""
+    p = PaintParams(beta=beta)
     t, nozzle, a, spray = _stroke(0.4, standoff=0.3, axis=(0.2, 0.1, -1))
-    ref = coat(GRID, t, nozzle, a, spray, p)
-    fast = coat(GRID, t, nozzle, a, spray, p, kernel=kernel.deposit)
-    np.testing.assert_allclose(fast, ref, rtol=1e-10, atol=1e-12 * ref.max())
+    t, nozzle, a, spray = t[:40], nozzle[:40], a[:40], spray[:40]
+    compiled = coat(GRID, t, nozzle, a, spray, p)
+    monkeypatch.setattr(paint, "deposit_boxes", paint.deposit_boxes.py_func)
+    interpreted = coat(GRID, t, nozzle, a, spray, p)
+    assert compiled.sum() > 0
+    np.testing.assert_allclose(compiled, interpreted, rtol=1e-12, atol=1e-14 * interpreted.max())
 
 
 def test_params_validate_rejects_nonsense():

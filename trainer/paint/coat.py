@@ -29,16 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_models.paint import PaintParams, PanelGrid, coat, deposit_boxes
-from trainer.paint.kernel import deposit as _compiled
+from robot_models.paint import PaintParams, PanelGrid, coat
 from trainer.paint.panel import panel_grid, panel_pose
 
 #: share of the reference's median film that makes a cell "painted"
 PAINTED_SHARE = 0.5
-
-
-def _kernel():
-    return _compiled or deposit_boxes
 
 
 @dataclass
@@ -83,7 +78,7 @@ def coat_of_poses(t, poses_base, spray, params: PaintParams, work_frame=None, sp
     spray = np.clip(np.asarray(spray, dtype=float), 0.0, 1.0)
     grid = panel_grid(params.cell)
     nozzle, axis = gun_in_panel(np.asarray(poses_base, dtype=float), work_frame)
-    film = coat(grid, t, nozzle, axis, spray, params, kernel=_kernel())
+    film = coat(grid, t, nozzle, axis, spray, params)
     on_s = float(np.sum(spray[:-1] * np.diff(t))) if len(t) > 1 else 0.0
     return Coat(film, grid, on_s, params, spray_assumed)
 
@@ -194,7 +189,7 @@ class LiveCoat:
         if self._last is not None and now[0] > self._last[0]:
             t0, n0, a0, s0 = self._last
             coat(self.grid, [t0, now[0]], [n0, now[1]], [a0, now[2]], [s0, 0.0], self.params,
-                 out=self.film, kernel=_kernel())
+                 out=self.film)
             self.spray_on_s += s0 * (now[0] - t0)
         self._last = now
 
