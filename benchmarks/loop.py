@@ -5,7 +5,8 @@
     recording, supervision, telemetry); (c) the same with telemetry subscribers attached (what
     the GUI does) but no pacing; (d) the full loop writing its crash journal, as ``record --out``
     does (a write to the OS every 0.25 s of recorded time, an fsync every 0.375 s of wall time).
-    Prints µs per simulated ms, the real-time factor, full/floor and journal/full.
+    Prints µs per simulated ms, the real-time factor, full/floor and journal/full. Then (e), on
+    its own (:func:`film_cost`): the film reports of a sprayed zigzag against its record loop.
 
     python -m benchmarks.loop [--seconds 4] [--chunk 0.25] [--repeat 3] [--json FILE]
 
@@ -138,6 +139,39 @@ def measure(seconds: float, chunk: float, repeat: int) -> dict:
             "runs": runs}
 
 
+def film_cost(repeat: int) -> dict:
+    """(e) The cost of the film reports (issue 19: ≤ 10 % of the record loop): the record loop of
+    the whole zigzag (it sprays across the panel) against the film reports on what it recorded
+    (``trainer.paint.report.paint_record``: the painter's coat and the program's), timed one
+    after the other on each of ``repeat`` runs; the median of the per-run ratios film/loop."""
+    from trainer.config import make_config
+    from trainer.paint.report import paint_record
+    from trainer.record.operators import make_operator
+    from trainer.record.run import build_record_session
+
+    cfg = make_config()
+    rows = []
+    for k in range(repeat + 1):  # the first run warms up (fits, caches, compiled functions) and is not counted
+        op = make_operator("zigzag")
+        s = build_record_session(cfg, op)
+        try:
+            t0, c0 = time.perf_counter(), time.process_time()
+            res = s.run(op.duration if k else 1.0)
+            loop, loop_cpu = time.perf_counter() - t0, time.process_time() - c0
+        finally:
+            s.close()
+        if res.stop is not None:
+            raise RuntimeError(f"the benchmark run stopped: {res.stop.reason}")
+        t0, c0 = time.perf_counter(), time.process_time()
+        paint_record(res, op, cfg.paint)
+        film, film_cpu = time.perf_counter() - t0, time.process_time() - c0
+        if k:
+            rows.append({"loop_s": loop, "film_s": film, "ratio": film / loop, "ratio_cpu": film_cpu / loop_cpu,
+                         "samples": len(res.program)})
+    return {"ratio": statistics.median(r["ratio"] for r in rows),
+            "ratio_cpu": statistics.median(r["ratio_cpu"] for r in rows), "runs": rows}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.loop", description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=4.0, help="simulated seconds of each loop per repeat")
@@ -164,6 +198,12 @@ def main(argv=None) -> int:
           f"with subscribers {m['ratio_subs']:.2f}; median of {len(m['runs']['floor'])} interleaved "
           f"{args.chunk:g} s chunks")
     print(f"cost of the crash journal: journal/full {m['ratio_journal']:.3f} wall (median of the chunk ratios)")
+    film = film_cost(args.repeat)
+    r0 = film["runs"][0]
+    print(f"(e) film reports of the sprayed zigzag ({r0['samples']} samples): film/loop {film['ratio']:.3f} wall "
+          f"(loop {statistics.median(r['loop_s'] for r in film['runs']):.2f} s, film "
+          f"{statistics.median(r['film_s'] for r in film['runs']):.3f} s), {film['ratio_cpu']:.3f} CPU; median of "
+          f"{len(film['runs'])} runs; target <= 0.10")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"floor_us_per_ms": fl, "full_us_per_ms": fu, "full_with_subscribers_us_per_ms": su,
@@ -172,7 +212,7 @@ def main(argv=None) -> int:
                        "real_time_factor": 1000 / fu, "compiled_kernels": jit.enabled(),
                        "cpu": {"floor_us_per_ms": flc, "full_us_per_ms": fuc, "full_with_subscribers_us_per_ms": suc,
                                "ratio": m["ratio_cpu"]},
-                       "runs": m["runs"]}, fh, indent=2)
+                       "runs": m["runs"], "film_to_loop": film["ratio"], "film_to_loop_cpu": film["ratio_cpu"], "film_runs": film["runs"]}, fh, indent=2)
     return 0
 
 

@@ -54,7 +54,7 @@ class PaintParams:
     standoff: float = 0.25            # m, standoff h₀ at which the radius is R₀ (P1). Assumption
     beta: float = 2.0                 # -, beta-distribution exponent β of (P1), ≥ 1. Assumption
     cell: float = 0.002               # m, film grid cell (square)
-    substep: float = 0.004            # m, longest path step between deposition sub-samples
+    substep: float = 0.008            # m, longest path between deposition points (coat). Assumption: ripple < 0.5 %
 
     def validate(self) -> None:
         for name in ("flow", "footprint_radius", "standoff", "cell", "substep"):
@@ -114,12 +114,45 @@ def film_rate(grid: PanelGrid, nozzle, axis, params: PaintParams) -> np.ndarray:
     return out
 
 
+def interval_length(p0, p1, a0, a1, params: PaintParams) -> np.ndarray:
+    """Path length (m) of sample intervals, (K,) from nozzles p0, p1 (K, 3) and unit axes a0, a1
+    (K, 3): the larger of the nozzle's step and the arc the footprint centre swings as the axis
+    turns (at the standoff)."""
+    step = np.linalg.norm(p1 - p0, axis=1)
+    turn = np.linalg.norm(a1 - a0, axis=1) * params.standoff
+    return np.maximum(step, turn)
+
+
+def _groups(idx, length, s, substep: float) -> np.ndarray:
+    """Group number of each sprayed interval ``idx`` (K,) with path ``length`` (K,), or −1 for one
+    longer than ``substep`` (it is cut into sub-steps). Consecutive short intervals with the same
+    trigger are grouped, from the first on, while their lengths sum to at most ``substep``."""
+    gid = np.full(len(idx), -1, dtype=np.int64)
+    g, acc, prev = -1, math.inf, -2
+    for m, (k, ell) in enumerate(zip(idx.tolist(), length.tolist())):
+        if ell > substep:
+            acc = math.inf
+            continue
+        if k == prev + 1 and s[k] == s[prev] and acc + ell <= substep:
+            acc += ell
+        else:
+            g, acc = g + 1, ell
+        gid[m], prev = g, k
+    return gid
+
+
 def coat(grid: PanelGrid, t, nozzle, axis, spray, params: PaintParams, out: np.ndarray | None = None) -> np.ndarray:
     """Wet film (m) on ``grid`` from a gun moving through samples (panel frame).
 
     t (N,) s increasing; nozzle (N, 3) m; axis (N, 3) (normalised here); spray (N,) flow
     fraction 0…1, held over the interval that starts at its sample. Adds into ``out`` if given.
     The volume on the panel is ``film.sum() * grid.cell_area``.
+
+    Deposition points no further apart than ``params.substep`` along the path (midpoint rule in
+    time): an interval longer than that is cut into equal sub-steps, each deposited at its
+    midpoint; consecutive shorter ones with the same trigger are taken together while their path
+    stays within it, deposited once at the middle of their time span (the pose interpolated in
+    the interval it falls in) with their whole time. The volume is exact either way.
     """
     t = np.asarray(t, dtype=float)
     p = np.asarray(nozzle, dtype=float)
@@ -134,15 +167,28 @@ def coat(grid: PanelGrid, t, nozzle, axis, spray, params: PaintParams, out: np.n
     if not len(idx):
         return film
     a = a / np.linalg.norm(a, axis=1)[:, None]
-    step = np.linalg.norm(p[idx + 1] - p[idx], axis=1)
-    turn = np.linalg.norm(a[idx + 1] - a[idx], axis=1) * params.standoff  # arc the footprint centre swings
-    n = np.maximum(1, np.ceil(np.maximum(step, turn) / params.substep)).astype(np.int64)
-    k = np.repeat(idx, n)
+    length = interval_length(p[idx], p[idx + 1], a[idx], a[idx + 1], params)
+    gid = _groups(idx, length, s, params.substep)
+    # long intervals: n equal sub-steps each
+    long_ = idx[gid < 0]
+    n = np.ceil(length[gid < 0] / params.substep).astype(np.int64)
+    k = np.repeat(long_, n)
     frac = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n) + 0.5) / np.repeat(n, n)
+    w = (s[k] * dt[k]) / np.repeat(n, n)
+    # groups of short intervals: one point at the middle of their time span
+    short = gid >= 0
+    first = np.flatnonzero(short & np.r_[True, gid[1:] != gid[:-1]])  # each group's first and last interval
+    if len(first):
+        ends = np.flatnonzero(short & np.r_[gid[1:] != gid[:-1], True])
+        k0, k1 = idx[first], idx[ends]
+        t_mid = 0.5 * (t[k0] + t[k1 + 1])
+        kg = np.clip(np.searchsorted(t, t_mid, side="right") - 1, k0, k1)
+        k = np.r_[k, kg]
+        frac = np.r_[frac, (t_mid - t[kg]) / dt[kg]]
+        w = np.r_[w, s[k0] * (t[k1 + 1] - t[k0])]
     P = p[k] + (p[k + 1] - p[k]) * frac[:, None]
     A = a[k] + (a[k + 1] - a[k]) * frac[:, None]
     A /= np.linalg.norm(A, axis=1)[:, None]
-    w = (s[k] * dt[k]) / np.repeat(n, n)
     _deposit(film, grid, P, A, w, params)
     return film
 

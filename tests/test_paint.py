@@ -60,6 +60,16 @@ def test_a_stroke_leaves_no_stripes_between_samples(rate):
         assert np.ptp(row) / row.mean() < 0.01
 
 
+def test_the_coat_does_not_depend_on_the_sample_rate():
+    # deposition points ≤ one sub-step apart along the path, whatever the rate: short intervals
+    # are taken together, long ones cut
+    p = PaintParams()
+    films = [coat(GRID, *_stroke(0.3, rate=rate), p) for rate in (400.0, 80.0, 10.0)]
+    area = films[0] >= 0.5 * np.median(films[0][films[0] > 0])
+    for f in films[1:]:
+        assert np.abs(f[area] - films[0][area]).max() / films[0][area].mean() < 0.005
+
+
 def test_without_sub_sampling_a_slow_rate_would_stripe():
     p = PaintParams(substep=1.0)
     film = coat(GRID, *_stroke(0.3, rate=10.0), p)
@@ -131,8 +141,8 @@ def test_zigzag_trigger_is_on_across_the_panel_and_off_in_the_turns():
     assert make_operator("zigzag", 2.0).spray(1.0) == op.spray(2.0)
 
 
-def _program_of(op, rate=80.0):
-    t = np.arange(0.0, op.duration, 1.0 / rate)
+def _program_of(op, rate=80.0, duration=None):
+    t = np.arange(0.0, op.duration if duration is None else duration, 1.0 / rate)
     poses = np.array([op.pose(x) for x in t])
     prog = MotionProgram.from_poses(t, poses)
     prog.spray = np.array([op.spray(x) for x in t])
@@ -192,8 +202,14 @@ def test_panel_frame_is_right_handed_and_faces_the_gun():
 
 
 def test_a_live_coat_grown_sample_by_sample_equals_the_programs():
-    op = make_operator("zigzag", 3.0)
-    prog = _program_of(op, rate=40.0)
+    # 40 Hz at 0.9 m/s and 80 Hz at 0.3 m/s: intervals longer (cut) and shorter (taken together)
+    # than the sub-step
+    for speed, rate in ((3.0, 40.0), (1.0, 80.0)):
+        _live_equals_whole(make_operator("zigzag", speed), rate)
+
+
+def _live_equals_whole(op, rate):
+    prog = _program_of(op, rate=rate, duration=6.0)
     p = PaintParams()
     live = LiveCoat(p)
     for t, H, s in zip(prog.t, prog.poses(), prog.spray):

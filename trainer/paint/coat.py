@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_models.paint import PaintParams, PanelGrid, coat
+from robot_models.paint import PaintParams, PanelGrid, coat, interval_length
 from trainer.paint.panel import panel_grid, panel_pose
 
 #: share of the reference's median film that makes a cell "painted"
@@ -113,11 +113,13 @@ def program_coat(program, params: PaintParams | None = None, work_frame=None) ->
                          base if work_frame is None else work_frame, assumed)
 
 
-def operator_coat(operator, t, params: PaintParams) -> Coat:
-    """The painter's coat: the operator's true marker pose and trigger at the times t (s)."""
+def operator_coat(operator, t, params: PaintParams, spray=None) -> Coat:
+    """The painter's coat: the operator's true marker pose and trigger at the times t (s);
+    ``spray`` (N,): the trigger already read at those times (a recording's), else asked here."""
     t = np.asarray(t, dtype=float)
     poses = np.array([operator.pose(float(x)) for x in t])
-    spray = np.array([operator.spray(float(x)) for x in t])
+    if spray is None:
+        spray = np.array([operator.spray(float(x)) for x in t])
     return coat_of_poses(t, poses, spray, params)
 
 
@@ -170,9 +172,11 @@ class LiveCoat:
     """The coat growing sample by sample, for a live view (the GUI) during recording or playback.
 
     ``add(t, pose, spray)`` with the gun pose (4×4, base frame) and trigger of each new sample
-    deposits the interval from the previous sample (its trigger held, as :func:`coat`);
-    ``coat`` is the :class:`Coat` so far (the same film as :func:`coat_of_poses` of all samples).
-    ``work_frame``: where the panel is (base frame; default where it was taught).
+    deposits the intervals up to it (their trigger held, as :func:`coat`); ``coat`` is the
+    :class:`Coat` so far (the same film as :func:`coat_of_poses` of all samples). Short intervals
+    are deposited together, as :func:`coat` does: ``film`` lags by the stretch of at most one
+    sub-step still open, which ``coat`` includes. ``work_frame``: where the panel is (base frame;
+    default where it was taught).
     """
 
     def __init__(self, params: PaintParams | None = None, work_frame=None):
@@ -181,18 +185,45 @@ class LiveCoat:
         self.grid = panel_grid(self.params.cell)
         self.film = np.zeros(self.grid.shape)
         self.spray_on_s = 0.0
-        self._last = None  # (t, nozzle (3,), axis (3,), spray) of the previous sample
+        self._last = None     # (t, nozzle (3,), unit axis (3,), spray) of the previous sample
+        self._open: list = []  # the samples of the group of short intervals not yet deposited
+        self._open_m = 0.0     # m, their path
 
     def add(self, t: float, pose, spray: float = 1.0) -> None:
         nozzle, axis = gun_in_panel(np.asarray(pose, dtype=float)[None], self.work_frame)
-        now = (float(t), nozzle[0], axis[0], min(max(float(spray), 0.0), 1.0))
-        if self._last is not None and now[0] > self._last[0]:
-            t0, n0, a0, s0 = self._last
-            coat(self.grid, [t0, now[0]], [n0, now[1]], [a0, now[2]], [s0, 0.0], self.params,
-                 out=self.film)
-            self.spray_on_s += s0 * (now[0] - t0)
+        now = (float(t), nozzle[0], axis[0] / np.linalg.norm(axis[0]), min(max(float(spray), 0.0), 1.0))
+        last = self._last
+        if last is not None and now[0] > last[0] and last[3] > 0:
+            self.spray_on_s += last[3] * (now[0] - last[0])
+            ell = float(interval_length(last[1][None], now[1][None], last[2][None], now[2][None], self.params)[0])
+            sub = self.params.substep
+            if self._open and ell <= sub and self._open[-1] is last and self._open[0][3] == last[3] \
+                    and self._open_m + ell <= sub:
+                self._open.append(now)
+                self._open_m += ell
+            else:
+                self._flush(self.film)
+                if ell > sub:
+                    self._deposit([last, now], self.film)
+                else:
+                    self._open, self._open_m = [last, now], ell
+        else:
+            self._flush(self.film)
         self._last = now
+
+    def _deposit(self, samples, film) -> None:
+        t, n, a, s = zip(*samples)
+        coat(self.grid, t, np.array(n), np.array(a), [*s[:-1], 0.0], self.params, out=film)
+
+    def _flush(self, film) -> None:
+        if self._open:
+            self._deposit(self._open, film)
+            self._open, self._open_m = [], 0.0
 
     @property
     def coat(self) -> Coat:
-        return Coat(self.film, self.grid, self.spray_on_s, self.params)
+        film = self.film
+        if self._open:
+            film = film.copy()
+            self._deposit(self._open, film)
+        return Coat(film, self.grid, self.spray_on_s, self.params)

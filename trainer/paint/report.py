@@ -31,13 +31,23 @@ def record_film_report(program, operator, params: PaintParams) -> dict:
     """Film keys of a record report: the painter's coat, and the program's against it."""
     if program is None or len(program) < 2:
         return {}
-    painter = operator_coat(operator, program.t, params)
+    # the recorder read the operator's trigger at the sample times: the painter's trigger there
+    painter = operator_coat(operator, program.t, params, spray=program.spray)
     rep = film_figures(painter)
     rep["spray_assumed"] = bool(getattr(operator, "spray_assumed", False))
     diff = film_difference(program_coat(program, params), painter)
     rep["film_recording_diff_rms_rel"] = diff["film_diff_rms_rel"]
     rep["film_recording_diff_max_rel"] = diff["film_diff_max_rel"]
     return rep
+
+
+def paint_record(res, operator, cfg_paint: PaintParams) -> None:
+    """Give the program of a record run ``res`` with a trigger its ``process`` (the configuration's
+    gun) and add the film keys to its report (nothing for a program without a trigger)."""
+    if res.program is None or res.program.spray is None:
+        return
+    res.program.process = cfg_paint.process()
+    res.report.update(record_film_report(res.program, operator, cfg_paint))
 
 
 def executed_spray(plan, program, t, rate_hz: float | None = None) -> np.ndarray | None:

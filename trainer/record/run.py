@@ -73,11 +73,9 @@ def record_run(cfg: Config, operator, duration: float | None = None, stop=None, 
     res.report["tracking_lost"] = res.stop is not None and res.stop.kind == "sensor-range"
     res.report["mode"] = session.recorder.mode
     res.report["operator"] = getattr(operator, "name", "file")
-    if res.program is not None and res.program.spray is not None:
-        res.program.process = cfg.paint.process()
-        from trainer.paint.report import record_film_report
+    from trainer.paint.report import paint_record
 
-        res.report.update(record_film_report(res.program, operator, cfg.paint))
+    paint_record(res, operator, cfg.paint)
     for ob in observers:
         ob.finish(res)
     return res
