@@ -419,3 +419,38 @@ def test_atomic_save_killed_at_random_moments(tmp_path, helper):
     print(f"atomic save kill test: kills inside a write: {inside['save']} of 10 (save_program), "
           f"{inside['write']} of 10 (write loop)")
     assert inside["write"] >= 1  # the test did hit the dangerous moment
+
+
+# ----------------------------------------------------------------------------- the trigger
+
+def test_a_recording_with_a_trigger_recovers_with_its_spray_and_process(tmp_path, capsys):
+    from trainer.config import make_config
+    from trainer.record.operators import Zigzag
+    from trainer.record.run import record_run
+
+    cfg = make_config()
+    target = tmp_path / "zz.motion.json"
+    # the header `record --out` writes (trainer/cli/record.py), the recording left behind as a crash leaves it
+    journal = JournalWriter(target, {"mode": "hand-operated", "sample_rate_hz": cfg.sim.record_rate_hz,
+                                     "operator": "zigzag", "process": cfg.paint.process()})
+    res = record_run(cfg, Zigzag(), duration=4.0, journal=journal)
+    journal.close(final=False)
+    rec = res.program
+    assert 0 < rec.spray.sum() < len(rec)  # off while it speeds up, on along the stroke
+    assert cli_main(["recover", str(journal_path(target))]) == 0, capsys.readouterr().err
+    back = mf.load_program(target)
+    assert json.loads(target.read_text())["version"] == 2
+    np.testing.assert_array_equal(back.spray, rec.spray)
+    assert back.process == cfg.paint.process() == rec.process
+    np.testing.assert_array_equal(back.position, rec.position)
+
+
+def test_a_spray_value_outside_0_1_ends_the_journal_at_that_sample(tmp_path):
+    w = JournalWriter(tmp_path / "a.motion.json", {}, background=False)
+    t, pos, q = expected_samples(3)
+    w.append(t[0], pos[0], q[0], spray=1.0)
+    w.append(t[1], pos[1], q[1], spray=1.5)
+    with pytest.raises(MotionFileError, match="sample 1: spray 1.5 is not a flow fraction"):
+        w.flush()
+    p = recover_journal(w.path)
+    assert len(p) == 1 and p.spray.tolist() == [1.0] and p.process is None

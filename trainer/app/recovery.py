@@ -117,10 +117,10 @@ class _JournalOffThread:
     def samples(self) -> int:
         return self.writer.samples
 
-    def append(self, t, position, quaternion, joints=None) -> None:
+    def append(self, t, position, quaternion, joints=None, spray=None) -> None:
         if self._error is not None:
             raise self._error
-        self._q.put((t, list(position), list(quaternion), None if joints is None else list(joints)))
+        self._q.put((t, list(position), list(quaternion), None if joints is None else list(joints), spray))
 
     def _run(self) -> None:
         while True:

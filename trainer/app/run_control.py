@@ -142,7 +142,8 @@ class RunControl:
         def build():
             journal = rec.open_journal({"mode": mode, "sample_rate_hz": rate,
                                         "sensor_mount": _sensor_mount(cfg).tolist(),
-                                        "operator": getattr(op, "name", "motion")})
+                                        "operator": getattr(op, "name", "motion"),
+                                        "process": cfg.paint.process() if getattr(op, "spray", None) else None})
             try:
                 session = build_record_session(cfg, op, mode=mode, rate_hz=rate_hz, journal=journal)
                 if gains:

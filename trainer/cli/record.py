@@ -63,7 +63,8 @@ def _run(args, report: dict, stop) -> int:
 
         journal = JournalWriter(args.out, header={
             "mode": args.mode, "sample_rate_hz": rate, "sensor_mount": sensor_mount(cfg.arm).tolist(),
-            "operator": args.operator, "preset": cfg.control.preset})
+            "operator": args.operator, "preset": cfg.control.preset,
+            "process": cfg.paint.process() if getattr(operator, "spray", None) else None})
     try:
         res = record_run(cfg, operator, duration=args.duration, mode=args.mode, rate_hz=args.rate,
                          journal=journal, faults=faults, stop=stop, observers=observers)

@@ -9,11 +9,14 @@ where CRC is the CRC-32 of PAYLOAD as 8 hex digits:
 
 - line 1, the header: a JSON object ``{"format": "tr400-journal", "version": 2,
   "target": ..., "created_unix_s": ..., "host": ..., "pid": ..., "program": {mode,
-  sample_rate_hz, base_frame, tool, sensor_mount, meta}}``;
+  sample_rate_hz, base_frame, tool, sensor_mount, meta, process}}`` (``process``: the gun of a
+  recording with a trigger, as in a version-2 motion file);
 - then one line per write, a batch: ``{"seq": K, "first": I, "last": J, "wall_unix_s": W,
   "cpu_s": C, "rows": [...]}`` (W, C: wall clock and the process's CPU time at the write) — batch K (0, 1, 2, ...) holds samples I..J, each row ``[t, x, y, z, qx, qy,
-  qz, qw]``, or with the five joint angles appended (s, m, unit quaternion scalar-last, rad);
-  floats in shortest round-trip form (exact). Version-1 journals (a bare row list per line)
+  qz, qw]``, or with the five joint angles appended (s, m, unit quaternion scalar-last, rad),
+  and, in a recording with a trigger, the gun's flow fraction 0…1 last (``spray``); floats in
+  shortest round-trip form (exact). A journal with the trigger recovers as a version-2 program
+  (its ``samples.spray`` and ``process``). Version-1 journals (a bare row list per line)
   are still read.
 
 **Live lock.** The writer holds an OS advisory lock (``flock``) on the journal for its whole
@@ -50,7 +53,7 @@ import numpy as np
 from trainer.files.atomic import fsync_dir
 from trainer.errors import MotionFileError
 from trainer.files.motion_file import (MAX_FILE_BYTES, N_JOINTS, QUAT_TOL, _check_frame, _check_meta, _check_mode,
-                          _norm_text, _parse_json, _rows, estimate_rate, save_program,
+                          _check_process, _norm_text, _parse_json, _rows, estimate_rate, save_program,
                           validate_program)
 from trainer.files.program import MotionProgram
 
@@ -69,7 +72,9 @@ VERSION = 2
 SUFFIX = ".journal"
 FLUSH_INTERVAL_S = 0.5  # promised bound: wall time between a sample's append and its fsync [s]
 RECORD_INTERVAL_S = 0.25  # recorded (sample) time between writes of the journal to the OS, at most [s]
-_PROGRAM_KEYS = ("mode", "sample_rate_hz", "base_frame", "tool", "sensor_mount", "meta")
+_PROGRAM_KEYS = ("mode", "sample_rate_hz", "base_frame", "tool", "sensor_mount", "meta", "process")
+#: row widths: t + position + quaternion, + joints, each + the trigger (spray) last
+_WIDTHS = (8, 8 + N_JOINTS, 9, 9 + N_JOINTS)
 
 __all__ = ["JournalWriter", "recover_journal", "journal_path", "live_writer", "EmptyJournalError",
            "FLUSH_INTERVAL_S", "RECORD_INTERVAL_S"]
@@ -108,6 +113,9 @@ def _program_header(header: dict, source) -> dict:
     for name in ("base_frame", "tool", "sensor_mount"):
         H = header.get(name)
         out[name] = np.eye(4).tolist() if H is None else _check_frame(H, source, name).tolist()
+    if header.get("process") is not None:
+        _check_process(header["process"], source)
+        out["process"] = header["process"]
     try:
         out["meta"] = json.loads(json.dumps(meta, allow_nan=False, default=_jsonable))
     except (TypeError, ValueError) as exc:
@@ -250,19 +258,21 @@ class JournalWriter:
         raise AssertionError("unreachable")
 
     # ----------------------------------------------------------------- appending
-    def append(self, t, position, quaternion, joints=None) -> None:
+    def append(self, t, position, quaternion, joints=None, spray=None) -> None:
         """Add one sample: t [s] (strictly increasing), position (3,) [m], quaternion (4,)
-        unit (x, y, z, w), joints (5,) [rad] or None. MotionFileError on a bad sample."""
+        unit (x, y, z, w), joints (5,) [rad] or None, spray: the gun's flow fraction 0…1 or None
+        (no trigger; the first sample decides for all). MotionFileError on a bad sample."""
         if self._closed:
             raise MotionFileError(f"{self.path}: journal is closed")
         if self._error is not None:
             raise self._error
-        row = [float(t), *_floats(position), *_floats(quaternion), *(() if joints is None else _floats(joints))]
+        row = [float(t), *_floats(position), *_floats(quaternion), *(() if joints is None else _floats(joints)),
+               *(() if spray is None else (float(spray),))]
         n = self.samples
         if len(row) != self._width:
             if self._width is not None:
                 raise MotionFileError(f"{self.path}: sample {n}: {len(row)} values, earlier samples had {self._width}")
-            if len(row) not in (8, 8 + N_JOINTS):
+            if len(row) not in _WIDTHS:
                 raise MotionFileError(f"{self.path}: sample {n}: expected 3 position, 4 quaternion and "
                                       f"optionally {N_JOINTS} joint values, got {len(row)} values")
             self._width = len(row)
@@ -415,12 +425,18 @@ def _dumps_batch(batch: dict, rows: list) -> str:
     return f'{head},"rows":{body}}}'
 
 
+def _has_spray(width: int) -> bool:
+    """Whether rows of this width carry the trigger (last)."""
+    return width in (9, 9 + N_JOINTS)
+
+
 def _first_invalid(arr: np.ndarray):
-    """(index, problem) of the first invalid row of a (K, 8 or 13) sample block, or (K, None)."""
+    """(index, problem) of the first invalid row of a (K, 8, 9, 13 or 14) sample block, or (K, None)."""
     bad = ~np.isfinite(arr).all(axis=1)
     with np.errstate(all="ignore"):
         dev = np.abs(np.sqrt(np.einsum("ij,ij->i", arr[:, 4:8], arr[:, 4:8])) - 1.0)
-    bad |= ~(dev <= QUAT_TOL)
+        spray_bad = ~((arr[:, -1] >= 0.0) & (arr[:, -1] <= 1.0)) if _has_spray(arr.shape[1]) else np.zeros(len(arr), bool)
+    bad |= ~(dev <= QUAT_TOL) | spray_bad
     if len(arr) > 1:
         with np.errstate(all="ignore"):
             bad[1:] |= ~(np.diff(arr[:, 0]) > 0)
@@ -431,6 +447,8 @@ def _first_invalid(arr: np.ndarray):
         return k, f"non-finite value in {arr[k].tolist()}"
     if not dev[k] <= QUAT_TOL:
         return k, f"not a unit quaternion (|q| = {_norm_text(arr[k, 4:8])}, tolerance {QUAT_TOL:g})"
+    if spray_bad[k]:
+        return k, f"spray {float(arr[k, -1])!r} is not a flow fraction in [0, 1]"
     return k, "time not increasing"
 
 
@@ -515,7 +533,7 @@ def _batch(text: str, src, version: int, width):
         if not all(type(v) is int and v >= 0 for v in (seq, first, last)):
             return None
     w = width or (len(rows[0]) if type(rows) is list and rows and type(rows[0]) is list else 0)
-    if w not in (8, 8 + N_JOINTS):
+    if w not in _WIDTHS:
         return None
     try:
         block = _rows(rows, src, "samples", w)
@@ -566,11 +584,13 @@ def _recover(fh, src, allow_gaps: bool) -> MotionProgram:
                         "lines_dropped": sum(1 for e in entries if e[0] >= bad_line) if bad_line else 0,
                         "first_bad_line": bad_line, "problem": problem, "gaps": gaps,
                         "allow_gaps": bool(allow_gaps), "recovered_unix_s": time.time()}
+    spray = arr[:, -1].copy() if _has_spray(width) else None
     try:
         program = MotionProgram(
             t=t, position=arr[:, 1:4].copy(), quaternion=arr[:, 4:8].copy(),
-            joints=arr[:, 8:].copy() if width == 8 + N_JOINTS else None,
+            joints=arr[:, 8:8 + N_JOINTS].copy() if width >= 8 + N_JOINTS else None,
             mode=prog.get("mode", "hand-operated"), sample_rate_hz=rate, meta=meta,
+            spray=spray, process=prog.get("process"),
             **{k: np.asarray(prog.get(k, np.eye(4)), dtype=float) for k in ("base_frame", "tool", "sensor_mount")})
     except (TypeError, ValueError) as exc:
         raise MotionFileError(f"{src}: journal header: bad program description ({exc})") from None

@@ -150,9 +150,13 @@ class Recorder:
             c = c02 * a02 + c12 * a12 + c22 * a22
             self._count_error(dx * dx + dy * dy + dz * dz, math.acos(max(-1.0, min(1.0, c))))
         if self.journal is not None:
-            self.journal.append(t, [cx, cy, cz], tr400.quat_from_matrix(C), jl)
+            self.journal.append(t, [cx, cy, cz], tr400.quat_from_matrix(C), jl, spray=self._spray_now())
         self._schedule_next(t)
         return np.array([*C, [0.0, 0.0, 0.0, 1.0]])
+
+    def _spray_now(self) -> float | None:
+        """The trigger read with the sample being added (for the journal), None without a trigger."""
+        return self._spray[-1] if self._trigger is not None else None
 
     def _count_error(self, e2: float, axis: float) -> None:
         """One sample's recording error: |C − C_true|² (m²) and the axis angle (rad)."""
@@ -182,7 +186,7 @@ class Recorder:
         if self.journal is not None:
             v = out[0].tolist()
             self.journal.append(t, [v[3], v[7], v[11]], tr400.quat_from_matrix((v[0:4], v[4:8], v[8:12])),
-                                out[2, 13:18].tolist())
+                                out[2, 13:18].tolist(), spray=self._spray_now())
         self._schedule_next(t)
         return C4
 
