@@ -2,7 +2,10 @@
 import copy
 import json
 import math
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +16,8 @@ from scipy.spatial.transform import Rotation
 from trainer.files import motion_file as mf
 from trainer.errors import MotionFileError
 from trainer.files.program import MotionProgram
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def make_program(n=50, joints=True, seed=0, mode="hand-operated"):
@@ -97,7 +102,15 @@ def programs(draw):
     H[:3, 3] = rng.normal(size=3)
     return MotionProgram(t=t, position=pos, quaternion=q, joints=joints,
                          mode=draw(st.sampled_from(["hand-operated", "assisted"])),
-                         sample_rate_hz=float(10.0 ** rng.uniform(-3, 6)), tool=H, meta=meta)
+                         sample_rate_hz=_consistent_rate(rng, t), tool=H, meta=meta)
+
+
+def _consistent_rate(rng, t):
+    """A sample rate the times t agree with (the loader refuses others): 1 / median interval within
+    the slack, any rate for a single sample."""
+    if len(t) < 2:
+        return float(10.0 ** rng.uniform(-3, 6))
+    return float(mf.estimate_rate(t) * (1 + rng.uniform(-0.5, 0.5) * mf.RATE_SLACK))
 
 
 @settings(max_examples=150, deadline=None, derandomize=True, database=None)
@@ -171,6 +184,7 @@ def test_load_is_fast(tmp_path):
     n = 6000
     p = make_program(n=n)
     p.t = np.arange(n) / 100.0
+    p.sample_rate_hz = 100.0
     mf.save_program(p, tmp_path / "big.motion.json")
     mf.export_csv(p, tmp_path / "big.csv")
     best, best_csv = math.inf, math.inf
@@ -438,3 +452,37 @@ def test_meta_big_integers_kept_exact():
     p.meta = {"id": 2**70 + 1, "neg": -(2**64) - 3}
     q = mf.parse_program_bytes(mf.dumps_program(p).encode())
     assert q.meta == p.meta and type(q.meta["id"]) is int
+
+
+# ----------------------------------------------------------------------------- the sample rate
+
+def _rate_file(tmp_path, t, rate):
+    p = make_program(n=len(t))
+    p.t, p.sample_rate_hz = np.asarray(t, float), rate
+    obj = json.loads(mf.dumps_program(p))  # dumps does not check the rate: a file another tool wrote
+    path = tmp_path / "r.motion.json"
+    path.write_text(json.dumps(obj))
+    return path
+
+
+@pytest.mark.parametrize("t, rate", [
+    (np.arange(100) / 80.0, 80.0),
+    (np.floor(np.arange(100) * 12.5 + 0.999) / 1000.0, 80.0),   # on a 1 ms physics step: 12 and 13 ms
+    (np.floor(np.arange(900) * 1000 / 900 + 0.999) / 1000.0, 900.0),  # mostly 1 ms, every ninth 2 ms
+    (np.r_[np.arange(50), 60 + np.arange(50)] / 80.0, 80.0),  # a pause in the samples
+    ([0.0], 12.0),                                             # one sample: no rate to compare
+    ([0.0, 0.0125], 80.0),
+])
+def test_a_rate_the_sample_times_agree_with_loads(tmp_path, t, rate):
+    assert mf.load_program(_rate_file(tmp_path, t, rate)).sample_rate_hz == rate
+
+
+def test_a_rate_the_sample_times_disagree_with_is_refused_naming_both(tmp_path):
+    path = _rate_file(tmp_path, np.arange(100) / 40.0, 80.0)
+    with pytest.raises(MotionFileError) as e:
+        mf.load_program(path)
+    msg = str(e.value)
+    assert msg.startswith(f"{path}: sample_rate_hz: declares 80 Hz") and "give 40 Hz" in msg and "\n" not in msg
+    res = subprocess.run([sys.executable, "main.py", "film", str(path)], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "sample_rate_hz" in res.stderr, res.stderr

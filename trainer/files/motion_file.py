@@ -389,6 +389,33 @@ def _check_process(proc, source):
         _fail(source, "process.transfer_efficiency", f"must be at most 1, got {proc['transfer_efficiency']}")
 
 
+RATE_SLACK = 0.01  # relative slack on the declared period beyond the intervals' spread (rates printed rounded)
+
+
+def rate_problem(t: np.ndarray, rate: float) -> str | None:
+    """Why ``rate`` [Hz] is not the nominal rate of sample times ``t`` [s], or None if it is.
+
+    The nominal rate is 1 / median sample interval (:func:`estimate_rate`). A recording's
+    intervals jitter around the period by up to one physics step (12 and 13 ms at 80 Hz on 1 ms
+    steps; mostly 1 ms at 900 Hz): the declared period 1/rate is consistent if it lies between
+    the intervals' quartiles, or is the mean interval, each within :data:`RATE_SLACK`. A pause
+    does not change either for long; a single sample gives no rate (any is accepted).
+    """
+    t = np.asarray(t, dtype=float)
+    if len(t) < 2 or not (math.isfinite(rate) and rate > 0):
+        return None
+    dt = np.diff(t)
+    with np.errstate(all="ignore"):
+        period = 1.0 / rate
+        q25, med, q75 = (float(v) for v in np.percentile(dt, [25, 50, 75]))
+        mean = float(t[-1] - t[0]) / (len(t) - 1)
+        if q25 * (1 - RATE_SLACK) <= period <= q75 * (1 + RATE_SLACK) or abs(period - mean) <= RATE_SLACK * mean:
+            return None
+        given = 1.0 / med if med > 0 else math.inf
+    return (f"declares {rate:.6g} Hz, but the sample times give {given:.6g} Hz (1 / median interval of "
+            f"{med:.6g} s)")
+
+
 def estimate_rate(t: np.ndarray) -> float:
     """Sample rate [Hz] of sample times t [s]: 1 / median Δt to 9 significant digits; 80 Hz
     (the default recording rate) for a single sample or a degenerate spacing."""
@@ -501,6 +528,9 @@ def _program_from_json(obj, source) -> MotionProgram:
     if type(meta) is not dict:
         _fail(source, "meta", f"expected an object, got {type(meta).__name__}")
     _check_meta(meta, source)
+    problem = rate_problem(t, rate)
+    if problem:
+        _fail(source, "sample_rate_hz", problem)
     return MotionProgram(t=t, position=position, quaternion=quaternion, joints=joints, mode=obj["mode"],
                          sample_rate_hz=rate, meta=meta, spray=spray, process=process, **frames)
 
@@ -700,6 +730,8 @@ def _parse_csv(data, source, mode, sample_rate_hz, base_frame, tool, sensor_moun
     quaternion[off] /= norm[off, None]
     if sample_rate_hz is None:
         sample_rate_hz = estimate_rate(t)
+    elif rate_problem(t, float(sample_rate_hz)):  # a rate given by the caller: the file written from it must load
+        _fail(source, "sample_rate_hz", rate_problem(t, float(sample_rate_hz)))
     program = MotionProgram(t=t, position=position, quaternion=quaternion, mode=mode,
                             sample_rate_hz=sample_rate_hz,
                             base_frame=np.eye(4) if base_frame is None else np.asarray(base_frame, dtype=float),
