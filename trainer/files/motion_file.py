@@ -44,7 +44,7 @@ import numpy as np
 
 from trainer.files.atomic import atomic_write_bytes, atomic_write_text, json_default
 from trainer.errors import MotionFileError
-from trainer.files.program import MODES, MotionProgram
+from trainer.files.program import MODES, MotionProgram, nominal_rate_hz
 
 try:  # optional accelerator of the JSON parser; see _parse_json
     import orjson as _orjson
@@ -419,11 +419,7 @@ def rate_problem(t: np.ndarray, rate: float) -> str | None:
 def estimate_rate(t: np.ndarray) -> float:
     """Sample rate [Hz] of sample times t [s]: 1 / median Δt to 9 significant digits; 80 Hz
     (the default recording rate) for a single sample or a degenerate spacing."""
-    if len(t) < 2:
-        return 80.0
-    with np.errstate(all="ignore"):
-        rate = 1.0 / float(np.median(np.diff(t)))
-    return float(f"{rate:.9g}") if math.isfinite(rate) and rate > 0 else 80.0
+    return nominal_rate_hz(t)
 
 
 def _norm_text(q) -> str:

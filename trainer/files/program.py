@@ -6,12 +6,25 @@ x lateral), SI units; quaternions scalar-last (x, y, z, w) as scipy uses.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 MODES = ("hand-operated", "assisted")
+DEFAULT_RATE_HZ = 80.0  # Hz, the recording rate, taken for a program of one sample
+
+
+def nominal_rate_hz(t) -> float:
+    """The nominal sample rate [Hz] of sample times t [s]: 1 / median interval to 9 significant
+    digits; :data:`DEFAULT_RATE_HZ` for a single sample or a degenerate spacing."""
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or len(t) < 2:
+        return DEFAULT_RATE_HZ
+    with np.errstate(all="ignore"):
+        rate = 1.0 / float(np.median(np.diff(t)))
+    return float(f"{rate:.9g}") if math.isfinite(rate) and rate > 0 else DEFAULT_RATE_HZ
 
 
 @dataclass
@@ -24,6 +37,8 @@ class MotionProgram:
     (C = T·E, 4.1); meta: free-form JSON-able dict. spray: (N,) gun trigger, flow fraction
     0…1 (held from each sample to the next), or None: no trigger recorded (the gun counts as on
     throughout); process: the gun parameters (``robot_models.paint.PaintParams.process``) or None.
+    sample_rate_hz: the nominal rate, 1 / median interval (the motion-file loader refuses a rate
+    the times disagree with); None (the default): taken from t.
     """
 
     t: np.ndarray
@@ -31,13 +46,17 @@ class MotionProgram:
     quaternion: np.ndarray
     joints: np.ndarray | None = None
     mode: str = "hand-operated"
-    sample_rate_hz: float = 80.0
+    sample_rate_hz: float | None = None
     base_frame: np.ndarray = field(default_factory=lambda: np.eye(4))
     tool: np.ndarray = field(default_factory=lambda: np.eye(4))
     sensor_mount: np.ndarray = field(default_factory=lambda: np.eye(4))
     meta: dict = field(default_factory=dict)
     spray: np.ndarray | None = None
     process: dict | None = None
+
+    def __post_init__(self):
+        if self.sample_rate_hz is None:
+            self.sample_rate_hz = nominal_rate_hz(self.t)
 
     def __len__(self) -> int:
         return int(len(self.t))
