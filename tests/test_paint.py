@@ -217,3 +217,11 @@ def _live_equals_whole(op, rate):
     whole = program_coat(prog, p)
     np.testing.assert_allclose(live.coat.film, whole.film, rtol=1e-9, atol=1e-12 * whole.film.max())
     assert live.coat.spray_on_s == pytest.approx(whole.spray_on_s)
+
+
+@pytest.mark.parametrize("name, speed", [("zigzag", 1.0), ("circle", 2.0), ("line", 1.0)])
+def test_an_operators_poses_at_once_are_its_pose_at_each_time(name, speed):
+    # the painter's coat evaluates the operator's path at every sample time at once
+    op = make_operator(name, speed)
+    t = np.linspace(-0.5, op.duration + 1.0, 2001)  # before the start and after the end too
+    np.testing.assert_allclose(op.poses(t), np.array([op.pose(x) for x in t]), rtol=0, atol=1e-12)

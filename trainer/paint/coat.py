@@ -117,7 +117,7 @@ def operator_coat(operator, t, params: PaintParams, spray=None) -> Coat:
     """The painter's coat: the operator's true marker pose and trigger at the times t (s);
     ``spray`` (N,): the trigger already read at those times (a recording's), else asked here."""
     t = np.asarray(t, dtype=float)
-    poses = np.array([operator.pose(float(x)) for x in t])
+    poses = operator.poses(t) if hasattr(operator, "poses") else np.array([operator.pose(float(x)) for x in t])
     if spray is None:
         spray = np.array([operator.spray(float(x)) for x in t])
     return coat_of_poses(t, poses, spray, params)

@@ -77,6 +77,10 @@ class OperatorMotion:
     def position(self, t: float) -> np.ndarray:
         return self.pose(t)[:3, 3]
 
+    def poses(self, t) -> np.ndarray:
+        """``pose`` at each of the times t (N,) s: (N, 4, 4) (for the painter's coat)."""
+        return np.array([self.pose(float(x)) for x in np.asarray(t, dtype=float)]).reshape(-1, 4, 4)
+
     def spray(self, t: float) -> float:
         """The gun trigger at time t: flow fraction 0…1 (a painting motion sprays throughout)."""
         return 1.0
@@ -116,6 +120,14 @@ class _PlanarPath(OperatorMotion):
         H[0, 3] = a[0] + f * (b[0] - a[0])
         H[1, 3] = a[1] + f * (b[1] - a[1])
         H[2, 3] = a[2] + f * (b[2] - a[2])
+        return H
+
+    def poses(self, t) -> np.ndarray:
+        """``pose`` at each of the times t (N,) s, the table look-up and blend done at once."""
+        s = np.array([_smooth_distance(float(x), self.speed, self.length) for x in np.asarray(t, dtype=float)])
+        H = np.tile(self._H, (len(s), 1, 1))
+        for c in range(3):
+            H[:, c, 3] = np.interp(s, self._s, self._pts[:, c])
         return H
 
     def spray(self, t: float) -> float:
@@ -329,6 +341,9 @@ class TimeScaled(OperatorMotion):
 
     def pose(self, t: float) -> np.ndarray:
         return self.inner.pose(t * self.factor)
+
+    def poses(self, t) -> np.ndarray:
+        return self.inner.poses(np.asarray(t, dtype=float) * self.factor)
 
     def spray(self, t: float) -> float:
         return self.inner.spray(t * self.factor)
