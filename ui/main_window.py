@@ -102,6 +102,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._build_menus()
         self._build_status()
         self._wire()
+        self._build_coat()
         self._start_timers(autosave_interval_s)
         self.diagnostics = DiagnosticsDialog(self)
         self.setAcceptDrops(True)
@@ -153,6 +154,14 @@ class MainWindow(QtWidgets.QMainWindow):
         self.centre_tabs.addTab(self.analysis_tab, "Analysis")
         self.centre_tabs.setTabToolTip(1, "The dissertation's control-analysis figures for the gains being tried")
         self.setCentralWidget(self.centre_tabs)
+
+    def _build_coat(self) -> None:
+        """The Coat tab (2D map) and the coat on the 3D view's panel (``ui.coat_view``)."""
+        from .coat_view import CoatTab
+
+        self.coat_tab = CoatTab(self)
+        i = self.centre_tabs.addTab(self.coat_tab, "Coat")
+        self.centre_tabs.setTabToolTip(i, "The paint film on the panel: taught, played back and their difference")
 
     def _build_controls(self) -> None:
         """The control dock: Record and Playback tabs above the program library."""
@@ -669,6 +678,7 @@ class MainWindow(QtWidgets.QMainWindow):
         return self.preview_playback(run_after=True)
 
     def _start_plan(self) -> bool:
+        self.coat_tab.playback_started(self._selected_program())
         self._guard("starting the playback", self.model.start_playback, self._plan,
                     preset=self.record_panel.preset.currentText(), background=True)
         if self.model.state in (RunState.STARTING, RunState.RUNNING):
@@ -928,5 +938,6 @@ class MainWindow(QtWidgets.QMainWindow):
             t.stop()
         self.stall.stop()
         self.analysis_tab.shutdown()
+        self.coat_tab.shutdown()
         self.model.shutdown()
         super().closeEvent(ev)

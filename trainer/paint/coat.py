@@ -198,6 +198,24 @@ class LiveCoat:
             self.spray_on_s += s0 * (now[0] - t0)
         self._last = now
 
+    def extend(self, t, poses, spray=None) -> None:
+        """:meth:`add` for many samples at once (times (m,), poses (m, 4, 4), trigger (m,) or
+        None: on), in one :func:`coat` call: the same film, at a fraction of the cost per sample."""
+        t = np.asarray(t, dtype=float)
+        if not len(t):
+            return
+        s = np.ones(len(t)) if spray is None else np.clip(np.asarray(spray, dtype=float), 0.0, 1.0)
+        nozzle, axis = gun_in_panel(np.asarray(poses, dtype=float), self.work_frame)
+        if self._last is not None:
+            t0, n0, a0, s0 = self._last
+            keep = t > t0
+            t, nozzle, axis, s = (np.concatenate([[t0], t[keep]]), np.vstack([n0, nozzle[keep]]),
+                                  np.vstack([a0, axis[keep]]), np.concatenate([[s0], s[keep]]))
+        if len(t) > 1:
+            coat(self.grid, t, nozzle, axis, s, self.params, out=self.film, kernel=_kernel())
+            self.spray_on_s += float(np.sum(s[:-1] * np.diff(t)))
+        self._last = (float(t[-1]), nozzle[-1], axis[-1], float(s[-1]))
+
     @property
     def coat(self) -> Coat:
         return Coat(self.film, self.grid, self.spray_on_s, self.params)

@@ -79,9 +79,15 @@ def paint_playback(plan, program, res, cfg_paint: PaintParams) -> dict:
     exe = res.program
     if exe is None or len(exe) < 2:
         return {}
+    give_trigger(plan, program, exe)
+    return playback_film_report(program, exe, gun_for(program, cfg_paint))
+
+
+def give_trigger(plan, program, exe) -> None:
+    """The executed program ``exe`` of a playback of ``program`` gets its trigger
+    (:func:`executed_spray`) and the program's process, so that its coat is the robot's."""
     exe.spray = executed_spray(plan, program, exe.t, exe.sample_rate_hz)
     exe.process = program.process
-    return playback_film_report(program, exe, gun_for(program, cfg_paint))
 
 
 def film_line(r: dict) -> str:

@@ -67,6 +67,28 @@ class _SampleStore:
         """(n, 13): t, position (3), quaternion (4, x y z w), joints (5)."""
         return np.concatenate(self._done + [self._compact(self._raw[:self._k])])
 
+    def poses_from(self, start: int) -> tuple[np.ndarray, np.ndarray]:
+        """Times (m,) s and poses (m, 4, 4) of the samples ``start`` … n−1 (for live views)."""
+        start = max(0, int(start))
+        done = len(self._done) * self.block
+        t, H = [], []
+        if start < done:
+            a = np.concatenate(self._done)[start:]
+            Ha = np.zeros((len(a), 4, 4))
+            Ha[:, :3, :3] = Rotation.from_quat(a[:, 4:8]).as_matrix()
+            Ha[:, :3, 3] = a[:, 1:4]
+            t.append(a[:, 0])
+            H.append(Ha)
+        raw = self._raw[max(0, start - done):self._k]
+        Hr = np.zeros((len(raw), 4, 4))
+        Hr[:, :3, :3] = raw[:, 4:13].reshape(-1, 3, 3)
+        Hr[:, :3, 3] = raw[:, 1:4]
+        t.append(raw[:, 0])
+        H.append(Hr)
+        out = np.concatenate(H)
+        out[:, 3, 3] = 1.0
+        return np.concatenate(t), out
+
 
 class Recorder:
     """Collects program samples; ``due(t)`` says when the next one is.
@@ -188,6 +210,13 @@ class Recorder:
 
     def __len__(self) -> int:
         return self._store.n
+
+    def samples_from(self, start: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """The samples ``start`` … so far, for a live view: times (m,) s, poses C (m, 4, 4) and
+        the trigger (m,), or None when no trigger is recorded."""
+        t, H = self._store.poses_from(start)
+        spray = None if self._trigger is None else np.array(self._spray[max(0, int(start)):len(self)])
+        return t, H, spray
 
     def program(self, **meta) -> MotionProgram:
         a = self._store.array()
