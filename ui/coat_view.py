@@ -14,6 +14,8 @@ drawing is in ``trainer.app.coats``.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pyqtgraph as pg
 from PySide6 import QtCore, QtWidgets
@@ -23,6 +25,7 @@ from trainer.app.coats import Comparison, CoatBook, RunCoat, map_rgba, nice_ceil
 from .coat3d import PanelCoatLayer
 
 REFRESH_MS = 100          # the live coat: at most 10 texture uploads per second
+LIVE_TEXEL_CELLS = 2      # film cells per texel of the live 3D texture (each way)
 VIEWS = ("taught", "played", "difference")
 VIEW_TEXT = {"taught": "Taught", "played": "Played back", "difference": "Difference"}
 VIEW_TIPS = {
@@ -45,8 +48,9 @@ def _pct(v) -> str:
     return "–" if v is None else f"{v * 100:.1f} %"
 
 
-def figures_html(comp: Comparison | None, live: str | None = None) -> str:
-    """The figures beside the map: the taught and the played coat (µm, %), as the reports name them."""
+def figures_html(comp: Comparison | None, live: str | None = None, wide: bool = True) -> str:
+    """The figures beside the map: the taught and the played coat (µm, %), as the reports name
+    them; ``wide``: the notes under the table (beside the map), else beside it (under the map)."""
     if comp is None:
         return "<i>No program selected.</i>" if live is None else f"<i>{live}</i>"
     t, p = comp.taught_figures, comp.played_figures
@@ -58,7 +62,8 @@ def figures_html(comp: Comparison | None, live: str | None = None) -> str:
     head = "<tr><th></th><th align='right'>taught</th><th align='right'>played</th></tr>"
     body = "".join(f"<tr><td>{name}</td><td align='right'>{fmt(t.get(k))}</td>"
                    f"<td align='right'>{fmt(None if p is None else p.get(k))}</td></tr>" for name, k, fmt in rows)
-    html = f"<table cellspacing='0' cellpadding='2'>{head}{body}</table>"
+    table = f"<table cellspacing='0' cellpadding='2'>{head}{body}</table>"
+    html = ""
     if p is not None:
         html += (f"<p><b>difference</b> played − taught<br>rms {_pct(p.get('film_diff_rms_rel'))}, "
                  f"max {_pct(p.get('film_diff_max_rel'))}<br>of the taught mean</p>")
@@ -68,7 +73,9 @@ def figures_html(comp: Comparison | None, live: str | None = None) -> str:
         html += "<p>The program has no trigger: the gun was taken as on throughout.</p>"
     if live:
         html += f"<p><i>{live}</i></p>"
-    return html
+    if wide:
+        return table + html
+    return f"<table><tr><td valign='top'>{table}</td><td width='16'></td><td valign='top'>{html}</td></tr></table>"
 
 
 class CoatMap(QtWidgets.QWidget):
@@ -80,7 +87,7 @@ class CoatMap(QtWidgets.QWidget):
         super().__init__(parent)
         self.view = "taught"
         self.values: np.ndarray | None = None   # what the image shows: µm, or % for the difference
-        self.comparison: Comparison | None = None
+        self._figures = (None, None)
         self._film_map = pg.colormap.get(FILM_CMAP)
         self._diff_map = pg.colormap.get(DIFF_CMAP)
         bar = QtWidgets.QHBoxLayout()
@@ -135,7 +142,12 @@ class CoatMap(QtWidgets.QWidget):
         want = QtWidgets.QBoxLayout.LeftToRight if self.width() >= NARROW_MAP_PX else QtWidgets.QBoxLayout.TopToBottom
         if self.body.direction() != want:
             self.body.setDirection(want)
-            self.figures.setMaximumHeight(16777215 if want == QtWidgets.QBoxLayout.LeftToRight else 170)
+            self.figures.setMaximumHeight(16777215 if want == QtWidgets.QBoxLayout.LeftToRight else 190)
+            self.set_figures(*self._figures)
+
+    def set_figures(self, comp: Comparison | None, live: str | None = None) -> None:
+        self._figures = (comp, live)
+        self.figures.setText(figures_html(comp, live, wide=self.body.direction() == QtWidgets.QBoxLayout.LeftToRight))
 
     def set_buttons(self, played: bool) -> None:
         """Played back and Difference only when there is a played coat to show."""
@@ -198,6 +210,7 @@ class CoatTab(QtWidgets.QWidget):
         self._handed = None      # id of the session whose result went to the book
         self._shown = None       # key of what is drawn
         self.live_updates = 0    # live redraws (3D and map) this process
+        self.refresh_wall_s = self.refresh_wall_max_s = 0.0  # UI-thread time of the refreshes (s)
         self.map.view_changed.connect(lambda _v: self.refresh(force=True))
         window.library.selected.connect(lambda _i: QtCore.QTimer.singleShot(0, self.refresh))
         self.timer = QtCore.QTimer(self)
@@ -221,6 +234,15 @@ class CoatTab(QtWidgets.QWidget):
             return None
 
     def refresh(self, force: bool = False) -> None:
+        w0 = time.perf_counter()
+        try:
+            self._refresh(force)
+        finally:
+            dt = time.perf_counter() - w0
+            self.refresh_wall_s += dt
+            self.refresh_wall_max_s = max(self.refresh_wall_max_s, dt)
+
+    def _refresh(self, force: bool) -> None:
         m = self.model
         s = m.session
         running = m.state in ("running", "paused") and s is not None
@@ -262,7 +284,9 @@ class CoatTab(QtWidgets.QWidget):
     def _draw_live(self, rc: RunCoat) -> None:
         c = rc.coat
         top = nice_ceiling(max((self._scale_m(rc) or float(c.film.max())) * 1e6, 1e-3)) * 1e-6
-        self.layer.show(map_rgba(c.film, 0.0, top, self._lut, fade=True), c.grid.cell, rc.live.work_frame)
+        k = LIVE_TEXEL_CELLS  # the live texture at a coarser pitch: a quarter of the cells to colour and upload
+        self.layer.show(map_rgba(c.film[::k, ::k], 0.0, top, self._lut, fade=True), k * c.grid.cell,
+                        rc.live.work_frame)
         kind = "played" if rc.plan is not None else "taught"
         self.map.set_buttons(played=kind == "played")
         self.map.set_view(kind)
@@ -270,7 +294,7 @@ class CoatTab(QtWidgets.QWidget):
             self.map.show_film(c.film, c.grid.cell, top)
         what = "playing back" if kind == "played" else "recording"
         self.map.title.setText(f"{what}: the coat so far ({c.spray_on_s:.1f} s sprayed)")
-        self.map.figures.setText(figures_html(None, f"The coat grows while {what}; the figures follow at the end."))
+        self.map.set_figures(None, f"The coat grows while {what}; the figures follow at the end.")
         self._shown = ("live", id(rc))
         self.live_updates += 1
 
@@ -282,7 +306,7 @@ class CoatTab(QtWidgets.QWidget):
                 self.map.clear()
                 self.map.set_buttons(played=False)
                 self.map.title.setText("no program selected")
-                self.map.figures.setText(figures_html(None))
+                self.map.set_figures(None)
                 self._shown = "none"
             return
         comp = self.book.comparison(program)
@@ -322,4 +346,4 @@ class CoatTab(QtWidgets.QWidget):
             frame = base if view == "taught" else played_frame
             self.layer.show(map_rgba(c.film, 0.0, top, self._lut, fade=True), cell, frame)
             self.map.title.setText(f"{name}: {VIEW_TEXT[view].lower()} coat")
-        self.map.figures.setText(figures_html(comp))
+        self.map.set_figures(comp)

@@ -3,8 +3,10 @@
     python -m ui.screenshots [--out docs] [--size 1024x700 --size 1920x1080]
 
 Runs the real application at each size: records the zigzag (at maximum speed) and grabs it
-mid-run, a refused preview (unreachable samples red), a playback in a changed frame, the
-Analysis tab and a protective stop; ``docs/screenshot_<state>_<W>x<H>.png``.
+mid-run (the coat growing on the panel) and finished (``coat_recorded``), a refused preview
+(unreachable samples red), a playback in a changed frame mid-run and finished (``coat_played``:
+the robot's coat on the panel moved with the frame; ``coat_difference``: the Coat tab's
+difference map), the Analysis tab and a protective stop; ``docs/screenshot_<state>_<W>x<H>.png``.
 Without a display it starts ``Xvfb`` on a free display number and reruns itself there, so
 the 3D view uses OpenGL (Mesa). Prints the longest event-loop stall of each run
 (``TR400_PROFILE_STALLS=1``: and where the UI thread was in the longest ones).
@@ -156,6 +158,10 @@ def take(out_dir: str, record_s: float = 6.0, playback_fraction: float = 0.55, s
         _shot(app, win, out_dir, "plots", out)
         win.centre_tabs.setCurrentIndex(0)
     out["record_run_max_stall_ms"] = round(win.stall.max_stall_s * 1e3, 1)
+    win.speed.setCurrentIndex(top)
+    _run_until(app, win, 1e9, 120.0)  # the whole zigzag: its finished coat on the panel
+    _wait_for(app, lambda: win.coat_tab._shown not in (None, "none") and win.coat_tab._shown[0] != "live", 30.0)
+    _shot(app, win, out_dir, "coat_recorded", out)
     win.model.stop()
     _pump(app, 0.2)
     # 2. a refused preview
@@ -175,6 +181,19 @@ def take(out_dir: str, record_s: float = 6.0, playback_fraction: float = 0.55, s
             _pump(app, 0.5)
             _shot(app, win, out_dir, "playback", out)
             out["playback_run_max_stall_ms"] = round(win.stall.max_stall_s * 1e3, 1)
+            # the whole playback, then its coat against the taught one (the Coat tab, difference)
+            win.speed.setCurrentIndex(top)
+            _run_until(app, win, 1e9, 120.0)
+            ct = win.coat_tab
+            _wait_for(app, lambda: isinstance(ct._shown, tuple) and len(ct._shown) == 4 and ct._shown[2] is not None,
+                      60.0)
+            _shot(app, win, out_dir, "coat_played", out)
+            win.centre_tabs.setCurrentWidget(ct)
+            ct.map.buttons["difference"].click()
+            _pump(app, 0.3)
+            _shot(app, win, out_dir, "coat_difference", out)
+            ct.map.buttons["taught"].click()
+            win.centre_tabs.setCurrentIndex(0)
         win.model.stop()
     # 4. the analysis tab
     win.centre_tabs.setCurrentWidget(win.analysis_tab)

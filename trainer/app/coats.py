@@ -108,18 +108,25 @@ def map_rgba(values: np.ndarray, lo: float, hi: float, lut: np.ndarray, fade: bo
     """RGBA uint8 (rows, cols, 4) of ``values`` through ``lut`` ((n, 3) uint8) over [lo, hi].
 
     ``fade``: values near ``lo`` (below :data:`FADE_SHARE` of the range) blend into the bare
-    panel's colour :data:`PANEL_RGB`, so an unpainted cell looks like the panel.
+    panel's colour :data:`PANEL_RGB`, so an unpainted cell looks like the panel. The colours
+    are a table of ``len(lut)`` entries indexed once per cell (cheap enough for a live view).
     """
-    lut = np.asarray(lut, dtype=np.float32)[:, :3]
+    table = rgba_table(lut, fade)
+    n = len(table)
     span = (hi - lo) or 1.0
-    x = np.clip((np.asarray(values, dtype=float) - lo) / span, 0.0, 1.0)
-    rgb = lut[np.rint(x * (len(lut) - 1)).astype(np.intp)]
+    x = (np.asarray(values, dtype=np.float32) - np.float32(lo)) * np.float32((n - 1) / span) + np.float32(0.5)
+    np.clip(x, 0, n - 1, out=x)
+    return table[x.astype(np.intp)]
+
+
+def rgba_table(lut: np.ndarray, fade: bool = False) -> np.ndarray:
+    """(n, 4) uint8: ``lut``'s colours, opaque; with ``fade`` the low end blends into :data:`PANEL_RGB`."""
+    lut = np.asarray(lut, dtype=np.float64)[:, :3]
     if fade:
-        a = np.clip(x / FADE_SHARE, 0.0, 1.0)[..., None]
-        rgb = np.asarray(PANEL_RGB, dtype=np.float32) * (1.0 - a) + rgb * a
-    out = np.empty(x.shape + (4,), dtype=np.uint8)
-    out[..., :3] = np.clip(np.rint(rgb), 0, 255)
-    out[..., 3] = 255
+        a = np.clip(np.linspace(0.0, 1.0, len(lut)) / FADE_SHARE, 0.0, 1.0)[:, None]
+        lut = np.asarray(PANEL_RGB, dtype=np.float64) * (1.0 - a) + lut * a
+    out = np.full((len(lut), 4), 255, dtype=np.uint8)
+    out[:, :3] = np.clip(np.rint(lut), 0, 255)
     return out
 
 
@@ -180,16 +187,21 @@ class CoatBook:
                                                                            thread_name_prefix="coats")
         self._taught: dict[int, tuple[object, concurrent.futures.Future]] = {}
         self._played: dict[int, tuple[object, concurrent.futures.Future]] = {}
+        self._warm: concurrent.futures.Future | None = None
 
     def warm_up(self) -> concurrent.futures.Future:
         """Load the compiled deposition kernel in the worker (a first coat on the UI thread would
-        freeze it while Numba loads)."""
+        freeze it while Numba loads); once per book, the same future after that."""
+        if self._warm is not None:
+            return self._warm
+
         def go():
             lc = LiveCoat(self.cfg_paint)
             H = np.eye(4)
             H[:3, 3] = (0.17, 0.4, 1.7)
             lc.extend([0.0, 0.01], [H, H], [1.0, 1.0])
-        return self.executor.submit(go)
+        self._warm = self.executor.submit(go)
+        return self._warm
 
     def taught(self, program) -> concurrent.futures.Future:
         got = self._taught.get(id(program))
