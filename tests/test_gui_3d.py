@@ -43,14 +43,19 @@ def xvfb():
     proc.wait(5)
 
 
-def test_opengl_view_draws_the_robot_under_xvfb(xvfb):
+def _kind_line(display, script, timeout=120):
+    """Run ``script`` (a window under Xvfb on ``display``) and return its ``KIND …`` line, split."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    env = dict(os.environ, DISPLAY=xvfb, QT_QPA_PLATFORM="xcb")
-    r = subprocess.run([sys.executable, "-c", SCRIPT % root], env=env, capture_output=True, text=True,
-                       timeout=120, cwd=root)
+    env = dict(os.environ, DISPLAY=display, QT_QPA_PLATFORM="xcb")
+    r = subprocess.run([sys.executable, "-c", script % root], env=env, capture_output=True, text=True,
+                       timeout=timeout, cwd=root)
     line = [ln for ln in r.stdout.splitlines() if ln.startswith("KIND")]
     assert r.returncode == 0 and line, r.stderr[-2000:]
-    parts = line[0].split()
+    return line[0].split()
+
+
+def test_opengl_view_draws_the_robot_under_xvfb(xvfb):
+    parts = _kind_line(xvfb, SCRIPT)
     assert parts[1] == "opengl"
     assert int(parts[3]) > 300 and int(parts[4]) > 300
     assert int(parts[6]) > 100  # the robot, the panel and the grid differ from the background
@@ -115,3 +120,50 @@ def test_stop_banner_is_on_the_screen_above_the_opengl_view(xvfb):
     assert "left the sensor's range" in out["CAUSE"] and "preset 1 follows at most" in out["CAUSE"]
     assert "STOP at" in out["STATUS"] and "fb-pi" in out["STATUS"]  # short text, the cause and fix in the tooltip
     assert out["FITS"].split()[1:] == ["True", "True", "1024"], out["FITS"]  # the status line fits at 1024 px
+
+
+# the coat on the 3D view's panel (ui.coat3d), growing while a run records
+COAT_SCRIPT = BANNER_SCRIPT.split("rp = w.record_panel")[0] + textwrap.dedent("""
+    import numpy as np
+    tab = w.coat_tab
+
+    def pump_until(cond, timeout=90):
+        end = time.perf_counter() + timeout
+        while time.perf_counter() < end and not cond():
+            app.processEvents(); time.sleep(0.002)
+
+    def teal_on_screen():
+        # the coat's colours (viridis' greens and blues) in the 3D view as the screen shows it
+        w.render(); app.processEvents()
+        r = w.view3d.rect(); top_left = w.view3d.mapToGlobal(r.topLeft())
+        img = app.primaryScreen().grabWindow(0, top_left.x(), top_left.y(), r.width(), r.height()).toImage()
+        img = img.convertToFormat(img.Format.Format_RGB888)
+        a = np.frombuffer(img.constBits(), np.uint8).reshape(img.height(), img.bytesPerLine())[:, :3 * img.width()]
+        a = a.reshape(img.height(), img.width(), 3).astype(int)
+        return int(np.sum((a[..., 1] > a[..., 0] + 40) & (a[..., 2] > 60)))
+
+    pump_until(lambda: tab.book.warm_up().done(), 30)
+    before = teal_on_screen()
+    w.record_panel.operator.setCurrentText("zigzag")
+    w.model.set_rate(math.inf)
+    w.start_record()
+    pump_until(lambda: w.model.session is not None and w.model.session.t >= 1.5)
+    tex1, up1, teal1 = tab.layer.texture().copy(), tab.layer.uploads, teal_on_screen()
+    pump_until(lambda: w.model.session.t >= 3.0)
+    tex2, up2, teal2 = tab.layer.texture().copy(), tab.layer.uploads, teal_on_screen()
+    painted = lambda t: int(np.sum(np.any(t[..., :3] != tex1[0, 0, :3], axis=-1)))
+    print("KIND", w.view3d.kind, "UPLOADS", up1, up2, "PAINTED", painted(tex1), painted(tex2),
+          "TEAL", before, teal1, teal2, "REFRESH_MAX_MS", round(tab.refresh_wall_max_s * 1e3, 1))
+    w.model.stop(); w.model.discard_unsaved(); w.close()
+""")
+
+
+def test_the_coat_grows_on_the_3d_panel_while_recording(xvfb):
+    p = line = _kind_line(xvfb, COAT_SCRIPT, 180)
+    assert p[1] == "opengl"
+    up1, up2 = int(p[3]), int(p[4])
+    assert 0 < up1 < up2, line  # the texture is uploaded again while the run goes
+    painted1, painted2 = int(p[6]), int(p[7])
+    assert 0 < painted1 < painted2, line  # and more of the panel is painted
+    before, teal1, teal2 = int(p[9]), int(p[10]), int(p[11])
+    assert before + 50 < teal1 < teal2 - 50, line  # the screen shows it growing (the marker is green too)

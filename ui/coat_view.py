@@ -250,6 +250,8 @@ class CoatTab(QtWidgets.QWidget):
             self._begin_run(s)
         rc = self.run_coat
         if rc is not None and running and rc.session is s:
+            if not self.book.warm_up().done():
+                return  # the kernel still loads in the worker: on this thread it would wait for it
             if rc.update() or force or self._shown != ("live", id(rc)):
                 self._draw_live(rc)
             return
