@@ -21,7 +21,8 @@ def _plot_items(window):
         if not view.isVisible():
             continue
         for item in view.scene().items():
-            if isinstance(item, pg.PlotItem) and item.isVisible():
+            # (a colour bar is a PlotItem too, narrow by design)
+            if isinstance(item, pg.PlotItem) and not isinstance(item, pg.ColorBarItem) and item.isVisible():
                 out.append((view, item))
     return out
 

@@ -3,7 +3,7 @@
     python -m ui.screenshots [--out docs] [--size 1024x700 --size 1920x1080]
 
 Runs the real application at each size: records the zigzag (at maximum speed) and grabs it
-mid-run (the coat growing on the panel) and finished (``coat_recorded``), a refused preview
+mid-run (the coat growing on the panel: also ``coat_recording``) and finished (``coat_recorded``), a refused preview
 (unreachable samples red), a playback in a changed frame mid-run and finished (``coat_played``:
 the robot's coat on the panel moved with the frame; ``coat_difference``: the Coat tab's
 difference map), the Analysis tab and a protective stop; ``docs/screenshot_<state>_<W>x<H>.png``.
@@ -152,6 +152,7 @@ def take(out_dir: str, record_s: float = 6.0, playback_fraction: float = 0.55, s
     win.speed.setCurrentIndex(3)  # 1 × real time: the status bar shows a real-time factor
     _pump(app, 0.5)
     _shot(app, win, out_dir, "record", out)
+    _shot(app, win, out_dir, "coat_recording", out)  # the same moment, under the coat's name
     if win.narrow:
         win.centre_tabs.setCurrentIndex(1)
         _pump(app, 0.3)
