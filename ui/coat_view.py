@@ -69,6 +69,8 @@ def figures_html(comp: Comparison | None, live: str | None = None, wide: bool = 
                  f"max {_pct(p.get('film_diff_max_rel'))}<br>of the taught mean</p>")
     else:
         html += "<p>Play the program back (Playback tab) to compare the robot's coat with it.</p>"
+    if not t.get("deposited_volume_m3"):
+        html += "<p>Nothing of this program lands on the panel: its gun is off, or aims beside the panel.</p>"
     if t.get("spray_assumed"):
         html += "<p>The program has no trigger: the gun was taken as on throughout.</p>"
     if live:
