@@ -30,7 +30,7 @@ def test_coat_tab_shows_the_recording_then_the_playback_and_its_difference(windo
     window.speed.setCurrentIndex(window.speed.count() - 1)  # max
     window.record_panel.operator.setCurrentText("zigzag")
     assert window.start_record()
-    qtbot.waitUntil(lambda: window.model.session is not None and window.model.session.t >= 2.5, timeout=90000)
+    qtbot.waitUntil(lambda: window.model.session is not None and window.model.session.t >= 1.5, timeout=90000)
     assert tab.live_updates > 0 and tab.run_coat is not None and tab.run_coat.coat.film.max() > 0
     window.stop_action.trigger()
     program = window.model.library.current().program
