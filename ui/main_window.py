@@ -26,24 +26,25 @@ from __future__ import annotations
 import gc
 import math
 import os
+import sys
 import time
 
 import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from robot_models import tr400
-from trainer.app.model import (GAIN_FIELDS, SPEEDS, AppModel, Message, RunMode, RunState, explain,
-                               preset_gain_table, unplayable_lines)
+from trainer.app.model import GAIN_FIELDS, SPEEDS, AppModel, Message, RunMode, RunState, explain, unplayable_lines
 from trainer.app.safety_text import explain_stop, preset_follow_speed
 from trainer.engine.scene import RobotScene
 
 from .analysis_tab import AnalysisTab
 from .cross_section import CrossSection
 from .dialogs import DiagnosticsDialog, about_text, shortcuts_text
+from .jog_panel import JogPanel
 from .library_panel import LibraryPanel, entry_row
 from .playback_panel import PlaybackPanel
 from .plots import PlotDock
-from .record_panel import RecordPanel
+from .record_panel import GAINS_TIP, PAD_KEYS, RecordPanel
 from .safety_banner import SafetyBanner
 from .stall import StallMeter
 from .view3d import make_view3d
@@ -58,6 +59,14 @@ PLOTS_MIN_PX = 380        # the plots' share of the centre beside the 3D view (e
 CONTROL_DOCK_PX = 356     # the control dock's width by default
 RECENT_MAX = 8            # files in File → Open Recent
 PROGRAM_FILES = "Programs (*.motion.json *.json *.csv);;Motion files (*.motion.json *.json);;CSV (*.csv)"
+
+
+def _import_opengl() -> None:
+    """(A thread at start-up) PyOpenGL and pyqtgraph's GL items: seconds of imports."""
+    try:
+        import pyqtgraph.opengl  # noqa: F401
+    except Exception:  # no PyOpenGL: the software view stays
+        pass
 
 
 def _retime(timer: QtCore.QTimer, interval_ms: int) -> None:
@@ -81,8 +90,16 @@ def settings_store() -> QtCore.QSettings:
 
 class MainWindow(QtWidgets.QMainWindow):
     def __init__(self, model: AppModel | None = None, prefer_opengl: bool = True,
-                 autosave_interval_s: float = 30.0, settings: QtCore.QSettings | None = None):
+                 autosave_interval_s: float = 30.0, settings: QtCore.QSettings | None = None,
+                 lazy: bool = False):
+        """``lazy`` (the application's start, ``ui.startup``): show the window first and load
+        behind it what a user does not need in its first seconds — the OpenGL view (the software
+        view draws the robot meanwhile), the preset's gain table, the compiled kernels."""
         super().__init__()
+        self._lazy = lazy
+        self._behind = False  # (lazy) loading behind the window has begun
+        self._gains_pending = self._gl_loader = self._warm_future = None
+        self._want_opengl = prefer_opengl and lazy
         self.model = model or AppModel()
         self.settings = settings if settings is not None else settings_store()
         self.setWindowTitle("TR400 direct-training simulator")
@@ -110,16 +127,19 @@ class MainWindow(QtWidgets.QMainWindow):
         self._restore_layout()
         self.render()
         # what exists now (modules, Qt wrappers, the scene) lives as long as the window: keep it
-        # out of the garbage collector's full passes, which otherwise pause the UI thread
-        gc.collect()
+        # out of the garbage collector's full passes, which otherwise pause the UI thread (a lazy
+        # window freezes without collecting first: that pass alone would delay its showing)
+        if not lazy:
+            gc.collect()
         gc.freeze()
 
     # ---- building ----
     def _build_centre(self, prefer_opengl: bool) -> None:
         """3D view (banner above it) and cross-section | plots, in a tab beside the analysis."""
-        self.view3d = make_view3d(self.scene, prefer_opengl=prefer_opengl)
-        self.view3d.setToolTip("The robot as simulated. Drag to orbit, wheel to zoom. Green: the "
-                               "operator's marker path; red: the robot's tool path; blue: the program in playback.")
+        self.view3d = make_view3d(self.scene, prefer_opengl=prefer_opengl and not self._lazy)
+        if self._want_opengl:
+            self.view3d.note = "software view while OpenGL loads"
+        self._dress_view()
         self.cross = CrossSection()
         self.cross.setToolTip("The marker inside the sensor housing: the robot keeps it centred while it tracks")
         self.plot_dock = PlotDock()
@@ -131,13 +151,13 @@ class MainWindow(QtWidgets.QMainWindow):
         vb.setSpacing(2)
         vb.addWidget(self.banner)
         vb.addWidget(self.view3d, 1)
+        self._view_box = vb
         self.left_split = left = QtWidgets.QSplitter(QtCore.Qt.Vertical)
         left.setObjectName("left_split")
         left.addWidget(view_box)
         cbox = QtWidgets.QGroupBox("Sensor cross-section (marker in the housing)")
         QtWidgets.QVBoxLayout(cbox).addWidget(self.cross)
         left.addWidget(cbox)
-        self.view3d.setMinimumSize(300, 240)
         cbox.setMaximumHeight(230)
         left.setStretchFactor(0, 4)
         left.setStretchFactor(1, 1)
@@ -163,6 +183,69 @@ class MainWindow(QtWidgets.QMainWindow):
         i = self.centre_tabs.addTab(self.coat_tab, "Coat")
         self.centre_tabs.setTabToolTip(i, "The paint film on the panel: taught, played back and their difference")
 
+    def _dress_view(self) -> None:
+        self.view3d.setToolTip("The robot as simulated. Drag to orbit, wheel to zoom. Green: the "
+                               "operator's marker path; red: the robot's tool path; blue: the program in playback.")
+        self.view3d.setMinimumSize(300, 240)
+
+    # ---- loading behind the shown window (lazy) ----
+    def _load_behind(self) -> None:
+        """Start loading what the lazy window left out, after its first paint, one after the
+        other where they would compete for the interpreter: the preset's gains (the Record tab
+        shows them), then the compiled kernels (engine worker) and PyOpenGL (a thread; the
+        OpenGL view replaces the software view when it is in)."""
+        self._behind = True
+        self._show_gains(self.record_panel.preset.currentText())
+        self._warm_future = self._guard("loading the engine", self.model.warm_up)
+
+    def _start_opengl_import(self) -> None:
+        if self._want_opengl:
+            import threading
+
+            self._want_opengl = False
+            self._gl_loader = threading.Thread(target=_import_opengl, name="opengl import", daemon=True)
+            self._gl_loader.start()
+
+    def _poll_behind(self) -> None:
+        """(Every status refresh) take in what finished loading behind the window."""
+        pend = self._gains_pending
+        if pend is not None and pend[1].done():
+            self._gains_pending = None
+            try:
+                self._gain_cache[pend[0]] = pend[1].result()
+            except Exception as exc:  # the control section may be missing in a partial engine
+                self.record_panel.gains.show_pending(f"no gains: {exc}")
+            else:
+                self._show_gains(self.record_panel.preset.currentText())
+            self._start_opengl_import()
+        warm = self._warm_future
+        if warm is not None and warm.done():
+            self._warm_future = None
+            if not warm.cancelled() and warm.exception() is not None:  # the first run will say it again
+                print(f"tr400: warming up the engine: {warm.exception()}", file=sys.stderr)
+            gc.freeze()  # the loaded kernels and modules, like the window, out of the full passes
+        if self._gl_loader is not None and not self._gl_loader.is_alive():
+            self._gl_loader = None
+            self._upgrade_view()
+
+    def _upgrade_view(self) -> None:
+        """The OpenGL view in place of the software one (same place, same paths and ghost)."""
+        from .view3d import GLView3D, opengl_available
+
+        if self.view3d.kind == "opengl" or not opengl_available():
+            return
+        try:
+            new = GLView3D(self.scene)
+        except Exception:  # a driver that makes a context but not this view: keep the software view
+            return
+        old, self.view3d = self.view3d, new
+        self._dress_view()
+        self._view_box.replaceWidget(old, new)
+        old.hide()
+        old.deleteLater()
+        new.set_ghost(self._ghost)
+        self._drawn_key = None  # the robot, its paths and the stop drawn again on the next frame
+
     def _build_controls(self) -> None:
         """The control dock: Record and Playback tabs above the program library."""
         self.record_panel = RecordPanel()
@@ -170,6 +253,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.tabs = QtWidgets.QTabWidget()
         self.tabs.addTab(self._scrolled(self.record_panel), "Record")
         self.tabs.addTab(self._scrolled(self.playback_panel), "Playback")
+        self.jog_panel = JogPanel(self.model.jog.ranges())
+        self.jog_panel.show_theta(self.model.jog.theta)
+        self.tabs.addTab(self._scrolled(self.jog_panel), "Jog")
+        self.tabs.setTabToolTip(2, "Move the idle robot (home, or joint by joint) where a playback should start")
         self.library = LibraryPanel()
         progs = QtWidgets.QGroupBox("Programs")
         QtWidgets.QVBoxLayout(progs).addWidget(self.library)
@@ -186,6 +273,9 @@ class MainWindow(QtWidgets.QMainWindow):
         dock.setWidget(split)
         dock.setMinimumWidth(330)
         self.addDockWidget(QtCore.Qt.LeftDockWidgetArea, dock)
+        float_button = dock.findChild(QtWidgets.QAbstractButton, "qt_dockwidget_floatbutton")
+        if float_button is not None:
+            float_button.setToolTip("Detach the control dock into its own window (double-click its title to dock it)")
         self.control_dock = dock
 
     def _action(self, text: str, slot, shortcut=None, tip: str = "") -> QtGui.QAction:
@@ -278,6 +368,7 @@ class MainWindow(QtWidgets.QMainWindow):
                              (lib.save_requested, self._save_clicked), (lib.save_as_requested, self._save_as_clicked),
                              (lib.export_requested, self._export_clicked), (lib.rename_requested, self._rename),
                              (lib.delete_requested, self.delete_program),
+                             (self.jog_panel.jogged, self.jog_joint), (self.jog_panel.home_requested, self.jog_home),
                              (self.speed.currentIndexChanged, self._speed_changed),
                              (rp.params.currentTextChanged, self.model.set_params)):
             signal.connect(slot)
@@ -396,22 +487,27 @@ class MainWindow(QtWidgets.QMainWindow):
         QtWidgets.QMessageBox.about(self, "About tr400-trainer", about_text())
 
     def _show_shortcuts(self) -> None:
-        QtWidgets.QMessageBox.information(self, "Keyboard shortcuts", shortcuts_text(self))
+        QtWidgets.QMessageBox.information(self, "Keyboard shortcuts", shortcuts_text(self, PAD_KEYS))
 
     # ---- record ----
     def _show_gains(self, preset: str) -> None:
-        try:
-            if preset not in self._gain_cache:
-                self._gain_cache[preset] = preset_gain_table(self.model.cfg, preset)
-            rows = self._gain_cache[preset]
-        except Exception as exc:  # the control section may be missing in a partial engine
-            self.record_panel.gains.setToolTip(str(exc))
-            return
+        """The preset's gain table and following speed; computed on the engine's worker when
+        the window is lazy (the table fills when they are in), else here."""
+        if preset not in self._gain_cache:
+            if self._lazy:
+                self.record_panel.gains.show_pending("computing the preset's gains …")
+                if self._behind and (self._gains_pending is None or self._gains_pending[0] != preset):
+                    self._gains_pending = (preset, self.model.request_preset_figures(preset))
+                return
+            try:
+                self._gain_cache[preset] = self.model.preset_figures(preset)
+            except Exception as exc:  # the control section may be missing in a partial engine
+                self.record_panel.gains.setToolTip(str(exc))
+                return
+        rows, follow = self._gain_cache[preset]
+        self.record_panel.gains.setToolTip(GAINS_TIP)
         self.record_panel.gains.show_gains(rows, GAIN_FIELDS)
-        try:
-            self.record_panel.set_follow_speed(preset_follow_speed(self.model.cfg, preset))
-        except Exception:
-            self.record_panel.set_follow_speed(None)
+        self.record_panel.set_follow_speed(follow)
 
     def _start_stop_clicked(self, *_):
         """The Start button (and Ctrl+R): start recording, or stop the run that goes."""
@@ -429,6 +525,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
                 op = InteractiveOperator()
                 self.record_panel._emit_target()
+                self.record_panel.pad.setFocus()  # the trigger key T reaches it whatever had the focus
             self.model.start_record(op, mode=s["mode"], preset=s["preset"], rate_hz=s["rate_hz"],
                                     speed=s["speed"], gains=s["gains"], background=True)
             return True
@@ -446,6 +543,20 @@ class MainWindow(QtWidgets.QMainWindow):
         op = self.model.operator
         if op is not None and hasattr(op, "set_target"):
             op.set_target(**target)
+
+    # ---- jog ----
+    def jog_joint(self, j: int, rad: float) -> None:
+        """Jog joint ``j`` (0…4) to ``rad``; the 3D view shows the robot there."""
+        if self._guard("jogging", self.model.jog.set_joint, j, rad) is not None:
+            self._jogged()
+
+    def jog_home(self) -> None:
+        if self._guard("jogging home", self.model.jog.go_home) is not None:
+            self._jogged()
+
+    def _jogged(self) -> None:
+        self.jog_panel.show_theta(self.model.jog.theta)
+        self.render(force=True)
 
     # ---- the program library ----
     def _refresh_programs(self) -> None:
@@ -602,7 +713,7 @@ class MainWindow(QtWidgets.QMainWindow):
             prog = self._selected_program()
             kw = self.playback_panel.plan_kwargs()
             self._plan = None
-            self._plan_key = (id(prog), repr(kw))
+            self._plan_key = (id(prog), repr(kw), repr(self.model.run.robot_theta))  # the approach starts there
             self._plan_future = self.model.request_plan(prog, with_view=True, **kw)
             self._run_after_plan = run_after
             self.playback_panel.summary.setText("planning…")
@@ -662,7 +773,7 @@ class MainWindow(QtWidgets.QMainWindow):
             prog = self._selected_program()
         except Exception:
             return None
-        return (id(prog), repr(self.playback_panel.plan_kwargs()))
+        return (id(prog), repr(self.playback_panel.plan_kwargs()), repr(self.model.run.robot_theta))
 
     def _run_stop_clicked(self) -> bool:
         """The Run playback button: run, or stop the run that goes."""
@@ -780,10 +891,10 @@ class MainWindow(QtWidgets.QMainWindow):
         m = self.model
         v = m.view
         snap = v.snapshot(PATH_SECONDS) if v.active else None
-        if v.active:
+        if v.active and not m.jog.active:
             self.view3d.update_scene(v.link_poses(self.scene.n_links), v.marker_pose())
-        else:
-            links = self.scene.link_poses_from_theta(self._home)
+        else:  # idle: home, or where it was jogged to
+            links = self.scene.link_poses_from_theta(np.asarray(m.jog.theta if m.jog.active else self._home))
             self.view3d.update_scene(links, links[5] @ np.eye(4))
         if snap is not None and len(snap.data):
             k = max(1, len(snap.data) // 500)
@@ -820,6 +931,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._draw_run_controls(st)
         self._refresh_programs()
         self._poll_plan()
+        self._poll_behind()
         while m.messages:
             self.show_message(m.messages.popleft())
         if self.diagnostics.isVisible():
@@ -838,6 +950,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.pause_action.setText("Resume" if st.state == RunState.PAUSED else "Pause")
         self.pause_action.setEnabled(st.state in (RunState.RUNNING, RunState.PAUSED))
         self.stop_action.setEnabled(active)
+        if self.jog_panel.isEnabled() == active:  # no jogging while a run moves the robot
+            self.jog_panel.setEnabled(not active)
+            if not active:  # where the run left it
+                self.jog_panel.show_theta(self.model.jog.theta)
 
     def diagnostic_figures(self) -> dict:
         """Developer figures for the diagnostics dialog (ms)."""
@@ -871,6 +987,28 @@ class MainWindow(QtWidgets.QMainWindow):
             self._restore_splitters()
             self._recovery_offered = True
             QtCore.QTimer.singleShot(0, self.offer_recovery)
+            if self._lazy:  # after the window's first paint: loading must not delay it
+                self.centre_tabs.installEventFilter(self)
+
+    # the pad's trigger: T anywhere in the window that does not take the key itself
+    def keyPressEvent(self, ev):
+        if not (self.record_panel.pad_box.isVisible() and self.record_panel.pad.trigger_key(ev, True)):
+            super().keyPressEvent(ev)
+
+    def keyReleaseEvent(self, ev):
+        if not (self.record_panel.pad_box.isVisible() and self.record_panel.pad.trigger_key(ev, False)):
+            super().keyReleaseEvent(ev)
+
+    def changeEvent(self, ev):
+        super().changeEvent(ev)
+        if ev.type() == QtCore.QEvent.ActivationChange and not self.isActiveWindow():
+            self.record_panel.pad.hold_trigger(False)  # its release would go to another window
+
+    def eventFilter(self, obj, ev):
+        if obj is self.centre_tabs and ev.type() == QtCore.QEvent.Paint:
+            self.centre_tabs.removeEventFilter(self)
+            QtCore.QTimer.singleShot(0, self._load_behind)
+        return False
 
     def ask_recover(self, paths: list[str]) -> str:
         """Ask what to do with left-over journals/autosaves: "recover", "discard" or "later"."""

@@ -9,6 +9,7 @@ Qt-free (the window only drives it and draws from it), so it is tested without a
 - :class:`trainer.app.recovery.Recovery`: the journal while recording, recovery at start;
 - :class:`trainer.app.planner.Planner`: playback planning in a worker process;
 - :class:`trainer.app.view.RunView`: the read-only view the window draws from;
+- :class:`trainer.app.jog.Jog`: the idle robot's joints, jogged where the next playback starts;
 
 and keeps the commands the window and the tests use in one place.
 """
@@ -17,6 +18,7 @@ from __future__ import annotations
 import time
 
 from trainer.app.gains import GAIN_FIELDS, apply_gains, preset_gain_table  # noqa: F401  (the editor's API)
+from trainer.app.jog import Jog
 from trainer.app.library import ProgramEntry, ProgramLibrary, default_autosave_dir  # noqa: F401
 from trainer.app.messages import Message, explain  # noqa: F401
 from trainer.app.planner import Planner, PlanView, plan_view, unplayable_lines, wanted_tool_path  # noqa: F401
@@ -38,6 +40,8 @@ class AppModel:
         self.run = RunControl(cfg, self.library, self.recovery, budget_s=budget_s, clock=clock)
         self.planner = Planner(self.run.cfg, where=lambda: self.run.robot_theta)
         self.view = RunView(self.run)
+        self.jog = Jog(self.run)
+        self._warm = None  # the warm-up's Future (warm_up)
 
     # ---- read-only state (the run's) ----
     cfg = property(lambda self: self.run.cfg)
@@ -65,10 +69,19 @@ class AppModel:
         self.run.set_rate(rate)
 
     def start_record(self, operator, **kw) -> None:
+        self._skip_warm_up()
         self.run.start_record(operator, **kw)
 
     def start_playback(self, plan, **kw) -> None:
+        self._skip_warm_up()
         self.run.start_playback(plan, **kw)
+
+    def _skip_warm_up(self) -> None:
+        """A run's own start loads the kernels: a warm-up not begun yet is not needed."""
+        fut = self._warm
+        if fut is not None:
+            fut.cancel()  # (no effect once it runs: the start then waits for it)
+            self._warm = None
 
     def end_at(self, seconds: float) -> None:
         self.run.end_at(seconds)
@@ -107,6 +120,32 @@ class AppModel:
 
             raise ConfigError("no run: gains are applied when a recording starts")
         apply_gains(self.run.session, gains)
+
+    # ---- behind the window at start-up ----
+    def preset_figures(self, preset: str):
+        """``(gain table, following speed v_P m/s or None)`` of ``preset`` for the current
+        configuration (the controller design: seconds on a cold process)."""
+        from trainer.app.safety_text import preset_follow_speed
+
+        rows = preset_gain_table(self.cfg, preset)
+        try:
+            follow = preset_follow_speed(self.cfg, preset)
+        except Exception:  # a preset the control module cannot describe: no warning, not no table
+            follow = None
+        return rows, follow
+
+    def request_preset_figures(self, preset: str):
+        """A ``Future`` of :meth:`preset_figures`, computed on the engine's worker thread."""
+        return self.run.worker().submit(self.preset_figures, preset)
+
+    def warm_up(self):
+        """Load the compiled kernels and the simulation behind the window: a 20 ms record run
+        (``trainer.record.warmup``) on the engine's worker thread, which also builds the sessions,
+        so a Start given meanwhile waits for it rather than competing with it. A ``Future``."""
+        from trainer.record import warmup
+
+        self._warm = self.run.worker().submit(warmup.warm_up)
+        return self._warm
 
     # ---- planning ----
     def set_params(self, name: str) -> None:
