@@ -198,8 +198,7 @@ class CoatTab(QtWidgets.QWidget):
         super().__init__(parent)
         self.win = window
         self.model = window.model
-        self.book = CoatBook(self.model.cfg.paint)
-        self.book.warm_up()
+        self.book = CoatBook(self.model.cfg.paint)  # (its kernel loads with the first coat asked for)
         self.map = CoatMap()
         QtWidgets.QVBoxLayout(self).addWidget(self.map)
         self.layout().setContentsMargins(4, 4, 4, 4)
@@ -245,6 +244,9 @@ class CoatTab(QtWidgets.QWidget):
             self.refresh_wall_max_s = max(self.refresh_wall_max_s, dt)
 
     def _refresh(self, force: bool) -> None:
+        if self.layer.view3d is not self.win.view3d:  # the window took the OpenGL view in (lazy start)
+            self.layer = PanelCoatLayer(self.win.view3d)
+            self._shown = None
         m = self.model
         s = m.session
         running = m.state in ("running", "paused") and s is not None
