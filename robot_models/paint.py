@@ -27,7 +27,9 @@ longer than ``PaintParams.substep`` along the path, each deposited at its midpoi
 interval's trigger value (held from the sample, as a gun's trigger is read with each sample).
 Everything is in the *panel's own frame*: u, v in the panel plane (m, origin at a corner),
 w the outward normal of the painted face (towards the gun). The film is wet film thickness
-in m (volume per area).
+in m (volume per area). The deposition over the cells (:func:`deposit_boxes`) is written once,
+under the project's one compile switch (:mod:`robot_models._jit`): compiled by Numba when it is
+on, the same source run by numpy when it is off.
 
 Units: SI; flow in m³/s; the trigger (spray) a flow fraction 0…1.
 """
@@ -37,6 +39,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from robot_models._jit import jit
 
 
 @dataclass
@@ -50,7 +54,7 @@ class PaintParams:
     standoff: float = 0.25            # m, standoff h₀ at which the radius is R₀ (P1). Assumption
     beta: float = 2.0                 # -, beta-distribution exponent β of (P1), ≥ 1. Assumption
     cell: float = 0.002               # m, film grid cell (square)
-    substep: float = 0.004            # m, longest path step between deposition sub-samples
+    substep: float = 0.008            # m, longest path between deposition points (coat). Assumption: ripple < 0.5 %
 
     def validate(self) -> None:
         for name in ("flow", "footprint_radius", "standoff", "cell", "substep"):
@@ -110,14 +114,45 @@ def film_rate(grid: PanelGrid, nozzle, axis, params: PaintParams) -> np.ndarray:
     return out
 
 
-def coat(grid: PanelGrid, t, nozzle, axis, spray, params: PaintParams, out: np.ndarray | None = None,
-         kernel=None) -> np.ndarray:
+def interval_length(p0, p1, a0, a1, params: PaintParams) -> np.ndarray:
+    """Path length (m) of sample intervals, (K,) from nozzles p0, p1 (K, 3) and unit axes a0, a1
+    (K, 3): the larger of the nozzle's step and the arc the footprint centre swings as the axis
+    turns (at the standoff)."""
+    step = np.linalg.norm(p1 - p0, axis=1)
+    turn = np.linalg.norm(a1 - a0, axis=1) * params.standoff
+    return np.maximum(step, turn)
+
+
+def _groups(idx, length, s, substep: float) -> np.ndarray:
+    """Group number of each sprayed interval ``idx`` (K,) with path ``length`` (K,), or −1 for one
+    longer than ``substep`` (it is cut into sub-steps). Consecutive short intervals with the same
+    trigger are grouped, from the first on, while their lengths sum to at most ``substep``."""
+    gid = np.full(len(idx), -1, dtype=np.int64)
+    g, acc, prev = -1, math.inf, -2
+    for m, (k, ell) in enumerate(zip(idx.tolist(), length.tolist())):
+        if ell > substep:
+            acc = math.inf
+            continue
+        if k == prev + 1 and s[k] == s[prev] and acc + ell <= substep:
+            acc += ell
+        else:
+            g, acc = g + 1, ell
+        gid[m], prev = g, k
+    return gid
+
+
+def coat(grid: PanelGrid, t, nozzle, axis, spray, params: PaintParams, out: np.ndarray | None = None) -> np.ndarray:
     """Wet film (m) on ``grid`` from a gun moving through samples (panel frame).
 
     t (N,) s increasing; nozzle (N, 3) m; axis (N, 3) (normalised here); spray (N,) flow
     fraction 0…1, held over the interval that starts at its sample. Adds into ``out`` if given.
-    The volume on the panel is ``film.sum() * grid.cell_area``. ``kernel``: a compiled twin of
-    :func:`deposit_boxes` with its signature (the engine passes one), else the numpy version.
+    The volume on the panel is ``film.sum() * grid.cell_area``.
+
+    Deposition points no further apart than ``params.substep`` along the path (midpoint rule in
+    time): an interval longer than that is cut into equal sub-steps, each deposited at its
+    midpoint; consecutive shorter ones with the same trigger are taken together while their path
+    stays within it, deposited once at the middle of their time span (the pose interpolated in
+    the interval it falls in) with their whole time. The volume is exact either way.
     """
     t = np.asarray(t, dtype=float)
     p = np.asarray(nozzle, dtype=float)
@@ -132,16 +167,29 @@ def coat(grid: PanelGrid, t, nozzle, axis, spray, params: PaintParams, out: np.n
     if not len(idx):
         return film
     a = a / np.linalg.norm(a, axis=1)[:, None]
-    step = np.linalg.norm(p[idx + 1] - p[idx], axis=1)
-    turn = np.linalg.norm(a[idx + 1] - a[idx], axis=1) * params.standoff  # arc the footprint centre swings
-    n = np.maximum(1, np.ceil(np.maximum(step, turn) / params.substep)).astype(np.int64)
-    k = np.repeat(idx, n)
+    length = interval_length(p[idx], p[idx + 1], a[idx], a[idx + 1], params)
+    gid = _groups(idx, length, s, params.substep)
+    # long intervals: n equal sub-steps each
+    long_ = idx[gid < 0]
+    n = np.ceil(length[gid < 0] / params.substep).astype(np.int64)
+    k = np.repeat(long_, n)
     frac = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n) + 0.5) / np.repeat(n, n)
+    w = (s[k] * dt[k]) / np.repeat(n, n)
+    # groups of short intervals: one point at the middle of their time span
+    short = gid >= 0
+    first = np.flatnonzero(short & np.r_[True, gid[1:] != gid[:-1]])  # each group's first and last interval
+    if len(first):
+        ends = np.flatnonzero(short & np.r_[gid[1:] != gid[:-1], True])
+        k0, k1 = idx[first], idx[ends]
+        t_mid = 0.5 * (t[k0] + t[k1 + 1])
+        kg = np.clip(np.searchsorted(t, t_mid, side="right") - 1, k0, k1)
+        k = np.r_[k, kg]
+        frac = np.r_[frac, (t_mid - t[kg]) / dt[kg]]
+        w = np.r_[w, s[k0] * (t[k1 + 1] - t[k0])]
     P = p[k] + (p[k + 1] - p[k]) * frac[:, None]
     A = a[k] + (a[k + 1] - a[k]) * frac[:, None]
     A /= np.linalg.norm(A, axis=1)[:, None]
-    w = (s[k] * dt[k]) / np.repeat(n, n)
-    _deposit(film, grid, P, A, w, params, kernel)
+    _deposit(film, grid, P, A, w, params)
     return film
 
 
@@ -182,54 +230,35 @@ def _footprint_boxes(grid: PanelGrid, P, A, params: PaintParams):
     return i0, np.where(front, i1, i0), j0, np.where(front, j1, j0)
 
 
-CHUNK_CELLS = 1 << 20  # cells evaluated per vectorised chunk (bounded memory)
-
-
-def _deposit(film, grid: PanelGrid, P, A, weight, params: PaintParams, kernel=None) -> None:
+def _deposit(film, grid: PanelGrid, P, A, weight, params: PaintParams) -> None:
     """film += Σ_k weight_k · f(P_k, A_k) (P1, P2), weight in s (time × trigger fraction)."""
     i0, i1, j0, j1 = _footprint_boxes(grid, P, A, params)
     keep = (i1 > i0) & (j1 > j0) & (weight > 0)
     if not keep.any():
         return
-    args = (film, grid.cell, *(np.ascontiguousarray(x[keep]) for x in (P, A, weight, i0, i1, j0, j1)),
-            params.tan_half_angle ** 2, params.flow * params.efficiency * params.beta / math.pi, float(params.beta))
-    (kernel or deposit_boxes)(*args)
+    deposit_boxes(film, float(grid.cell), *(np.ascontiguousarray(x[keep]) for x in (P, A, weight, i0, i1, j0, j1)),
+                  params.tan_half_angle ** 2, params.flow * params.efficiency * params.beta / math.pi,
+                  float(params.beta))
 
 
+@jit
 def deposit_boxes(film, cell, P, A, weight, i0, i1, j0, j1, tan2, gain, beta) -> None:
     """film (nv, nu) += Σ_k weight_k · f(P_k, A_k) over each pose's cell box [i0, i1) × [j0, j1).
 
     (P1) with R = h·tan α_max written in the cone angle: f_n = Q·η·β/(π tan²α_max h²)·x^(β−1),
     x = 1 − tan²α / tan²α_max; times o_w/h (P2). ``gain`` = Q·η·β/π (m³/s), ``tan2`` = tan²α_max.
-    Vectorised over poses with similar boxes (one window size per chunk, bounded memory).
+
+    One pose at a time, over its box as array expressions: Numba compiles them into loops
+    (:func:`robot_models._jit.jit`), numpy runs them as they are. h, the axial distance of a cell,
+    is floored at 1 nm so that a cell beside or behind the nozzle gives x < 0 (no film) without a
+    division by zero: x > 0 needs the cell within ≈ h of the nozzle, where o_w ≤ h makes the film 0.
     """
-    nv, nu = film.shape
-    hv, hu = i1 - i0, j1 - j0
-    order = np.lexsort((hu, hv))  # similar footprints share one window size
-    start, K = 0, len(order)
-    while start < K:
-        lim_v, lim_u = int(hv[order[start]] * 1.25) + 1, int(hu[order[start]] * 1.25) + 1
-        stop = start + 1
-        while stop < K and hv[order[stop]] <= lim_v and hu[order[stop]] <= lim_u \
-                and (stop - start + 1) * lim_v * lim_u <= CHUNK_CELLS:
-            stop += 1
-        sel = order[start:stop]
-        start = stop
-        Wv, Wu = int(min(nv, hv[sel].max())), int(min(nu, hu[sel].max()))
-        r0, c0 = np.minimum(i0[sel], nv - Wv), np.minimum(j0[sel], nu - Wu)
-        du = (c0[:, None] + np.arange(Wu)[None, :] + 0.5) * cell - P[sel, 0:1]     # (k, Wu)
-        dv = (r0[:, None] + np.arange(Wv)[None, :] + 0.5) * cell - P[sel, 1:2]     # (k, Wv)
-        ow, a = P[sel, 2], A[sel]
-        # h = (p − o)·a, the axial distance of each cell; r2 = |p − o|²
-        h = (a[:, None, None, 0] * du[:, None, :] + a[:, None, None, 1] * dv[:, :, None]) - (a[:, 2] * ow)[:, None, None]
-        r2 = (du * du + (ow * ow)[:, None])[:, None, :] + (dv * dv)[:, :, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            h2 = h * h
-            x = (1.0 + 1.0 / tan2) - r2 / (tan2 * h2)  # 1 − tan²α / tan²α_max
-            x = np.where(h > 0, x, 0.0)
-            np.maximum(x, 0.0, out=x)
-            shape = (x > 0).astype(float) if beta == 1.0 else (x if beta == 2.0 else x ** (beta - 1.0))
-            f = shape * ((gain / tan2 * weight[sel] * ow)[:, None, None] / (h2 * h))  # (P1)·o_w/h (P2)
-        f = np.where(x > 0, f, 0.0)
-        for m in range(len(sel)):
-            film[r0[m]:r0[m] + Wv, c0[m]:c0[m] + Wu] += f[m]
+    c1 = 1.0 + 1.0 / tan2
+    for k in range(P.shape[0]):
+        ow = P[k, 2]
+        du = ((np.arange(j0[k], j1[k]) + 0.5) * cell - P[k, 0]).reshape(1, -1)
+        dv = ((np.arange(i0[k], i1[k]) + 0.5) * cell - P[k, 1]).reshape(-1, 1)
+        h = np.maximum(A[k, 0] * du + (A[k, 1] * dv - A[k, 2] * ow), 1e-9)  # (p − o)·a
+        x = np.maximum(c1 - (du * du + (dv * dv + ow * ow)) / (h * h * tan2), 0.0)  # 1 − tan²α/tan²α_max
+        shape = x if beta == 2.0 else (x > 0.0) * x ** (beta - 1.0)
+        film[i0[k]:i1[k], j0[k]:j1[k]] += shape * ((gain / tan2 * weight[k] * ow) / (h * h * h))  # (P1)·o_w/h (P2)

@@ -4,9 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot_models import paint
+from robot_models import _jit, paint
 from robot_models.paint import PaintParams, PanelGrid, coat, film_rate
-from trainer.paint import kernel
 from trainer.paint.coat import LiveCoat, film_difference, film_figures, operator_coat, program_coat
 from trainer.paint.panel import panel_pose
 from trainer.files.program import MotionProgram
@@ -61,6 +60,16 @@ def test_a_stroke_leaves_no_stripes_between_samples(rate):
         assert np.ptp(row) / row.mean() < 0.01
 
 
+def test_the_coat_does_not_depend_on_the_sample_rate():
+    # deposition points ≤ one sub-step apart along the path, whatever the rate: short intervals
+    # are taken together, long ones cut
+    p = PaintParams()
+    films = [coat(GRID, *_stroke(0.3, rate=rate), p) for rate in (400.0, 80.0, 10.0)]
+    area = films[0] >= 0.5 * np.median(films[0][films[0] > 0])
+    for f in films[1:]:
+        assert np.abs(f[area] - films[0][area]).max() / films[0][area].mean() < 0.005
+
+
 def test_without_sub_sampling_a_slow_rate_would_stripe():
     p = PaintParams(substep=1.0)
     film = coat(GRID, *_stroke(0.3, rate=10.0), p)
@@ -97,13 +106,19 @@ def test_a_gun_behind_the_panel_or_pointing_away_paints_nothing():
     assert film_rate(GRID, [0.6, 0.4, 0.25], [0, 0, 1], p).sum() == 0
 
 
-@pytest.mark.skipif(kernel.deposit is None, reason="compiled kernels off")
-def test_the_compiled_kernel_equals_the_numpy_model():
-    p = PaintParams(beta=2.5)
+@pytest.mark.skipif(not _jit.ENABLED, reason="compiled kernels off (TR400_JIT=0)")
+@pytest.mark.parametrize("beta", [1.0, 2.0, 2.5])
+def test_the_deposition_compiled_and_run_by_numpy_agree(beta, monkeypatch):
+    """One source (robot_models.paint.deposit_boxes), two executions: Numba's loops and numpy's
+    array expressions give the same film."""
+    p = PaintParams(beta=beta)
     t, nozzle, a, spray = _stroke(0.4, standoff=0.3, axis=(0.2, 0.1, -1))
-    ref = coat(GRID, t, nozzle, a, spray, p)
-    fast = coat(GRID, t, nozzle, a, spray, p, kernel=kernel.deposit)
-    np.testing.assert_allclose(fast, ref, rtol=1e-10, atol=1e-12 * ref.max())
+    t, nozzle, a, spray = t[:40], nozzle[:40], a[:40], spray[:40]
+    compiled = coat(GRID, t, nozzle, a, spray, p)
+    monkeypatch.setattr(paint, "deposit_boxes", paint.deposit_boxes.py_func)
+    interpreted = coat(GRID, t, nozzle, a, spray, p)
+    assert compiled.sum() > 0
+    np.testing.assert_allclose(compiled, interpreted, rtol=1e-12, atol=1e-14 * interpreted.max())
 
 
 def test_params_validate_rejects_nonsense():
@@ -126,8 +141,8 @@ def test_zigzag_trigger_is_on_across_the_panel_and_off_in_the_turns():
     assert make_operator("zigzag", 2.0).spray(1.0) == op.spray(2.0)
 
 
-def _program_of(op, rate=80.0):
-    t = np.arange(0.0, op.duration, 1.0 / rate)
+def _program_of(op, rate=80.0, duration=None):
+    t = np.arange(0.0, op.duration if duration is None else duration, 1.0 / rate)
     poses = np.array([op.pose(x) for x in t])
     prog = MotionProgram.from_poses(t, poses)
     prog.spray = np.array([op.spray(x) for x in t])
@@ -187,8 +202,14 @@ def test_panel_frame_is_right_handed_and_faces_the_gun():
 
 
 def test_a_live_coat_grown_sample_by_sample_equals_the_programs():
-    op = make_operator("zigzag", 3.0)
-    prog = _program_of(op, rate=40.0)
+    # 40 Hz at 0.9 m/s and 80 Hz at 0.3 m/s: intervals longer (cut) and shorter (taken together)
+    # than the sub-step
+    for speed, rate in ((3.0, 40.0), (1.0, 80.0)):
+        _live_equals_whole(make_operator("zigzag", speed), rate)
+
+
+def _live_equals_whole(op, rate):
+    prog = _program_of(op, rate=rate, duration=6.0)
     p = PaintParams()
     live = LiveCoat(p)
     for t, H, s in zip(prog.t, prog.poses(), prog.spray):
@@ -196,3 +217,11 @@ def test_a_live_coat_grown_sample_by_sample_equals_the_programs():
     whole = program_coat(prog, p)
     np.testing.assert_allclose(live.coat.film, whole.film, rtol=1e-9, atol=1e-12 * whole.film.max())
     assert live.coat.spray_on_s == pytest.approx(whole.spray_on_s)
+
+
+@pytest.mark.parametrize("name, speed", [("zigzag", 1.0), ("circle", 2.0), ("line", 1.0)])
+def test_an_operators_poses_at_once_are_its_pose_at_each_time(name, speed):
+    # the painter's coat evaluates the operator's path at every sample time at once
+    op = make_operator(name, speed)
+    t = np.linspace(-0.5, op.duration + 1.0, 2001)  # before the start and after the end too
+    np.testing.assert_allclose(op.poses(t), np.array([op.pose(x) for x in t]), rtol=0, atol=1e-12)

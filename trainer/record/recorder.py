@@ -161,7 +161,8 @@ class Recorder:
             self._count_error(head[12], head[13])
         if self.journal is not None:
             self.journal.append(t, [head[3], head[7], head[11]],
-                                tr400.quat_from_matrix((head[0:4], head[4:8], head[8:12])), _jit.floats(out[2], 13, 18))
+                                tr400.quat_from_matrix((head[0:4], head[4:8], head[8:12])), _jit.floats(out[2], 13, 18),
+                                spray=self._spray[-1] if self._trigger is not None else None)
         self._schedule_next(t)
         return np.array(C4)
 
