@@ -54,3 +54,23 @@ def test_dz_1000_mm_preview_names_the_samples_and_the_next_preview_works(window,
     assert window._plan is not None, [m.text for m in window.shown_messages]
     assert not panel.problems.isVisibleTo(window) and "samples" in panel.summary.text()
     assert window.view3d.ghost_bad is None
+
+
+def test_the_default_timing_is_process_for_a_sprayed_program_and_recorded_without(window, qtbot, tmp_path):
+    from trainer.files.motion_file import save_program
+    from trainer.files.program import MotionProgram
+    from trainer.record.operators import make_operator
+
+    op = make_operator("line", 1.0)
+    t = np.arange(0.0, op.duration, 1 / 80)
+    poses = [op.pose(x) for x in t]
+    save_program(MotionProgram.from_poses(t, poses), str(tmp_path / "dry.motion.json"))
+    sprayed = MotionProgram.from_poses(t, poses)
+    sprayed.spray = (t > 0.3).astype(float)
+    save_program(sprayed, str(tmp_path / "wet.motion.json"))
+    window.tabs.setCurrentIndex(1)
+    assert window.playback_panel.plan_kwargs()["timing"] is None  # the window leaves it to the planner
+    for name, expected in (("wet", "process"), ("dry", "recorded")):
+        assert window.open_program(str(tmp_path / f"{name}.motion.json")) is not None
+        _preview(window, qtbot)
+        assert window._plan.figures["timing"] == expected, name

@@ -107,6 +107,8 @@ class PlaybackPanel(QtWidgets.QWidget):
         lay.addWidget(tbox)
         form = QtWidgets.QFormLayout()
         self.timing = QtWidgets.QComboBox()
+        self.timing.addItem("default", None)  # plan_playback's own choice: process if sprayed, else recorded
+        self.timing.setItemData(0, TIMING_HELP["default"], QtCore.Qt.ToolTipRole)
         for mode in TIMING_MODES:
             self.timing.addItem(mode, mode)
             self.timing.setItemData(self.timing.count() - 1, TIMING_HELP.get(mode, ""), QtCore.Qt.ToolTipRole)

@@ -23,6 +23,8 @@ TIMING_HELP = {
     "scaled": "scaled: the recorded pace stretched by a time factor, still slowed where a limit would break.",
     "process": "process: the recorded pace wherever the gun sprays (so the coat stays as taught), "
                "as fast as the limits allow where it is off (approach, turns, pauses).",
+    "default": "default: process for a program with a spray trigger, recorded for one without "
+               "(as the command line's playback).",
 }
 
 
