@@ -73,9 +73,10 @@ def _fill_time(rows: np.ndarray, at: int, t_ns: np.ndarray) -> None:
 
 
 def tf_messages(parent: str, children: tuple, stamps_ns: np.ndarray, xyz: np.ndarray,
-                quat: np.ndarray) -> list[bytes]:
-    """n ``tf2_msgs/msg/TFMessage`` with one transform per child frame each: stamps_ns (n, k)
-    int ns, xyz (n, k, 3) m, quat (n, k, 4) (x, y, z, w), k = len(children)."""
+                quat: np.ndarray) -> np.ndarray:
+    """n ``tf2_msgs/msg/TFMessage`` with one transform per child frame each, as the rows of an
+    (n, bytes) ``uint8`` array: stamps_ns (n, k) int ns, xyz (n, k, 3) m, quat (n, k, 4)
+    (x, y, z, w), k = len(children)."""
     L = _Layout()
     L.u32(len(children))
     at_time, at_pose = [], []
@@ -90,7 +91,7 @@ def tf_messages(parent: str, children: tuple, stamps_ns: np.ndarray, xyz: np.nda
     for j in range(len(children)):
         _fill_time(rows, at_time[j], np.asarray(stamps_ns)[:, j])
         _fill_f64(rows, at_pose[j], np.concatenate([xyz[:, j], quat[:, j]], axis=1))
-    return [r.tobytes() for r in rows]
+    return rows
 
 
 def pose_array(frame_id: str, stamp_ns: int, positions: np.ndarray, quats: np.ndarray) -> bytes:

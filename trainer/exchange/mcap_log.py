@@ -33,7 +33,6 @@ lack of a free core made the run slower, not faster.)
 """
 from __future__ import annotations
 
-import io
 import json
 import time
 
@@ -106,6 +105,7 @@ def _msgdef(name: str) -> str:
 
 
 LOG_INFO, LOG_ERROR = 2, 4
+_NO_MARKER = [float("nan")] * 12
 
 
 def _ns(t: float) -> int:
@@ -117,42 +117,47 @@ def _stamp(t: float) -> dict:
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
 
-def _quats(R: np.ndarray) -> list:
+def _quats(R: np.ndarray) -> np.ndarray:
     """Unit quaternions (x, y, z, w) of rotations (..., 3, ≥3)."""
     from scipy.spatial.transform import Rotation
 
-    return Rotation.from_matrix(np.asarray(R, dtype=float)[..., :3, :3]).as_quat().tolist()
+    return Rotation.from_matrix(np.asarray(R, dtype=float)[..., :3, :3]).as_quat()
 
 
-def telemetry_cdr(rows: np.ndarray) -> list[bytes]:
-    """The /telemetry messages of telemetry rows (n, N_COLUMNS): CDR of TELEMETRY_FIELDS."""
+def telemetry_cdr(rows: np.ndarray) -> np.ndarray:
+    """The /telemetry messages of telemetry rows (n, N_COLUMNS), CDR of TELEMETRY_FIELDS, as the
+    rows of an (n, 4 + 8·len(TELEMETRY_FIELDS)) ``uint8`` array."""
     rows = np.asarray(rows, dtype=float)
-    block = np.empty((len(rows), len(TELEMETRY_FIELDS)), dtype="<f8")
+    out = np.empty((len(rows), 4 + 8 * len(TELEMETRY_FIELDS)), dtype=np.uint8)
+    out[:, :4] = np.frombuffer(_CDR_HEADER, dtype=np.uint8)
+    values = out[:, 4:].view("<f8")  # the doubles, in place (unaligned in memory: numpy copes)
     n_col = rows.shape[1]
-    block[:, :n_col] = rows
-    block[:, n_col:] = rows[:, _PA] - rows[:, _PB]
-    raw = block.tobytes()
-    w = block.shape[1] * 8
-    return [_CDR_HEADER + raw[i:i + w] for i in range(0, len(raw), w)]
+    values[:, :n_col] = rows
+    np.subtract(rows[:, _PA], rows[:, _PB], out=values[:, n_col:])
+    return out
 
 
-def program_in_base(program) -> tuple[np.ndarray, np.ndarray, list]:
-    """A program's samples in the TR400 base frame: t (s), positions (m), quaternions (x, y, z, w)."""
-    H = np.einsum("ij,njk->nik", np.asarray(program.base_frame, dtype=float), program.poses())
-    return np.asarray(program.t, dtype=float), H[:, :3, 3], np.array(_quats(H))
+def program_in_base(program) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A program's samples in the TR400 base frame: t (s), positions (m), quaternions (x, y, z, w)
+    (the base frame's rotation composed with the samples' quaternions, not through matrices)."""
+    from scipy.spatial.transform import Rotation
+
+    B = np.asarray(program.base_frame, dtype=float)
+    pos = np.asarray(program.position, dtype=float) @ B[:3, :3].T + B[:3, 3]
+    quat = (Rotation.from_matrix(B[:3, :3]) * Rotation.from_quat(program.quaternion)).as_quat()
+    return np.asarray(program.t, dtype=float), pos, quat
 
 
 class McapFile:
-    """The MCAP being built, in memory: channels registered when first used (so a file lists
-    only what the run has), messages added per kind, ``save`` writes it atomically."""
+    """The MCAP being built, in memory (:class:`trainer.exchange.mcap_blocks.BlockMcapWriter`):
+    channels registered when first used (so a file lists only what the run has), messages added
+    per kind, many at once where they have one layout; ``save`` writes it atomically."""
 
     def __init__(self, compression: str = "lz4", name: str = "tr400"):
-        from mcap.writer import CompressionType, Writer
+        from trainer.exchange.mcap_blocks import BlockMcapWriter
 
         self.name = name
-        self._buf = io.BytesIO()
-        self._w = Writer(self._buf, compression=CompressionType[compression.upper()])
-        self._w.start(profile="", library="tr400-trainer")
+        self._w = BlockMcapWriter(compression=compression, library="tr400-trainer")
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self.counts: dict[str, int] = {}
@@ -172,17 +177,16 @@ class McapFile:
             self.counts[topic] = 0
         return cid
 
-    def _add_all(self, topic, log_ns, datas) -> None:
-        cid = self._channel_id(topic)
-        k = self.counts[topic]
-        add = self._w.add_message
-        for i, (ns, data) in enumerate(zip(log_ns, datas)):
-            add(channel_id=cid, log_time=ns, publish_time=ns, sequence=k + i, data=data)
-        self.counts[topic] = k + len(datas)
+    def _add_block(self, topic, log_ns, block: np.ndarray) -> None:
+        """Messages of one size: the rows of ``block`` at ``log_ns`` (int ns)."""
+        self._w.add_block(self._channel_id(topic), log_ns, block)
+        self.counts[topic] += len(block)
 
     def message(self, topic, t, msg) -> None:
         """One message: ``bytes`` as they are, else JSON of ``msg``."""
-        self._add_all(topic, [_ns(t)], [msg if isinstance(msg, bytes) else _dumps(msg)])
+        cid = self._channel_id(topic)
+        self._w.add_message(cid, _ns(t), msg if isinstance(msg, bytes) else _dumps(msg))
+        self.counts[topic] += 1
 
     def log(self, t, level, text) -> None:
         self.message("/log", t, {"timestamp": _stamp(t), "level": level, "message": text, "name": self.name,
@@ -190,50 +194,56 @@ class McapFile:
 
     def telemetry(self, rows: np.ndarray) -> None:
         """``/telemetry``: one message per telemetry row."""
-        self._add_all("/telemetry", np.round(rows[:, 0] * 1e9).astype(np.int64).tolist(), telemetry_cdr(rows))
+        self._add_block("/telemetry", np.round(rows[:, 0] * 1e9).astype(np.int64), telemetry_cdr(rows))
 
     def poses(self, topic, t, positions, quats) -> None:
         self.message(topic, t, pose_array(BASE_FRAME, _ns(t), positions, quats))
 
-    def tf(self, tt: np.ndarray, pos: np.ndarray, quat: np.ndarray, caught: list) -> None:
+    def tf(self, tt: np.ndarray, pos: np.ndarray, quat: np.ndarray, caught) -> None:
         """``/tf``: one ``TFMessage`` per program sample — the tool (the sample's pose C), and the
         sensor and marker as they were when the sample was taken (stamped then). ``caught``:
-        (sample index, t, sensor rows, marker rows or None)."""
+        (sample indices (m,), their times (m,) s, sensor rows (m, 3, 4), marker rows (m, 3, 4),
+        NaN where there was no marker). Samples of one kind (tool; tool and sensor; tool, sensor
+        and marker) share a layout; the messages go out in sample order, a block per run of one kind."""
         n = len(tt)
-        caught = {k: (t, S, C) for k, t, S, C in caught if k < n}
+        ks, kt, S, C = caught
+        keep = ks < n
+        ks, kt, S, C = ks[keep], kt[keep], S[keep], C[keep]
         stamps = np.tile(np.round(np.asarray(tt) * 1e9).astype(np.int64)[:, None], (1, 3))
         xyz = np.zeros((n, 3, 3))
         q = np.zeros((n, 3, 4))
         q[:, :, 3] = 1.0
         xyz[:, 0], q[:, 0] = pos, quat
         kinds = np.zeros(n, dtype=int)  # 0: tool; 1: tool, sensor; 2: tool, sensor, marker
-        if caught:
-            ks = np.array(sorted(caught))
-            S = np.array([caught[k][1] for k in ks])
-            stamps[ks, 1] = stamps[ks, 2] = np.round(np.array([caught[k][0] for k in ks]) * 1e9).astype(np.int64)
+        if len(ks):
+            stamps[ks, 1] = stamps[ks, 2] = np.round(kt * 1e9).astype(np.int64)
             xyz[ks, 1], q[ks, 1] = S[:, :, 3], _quats(S)
             kinds[ks] = 1
-            km = np.array([k for k in ks if caught[k][2] is not None], dtype=int)
-            if len(km):
-                C = np.array([caught[k][2] for k in km])
-                xyz[km, 2], q[km, 2] = C[:, :, 3], _quats(C)
+            held = ~np.isnan(C[:, 0, 0])
+            if held.any():
+                km = ks[held]
+                xyz[km, 2], q[km, 2] = C[held, :, 3], _quats(C[held])
                 kinds[km] = 2
-        data = [None] * n
+        blocks = {}
         for kind, children in enumerate((("tool",), ("tool", "sensor"), ("tool", "sensor", "marker"))):
             idx = np.flatnonzero(kinds == kind)
             if len(idx):
                 k = len(children)
-                for i, b in zip(idx, tf_messages(BASE_FRAME, children, stamps[idx, :k], xyz[idx, :k], q[idx, :k])):
-                    data[i] = b
-        self._add_all("/tf", stamps[:, 0].tolist(), data)
+                blocks[kind] = (idx, tf_messages(BASE_FRAME, children, stamps[idx, :k], xyz[idx, :k], q[idx, :k]))
+        row_in_block = np.zeros(n, dtype=int)
+        for idx, _ in blocks.values():
+            row_in_block[idx] = np.arange(len(idx))
+        starts = np.flatnonzero(np.r_[True, kinds[1:] != kinds[:-1]])
+        for a, b in zip(starts, np.r_[starts[1:], n]):
+            r = row_in_block[a]
+            self._add_block("/tf", stamps[a:b, 0], blocks[kinds[a]][1][r:r + b - a])
 
     def save(self, path) -> dict:
         """Finish the file and write it to ``path`` atomically; the message counts per topic."""
         from trainer.files.atomic import atomic_write_bytes
 
-        self._w.finish()
-        atomic_write_bytes(path, self._buf.getvalue())
-        self._buf = None
+        atomic_write_bytes(path, self._w.finish())
+        self._w = None
         return dict(self.counts)
 
 
@@ -255,7 +265,10 @@ class McapRunLog:
         self._rec = None
         self._encoded = 0     # telemetry rows handed to the file
         self._n_rec = 0       # recorder samples seen
-        self._poses = []      # (sample index, t, sensor rows, marker rows or None) at recording instants
+        # at each recording instant: the sample's index, t (s), the sensor's and the marker's pose
+        # rows [R | p] (12 floats each, NaN for no marker) — flat lists of numbers, which cost the
+        # loop least to keep and the garbage collector nothing to walk
+        self._pose_k, self._pose_t, self._pose_S, self._pose_C = [], [], [], []
         #: s of this process's wall-clock time spent on the MCAP (batches, finish; benchmarks/mcap.py)
         self.write_wall_s = 0.0
 
@@ -271,14 +284,14 @@ class McapRunLog:
         t0 = session.t
         f = self._file
         f.message("/robot_description", t0, {"data": robot_urdf(session.cfg.arm)})
-        q = np.array(_quats(BASE_TO_WORLD))
+        q = _quats(BASE_TO_WORLD)
         f.message("/tf_static", t0, tf_messages(WORLD_FRAME, (BASE_FRAME,), np.array([[_ns(t0)]]),
-                                                np.zeros((1, 1, 3)), q.reshape(1, 1, 4))[0])
+                                                np.zeros((1, 1, 3)), q.reshape(1, 1, 4))[0].tobytes())
         f.message("/safety", t0, {"t_s": t0, "state": "running", "stop_kind": None, "reason": None})
         f.log(t0, LOG_INFO, f"run started (preset {session.cfg.control.preset})")
         if self._program_path is not None:
             P = np.asarray(self._program_path, dtype=float)
-            f.poses("/program/path", t0, P[:, :3, 3], np.array(_quats(P)))
+            f.poses("/program/path", t0, P[:, :3, 3], _quats(P))
 
     def _on_row(self, row) -> None:
         """Telemetry subscriber: at a recording instant keep the sensor/marker pose rows; hand
@@ -288,7 +301,13 @@ class McapRunLog:
             self._n_rec = len(rec)
             s = self._session
             C = getattr(s.reference, "C", None) if s.true_marker else None  # playback: no marker
-            self._poses.append((self._n_rec - 1, row[0], s.true_sensor_rows(), None if C is None else C[:3].tolist()))
+            self._pose_k.append(self._n_rec - 1)
+            self._pose_t.append(row[0])
+            S, kept = s.true_sensor_rows(), self._pose_S
+            kept.extend(S[0])
+            kept.extend(S[1])
+            kept.extend(S[2])
+            self._pose_C.extend(_NO_MARKER if C is None else C[:3].ravel().tolist())
         if self._tel.total_rows - self._encoded >= _LAG_ROWS + _BATCH_ROWS:
             w0 = time.perf_counter()
             self._flush(self._tel.total_rows - _LAG_ROWS)
@@ -314,9 +333,11 @@ class McapRunLog:
         program = getattr(result, "program", None)
         if program is not None and len(program):
             tt, pos, quat = program_in_base(program)
-            f.tf(tt, pos, quat, self._poses)
+            f.tf(tt, pos, quat, (np.array(self._pose_k, dtype=int), np.array(self._pose_t, dtype=float),
+                                 np.array(self._pose_S, dtype=float).reshape(-1, 3, 4),
+                                 np.array(self._pose_C, dtype=float).reshape(-1, 3, 4)))
             f.poses("/executed/path" if self._program_path is not None else "/program/path", t_end, pos, quat)
-        self._poses = []
+        self._pose_k, self._pose_t, self._pose_S, self._pose_C = [], [], [], []
         stop = getattr(result, "stop", None)
         if stop is not None:
             f.message("/safety", stop.time_s, {"t_s": stop.time_s, "state": "protective-stop",
