@@ -104,6 +104,7 @@ COMMANDS = {
     "import": [_opt("--topic", ["/tr400/joint_trajectory", "/nope"]), _opt("--out", OUTPUTS)],
     "urdf": [_opt("--out", OUTPUTS), _opt("--scene", OUTPUTS)],
     "mcap-info": [_flag("--json")],
+    "completion": [],
     "film": [_opt("--executed", INPUTS), _opt("--frame", ["0,0,0,0,0,0", "abc", "nan,0,0,0,0,0"]), _opt("--png", OUTPUTS)],
     "sensor-table": [],
     "sweep-speed": [_opt("--operator", ["line", "nope"] + INPUTS), _num("--tol", ["0.5"]), _opt("--preset", PRESETS)],
@@ -113,7 +114,8 @@ COMMANDS = {
     "regress": [_opt("--junit", OUTPUTS), _opt("--json", OUTPUTS), _opt("--out-dir", OUTPUTS),
                 _opt("--only", ["s", "x"]), _opt("--tag", ["fast", "x"])],
 }
-POSITIONAL = {"playback": INPUTS, "recover": INPUTS, "export": INPUTS, "import": INPUTS, "mcap-info": INPUTS, "film": INPUTS, "analyze": ["5.3", "8.4", "9.9", ""], "regress": INPUTS}
+POSITIONAL = {"playback": INPUTS, "recover": INPUTS, "export": INPUTS, "import": INPUTS, "mcap-info": INPUTS, "film": INPUTS, "analyze": ["5.3", "8.4", "9.9", ""], "regress": INPUTS,
+              "completion": ["bash", "zsh", "fish", ""]}
 DURATION = {"record", "step", "demo", "sweep-speed", "sweep"}
 # what a command reads: positional and these flags
 INPUT_FLAGS = {"--operator", "--tool", "--scenario", "--executed"}
