@@ -26,7 +26,7 @@ def bash_script(tmp_path_factory):
     return path
 
 
-def _complete(script, *words):
+def _complete(script, *words, cwd=None):
     """COMPREPLY of the script's function for the command line ``tr400 words…`` (last word being typed)."""
     import shlex
 
@@ -34,7 +34,8 @@ def _complete(script, *words):
     cmd = (f"source {shlex.quote(str(script))}; COMP_WORDS=(tr400 {' '.join(shlex.quote(w) for w in words)}); "
            f"COMP_CWORD={len(words)}; COMP_LINE={shlex.quote(line)}; COMP_POINT={len(line)}; _shtab_tr400; "
            'printf "%s\\n" "${COMPREPLY[@]}"')
-    out = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, check=True, timeout=30).stdout
+    out = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, check=True, timeout=30,
+                         cwd=cwd).stdout
     return set(out.split())
 
 
@@ -54,6 +55,15 @@ def test_bash_completes_commands_flags_and_choices_as_the_parser_has_them(bash_s
     assert _complete(bash_script, "export", "prog.motion.json", "--format", "") == set(fmt.choices)
     record_flags = {s for a in sub["record"]._actions for s in a.option_strings if s.startswith("--m")}
     assert _complete(bash_script, "record", "--m") == record_flags and "--mcap" in record_flags
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+def test_bash_completes_file_names_where_a_command_takes_a_file(bash_script, tmp_path):
+    (tmp_path / "run.mcap").write_bytes(b"")
+    (tmp_path / "runs").mkdir()
+    assert _complete(bash_script, "mcap-info", "ru", cwd=tmp_path) == {"run.mcap", "runs"}
+    assert _complete(bash_script, "record", "--mcap", "run.", cwd=tmp_path) == {"run.mcap"}
+    assert _complete(bash_script, "demo", "--out-dir", "ru", cwd=tmp_path) == {"runs"}
 
 
 def test_zsh_script_names_every_subcommand_and_a_bad_shell_is_refused(capsys):
