@@ -27,12 +27,17 @@ Times are simulated time, ns from the run's start. The writer subscribes to the 
 telemetry (:attr:`Telemetry.subscribers`); in the loop it only counts rows and, at recording
 instants, keeps the sensor and marker pose rows. Rows go out in batches read back from the
 telemetry ring a little behind the loop, because playback measures ``path_err`` for a row after
-the row is committed (``Telemetry.set_column``). The file is built in memory and saved atomically.
+the row is committed (``Telemetry.set_column``). The file is built in memory by
+:class:`trainer.exchange.mcap_blocks.BlockMcapWriter` — a batch of messages of one layout is one
+numpy array of MCAP records, not a Python call per message — and saved atomically. Chunks are
+not compressed by default: the telemetry's doubles shrink by under a tenth with lz4, and the
+compression cost more of the loop than writing the bytes (``benchmarks/mcap.py --compression``).
 (A writer process of its own was tried: on this shared 2-core machine its start-up and the
 lack of a free core made the run slower, not faster.)
 """
 from __future__ import annotations
 
+import functools
 import json
 import time
 
@@ -95,6 +100,7 @@ TOPICS = {"/telemetry": TELEMETRY_TYPE, "/tf": TF_TYPE, "/tf_static": TF_TYPE, "
 ROS2_TYPES = (TELEMETRY_TYPE, TF_TYPE, POSES_TYPE)
 
 
+@functools.lru_cache(maxsize=None)
 def _msgdef(name: str) -> str:
     """The ros2msg text of a message type (its dependencies appended, as ROS 2 writes MCAP)."""
     if name == TELEMETRY_TYPE:
@@ -153,7 +159,7 @@ class McapFile:
     channels registered when first used (so a file lists only what the run has), messages added
     per kind, many at once where they have one layout; ``save`` writes it atomically."""
 
-    def __init__(self, compression: str = "lz4", name: str = "tr400"):
+    def __init__(self, compression: str = "none", name: str = "tr400"):
         from trainer.exchange.mcap_blocks import BlockMcapWriter
 
         self.name = name
@@ -254,7 +260,7 @@ class McapRunLog:
     desired tool path); for a record run the recorded program is written as the path instead.
     """
 
-    def __init__(self, path, program_path: np.ndarray | None = None, name: str = "tr400", compression: str = "lz4"):
+    def __init__(self, path, program_path: np.ndarray | None = None, name: str = "tr400", compression: str = "none"):
         self.path = str(path)
         self.name = name
         self._file = McapFile(compression, name)
@@ -287,6 +293,7 @@ class McapRunLog:
         q = _quats(BASE_TO_WORLD)
         f.message("/tf_static", t0, tf_messages(WORLD_FRAME, (BASE_FRAME,), np.array([[_ns(t0)]]),
                                                 np.zeros((1, 1, 3)), q.reshape(1, 1, 4))[0].tobytes())
+        _msgdef(POSES_TYPE)  # looked up now, not in the run's last moment (the paths are written at the end)
         f.message("/safety", t0, {"t_s": t0, "state": "running", "stop_kind": None, "reason": None})
         f.log(t0, LOG_INFO, f"run started (preset {session.cfg.control.preset})")
         if self._program_path is not None:
