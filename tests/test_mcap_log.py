@@ -1,6 +1,9 @@
 """A run written as MCAP (record --mcap) reads back with mcap's own reader: the channels, one
 telemetry message per row with the row's values, poses at the recording rate."""
 import json
+import shutil
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,7 +12,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from trainer.config import make_config
 from trainer.engine.telemetry import N_COLUMNS
-from trainer.exchange.mcap_log import TELEMETRY_FIELDS, McapRunLog
+from trainer.exchange.mcap_log import JSON_SCHEMAS, TELEMETRY_FIELDS, TOPICS, McapRunLog
 from trainer.record.operators import make_operator
 from trainer.record.run import record_run
 from trainer.cli import main
@@ -141,3 +144,72 @@ def test_playback_mcap_has_the_desired_and_executed_paths(tmp_path):
     np.testing.assert_array_equal(decoded[:, :N_COLUMNS], snap.data)
     tf = [ts.deserialize_cdr(m.data, "tf2_msgs/msg/TFMessage") for m in msgs["/tf"]]
     assert {tuple(x.child_frame_id for x in m.transforms) for m in tf} <= {("tool",), ("tool", "sensor")}
+
+
+def test_log_messages_are_valid_foxglove_logs(recorded):
+    import jsonschema
+
+    _, _, msgs, _ = recorded
+    schema = json.loads(msgs["/log"][0][0].data)
+    assert schema == JSON_SCHEMAS["foxglove.Log"]
+    jsonschema.Draft202012Validator.check_schema(schema)
+    for _, _, m in msgs["/log"]:
+        jsonschema.validate(json.loads(m.data), schema)
+    with pytest.raises(jsonschema.ValidationError):  # the schema does refuse what Foxglove would not show
+        jsonschema.validate({"timestamp": {"sec": 0, "nsec": 0}, "level": 7, "message": "", "name": "", "file": "",
+                             "line": 0}, schema)
+
+
+def test_the_foxglove_layout_names_only_channels_and_fields_the_file_has():
+    layout = json.loads((Path(__file__).parents[1] / "docs" / "foxglove_layout.json").read_text())
+    paths = [p["value"] for panel in layout["configById"].values() for p in panel.get("paths", [])]
+    topics = [panel[k] for panel in layout["configById"].values() for k in ("topicToRender", "topicPath") if k in panel]
+    topics += [t for panel in layout["configById"].values() for t in panel.get("topics", {})]
+    assert paths and all(p.split(".", 1)[0] == "/telemetry" and p.split(".", 1)[1] in TELEMETRY_FIELDS for p in paths)
+    assert topics and set(topics) <= set(TOPICS)
+
+
+_FOXGLOVE = Path(__file__).parent / "foxglove"
+
+
+def _read_as_foxglove(path, picks: str) -> dict:
+    """The file as Foxglove's own libraries read it (tests/foxglove/check_mcap.js)."""
+    if shutil.which("node") is None or not (_FOXGLOVE / "node_modules" / "@mcap" / "core").is_dir():
+        pytest.skip("Foxglove's readers are not installed (npm ci --prefix tests/foxglove)")
+    out = subprocess.run(["node", str(_FOXGLOVE / "check_mcap.js"), str(path), picks], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def test_foxglove_reads_the_file_with_its_own_libraries(recorded):
+    """@mcap/core's indexed reader (Foxglove's), @foxglove/rosmsg2-serialization for the CDR,
+    the official foxglove.Log schema from @foxglove/schemas."""
+    import jsonschema
+
+    res, _, msgs, path = recorded
+    k = len(msgs["/telemetry"]) // 2
+    fox = _read_as_foxglove(path, f"0,{k},-1")
+    topics = fox["topics"]
+    assert {t: v["count"] for t, v in topics.items()} == {t: len(m) for t, m in msgs.items()}
+    assert all(v["in_order"] for v in topics.values())
+    assert {t: (v["schema"], v["message_encoding"]) for t, v in topics.items()} == \
+        {t: (m[0][0].name, m[0][1].message_encoding) for t, m in msgs.items()}
+    snap = res.telemetry.snapshot()
+    picked = topics["/telemetry"]["messages"]
+    assert [m["index"] for m in picked] == [0, k, len(snap.data) - 1]
+    for m in picked:
+        assert list(m["decoded"]) == TELEMETRY_FIELDS
+        assert [m["decoded"][f] for f in TELEMETRY_FIELDS[:N_COLUMNS]] == snap.data[m["index"]].tolist()
+        assert int(m["log_time_ns"]) == int(round(snap.data[m["index"], 0] * 1e9))
+    last = topics["/tf"]["messages"][-1]
+    assert last["index"] == len(res.program) - 1
+    tool = last["decoded"]["transforms"][0]
+    assert tool["child_frame_id"] == "tool" and tool["header"]["frame_id"] == "tr400_base"
+    assert [tool["transform"]["translation"][a] for a in "xyz"] == res.program.position[-1].tolist()
+    path_msg = topics["/program/path"]["messages"][0]["decoded"]
+    assert len(path_msg["poses"]) == len(res.program)
+    log = fox["official_schemas"]["foxglove.Log"]
+    assert log["in_file"] == log["official"]
+    for m in topics["/log"]["messages"]:
+        jsonschema.validate(m["decoded"], log["official"])
