@@ -1,5 +1,8 @@
 """The window's run controls, menus and program library, driven by keys and clicks (offscreen)."""
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -58,6 +61,45 @@ def test_start_becomes_stop_and_space_pauses_escape_stops(window, qtbot):
     assert window.model.state == RunState.FINISHED and len(window.model.programs) == 2
 
 
+def test_holding_t_sprays_during_an_interactive_recording_and_is_recorded(window, qtbot):
+    from PySide6 import QtWidgets
+
+    rp, m = window.record_panel, window.model
+    window.activateWindow()
+    rp.operator.setFocus()
+    rp.operator.setCurrentText("interactive (pad)")  # chosen in the box, which would eat a T ...
+    qtbot.waitUntil(rp.pad.hasFocus, timeout=5000)    # ... so the pad takes the focus
+    qtbot.keyPress(QtWidgets.QApplication.focusWidget(), QtCore.Qt.Key_T)
+    assert rp.pad.spraying
+    qtbot.keyRelease(QtWidgets.QApplication.focusWidget(), QtCore.Qt.Key_T)
+    m.set_rate(math.inf)
+    assert window.start_record()
+    qtbot.waitUntil(lambda: m.state == RunState.RUNNING and m.session.t > 0.3, timeout=30000)
+    window.activateWindow()
+    qtbot.keyPress(window.centre_tabs, QtCore.Qt.Key_T)  # anywhere in the window, not only the pad
+    assert rp.pad.spraying
+    t_on = m.session.t
+    img = rp.pad.grab().toImage()  # the cursor is the spray colour now
+    assert any(img.pixelColor(x, y).red() > 200 and img.pixelColor(x, y).green() < 140
+               for x in range(0, img.width(), 2) for y in range(0, img.height(), 2))
+    qtbot.waitUntil(lambda: m.session.t > t_on + 0.4, timeout=30000)
+    qtbot.keyRelease(window.centre_tabs, QtCore.Qt.Key_T)
+    t_off = m.session.t
+    assert not rp.pad.spraying
+    qtbot.waitUntil(lambda: m.session.t > t_off + 0.3, timeout=30000)
+    rp.spray_button.click()  # the button latches the trigger on
+    assert rp.pad.spraying
+    t_latch = m.session.t
+    qtbot.waitUntil(lambda: m.session.t > t_latch + 0.2, timeout=30000)
+    m.stop()
+    prog = m.programs[-1].program
+    t, spray = np.asarray(prog.t) - prog.t[0], np.asarray(prog.spray)
+    edge = 0.05  # s: the samples next to a key event may fall either side of it
+    assert (spray[t < t_on - edge] == 0).all() and (spray[(t > t_on + edge) & (t < t_off - edge)] == 1).all()
+    assert (spray[(t > t_off + edge) & (t < t_latch - edge)] == 0).all() and (spray[t > t_latch + edge] == 1).all()
+    assert ((t > t_on + edge) & (t < t_off - edge)).sum() > 20
+
+
 def test_menus_hold_the_file_commands_and_help(window):
     menus = {m.title().replace("&", ""): m for m in (a.menu() for a in window.menuBar().actions()) if m}
     assert set(menus) >= {"File", "Run", "View", "Help"}
@@ -71,6 +113,9 @@ def test_menus_hold_the_file_commands_and_help(window):
     assert "Dessen" in about and "1988" in about and "0." in about  # the version and the dissertation
     keys = shortcuts_text(window)
     assert "Space" in keys and "Esc" in keys and "Ctrl+S" in keys
+    from ui.record_panel import PAD_KEYS
+
+    assert "T (hold)" in shortcuts_text(window, PAD_KEYS)  # the pad's trigger is in Help too
     assert not any("stall" in w.text().lower() for w in window.findChildren(type(window.status_time)))
 
 
@@ -149,8 +194,24 @@ def test_startup_draws_the_robot_first_then_opens_the_main_window(qtbot, tmp_pat
     qtbot.waitUntil(lambda: bool(got), timeout=60000)
     win = got[0]
     assert isinstance(win, MainWindow) and win.isVisible() and not start.isVisible()
+    assert win.record_panel.start.isEnabled()
+    # the gains are computed behind the shown window, and come in
+    assert "computing" in win.record_panel.gains.item(0, 0).text() or win.record_panel.gains.gains()
+    qtbot.waitUntil(lambda: len(win.record_panel.gains.gains()) == 5, timeout=60000)
+    assert "computing" not in win.record_panel.gains.toolTip()
     win.ask_unsaved = lambda n: "discard"
     win.close()
+
+
+def test_the_main_window_imports_no_planner_optimiser_opengl_or_simulation():
+    """What the window needs at start-up leaves toppra, scipy's optimisers, PyOpenGL and
+    PyBullet to load behind it (``ui.startup``)."""
+    code = ("import sys, ui.main_window; heavy = ('toppra', 'scipy.optimize', 'scipy.spatial', 'OpenGL.GL', "
+            "'pyqtgraph.opengl', 'pybullet', 'matplotlib'); print([m for m in heavy if m in sys.modules])")
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120,
+                       cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr[-2000:]
 
 
 def test_the_parameter_set_is_chosen_in_the_record_panel(window):
@@ -162,3 +223,30 @@ def test_the_parameter_set_is_chosen_in_the_record_panel(window):
     assert window.model.run.run_config().sim.dt == 0.0005  # the identified set's hardware timing
     box.setCurrentText("printed")
     assert window.model.run.params == "printed"
+
+
+def test_the_jog_panel_moves_the_idle_robot_within_its_limits_and_waits_during_runs(window, qtbot):
+    jp, m, arm = window.jog_panel, window.model, window.model.cfg.arm
+    jp.spins[0].setValue(30.0)
+    assert m.run.robot_theta[0] == pytest.approx(math.radians(30.0))
+    assert jp.sliders[0].value() == 300  # the slider follows the spin box
+    jp.spins[1].setValue(999.0)  # beyond the limit: the box stops at it
+    assert m.run.robot_theta[1] == pytest.approx(arm.theta_max[1])
+    assert "…" in jp.spins[1].toolTip() and f"{math.degrees(arm.theta_max[1]):.1f}°" in jp.spins[1].toolTip()
+    window.render()
+    scene = window.scene
+    want = scene.world_poses(scene.link_poses_from_theta(np.asarray(m.run.robot_theta)), None)
+    if window.view3d.kind == "software":  # the view draws the robot where it was jogged to
+        n = len(scene.robot_visuals)
+        np.testing.assert_allclose(np.array(window.view3d._poses[:n]), np.array(want[:n]), atol=1e-12)
+    m.set_rate(math.inf)
+    assert window.start_record()
+    qtbot.waitUntil(lambda: m.state == RunState.RUNNING, timeout=30000)
+    window.render()
+    assert not jp.isEnabled()  # no jogging while a run moves the robot
+    m.stop()
+    window.render()
+    assert jp.isEnabled() and jp.spins[0].value() == pytest.approx(math.degrees(m.run.robot_theta[0]), abs=0.06)
+    qtbot.mouseClick(jp.home, QtCore.Qt.LeftButton)
+    assert m.run.robot_theta == list(arm.home)
+    assert [s.value() for s in jp.spins] == pytest.approx([math.degrees(v) for v in arm.home], abs=0.06)
