@@ -16,6 +16,10 @@ def folder(tmp_path, monkeypatch):
     for n, name in ((2, "two"), (1, "one")):
         save_program(MotionProgram(t=np.arange(n) / 80.0, position=np.tile([0.0, 0.5, 1.3], (n, 1)),
                                    quaternion=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))), tmp_path / f"{name}.motion.json")
+    from trainer.record.operators import make_operator
+
+    hold = make_operator("hold")  # a reachable pose, held: the approach is most of its plan
+    save_program(MotionProgram.from_poses(np.arange(3) / 80.0, [hold.pose(0.0)] * 3), tmp_path / "hold.motion.json")
     (tmp_path / "far.csv").write_text("t,x,y,z,qx,qy,qz,qw\n0,5,5,5,0,0,0,1\n1,5,5,5.1,0,0,0,1\n")
     (tmp_path / "huge.csv").write_text("t,x,y,z,qx,qy,qz,qw\n0,1e308,0,0,0,0,0,1\n1,1e308,0,0,0,0,0,1\n")
     return tmp_path
@@ -48,6 +52,9 @@ REC = ["record", "--operator", "hold", "--duration", "0.1"]
     (["sweep", "--seed", "-1", "--grid", "duration=0.02"], 2, ["--seed must be >= 0"]),
     (["playback", "one.motion.json"], 3, ["one.motion.json", "1 sample(s)", "at least 2"]),
     (["playback", "two.motion.json", "--time-factor", "2"], 2, ["--time-factor 2", "--timing scaled"]),
+    (["playback", "hold.motion.json", "--velocity-scale", "1e-9"], 3, ["more than a week", "velocity_scale 1e-09"]),
+    (["playback", "hold.motion.json", "--timing", "scaled", "--time-factor", "1e12"], 3,
+     ["more than a week", "time_factor 1e+12"]),
 ])
 def test_bad_values_are_one_line_and_the_right_exit(folder, capsys, argv, code, words):
     got = main(argv)

@@ -23,6 +23,9 @@ from robot_models.tr400 import TR400Params
 from trainer.errors import ConfigError
 from trainer.params import AnalysisParams, ControlParams
 
+#: s: the longest run any command simulates or plays (a week); longer is a typo, not a study
+MAX_DURATION_S = 7 * 24 * 3600.0
+
 
 @dataclass
 class SimParams:

@@ -40,8 +40,7 @@ def check_args_outputs(args, outputs=(), inputs=()) -> None:
     check_outputs([*outputs, ("--report", report)], inputs, force=bool(getattr(args, "force", False)))
 
 
-#: s: the longest run any command simulates (a week); longer is a typo, not a study
-MAX_DURATION_S = 7 * 24 * 3600.0
+from trainer.config import MAX_DURATION_S  # noqa: E402  (the one limit, shared with playback plans)
 
 
 def check_duration(value, flag: str = "--duration", cfg=None) -> None:

@@ -26,7 +26,8 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from robot_models import tr400
 
-from trainer.errors import ConfigError
+from trainer.config import MAX_DURATION_S
+from trainer.errors import ConfigError, PlaybackError
 from trainer.playback import ik
 from trainer.playback.frames import ProgramFrames
 from trainer.playback.joint_path import JointPath, solve_joint_path, tool_error
@@ -206,7 +207,13 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str | None
         "timing": timing,
         "velocity_scale": velocity_scale,
     }
-    return PlaybackPlan(frames=frames, desired_poses=P, desired_marker_poses=marker, joint_path=jp,
+    plan = PlaybackPlan(frames=frames, desired_poses=P, desired_marker_poses=marker, joint_path=jp,
                         prepared=prep, trajectory=traj, limits=limits,
                         recorded_duration_s=program.duration, figures=figures, approach=appr,
                         desired_t=t)
+    total = plan.approach_s + plan.duration
+    if not total <= MAX_DURATION_S:  # e.g. velocity_scale 1e-9: it would simulate for decades
+        raise PlaybackError(f"the plan takes {total:.3g} s (approach {plan.approach_s:.3g} s, program "
+                            f"{plan.duration:.3g} s), more than a week ({MAX_DURATION_S:.0f} s): "
+                            f"velocity_scale {velocity_scale:g}, time_factor {time_factor:g}")
+    return plan
