@@ -123,13 +123,15 @@ def interval_length(p0, p1, a0, a1, params: PaintParams) -> np.ndarray:
     return np.maximum(step, turn)
 
 
+@jit
 def _groups(idx, length, s, substep: float) -> np.ndarray:
     """Group number of each sprayed interval ``idx`` (K,) with path ``length`` (K,), or −1 for one
     longer than ``substep`` (it is cut into sub-steps). Consecutive short intervals with the same
     trigger are grouped, from the first on, while their lengths sum to at most ``substep``."""
     gid = np.full(len(idx), -1, dtype=np.int64)
     g, acc, prev = -1, math.inf, -2
-    for m, (k, ell) in enumerate(zip(idx.tolist(), length.tolist())):
+    for m in range(len(idx)):
+        k, ell = idx[m], length[m]
         if ell > substep:
             acc = math.inf
             continue

@@ -123,19 +123,26 @@ def operator_coat(operator, t, params: PaintParams, spray=None) -> Coat:
     return coat_of_poses(t, poses, spray, params)
 
 
-def painted_area(reference: Coat) -> np.ndarray:
-    """Boolean (nv, nu): the cells where the reference coat is ≥ 50 % of its median over the
-    cells it reaches."""
+def painted_threshold(reference: Coat) -> float | None:
+    """m: 50 % of the reference coat's median over the cells it reaches (None if it reaches none)."""
     reached = reference.film[reference.film > 0]
-    if not len(reached):
+    return PAINTED_SHARE * float(np.median(reached)) if len(reached) else None
+
+
+def painted_area(reference: Coat, threshold: float | None = None) -> np.ndarray:
+    """Boolean (nv, nu): the cells where the reference coat is ≥ 50 % of its median over the
+    cells it reaches (``threshold``: that value, if already known)."""
+    threshold = painted_threshold(reference) if threshold is None else threshold
+    if threshold is None:
         return np.zeros(reference.film.shape, dtype=bool)
-    return reference.film >= PAINTED_SHARE * float(np.median(reached))
+    return reference.film >= threshold
 
 
 def film_figures(c: Coat, reference: Coat | None = None) -> dict:
     """The report figures of coat ``c`` over the painted area of ``reference`` (default ``c``)."""
     ref = c if reference is None else reference
-    area = painted_area(ref)
+    threshold = painted_threshold(ref)  # one median of the reference (the painted area's and coverage's)
+    area = painted_area(ref, threshold)
     out = {"spray_on_s": c.spray_on_s, "spray_flow_m3_s": c.params.flow,
            "transfer_efficiency": c.params.efficiency, "deposited_volume_m3": c.volume_m3,
            "film_mean_m": None, "film_std_m": None, "film_min_m": None, "film_max_m": None,
@@ -148,7 +155,6 @@ def film_figures(c: Coat, reference: Coat | None = None) -> dict:
         return out
     f = c.film[area]
     mean = float(f.mean())
-    threshold = PAINTED_SHARE * float(np.median(ref.film[ref.film > 0]))
     out.update({"film_mean_m": mean, "film_std_m": float(f.std()), "film_min_m": float(f.min()),
                 "film_max_m": float(f.max()),
                 "film_uniformity": 1.0 - float(f.std()) / mean if mean > 0 else None,
