@@ -200,7 +200,8 @@ def test_cli_never_crashes_nor_changes_an_input(argv):
                 assert after.get(name) == data, (argv, name, code, err)
         if argv[0] in HEAVY:
             assert wall < 30, (argv, wall)  # refused before any work
-        programs = {os.path.normpath(b) for a, b in zip(argv, argv[1:]) if a == "--out"}
+        writes_programs = argv[0] in ("record", "playback", "recover", "import", "demo")  # urdf, export: not programs
+        programs = {os.path.normpath(b) for a, b in zip(argv, argv[1:]) if a == "--out" and writes_programs}
         for name in after:
             written = name in programs or name.startswith("demo-")
             if written and name.endswith(".motion.json") and name not in before and code in (0, 4, 5):
