@@ -22,6 +22,16 @@ def test_the_recorders_program_loads_at_its_rate(tmp_path, rate):
     assert mf.rate_problem(res.program.t, rate) is None
 
 
+@pytest.mark.parametrize("rate,duration", [(80.0, 0.02), (900.0, 0.004), (666.0, 0.004), (80.0, 0.1)])
+def test_a_short_recording_saves_and_loads_at_its_rate(tmp_path, rate, duration):
+    # two samples 13 ms apart at 80 Hz (found by the CLI fuzz: 'record --duration 0.02' was refused
+    # by its own verified save and left in the journal)
+    res = record_run(make_config(), make_operator("hold"), duration=duration, rate_hz=rate)
+    path = tmp_path / "r.motion.json"
+    mf.save_program(res.program, path)
+    assert mf.load_program(path).sample_rate_hz == rate
+
+
 def test_a_csv_import_with_jittered_stamps_saves_a_file_that_loads(tmp_path):
     rng = np.random.default_rng(3)
     t = np.arange(200) / 50.0 + rng.uniform(-0.002, 0.002, 200)

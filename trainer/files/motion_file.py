@@ -398,8 +398,10 @@ def rate_problem(t: np.ndarray, rate: float) -> str | None:
     The nominal rate is 1 / median sample interval (:func:`estimate_rate`). A recording's
     intervals jitter around the period by up to one physics step (12 and 13 ms at 80 Hz on 1 ms
     steps; mostly 1 ms at 900 Hz): the declared period 1/rate is consistent if it lies between
-    the intervals' quartiles, or is the mean interval, each within :data:`RATE_SLACK`. A pause
-    does not change either for long; a single sample gives no rate (any is accepted).
+    the intervals' quartiles, or is the mean interval, each within :data:`RATE_SLACK` (the mean
+    also within the uncertainty of its span's ends, 2·q75/(N−1): a recording of two samples, 13 ms
+    apart at 80 Hz, is consistent). A pause does not change either for long; a single sample
+    gives no rate (any is accepted).
     """
     t = np.asarray(t, dtype=float)
     if len(t) < 2 or not (math.isfinite(rate) and rate > 0):
@@ -409,7 +411,11 @@ def rate_problem(t: np.ndarray, rate: float) -> str | None:
         period = 1.0 / rate
         q25, med, q75 = (float(v) for v in np.percentile(dt, [25, 50, 75]))
         mean = float(t[-1] - t[0]) / (len(t) - 1)
-        if q25 * (1 - RATE_SLACK) <= period <= q75 * (1 + RATE_SLACK) or abs(period - mean) <= RATE_SLACK * mean:
+        # the span's two ends each sit up to about an interval off the nominal grid (times on
+        # physics steps): the mean interval is known to 2·q75/(N−1), which a short program needs
+        span_slack = 2.0 * q75 / (len(t) - 1)
+        if (q25 * (1 - RATE_SLACK) <= period <= q75 * (1 + RATE_SLACK)
+                or abs(period - mean) <= RATE_SLACK * mean + span_slack):
             return None
         given = 1.0 / med if med > 0 else math.inf
     return (f"declares {rate:.6g} Hz, but the sample times give {given:.6g} Hz (1 / median interval of "
