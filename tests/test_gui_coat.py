@@ -30,8 +30,9 @@ def test_coat_tab_shows_the_recording_then_the_playback_and_its_difference(windo
     window.speed.setCurrentIndex(window.speed.count() - 1)  # max
     window.record_panel.operator.setCurrentText("zigzag")
     assert window.start_record()
-    qtbot.waitUntil(lambda: window.model.session is not None and window.model.session.t >= 1.5, timeout=90000)
-    assert tab.live_updates > 0 and tab.run_coat is not None and tab.run_coat.coat.film.max() > 0
+    qtbot.waitUntil(lambda: window.model.session is not None and window.model.session.t >= 1.5
+                    and tab.live_updates > 0, timeout=90000)  # the first live redraw waits for the kernel
+    assert tab.run_coat is not None and tab.run_coat.coat.film.max() > 0
     window.stop_action.trigger()
     program = window.model.library.current().program
     qtbot.waitUntil(lambda: tab.book.comparison(program) is not None and tab._shown is not None
@@ -60,7 +61,14 @@ def test_coat_tab_shows_the_recording_then_the_playback_and_its_difference(windo
     np.testing.assert_allclose(cmap.values, played.film * 1e6, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(exe.base_frame, plan.frames.B)
     # the live coat of the playback grew to the same film
-    np.testing.assert_allclose(tab.run_coat.coat.film, played.film, rtol=0, atol=1e-6)  # 1 µm of ~60: coat() groups short intervals per batch
+    # the live coat grew to the played coat: coat() groups short intervals per batch, and where
+    # the live batches end depends on the refresh timer (the load), so they differ cell by cell at
+    # the footprints' edges; over the painted cells the RMS difference stays a small share
+    live, ref = tab.run_coat.coat.film, played.film
+    painted = ref > 0.5 * np.median(ref[ref > 0])
+    rms = float(np.sqrt(np.mean((live[painted] - ref[painted]) ** 2)))
+    assert rms <= 0.05 * float(ref[painted].mean()), rms
+    assert abs(live.sum() - ref.sum()) <= 0.02 * ref.sum()
     cmap.buttons["difference"].click()  # one click
     assert cmap.view == "difference"
     want = Comparison(taught, played).difference_pct()
