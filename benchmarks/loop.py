@@ -72,6 +72,17 @@ class FloorLoop:
         self.pb.disconnect(self.c)
 
 
+def timed_run(s, sim_seconds: float) -> tuple[float, float]:
+    """Run session ``s`` ``sim_seconds`` further: (wall, CPU) µs per simulated ms (physics step)."""
+    t0, c0, n0 = time.perf_counter(), time.process_time(), s.steps
+    s.run(s.t + sim_seconds)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    if s.stop is not None:
+        raise RuntimeError(f"the benchmark run stopped: {s.stop.reason}")
+    n = s.steps - n0
+    return wall / n * 1e6, cpu / n * 1e6
+
+
 class FullLoop:
     """The record session on the zigzag, run in chunks (``subscribers``: telemetry callbacks)."""
 
@@ -94,15 +105,7 @@ class FullLoop:
         s.run(0.1)  # warm-up (fits, caches, compiled kernels)
 
     def run(self, sim_seconds: float) -> tuple[float, float]:
-        s = self.s
-        t0, c0 = time.perf_counter(), time.process_time()
-        steps0 = s.steps
-        s.run(s.t + sim_seconds)
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        if s.stop is not None:
-            raise RuntimeError(f"the benchmark run stopped: {s.stop.reason}")
-        n = s.steps - steps0
-        return wall / n * 1e6, cpu / n * 1e6
+        return timed_run(self.s, sim_seconds)
 
     def close(self) -> None:
         self.s.close()

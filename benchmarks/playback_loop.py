@@ -15,9 +15,8 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
 
-from benchmarks.loop import FloorLoop
+from benchmarks.loop import FloorLoop, timed_run
 
 
 class PlaybackLoop:
@@ -37,14 +36,7 @@ class PlaybackLoop:
 
     def run(self, sim_seconds: float) -> tuple[float, float]:
         """(wall, CPU) µs per simulated ms over ``sim_seconds``."""
-        s = self.s
-        t0, c0, n0 = time.perf_counter(), time.process_time(), s.steps
-        s.run(s.t + sim_seconds)
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        if s.stop is not None:
-            raise RuntimeError(f"the benchmark run stopped: {s.stop.reason}")
-        n = s.steps - n0
-        return wall / n * 1e6, cpu / n * 1e6
+        return timed_run(self.s, sim_seconds)
 
     def close(self) -> None:
         self.s.close()
