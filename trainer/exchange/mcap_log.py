@@ -141,11 +141,13 @@ def _stamp(t: float) -> dict:
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
 
-def _quats(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions (x, y, z, w) of rotations (..., 3, ≥3)."""
+def _quats(R: np.ndarray, valid: bool = False) -> np.ndarray:
+    """Unit quaternions (x, y, z, w) of rotations (..., 3, ≥3). ``valid``: the matrices are
+    rotations to rounding (forward kinematics, the operator's marker), so scipy's orthogonalising
+    check is skipped (it is nine tenths of the conversion's time and gives the same numbers)."""
     from scipy.spatial.transform import Rotation
 
-    return Rotation.from_matrix(np.asarray(R, dtype=float)[..., :3, :3]).as_quat()
+    return Rotation.from_matrix(np.asarray(R, dtype=float)[..., :3, :3], assume_valid=valid).as_quat()
 
 
 def telemetry_cdr(rows: np.ndarray) -> np.ndarray:
@@ -168,7 +170,10 @@ def program_in_base(program) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     B = np.asarray(program.base_frame, dtype=float)
     pos = np.asarray(program.position, dtype=float) @ B[:3, :3].T + B[:3, 3]
-    quat = (Rotation.from_matrix(B[:3, :3]) * Rotation.from_quat(program.quaternion)).as_quat()
+    q = Rotation.from_quat(program.quaternion)
+    # composing with the identity gives q's own numbers: skip scipy's composition, which costs
+    # more than the rest of the conversion (a recorded program's base frame is the identity)
+    quat = (q if np.array_equal(B[:3, :3], np.eye(3)) else Rotation.from_matrix(B[:3, :3]) * q).as_quat()
     return np.asarray(program.t, dtype=float), pos, quat
 
 
@@ -241,12 +246,12 @@ class McapFile:
         kinds = np.zeros(n, dtype=int)  # 0: tool; 1: tool, sensor; 2: tool, sensor, marker
         if len(ks):
             stamps[ks, 1] = stamps[ks, 2] = np.round(kt * 1e9).astype(np.int64)
-            xyz[ks, 1], q[ks, 1] = S[:, :, 3], _quats(S)
+            xyz[ks, 1], q[ks, 1] = S[:, :, 3], _quats(S, valid=True)
             kinds[ks] = 1
             held = ~np.isnan(C[:, 0, 0])
             if held.any():
                 km = ks[held]
-                xyz[km, 2], q[km, 2] = C[held, :, 3], _quats(C[held])
+                xyz[km, 2], q[km, 2] = C[held, :, 3], _quats(C[held], valid=True)
                 kinds[km] = 2
         blocks = {}
         for kind, children in enumerate((("tool",), ("tool", "sensor"), ("tool", "sensor", "marker"))):
