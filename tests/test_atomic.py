@@ -67,3 +67,15 @@ def test_a_refused_verification_leaves_the_old_file_and_no_temporary(tmp_path):
     with pytest.raises(ValueError):
         atomic_write_text(target, "new", verify=verify)
     assert target.read_text() == "old" and os.listdir(tmp_path) == ["p.txt"]
+
+
+def test_pieces_are_written_in_order_as_one_file(tmp_path):
+    import numpy as np
+
+    from trainer.files.atomic import atomic_write_bytes
+
+    target = tmp_path / "p.bin"
+    atomic_write_bytes(target, [b"ab", np.frombuffer(b"cde", np.uint8), memoryview(b"xfgx")[1:3]])
+    assert target.read_bytes() == b"abcdefg" and os.listdir(tmp_path) == ["p.bin"]
+    atomic_write_bytes(target, np.frombuffer(b"one array", np.uint8))  # a bytes-like alone is not split
+    assert target.read_bytes() == b"one array"

@@ -143,10 +143,12 @@ class BlockMcapWriter:
         self._chunk_bytes = 0
         self._index: dict[int, list] = {}
         self._chunk_t: list[tuple[int, int]] = []
+        self._crc = 0  # CRC-32 of the chunk's records so far
 
     def _put(self, b: bytes) -> None:
         self._chunk.append(b)
         self._chunk_bytes += len(b)
+        self._crc = zlib.crc32(b, self._crc)
 
     def _out(self, b: bytes) -> None:
         self._parts.append(b)
@@ -155,16 +157,21 @@ class BlockMcapWriter:
     def _close_chunk(self) -> None:
         if not self._index:  # schemas and channels only: they wait for the next chunk's messages
             return
-        raw = b"".join(self._chunk)
-        packed = self._compress(raw) if self._compress else raw
+        size = self._chunk_bytes
+        if self._compress:
+            packed = self._compress(b"".join(self._chunk))
+            pieces, packed_size = [packed], len(packed)
+        else:  # the records go out as they are, not joined into one copy first
+            pieces, packed_size = self._chunk, size
         t0, t1 = min(a for a, _ in self._chunk_t), max(b for _, b in self._chunk_t)
         # the Chunk record as mcap.records.Chunk writes it, its data not copied into a builder
         name = self._compression.encode()
-        head = struct.pack(f"<BQQQQII{len(name)}sQ", Opcode.CHUNK, 8 + 8 + 8 + 4 + 4 + len(name) + 8 + len(packed),
-                           t0, t1, len(raw), zlib.crc32(raw), len(name), name, len(packed))
+        head = struct.pack(f"<BQQQQII{len(name)}sQ", Opcode.CHUNK, 8 + 8 + 8 + 4 + 4 + len(name) + 8 + packed_size,
+                           t0, t1, size, self._crc, len(name), name, packed_size)
         start = self._pos
         self._out(head)
-        self._out(packed)
+        for b in pieces:
+            self._out(b)
         offsets, index_start = {}, self._pos
         for cid, pieces in self._index.items():
             times = np.concatenate([p[0] for p in pieces]).astype("<u8")
@@ -173,15 +180,20 @@ class BlockMcapWriter:
             offsets[cid] = self._pos
             self._out(struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + len(pairs), cid, len(pairs)) + pairs)
         self._chunk_indexes.append(ChunkIndex(
-            message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=len(head) + len(packed),
+            message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=len(head) + packed_size,
             message_index_offsets=offsets, message_index_length=self._pos - index_start,
-            compression=self._compression, compressed_size=len(packed), uncompressed_size=len(raw)))
+            compression=self._compression, compressed_size=packed_size, uncompressed_size=size))
         self._new_chunk()
 
     # --- the end ------------------------------------------------------------------------------
     def finish(self) -> bytes:
         """Close the last chunk, write the summary (schemas, channels, statistics, chunk indexes,
         summary offsets) and the footer; the whole file."""
+        return b"".join(self.finish_parts())
+
+    def finish_parts(self) -> list:
+        """:meth:`finish`, the file as a list of bytes-like pieces in order (the records as they
+        were built, not copied into one buffer: ``atomic_write_bytes`` writes them one by one)."""
         self._close_chunk()
         if self._chunk:  # channels that never got a message: in the data section, outside chunks
             for b in self._chunk:
@@ -212,6 +224,5 @@ class BlockMcapWriter:
         self._out(_record(Footer(summary_start=summary_start, summary_offset_start=summary_offset_start,
                                  summary_crc=crc)))
         self._out(MCAP0_MAGIC)
-        out = b"".join(self._parts)
-        self._parts = []
+        out, self._parts = self._parts, []
         return out

@@ -271,7 +271,7 @@ class McapFile:
         """Finish the file and write it to ``path`` atomically; the message counts per topic."""
         from trainer.files.atomic import atomic_write_bytes
 
-        atomic_write_bytes(path, self._w.finish())
+        atomic_write_bytes(path, self._w.finish_parts())
         self._w = None
         return dict(self.counts)
 

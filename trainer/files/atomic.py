@@ -23,16 +23,18 @@ def tmp_name(name: str) -> str:
     return f".{name}.{TMP_MARKER}-{os.getpid()}-{secrets.token_hex(4)}.tmp"
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes, verify=None) -> None:
-    """Write ``data`` to ``path`` atomically. ``verify(tmp_path)``, if given, is called on the
-    complete, fsynced temporary file *before* it replaces ``path`` (it raises to refuse)."""
+def atomic_write_bytes(path: str | os.PathLike, data, verify=None) -> None:
+    """Write ``data`` (bytes-like, or a list or tuple of bytes-like pieces written one after the
+    other) to ``path`` atomically. ``verify(tmp_path)``, if given, is called on the complete,
+    fsynced temporary file *before* it replaces ``path`` (it raises to refuse)."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     tmp = folder / tmp_name(path.name)
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # mode: an ordinary file (umask applies)
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            for piece in data if isinstance(data, (list, tuple)) else (data,):
+                fh.write(piece)
             fh.flush()
             os.fsync(fh.fileno())
         if verify is not None:
