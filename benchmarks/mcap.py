@@ -49,8 +49,9 @@ def measure(seconds: float, chunk: float, repeat: int, compression: str = "none"
                     out["mcap_us"].append(b[0])
                 to_s = chunk * 1e3 * 1e-6  # µs per simulated ms, summed over chunks → s
                 plain_wall, plain_cpu = sums["plain"][0] * to_s, sums["plain"][1] * to_s
+                res = logged.s.result()  # the run's result, which the run makes with or without the MCAP
                 t0, c0 = time.perf_counter(), time.process_time()
-                log.finish(logged.s.result())
+                log.finish(res)
                 out["finish"].append((time.perf_counter() - t0) / plain_wall)
                 out["finish_cpu"].append((time.process_time() - c0) / plain_cpu)
                 out["ratio"].append(sums["mcap"][0] / sums["plain"][0])

@@ -129,7 +129,7 @@ def _msgdef(name: str) -> str:
 
 
 LOG_INFO, LOG_ERROR = 2, 4
-_NO_MARKER = [float("nan")] * 12
+_NO_MARKER = np.full((4, 4), np.nan).tobytes()
 
 
 def _ns(t: float) -> int:
@@ -293,10 +293,9 @@ class McapRunLog:
         self._tel = None
         self._rec = None
         self._encoded = 0     # telemetry rows handed to the file
-        self._n_rec = 0       # recorder samples seen
-        # at each recording instant: the sample's index, t (s), the sensor's and the marker's pose
-        # rows [R | p] (12 floats each, NaN for no marker) — flat lists of numbers, which cost the
-        # loop least to keep and the garbage collector nothing to walk
+        # at each recording instant: the sample's index, t (s), the sensor's pose rows [R | p] (12
+        # floats) and the marker's pose (4×4 float64 as bytes; NaN for no marker) — flat lists of
+        # numbers and bytes, which cost the loop least to keep and the garbage collector nothing to walk
         self._pose_k, self._pose_t, self._pose_S, self._pose_C = [], [], [], []
         #: s of this process's wall-clock time spent on the MCAP (batches, finish; benchmarks/mcap.py)
         self.write_wall_s = 0.0
@@ -309,7 +308,7 @@ class McapRunLog:
         self._session = session
         self._tel = session.telemetry
         self._rec = session.recorder
-        session.telemetry.subscribers.append(self._on_row)
+        session.telemetry.subscribers.append(self._row_subscriber())
         t0 = session.t
         f = self._file
         f.message("/robot_description", t0, {"data": robot_urdf(session.cfg.arm)})
@@ -323,25 +322,40 @@ class McapRunLog:
             P = np.asarray(self._program_path, dtype=float)
             f.poses("/program/path", t0, P[:, :3, 3], _quats(P))
 
-    def _on_row(self, row) -> None:
-        """Telemetry subscriber: at a recording instant keep the sensor/marker pose rows; hand
-        the rows that are final over in batches."""
-        rec = self._rec
-        if rec is not None and len(rec) != self._n_rec:
-            self._n_rec = len(rec)
-            s = self._session
-            C = getattr(s.reference, "C", None) if s.true_marker else None  # playback: no marker
-            self._pose_k.append(self._n_rec - 1)
-            self._pose_t.append(row[0])
-            S, kept = s.true_sensor_rows(), self._pose_S
-            kept.extend(S[0])
-            kept.extend(S[1])
-            kept.extend(S[2])
-            self._pose_C.extend(_NO_MARKER if C is None else C[:3].ravel().tolist())
-        if self._tel.total_rows - self._encoded >= _LAG_ROWS + _BATCH_ROWS:
-            w0 = time.perf_counter()
-            self._flush(self._tel.total_rows - _LAG_ROWS)
-            self.write_wall_s += time.perf_counter() - w0
+    def _row_subscriber(self):
+        """The telemetry subscriber, called with every row: at a recording instant it keeps the
+        sample's index and time and the sensor's and marker's poses; every ``_BATCH_ROWS`` rows it
+        hands the rows that are final over to the file. A closure over what it needs, since it
+        runs every control period: what the loop pays for the MCAP is mostly this call."""
+        rec, s = self._rec, self._session
+        batch_due = self._encoded + _LAG_ROWS + _BATCH_ROWS - self._tel.total_rows  # rows until a batch
+        n_rec = 0 if rec is None else len(rec)  # recorder samples seen
+        keep_k, keep_t, keep_S, keep_C = (self._pose_k.append, self._pose_t.append, self._pose_S.extend,
+                                         self._pose_C.append)
+        ref, marker = s.reference, s.true_marker  # playback has no marker
+        sensor_rows = s.true_sensor_rows
+        clock = time.perf_counter
+
+        def on_row(row):
+            nonlocal n_rec, batch_due
+            if rec is not None and len(rec) != n_rec:
+                n_rec = len(rec)
+                keep_k(n_rec - 1)
+                keep_t(row[0])
+                S = sensor_rows()
+                keep_S(S[0])
+                keep_S(S[1])
+                keep_S(S[2])
+                C = getattr(ref, "C", None) if marker else None
+                keep_C(_NO_MARKER if C is None else C.tobytes())  # its 16 float64, C order
+            batch_due -= 1
+            if batch_due <= 0:
+                w0 = clock()
+                self._flush(self._tel.total_rows - _LAG_ROWS)
+                self.write_wall_s += clock() - w0
+                batch_due = _BATCH_ROWS
+
+        return on_row
 
     def _flush(self, upto: int) -> None:
         tel = self._tel
@@ -352,6 +366,13 @@ class McapRunLog:
                 raise RuntimeError("telemetry rows left the ring before they were written to the MCAP")
             self._file.telemetry(tel.snapshot(last=behind).data[:n])
             self._encoded = upto
+
+    def _marker_rows(self) -> np.ndarray:
+        """The kept marker poses as (m, 3, 4) rows [R | p]."""
+        raw = b"".join(self._pose_C)
+        if len(raw) != 128 * len(self._pose_C):
+            raise RuntimeError("the reference's marker pose C was not a 4×4 float64 array")
+        return np.frombuffer(raw, dtype=float).reshape(-1, 4, 4)[:, :3]
 
     def finish(self, result) -> None:
         """Write the rest (rows, tool poses, paths, the stop) and save the file atomically."""
@@ -365,7 +386,7 @@ class McapRunLog:
             tt, pos, quat = program_in_base(program)
             f.tf(tt, pos, quat, (np.array(self._pose_k, dtype=int), np.array(self._pose_t, dtype=float),
                                  np.array(self._pose_S, dtype=float).reshape(-1, 3, 4),
-                                 np.array(self._pose_C, dtype=float).reshape(-1, 3, 4)))
+                                 self._marker_rows()))
             f.poses("/executed/path" if self._program_path is not None else "/program/path", t_end, pos, quat)
         self._pose_k, self._pose_t, self._pose_S, self._pose_C = [], [], [], []
         stop = getattr(result, "stop", None)
