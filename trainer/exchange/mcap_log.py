@@ -329,25 +329,29 @@ class McapRunLog:
         runs every control period: what the loop pays for the MCAP is mostly this call."""
         rec, s = self._rec, self._session
         batch_due = self._encoded + _LAG_ROWS + _BATCH_ROWS - self._tel.total_rows  # rows until a batch
-        n_rec = 0 if rec is None else len(rec)  # recorder samples seen
+        # a sample moves the recorder's next recording time on (the session watches it the same way)
+        next_t = None if rec is None else rec.next_t
         keep_k, keep_t, keep_S, keep_C = (self._pose_k.append, self._pose_t.append, self._pose_S.extend,
                                          self._pose_C.append)
         ref, marker = s.reference, s.true_marker  # playback has no marker
         sensor_rows = s.true_sensor_rows
         clock = time.perf_counter
 
+        def keep_poses(row):
+            keep_k(len(rec) - 1)
+            keep_t(row[0])
+            S = sensor_rows()
+            keep_S(S[0])
+            keep_S(S[1])
+            keep_S(S[2])
+            C = getattr(ref, "C", None) if marker else None
+            keep_C(_NO_MARKER if C is None else C.tobytes())  # its 16 float64, C order
+
         def on_row(row):
-            nonlocal n_rec, batch_due
-            if rec is not None and len(rec) != n_rec:
-                n_rec = len(rec)
-                keep_k(n_rec - 1)
-                keep_t(row[0])
-                S = sensor_rows()
-                keep_S(S[0])
-                keep_S(S[1])
-                keep_S(S[2])
-                C = getattr(ref, "C", None) if marker else None
-                keep_C(_NO_MARKER if C is None else C.tobytes())  # its 16 float64, C order
+            nonlocal next_t, batch_due
+            if rec is not None and rec.next_t != next_t:
+                next_t = rec.next_t
+                keep_poses(row)
             batch_due -= 1
             if batch_due <= 0:
                 w0 = clock()
