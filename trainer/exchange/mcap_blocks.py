@@ -63,12 +63,18 @@ def _compressor(compression: str):
 class BlockMcapWriter:
     """An MCAP file built in memory: ``register_schema``/``register_channel`` as in ``mcap``'s
     writer, messages by ``add_block`` (many of one size) or ``add_message`` (one), ``finish()``
-    returns the file's bytes. Chunks close once they hold ``chunk_size`` bytes of records."""
+    returns the file's bytes. Chunks close once they hold ``chunk_size`` bytes of records.
+
+    The open chunk's records are built in one buffer that is reused for the next chunk: fresh
+    memory costs a page fault per 4 KiB, which on this machine costs more than building the
+    records. ``stream_to(sink)`` hands every finished part of the file (closed chunks with their
+    indexes) to ``sink`` (e.g. a file's ``write``) as it is made, instead of keeping it."""
 
     def __init__(self, compression: str = "lz4", chunk_size: int = 1 << 20, profile: str = "",
                  library: str = "tr400-trainer"):
         self._compression, self._compress = _compressor(compression)
         self.chunk_size = int(chunk_size)
+        self._sink = None
         self._parts = [MCAP0_MAGIC, _record(Header(profile=profile, library=library))]
         self._pos = sum(map(len, self._parts))
         self._schemas: dict[int, Schema] = {}
@@ -77,7 +83,16 @@ class BlockMcapWriter:
         self._counts: dict[int, int] = {}
         self._t_min = self._t_max = None
         self._chunk_indexes: list[ChunkIndex] = []
+        self._buf = np.empty(self.chunk_size + (64 << 10), dtype=np.uint8)  # the open chunk's records
         self._new_chunk()
+
+    def stream_to(self, sink) -> None:
+        """From now on pass each finished part of the file to ``sink(bytes_like)`` (which must
+        have consumed it when it returns), the parts made so far first."""
+        self._sink = sink
+        for b in self._parts:
+            sink(b)
+        self._parts = []
 
     # --- what goes in -------------------------------------------------------------------------
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
@@ -97,7 +112,7 @@ class BlockMcapWriter:
     def add_message(self, channel_id: int, log_time: int, data: bytes) -> None:
         """One message (publish time = log time; sequence counts the channel's messages)."""
         self.add_block(channel_id, np.array([log_time], dtype=np.int64),
-                       np.frombuffer(bytes(data), dtype=np.uint8)[None, :])
+                       np.frombuffer(data, dtype=np.uint8)[None, :])
 
     def add_block(self, channel_id: int, log_times, data: np.ndarray) -> None:
         """Messages ``data[i]`` (a (n, w) ``uint8`` array: n messages of w bytes) at ``log_times``
@@ -112,15 +127,8 @@ class BlockMcapWriter:
         if np.any(t < 0):
             raise ValueError("MCAP log times must be >= 0 ns")
         size = _HEAD_BYTES + w
-        rec = np.empty(n, dtype=_message_dtype(w))
-        rec["opcode"] = Opcode.MESSAGE
-        rec["length"] = _MESSAGE_BODY + w
-        rec["channel_id"] = channel_id
+        dtype = _message_dtype(w)
         seq0 = self._seq[channel_id]
-        rec["sequence"] = (seq0 + np.arange(n, dtype=np.int64)) % (1 << 32)
-        rec["log_time"] = rec["publish_time"] = t
-        rec["data"] = data
-        rec = rec.view(np.uint8)  # the records, back to back
         self._seq[channel_id] = seq0 + n
         self._counts[channel_id] = self._counts.get(channel_id, 0) + n
         lo, hi = int(t.min()), int(t.max())
@@ -129,49 +137,76 @@ class BlockMcapWriter:
         i = 0
         while i < n:  # fill the open chunk up to its size, close it, go on in a new one
             k = min(n - i, max(1, (self.chunk_size - self._chunk_bytes + size - 1) // size))
-            off = self._chunk_bytes + size * np.arange(k, dtype=np.int64)
-            self._index.setdefault(channel_id, []).append((t[i:i + k], off))
+            at = self._chunk_bytes
+            raw = self._reserve(k * size)
+            rec = raw.view(dtype)  # the k records, back to back, in the chunk's buffer
+            rec["opcode"] = Opcode.MESSAGE
+            rec["length"] = _MESSAGE_BODY + w
+            rec["channel_id"] = channel_id
+            rec["sequence"] = (seq0 + i + np.arange(k, dtype=np.int64)) % (1 << 32)
+            rec["log_time"] = rec["publish_time"] = t[i:i + k]
+            rec["data"] = data[i:i + k]
+            self._crc = zlib.crc32(raw, self._crc)
+            self._index.setdefault(channel_id, []).append((t[i:i + k], at + size * np.arange(k, dtype=np.int64)))
             self._chunk_t.append((int(t[i:i + k].min()), int(t[i:i + k].max())))
-            self._put(rec[i * size:(i + k) * size])  # a view: bytes-like, len() its size
             i += k
             if self._chunk_bytes >= self.chunk_size:
                 self._close_chunk()
 
     # --- chunks -------------------------------------------------------------------------------
     def _new_chunk(self) -> None:
-        self._chunk: list[bytes] = []
         self._chunk_bytes = 0
         self._index: dict[int, list] = {}
         self._chunk_t: list[tuple[int, int]] = []
         self._crc = 0  # CRC-32 of the chunk's records so far
 
-    def _put(self, b: bytes) -> None:
-        self._chunk.append(b)
-        self._chunk_bytes += len(b)
-        self._crc = zlib.crc32(b, self._crc)
+    def _reserve(self, nbytes: int) -> np.ndarray:
+        """The next ``nbytes`` of the open chunk's buffer (grown when a record does not fit)."""
+        at, end = self._chunk_bytes, self._chunk_bytes + nbytes
+        if end > len(self._buf):
+            grown = np.empty(max(end, 2 * len(self._buf)), dtype=np.uint8)
+            grown[:at] = self._buf[:at]
+            self._buf = grown
+        self._chunk_bytes = end
+        return self._buf[at:end]
 
-    def _out(self, b: bytes) -> None:
-        self._parts.append(b)
+    def _put(self, b: bytes) -> None:
+        raw = self._reserve(len(b))
+        raw[:] = np.frombuffer(b, dtype=np.uint8)
+        self._crc = zlib.crc32(raw, self._crc)
+
+    def _out(self, b) -> None:
+        """A finished part of the file: to the sink, else kept (``b`` must not change after)."""
+        if self._sink is not None:
+            self._sink(b)
+        else:
+            self._parts.append(b)
         self._pos += len(b)
+
+    def _records_out(self) -> None:
+        """The open chunk's records as they are (outside a chunk), and the buffer emptied."""
+        self._out(self._chunk_data())
+        self._new_chunk()
+
+    def _chunk_data(self):
+        """The open chunk's records: a view of the buffer when streaming (the sink has consumed
+        it before the buffer is reused), else a copy."""
+        view = self._buf[:self._chunk_bytes]
+        return view if self._sink is not None else view.tobytes()
 
     def _close_chunk(self) -> None:
         if not self._index:  # schemas and channels only: they wait for the next chunk's messages
             return
         size = self._chunk_bytes
-        if self._compress:
-            packed = self._compress(b"".join(self._chunk))
-            pieces, packed_size = [packed], len(packed)
-        else:  # the records go out as they are, not joined into one copy first
-            pieces, packed_size = self._chunk, size
+        packed = self._compress(self._buf[:size]) if self._compress else self._chunk_data()
         t0, t1 = min(a for a, _ in self._chunk_t), max(b for _, b in self._chunk_t)
         # the Chunk record as mcap.records.Chunk writes it, its data not copied into a builder
         name = self._compression.encode()
-        head = struct.pack(f"<BQQQQII{len(name)}sQ", Opcode.CHUNK, 8 + 8 + 8 + 4 + 4 + len(name) + 8 + packed_size,
-                           t0, t1, size, self._crc, len(name), name, packed_size)
+        head = struct.pack(f"<BQQQQII{len(name)}sQ", Opcode.CHUNK, 8 + 8 + 8 + 4 + 4 + len(name) + 8 + len(packed),
+                           t0, t1, size, self._crc, len(name), name, len(packed))
         start = self._pos
         self._out(head)
-        for b in pieces:
-            self._out(b)
+        self._out(packed)
         offsets, index_start = {}, self._pos
         for cid, pieces in self._index.items():
             times = np.concatenate([p[0] for p in pieces]).astype("<u8")
@@ -180,10 +215,12 @@ class BlockMcapWriter:
             offsets[cid] = self._pos
             self._out(struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + len(pairs), cid, len(pairs)) + pairs)
         self._chunk_indexes.append(ChunkIndex(
-            message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=len(head) + packed_size,
+            message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=len(head) + len(packed),
             message_index_offsets=offsets, message_index_length=self._pos - index_start,
-            compression=self._compression, compressed_size=packed_size, uncompressed_size=size))
+            compression=self._compression, compressed_size=len(packed), uncompressed_size=size))
         self._new_chunk()
+        if len(self._buf) > 2 * self.chunk_size:  # grown for one large record: back to its size
+            self._buf = np.empty(self.chunk_size + (64 << 10), dtype=np.uint8)
 
     # --- the end ------------------------------------------------------------------------------
     def finish(self) -> bytes:
@@ -192,13 +229,12 @@ class BlockMcapWriter:
         return b"".join(self.finish_parts())
 
     def finish_parts(self) -> list:
-        """:meth:`finish`, the file as a list of bytes-like pieces in order (the records as they
-        were built, not copied into one buffer: ``atomic_write_bytes`` writes them one by one)."""
+        """:meth:`finish`, the file as a list of bytes-like pieces in order, not joined into one
+        copy (``atomic_write_bytes`` writes them one by one); when streaming, the rest of the
+        file goes to the sink and the list is empty."""
         self._close_chunk()
-        if self._chunk:  # channels that never got a message: in the data section, outside chunks
-            for b in self._chunk:
-                self._out(b)
-            self._new_chunk()
+        if self._chunk_bytes:  # channels that never got a message: in the data section, outside chunks
+            self._records_out()
         self._out(_record(DataEnd(data_section_crc=0)))
         summary_start = self._pos
         stats = Statistics(
