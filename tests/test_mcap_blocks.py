@@ -22,9 +22,11 @@ def _messages(rng):
     return [("/a", ta, a), ("/b", np.array([5]), np.frombuffer(b"{\"k\": 1}", np.uint8)[None, :]), ("/b", tb, b)]
 
 
-def _write_both(compression, chunk_size):
+def _write_both(compression, chunk_size, stream=None):
     rng = np.random.default_rng(3)
     ours = BlockMcapWriter(compression=compression, chunk_size=chunk_size)
+    if stream is not None:
+        ours.stream_to(stream.write)
     theirs_buf = io.BytesIO()
     theirs = Writer(theirs_buf, chunk_size=chunk_size, compression=CompressionType[compression.upper()])
     theirs.start(profile="", library="tr400-trainer")
@@ -41,7 +43,8 @@ def _write_both(compression, chunk_size):
                                sequence=k, data=row.tobytes())
             seq[topic] = k + 1
     theirs.finish()
-    return ours.finish(), theirs_buf.getvalue()
+    data = ours.finish()
+    return data if stream is None else stream.getvalue() + data, theirs_buf.getvalue()
 
 
 def _record_at(data, offset):
@@ -101,3 +104,22 @@ def test_block_writer_refuses_mismatched_times():
         w.add_block(cid, [1, 2], np.zeros((3, 4), np.uint8))
     with pytest.raises(ValueError, match="compression"):
         BlockMcapWriter(compression="gzip")
+
+
+@pytest.mark.parametrize("compression", ["none", "lz4"])
+def test_a_file_streamed_as_it_is_made_is_the_one_built_in_memory(compression):
+    streamed = io.BytesIO()
+    in_memory, _ = _write_both(compression, chunk_size=4096)
+    assert _write_both(compression, chunk_size=4096, stream=streamed)[0] == in_memory
+    assert len(streamed.getvalue()) == len(in_memory) > 3 * 4096  # all of it went to the sink
+
+
+def test_a_record_larger_than_a_chunk_gets_a_chunk_of_its_own():
+    w = BlockMcapWriter(compression="none", chunk_size=1024)
+    cid = w.register_channel("/x", "cdr", w.register_schema("s", "jsonschema", b"{}"))
+    big = np.arange(200_000, dtype=np.uint32).view(np.uint8)[None, :]  # 800 kB, beyond the buffer's slack
+    w.add_block(cid, [1, 1, 1], np.zeros((3, 10), np.uint8))
+    w.add_block(cid, [2], big)
+    w.add_block(cid, [3], np.ones((1, 10), np.uint8))
+    msgs, summary = _read(w.finish(), SeekingReader)
+    assert [m[4] for m in msgs] == [bytes(10)] * 3 + [big.tobytes(), bytes([1] * 10)]

@@ -213,3 +213,30 @@ def test_foxglove_reads_the_file_with_its_own_libraries(recorded):
     assert log["in_file"] == log["official"]
     for m in topics["/log"]["messages"]:
         jsonschema.validate(m["decoded"], log["official"])
+
+
+def test_the_file_appears_only_when_the_run_is_written_and_an_abandoned_one_leaves_nothing(tmp_path):
+    import gc
+
+    from trainer.record.run import build_record_session
+
+    path = tmp_path / "run.mcap"
+    for finished in (True, False):
+        s = build_record_session(make_config(), make_operator("circle"))
+        log = McapRunLog(path)
+        log.attach(s)
+        try:
+            s.run(0.5)
+            # while the run goes on the file is being written beside its name, not at it
+            assert not path.exists() and len(list(tmp_path.glob(".run.mcap.tr400-*.tmp"))) == 1
+            if finished:
+                log.finish(s.result())
+        finally:
+            s.close()
+        if finished:
+            assert [p.name for p in tmp_path.iterdir()] == ["run.mcap"]
+            assert len(_read(path)["/telemetry"]) == s.telemetry.total_rows
+            path.unlink()
+    del log, s  # the run given up: its session and its log dropped
+    gc.collect()
+    assert list(tmp_path.iterdir()) == []

@@ -40,6 +40,7 @@ from __future__ import annotations
 import functools
 import json
 import time
+import weakref
 
 import numpy as np
 
@@ -187,6 +188,8 @@ class McapFile:
 
         self.name = name
         self._w = BlockMcapWriter(compression=compression, library="tr400-trainer")
+        self._atomic = None       # the file being written, when streaming (stream_to)
+        self._write_error = None  # an OSError of a write while streaming, raised by save
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self.counts: dict[str, int] = {}
@@ -267,12 +270,41 @@ class McapFile:
             r = row_in_block[a]
             self._add_block("/tf", stamps[a:b, 0], blocks[kinds[a]][1][r:r + b - a])
 
+    def stream_to(self, path) -> None:
+        """Write the file to ``path`` as it is made: the finished chunks go to a temporary file
+        beside it (:class:`trainer.files.atomic.AtomicFile`) at once, not kept in memory; ``save``
+        writes the rest and puts the file in place. A write that fails (a full disk) does not
+        stop the run: ``save`` raises it."""
+        from trainer.files.atomic import AtomicFile
+
+        self._atomic = AtomicFile(path)
+        self._w.stream_to(self._write)
+
+    def _write(self, b) -> None:
+        if self._write_error is None:
+            try:
+                self._atomic.write(b)
+            except OSError as exc:
+                self._write_error = exc
+
+    def discard(self) -> None:
+        """Give up a file being streamed: its temporary file is removed (nothing once saved)."""
+        if self._atomic is not None:
+            self._atomic.discard()
+
     def save(self, path) -> dict:
         """Finish the file and write it to ``path`` atomically; the message counts per topic."""
         from trainer.files.atomic import atomic_write_bytes
 
-        atomic_write_bytes(path, self._w.finish_parts())
+        parts = self._w.finish_parts()
         self._w = None
+        if self._atomic is None:
+            atomic_write_bytes(path, parts)
+        else:
+            if self._write_error is not None:
+                self.discard()
+                raise self._write_error
+            self._atomic.commit()
         return dict(self.counts)
 
 
@@ -308,6 +340,8 @@ class McapRunLog:
         self._session = session
         self._tel = session.telemetry
         self._rec = session.recorder
+        self._file.stream_to(self.path)
+        weakref.finalize(self, self._file.discard)  # a run that never finishes leaves no temporary file
         session.telemetry.subscribers.append(self._row_subscriber())
         t0 = session.t
         f = self._file

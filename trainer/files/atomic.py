@@ -23,31 +23,64 @@ def tmp_name(name: str) -> str:
     return f".{name}.{TMP_MARKER}-{os.getpid()}-{secrets.token_hex(4)}.tmp"
 
 
+class AtomicFile:
+    """A file written piece by piece that appears at ``path`` only when complete: ``write`` puts
+    the pieces in a temporary file beside it (named by :func:`tmp_name`), ``commit(verify)``
+    fsyncs it, lets ``verify(tmp_path)`` refuse it, renames it over ``path`` and fsyncs the
+    folder; ``discard()`` (also on any error in ``commit``) removes it. For a file written while
+    it is being made (the MCAP log of a run), so that it is not held in memory to the end."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        self.folder = self.path.parent if str(self.path.parent) else Path(".")
+        self.tmp = self.folder / tmp_name(self.path.name)
+        fd = os.open(self.tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # an ordinary file (umask applies)
+        self._fh = os.fdopen(fd, "wb")
+        self.done = False
+
+    def write(self, data) -> None:
+        """Append ``data`` (bytes-like)."""
+        self._fh.write(data)
+
+    def commit(self, verify=None) -> None:
+        try:
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+            self._fh.close()
+            if verify is not None:
+                verify(self.tmp)
+            os.replace(self.tmp, self.path)
+        except BaseException:
+            self.discard()
+            raise
+        self.done = True
+        _remove_stale_tmp(self.folder, self.path.name)
+        fsync_dir(self.folder)  # make the rename itself durable
+
+    def discard(self) -> None:
+        """Remove the temporary file (nothing, once committed)."""
+        if self.done:
+            return
+        self.done = True
+        self._fh.close()
+        try:
+            os.unlink(self.tmp)
+        except FileNotFoundError:
+            pass
+
+
 def atomic_write_bytes(path: str | os.PathLike, data, verify=None) -> None:
     """Write ``data`` (bytes-like, or a list or tuple of bytes-like pieces written one after the
     other) to ``path`` atomically. ``verify(tmp_path)``, if given, is called on the complete,
     fsynced temporary file *before* it replaces ``path`` (it raises to refuse)."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    tmp = folder / tmp_name(path.name)
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # mode: an ordinary file (umask applies)
+    f = AtomicFile(path)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            for piece in data if isinstance(data, (list, tuple)) else (data,):
-                fh.write(piece)
-            fh.flush()
-            os.fsync(fh.fileno())
-        if verify is not None:
-            verify(tmp)
-        os.replace(tmp, path)
+        for piece in data if isinstance(data, (list, tuple)) else (data,):
+            f.write(piece)
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+        f.discard()
         raise
-    _remove_stale_tmp(folder, path.name)
-    fsync_dir(folder)  # make the rename itself durable
+    f.commit(verify)
 
 
 def _pid_alive(pid: int) -> bool:
