@@ -258,3 +258,45 @@ def test_missing_program_exits_2():
     res = subprocess.run([sys.executable, "main.py", "playback", "/no/such/file.motion.json"], cwd=ROOT,
                          capture_output=True, text=True)
     assert res.returncode == 2 and "no/such/file" in res.stderr and "Traceback" not in res.stderr
+
+
+def _session(plan, one_call: bool, safety=None):
+    """build_playback_session's session, taking its periods in one call or call by call."""
+    from robot_models import tr400
+    from trainer.engine.session import Session
+    from trainer.playback.run import TrajectoryTracking, playback_config
+    from trainer.record.recorder import Recorder
+
+    cfg = playback_config(make_config())
+    ref = TrajectoryTracking(plan)
+    ref.gives_joint_targets = one_call
+    E = plan.frames.wrist_to_tool @ tr400.invert_pose(plan.frames.F_rec)
+    rec = Recorder("assisted", cfg.sim.record_rate_hz, cfg.arm, tr400.sensor_mount(cfg.arm), E=E)
+    return Session(cfg, ref, rec, start_theta=ref.start_theta, true_marker=False, safety=safety)
+
+
+@pytest.mark.parametrize("safety", [None, "slow"], ids=["whole run", "stopped by the supervision"])
+def test_a_period_in_one_call_is_the_period_call_by_call(played, safety):
+    """Playback's periods go through one compiled call (engine/period.py); the numbers, the
+    executed samples, the figures and a protective stop of the supervision (here: the joints
+    may not move faster than 0.4 rad/s) are those of the period taken call by call."""
+    from trainer.engine.safety import SafetyParams
+
+    plan, _ = played
+    params = SafetyParams(max_joint_speed=0.4) if safety else None
+    runs = []
+    for one_call in (True, False):
+        s = _session(plan, one_call, params)
+        try:
+            res = s.run(s.reference.duration)
+        finally:
+            s.close()
+        assert (s._track_fixed is not None) == one_call  # the one-call period was (not) taken
+        runs.append(res)
+    a, b = runs
+    assert np.array_equal(a.telemetry.snapshot().data, b.telemetry.snapshot().data)
+    assert np.array_equal(a.program.position, b.program.position)
+    assert a.report == b.report | {"wall_time_s": a.report["wall_time_s"], "real_time_factor": a.report["real_time_factor"]}
+    if safety:
+        assert a.stop is not None and a.stop.kind == "non-finite" and "exceeds 0.4 rad/s" in a.stop.reason
+        assert (a.stop.time_s, a.stop.reason) == (b.stop.time_s, b.stop.reason)

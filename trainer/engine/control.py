@@ -381,6 +381,13 @@ class ServoController:
                 or gains[3] is not planned[3] or gains[4] is not planned[4]):
             self._plan()
 
+    def plans(self) -> tuple:
+        """(:attr:`feedforward_plan`, :attr:`positional_plan`) for the gains now (rebuilt if a gain
+        was swapped in by assignment), for a caller that runs :func:`valve_feedforward` and
+        :func:`positional_update` itself (:func:`trainer.engine.period.tracking_period`)."""
+        self._replan_if_changed()
+        return self.feedforward_plan, self.positional_plan
+
     def set_error(self, e, u_ff=None) -> None:
         """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)
         (:func:`positional_update`)."""

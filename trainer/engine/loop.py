@@ -99,6 +99,24 @@ class ReferenceSource(ABC):
         joint sensors' angles ``theta`` (rad). May raise SensorRangeError, SingularityError or
         :class:`InvalidMeasurement` (a protective stop)."""
 
+    #: whether :meth:`joint_targets` gives this source's periods (a joint-space reference)
+    gives_joint_targets: bool = False
+
+    def joint_targets(self, ctx: LoopContext, t: float) -> tuple | None:
+        """A joint-space reference's targets at ``t``, for the loop to take the period in one call
+        (:func:`trainer.engine.period.tracking_period`, the same functions as :meth:`error` and the
+        loop's steps): (θ_ref (B, 5) rad, θ̇_ref (B, 5) rad/s, τ_ref (B, 5) N m, the row i of them
+        for ``t``, the tool offset W (top three rows of the sensor frame → tool), a 4×4 array C
+        the loop writes the tool pose C = sensor pose·W into). The errors are θ_ref − θ of the
+        joint sensors, the valve feed-forward the controller's for θ̇_ref and τ_ref, and there is
+        no sensor reading. None: take this period through :meth:`error`. After the period the
+        loop calls :meth:`took_targets`."""
+        return None
+
+    def took_targets(self, ctx: LoopContext) -> None:
+        """The loop ran the period on the last :meth:`joint_targets`: their C holds the tool pose
+        now; the telemetry's next committed row is this period's."""
+
     def start_pose(self) -> np.ndarray | None:
         """The 4×4 pose the sensor frame starts on (the session starts the arm there by IK), or None."""
         return None

@@ -92,6 +92,18 @@ class Supervisor:
         self._at_limit_since: float | None = None
         self._valve_since: float | None = None
 
+    def constants(self) -> list:
+        """The checks' constants in the layout ``SP_*`` of :func:`trainer.engine.period.tracking_period`:
+        joint limits lo (5), hi (5) (rad), the largest rate (rad/s), the pressure margin and the
+        supply (Pa), the plausible reading's bounds (Pa)."""
+        return [*self.lo, *self.hi, self.p.max_joint_speed, self._margin, self.ps, *self._plausible]
+
+    @property
+    def idle(self) -> bool:
+        """No condition is being timed (no pressure at its limit, no valve off its command): a
+        period whose checks all pass leaves the supervisor as it is."""
+        return self._at_limit_since is None and self._valve_since is None
+
     def check_state(self, t: float, theta, dtheta, S, u_cmd, u_spool) -> StopEvent | None:
         """:meth:`check` and :meth:`check_devices` on a :class:`~robot_models.hydraulics.ServoBank`'s
         state ``S`` (its chamber pressures and, as the pressure readings, its reading slots):

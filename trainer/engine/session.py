@@ -18,6 +18,11 @@ ratio is an error):
    C = T·E (4.1) — sampled at the first physics step at or after each sample time.
 5. **telemetry**: one ring-buffer row per control period.
 
+A joint-space reference (playback: :meth:`ReferenceSource.joint_targets`) has its periods
+taken in one compiled call of the same functions, :func:`trainer.engine.period.tracking_period`
+(steps 1–3 and 5 and the period's physics step of the servos); a period whose checks find
+anything goes the general way, call by call, which stops the robot with its message.
+
 The loop runs flat out (headless, :meth:`Session.run`) or paced to wall-clock time × a factor
 under a time budget (:meth:`Session.tick`, for the GUI).
 """
@@ -39,8 +44,11 @@ from trainer.engine.control import C_OUT
 from trainer.engine.safety import SafetyParams, StopEvent, Supervisor
 from trainer.engine.loop import InvalidMeasurement, LoopContext, Probe, ReferenceSource, SampleRecorder
 from trainer.engine.sim import JOINT_INDICES, ArmSim, pb
+from trainer.engine.period import tracking_period
 from trainer.engine.servo_step import servo_step
-from trainer.engine.telemetry import COLUMNS, Telemetry
+from trainer.engine.telemetry import COLUMNS, Telemetry, col
+
+_PATH_ERR = col("path_err")
 
 # The telemetry row is written in COLUMNS order (Session._telemetry_row).
 assert COLUMNS[1:13] == [f"p{i}" for i in range(1, 7)] + [f"d{i}" for i in range(1, 7)]
@@ -130,6 +138,10 @@ class Session:
         self._fixed = None
         #: what the reference source sees of this loop (:class:`~trainer.engine.loop.LoopContext`)
         self.context = LoopContext(self)
+        #: whether a period may go through :meth:`_tracking_period` (a joint-space reference, no
+        #: hooks); the constants it takes, built at its first period
+        self._joint_targets = reference.gives_joint_targets
+        self._track_fixed = None
 
     # ---- set-up ----
     def initial_theta(self) -> np.ndarray:
@@ -221,6 +233,12 @@ class Session:
         """Advance one control period. Returns False once stopped."""
         if self.stop is not None:
             return False
+        if (self._joint_targets and self._u is None and not (self._hooked or self.faults or self.probes)
+                and self.supervisor.idle
+                and not self.bank.supply_pressure < 0.5 * self.supply_nominal):
+            targets = self.reference.joint_targets(self.context, self.t)
+            if targets is not None and self._tracking_period(targets):
+                return True
         t, theta, dtheta = self.t, self._th, self._dth
         for f in self.faults:
             f.before_control(self, t)
@@ -257,6 +275,42 @@ class Session:
             self._physics_hooked(self.n_sub)
         else:
             self._physics()
+        return True
+
+    def _tracking_period(self, targets) -> bool:
+        """The period of a joint-space reference in one call, :func:`~trainer.engine.period.tracking_period`
+        (``targets``: :meth:`ReferenceSource.joint_targets`'s answer), with the period's physics step
+        in it when the period is one step and no sample falls in it. False, with nothing done, when
+        a check or the errors need the general path of :meth:`control_step`."""
+        TH, DTH, TAU, i, W, C = targets
+        bank, ctrl, dt = self.bank, self.ctrl, self.dt
+        fx = self._track_fixed
+        if fx is None:
+            arm = self.cfg.arm
+            fx = self._track_fixed = (_jit.vector(self.supervisor.constants()), ctrl.T, ctrl.params.anti_windup,
+                                      arm.a2, arm.a3, arm.D, arm.B, _jit.vector([0.0] * 5),
+                                      _jit.vector([0.0] * 5), self.sim.balance_constants())
+        SP, T, anti_windup, a2, a3, D, B, E, UFF, (g2, g3) = fx
+        FP, PP = ctrl.plans()
+        rec = self.recorder
+        step = self.n_sub == 1 and (rec is None or self.steps * dt < rec.next_t - 1e-9)
+        NZ = bank.noise_rows(self.rng)[0] if step else bank.noise_block()[0]
+        t1, t2, t3, t4, t5 = self._th
+        w1, w2, w3, w4, w5 = self._dth
+        tel = self.telemetry
+        status, lo, hi, f1, f2, f3, f4, f5 = tracking_period(
+            self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, bank.state, bank.step_constants(dt),
+            SP, FP, ctrl.state, PP, T, anti_windup, a2, a3, D, B, W, C, E, UFF, tel.row,
+            step, NZ, bank.noisy, ctrl.inner_plan, dt, g2, g3)
+        if status:
+            return False
+        self._e = E
+        self._stats.pressure_range(lo, hi)
+        ref = self.reference
+        ref.took_targets(self.context)
+        tel.row[_PATH_ERR] = ref.path_error
+        tel.commit()
+        self._physics((f1, f2, f3, f4, f5) if step else None)
         return True
 
     def _physics_hooked(self, n_steps: int) -> None:
@@ -302,14 +356,17 @@ class Session:
             for probe in probes:
                 probe(self)
 
-    def _physics(self) -> None:
+    def _physics(self, first=None) -> None:
         """The period's physics steps, one :func:`~trainer.engine.servo_step.servo_step` call and
         the three PyBullet calls each. At a step where a sample is recorded, the bank takes that
-        step's pressure readings first (the step then uses them) and the sample is taken."""
+        step's pressure readings first (the step then uses them) and the sample is taken.
+        ``first``: the first step's torques, if the servos' step was taken already (by
+        :func:`~trainer.engine.period.tracking_period`, for a step where no sample falls)."""
         rec, sim, rng, dt, bank, ctrl = self.recorder, self.sim, self.rng, self.dt, self.bank, self.ctrl
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
-        K, noisy = bank.step_constants(dt), bank.noisy
-        NZ, left = bank.noise_rows(rng)  # rows left in the pressure-noise block
+        if first is None:  # (else the period is that one step)
+            K, noisy = bank.step_constants(dt), bank.noisy
+            NZ, left = bank.noise_rows(rng)  # rows left in the pressure-noise block
         fixed = self._fixed
         if fixed is None or fixed[0] is not bank.state or fixed[1] is not ctrl.state or fixed[2] is not ctrl.inner_plan:
             fixed = self._fixed = (bank.state, ctrl.state, ctrl.inner_plan, *sim.balance_constants(),
@@ -320,24 +377,25 @@ class Session:
         w1, w2, w3, w4, w5 = self._dth
         steps = self.steps
         for _ in range(self.n_sub):
-            read = True
-            if steps * dt >= next_rec:
-                self.steps, self.t = steps, steps * dt
-                self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
-                self._sensor_rows = None
-                bank.read_pressures(rng)  # this step's readings, into bank.state
-                self._p_meas, self._readings_in_state = None, True
-                NZ, left = bank.noise_block()
-                read = False
-                self._record_sample()
-                next_rec = rec.next_t - 1e-9
-            elif left <= 0:
-                NZ, left = bank.noise_rows(rng)
-            left -= read
-            set_torques(robot, ji, torque_mode,
-                        forces=step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, read, S, K, NZ, noisy, CS, IP,
-                                    dt, g2, g3),
-                        physicsClientId=client)
+            if first is not None:  # the servos' step taken already
+                forces, first = first, None
+            else:
+                read = True
+                if steps * dt >= next_rec:
+                    self.steps, self.t = steps, steps * dt
+                    self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
+                    self._sensor_rows = None
+                    bank.read_pressures(rng)  # this step's readings, into bank.state
+                    self._p_meas, self._readings_in_state = None, True
+                    NZ, left = bank.noise_block()
+                    read = False
+                    self._record_sample()
+                    next_rec = rec.next_t - 1e-9
+                elif left <= 0:
+                    NZ, left = bank.noise_rows(rng)
+                left -= read
+                forces = step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, read, S, K, NZ, noisy, CS, IP, dt, g2, g3)
+            set_torques(robot, ji, torque_mode, forces=forces, physicsClientId=client)
             pb_step(physicsClientId=client)
             sim.time += dt
             steps += 1

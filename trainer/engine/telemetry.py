@@ -82,10 +82,9 @@ class Telemetry:
         """Overwrite ``column`` in rows already committed (``rows``: their numbers as counted by
         :attr:`total_rows`; rows no longer held are skipped): for a value known only after its
         row was written, such as playback's path error, measured in batches."""
-        n, cap, buf = self._n, self.capacity, self._buf
-        for r, v in zip(rows, values):
-            if n - cap <= r < n:
-                buf[r % cap, column] = v
+        r = np.asarray(rows, dtype=np.int64)
+        keep = (r >= self._n - self.capacity) & (r < self._n)
+        self._buf[r[keep] % self.capacity, column] = np.asarray(values, dtype=float)[keep]
 
     def __len__(self) -> int:
         return min(self._n, self.capacity)

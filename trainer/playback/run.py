@@ -44,6 +44,7 @@ TABLE_PRESETS = tuple(TABLE_A41)
 from trainer.files.program import MotionProgram
 from trainer.record.recorder import Recorder
 from trainer.engine.loop import LoopContext, ReferenceSource
+from trainer.engine.period import tool_pose
 from trainer.engine.session import RunResult, Session
 from trainer.engine.telemetry import col
 
@@ -135,9 +136,34 @@ class TrajectoryTracking(ReferenceSource):
         self._tree = cKDTree(self._pts)
         # running figures (a long playback keeps no per-sample lists): the layout A_* of path_figures
         self._fig = np.zeros(N_A)
-        self._pending = []  # (telemetry row, executed tool pose C, the reference's arrays, their row)
+        self._pending = []  # (telemetry row, the reference's arrays, their row); tool poses in _pend_C
+        self._pend_C = np.empty((self.PATH_BATCH, 4, 4))  # the pending tool poses, slot by slot
         self._tel = None
-        self._block = None  # (k0, t (B,), θ_ref (B,5), θ̇_ref (B,5), τ_ref (B,5), …) from k0·Tc on
+        self._block = None  # (k0, t (B,), θ_ref (B,5), θ̇_ref (B,5), τ_ref (B,5), (program point, …)) from k0·Tc on
+
+    #: the loop may take a period in one call (:meth:`joint_targets`)
+    gives_joint_targets = True
+
+    def joint_targets(self, ctx: LoopContext, t: float):
+        # the same rows as error() takes (its _reference), for the loop's tracking_period
+        found = self._block_row(ctx, t)
+        if found is None:
+            return None
+        blk, i = found
+        self._along = (blk[5], i)
+        return blk[2], blk[3], blk[4], i, self._W, self._pend_C[len(self._pending)]
+
+    def took_targets(self, ctx: LoopContext) -> None:
+        """This period's tool pose (in the pending slot) joins the batch measured by :meth:`_flush_path`."""
+        self.C = C = self._pend_C[len(self._pending)]
+        self._tel = ctx.telemetry
+        src, i = self._along
+        if not src[2][i]:  # the approach: not part of the program's figures
+            return
+        # this period's telemetry row is the next one committed
+        self._pending.append((ctx.telemetry.total_rows, src, i))
+        if len(self._pending) >= self.PATH_BATCH:
+            self._flush_path()
 
     def error(self, ctx: LoopContext, t: float, theta: np.ndarray):
         # ``theta``: the joint sensors (the lever angle θ3 + τ3/ks for servo 3, (7.40)). With the
@@ -151,8 +177,8 @@ class TrajectoryTracking(ReferenceSource):
         self._measure_path(ctx)
         return (th_ref - theta).tolist(), u_ff
 
-    #: control periods of the reference sampled in one vectorised call (~50 kB a block)
-    BLOCK = 256
+    #: control periods of the reference sampled in one vectorised call (~200 kB a block)
+    BLOCK = 1024
 
     def _reference(self, ctx: LoopContext, t: float):
         """(θ_ref, θ̇_ref, τ_ref) at t: rad, rad/s, and τ_ref = M(θ_ref)·θ̈_ref in N m, (5,) each.
@@ -161,19 +187,29 @@ class TrajectoryTracking(ReferenceSource):
         :data:`BLOCK` such periods at once (the same numbers as one call per period, without a
         spline evaluation and a mass matrix per 1 ms step); any other t is evaluated alone.
         """
+        found = self._block_row(ctx, t)
+        if found is None:  # off the control grid
+            out = self._reference_at(np.asarray([t]), ctx.arm)
+            self._along = (out[3:], 0)
+            return out[0][0], out[1][0], out[2][0]
+        blk, i = found
+        self._along = (blk[5], i)  # (program point, hold, past the approach, reference tip) at row i
+        return blk[2][i], blk[3][i], blk[4][i]
+
+    def _block_row(self, ctx: LoopContext, t: float):
+        """(the block holding t = k·Tc, its row for t), evaluating the next block if needed; None
+        if t is off the control grid."""
         n_sub, dt = ctx.n_sub, ctx.dt
         k = int(round(t / (n_sub * dt)))
         blk = self._block
         if blk is None or not 0 <= k - blk[0] < len(blk[1]) or blk[1][k - blk[0]] != t:
-            if (k * n_sub) * dt != t:  # off the control grid
-                out = self._reference_at(np.asarray([t]), ctx.arm)
-                self._along = (out[3:], 0)
-                return out[0][0], out[1][0], out[2][0]
+            if (k * n_sub) * dt != t:
+                return None
             tt = (np.arange(k, k + self.BLOCK) * n_sub) * dt
-            blk = self._block = (k, tt, *self._reference_at(tt, ctx.arm))
-        i = k - blk[0]
-        self._along = (blk[5:], i)  # (program point, hold, past the approach, reference tip) at row i
-        return blk[2][i], blk[3][i], blk[4][i]
+            th, dth, tau, *along = self._reference_at(tt, ctx.arm)
+            # one tuple of the measurement's arrays per block: the batch measures runs of one block together
+            blk = self._block = (k, tt, th, dth, tau, tuple(along))
+        return blk, k - blk[0]
 
     def _reference_at(self, tt: np.ndarray, arm):
         """θ_ref, θ̇_ref, τ_ref, and for the measurement: the program's point at s(t) (3,), in a
@@ -198,9 +234,9 @@ class TrajectoryTracking(ReferenceSource):
         return th, dth, tau, prog, hold, active, tips
 
     #: executed tool points measured against the desired path in one vectorised query (a k-d
-    #: tree query costs ~27 µs a call, ~1 µs a point in a batch); the telemetry rows written
-    #: meanwhile get their path error when the batch is measured, ≤ 32 control periods later
-    PATH_BATCH = 32
+    #: tree query costs much more a call than a point); the telemetry rows written meanwhile get
+    #: their path error when the batch is measured, ≤ PATH_BATCH control periods later
+    PATH_BATCH = 128
 
     def _measure_path(self, ctx: LoopContext) -> None:
         """Executed tool (true pose) vs the desired path; also vs the time reference.
@@ -209,17 +245,9 @@ class TrajectoryTracking(ReferenceSource):
         offset W (:func:`tool_pose`); the pose joins the batch measured by :meth:`_flush_path`.
         """
         (a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23) = ctx.true_sensor_rows()
-        C = np.empty((4, 4))
-        tool_pose(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, self._W, C)
-        self.C = C
-        self._tel = ctx.telemetry
-        src, i = self._along
-        if not src[2][i]:  # the approach: not part of the program's figures
-            return
-        # this period's telemetry row is the next one committed
-        self._pending.append((ctx.telemetry.total_rows, C, src, i))
-        if len(self._pending) >= self.PATH_BATCH:
-            self._flush_path()
+        tool_pose(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, self._W,
+                  self._pend_C[len(self._pending)])
+        self.took_targets(ctx)
 
     def _flush_path(self) -> None:
         """Measure the pending points: running figures (:func:`path_figures`), ``path_error``
@@ -227,15 +255,15 @@ class TrajectoryTracking(ReferenceSource):
         pend, self._pending = self._pending, []
         if not pend:
             return
-        Cs = np.array([p[1] for p in pend])
+        Cs = self._pend_C[:len(pend)]
         X = np.ascontiguousarray(Cs[:, :3, 3])
         D, I = self._tree.query(X)
         # the program's point, hold and the reference's tip of each pending row, run by run of one block
         prog, hold, ref = [], [], []
         start = 0
         for k in range(1, len(pend) + 1):
-            if k == len(pend) or pend[k][2] is not pend[start][2]:
-                src, idx = pend[start][2], [p[3] for p in pend[start:k]]
+            if k == len(pend) or pend[k][1] is not pend[start][1]:
+                src, idx = pend[start][1], [p[2] for p in pend[start:k]]
                 prog.append(src[0][idx])
                 hold.append(src[1][idx])
                 ref.append(src[3][idx])
@@ -244,11 +272,10 @@ class TrajectoryTracking(ReferenceSource):
                      np.ascontiguousarray(Cs[:, :3, 2]), np.concatenate(ref), np.concatenate(prog),
                      np.concatenate(hold).astype(float), self._axes, self._fig)
         tel = self._tel
-        committed = tel.total_rows
-        rows = [p[0] for p in pend]
-        keep = [j for j, r in enumerate(rows) if r < committed]
+        rows = np.fromiter((p[0] for p in pend), dtype=np.int64, count=len(pend))
+        keep = rows < tel.total_rows
         self.path_error = float(D[-1])  # the row being written now (the last pending) takes it directly
-        tel.set_column([rows[j] for j in keep], _PATH_ERR_COL, D[keep].tolist())
+        tel.set_column(rows[keep], _PATH_ERR_COL, D[keep])
 
     def figures(self) -> dict:
         self._flush_path()
@@ -268,22 +295,6 @@ class TrajectoryTracking(ReferenceSource):
                 "arc_length_ratio": arc / prog_arc if prog_arc > 1e-3 else 1.0,
                 "tool_tracking_error_rms_m": math.sqrt(sum_tr2 / n),
                 "tool_tracking_error_max_m": max_tr}
-
-
-@jit
-def tool_pose(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, W, C):
-    """The executed tool pose C (4×4, base frame, into ``C``) = [rows; 0 0 0 1]·W for the sensor
-    frame's rows [R | p] (12 floats, m) and the tool offset ``W`` (its top three rows)."""
-    rows = ((a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23))
-    for i in range(3):
-        r0, r1, r2, p = rows[i]
-        for j in range(3):
-            C[i, j] = r0 * W[0][j] + r1 * W[1][j] + r2 * W[2][j]
-        C[i, 3] = r0 * W[0][3] + r1 * W[1][3] + r2 * W[2][3] + p
-    C[3, 0] = 0.0
-    C[3, 1] = 0.0
-    C[3, 2] = 0.0
-    C[3, 3] = 1.0
 
 
 # The running figures of path_figures: points measured, Σe², max e (path), max axis error, Σtr²,
