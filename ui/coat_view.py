@@ -261,6 +261,9 @@ class CoatTab(QtWidgets.QWidget):
             return
         if rc is not None and m.state == "finished" and self._handed != id(rc.session) and m.last_result is not None:
             self._handed = id(rc.session)
+            # the samples taken since the last refresh of the run (a loaded machine refreshes seldom)
+            if self.book.warm_up().done():
+                rc.update()
             if rc.plan is not None and rc.program is not None and m.last_result.program is not None \
                     and len(m.last_result.program) > 1:
                 self.book.playback_finished(rc.program, rc.plan, m.last_result.program)
