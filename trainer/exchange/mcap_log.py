@@ -27,10 +27,14 @@ Times are simulated time, ns from the run's start. The writer subscribes to the 
 telemetry (:attr:`Telemetry.subscribers`); in the loop it only counts rows and, at recording
 instants, keeps the sensor and marker pose rows. Rows go out in batches read back from the
 telemetry ring a little behind the loop, because playback measures ``path_err`` for a row after
-the row is committed (``Telemetry.set_column``). The file is built in memory by
+the row is committed (``Telemetry.set_column``). The file is built by
 :class:`trainer.exchange.mcap_blocks.BlockMcapWriter` — a batch of messages of one layout is one
-numpy array of MCAP records, not a Python call per message — and saved atomically. Chunks are
-not compressed by default: the telemetry's doubles shrink by under a tenth with lz4, and the
+numpy array of MCAP records, not a Python call per message — and each chunk, once full, is
+written to the file's temporary beside it (:class:`trainer.files.atomic.AtomicFile`), so that
+the run's end has only the last rows, the poses, the summary and the fsync left, and a long run
+is not held in memory; the file appears at its name, atomically, when the run is written. The
+sensor's and marker's poses are turned into quaternions and /tf messages at the end, when the
+program (the tool poses) is known. Chunks are not compressed by default: the telemetry's doubles shrink by under a tenth with lz4, and the
 compression cost more of the loop than writing the bytes (``benchmarks/mcap.py --compression``).
 (A writer process of its own was tried: on this shared 2-core machine its start-up and the
 lack of a free core made the run slower, not faster.)
@@ -179,9 +183,10 @@ def program_in_base(program) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 class McapFile:
-    """The MCAP being built, in memory (:class:`trainer.exchange.mcap_blocks.BlockMcapWriter`):
-    channels registered when first used (so a file lists only what the run has), messages added
-    per kind, many at once where they have one layout; ``save`` writes it atomically."""
+    """The MCAP being built (:class:`trainer.exchange.mcap_blocks.BlockMcapWriter`): channels
+    registered when first used (so a file lists only what the run has), messages added per kind,
+    many at once where they have one layout; kept in memory, or streamed to its file as it is
+    made (``stream_to``); ``save`` writes it (the rest of it) atomically."""
 
     def __init__(self, compression: str = "none", name: str = "tr400"):
         from trainer.exchange.mcap_blocks import BlockMcapWriter
