@@ -72,6 +72,8 @@ WORLD_FRAME = "world"
 _LAG_ROWS = 200
 #: rows encoded per batch
 _BATCH_ROWS = 256
+#: a piece of the file this large (a chunk's records) is sent on to the disk at once
+_WRITEBACK_BYTES = 256 << 10
 
 #: the /telemetry message's fields, in order: the telemetry columns (``t`` as ``t_s``), then pl1–pl5
 TELEMETRY_FIELDS = ["t_s"] + list(COLUMNS[1:]) + [f"pl{i + 1}" for i in range(5)]
@@ -289,6 +291,8 @@ class McapFile:
         if self._write_error is None:
             try:
                 self._atomic.write(b)
+                if len(b) >= _WRITEBACK_BYTES:  # a chunk's records: to the disk while the run goes on
+                    self._atomic.start_writeback()
             except OSError as exc:
                 self._write_error = exc
 

@@ -36,11 +36,22 @@ class AtomicFile:
         self.tmp = self.folder / tmp_name(self.path.name)
         fd = os.open(self.tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # an ordinary file (umask applies)
         self._fh = os.fdopen(fd, "wb")
+        self._hinted = 0  # bytes handed to start_writeback so far
         self.done = False
 
     def write(self, data) -> None:
         """Append ``data`` (bytes-like)."""
         self._fh.write(data)
+
+    def start_writeback(self) -> None:
+        """Ask the OS to start writing what was written so far to the disk, in the background (a
+        hint: POSIX_FADV_DONTNEED starts the writeback of the dirty pages on Linux), so that
+        ``commit``'s fsync, which still makes it durable, has less left to wait for."""
+        if hasattr(os, "posix_fadvise"):
+            self._fh.flush()
+            end = self._fh.tell()
+            os.posix_fadvise(self._fh.fileno(), self._hinted, end - self._hinted, os.POSIX_FADV_DONTNEED)
+            self._hinted = end
 
     def commit(self, verify=None) -> None:
         try:
