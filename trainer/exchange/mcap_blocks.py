@@ -143,7 +143,7 @@ class BlockMcapWriter:
             rec["opcode"] = Opcode.MESSAGE
             rec["length"] = _MESSAGE_BODY + w
             rec["channel_id"] = channel_id
-            rec["sequence"] = (seq0 + i + np.arange(k, dtype=np.int64)) % (1 << 32)
+            rec["sequence"] = np.arange(seq0 + i, seq0 + i + k, dtype=np.int64) & 0xFFFFFFFF  # u32, wrapping
             rec["log_time"] = rec["publish_time"] = t[i:i + k]
             rec["data"] = data[i:i + k]
             self._crc = zlib.crc32(raw, self._crc)
