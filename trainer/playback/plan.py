@@ -138,14 +138,7 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str | None
 
     t_all = time.perf_counter()
     arm = arm or tr400.DEFAULT
-    if timing is None:
-        timing = "process" if getattr(program, "spray", None) is not None else DEFAULT_TIMING
-    if timing not in TIMINGS:
-        raise ConfigError(f"timing {timing!r}: expected one of {', '.join(TIMINGS)}", parameter="timing")
-    if not 0 < velocity_scale <= 1:
-        raise ConfigError(f"velocity_scale {velocity_scale}: expected a number in (0, 1]", parameter="velocity_scale")
-    if timing == "scaled" and not time_factor > 0:
-        raise ConfigError(f"--time-factor {time_factor}: expected a positive number")
+    timing = _check_arguments(program, timing, velocity_scale, time_factor)
     limits = LimitModel(hydraulics, arm, limit_params, scale=velocity_scale)
 
     frames = ProgramFrames.for_program(program, frame=frame, tool=tool, mount=mount, arm=arm)
@@ -168,12 +161,42 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str | None
             st["film_gain"] = film_gain(st)
     home = np.asarray(tr400.home_theta(arm) if start is None else start, dtype=float)
     appr = plan_approach(home, traj.sample(0.0)[0], limits) if approach else None
+    figures = _plan_figures(program, frames, arm, P, len(t), jp, prep, traj, appr,
+                            timing=timing, velocity_scale=velocity_scale, tol_m=tol_m, t_all=t_all)
+    plan = PlaybackPlan(frames=frames, desired_poses=P, desired_marker_poses=marker, joint_path=jp,
+                        prepared=prep, trajectory=traj, limits=limits,
+                        recorded_duration_s=program.duration, figures=figures, approach=appr,
+                        desired_t=t)
+    _check_total_duration(plan, velocity_scale, time_factor)
+    return plan
+
+
+def _check_arguments(program, timing: str | None, velocity_scale: float, time_factor: float) -> str:
+    """The timing to plan with (None: ``process`` for a program with a trigger, else the default);
+    ConfigError (exit 2) for an unknown timing, a velocity_scale outside (0, 1] or a time_factor ≤ 0."""
+    if timing is None:
+        timing = "process" if getattr(program, "spray", None) is not None else DEFAULT_TIMING
+    if timing not in TIMINGS:
+        raise ConfigError(f"timing {timing!r}: expected one of {', '.join(TIMINGS)}", parameter="timing")
+    if not 0 < velocity_scale <= 1:
+        raise ConfigError(f"velocity_scale {velocity_scale}: expected a number in (0, 1]", parameter="velocity_scale")
+    if timing == "scaled" and not time_factor > 0:
+        raise ConfigError(f"--time-factor {time_factor}: expected a positive number")
+    return timing
+
+
+def _plan_figures(program, frames: ProgramFrames, arm: tr400.TR400Params, P: np.ndarray, n_samples: int,
+                  jp: JointPath, prep: PreparedPath, traj: JointTrajectory, appr: JointTrajectory | None, *,
+                  timing: str, velocity_scale: float, tol_m: float, t_all: float) -> dict:
+    """The plan's figures (JSON-able): wall times (s; ``t_all`` is perf_counter at the start of
+    planning), durations, limit ratios, smoothing, holds and arc lengths of the ``n_samples``
+    planned samples with desired poses ``P``."""
     # the planned tool path against the program's: arc lengths in ≥ 1 mm chords
-    s_dense = np.linspace(0.0, prep.path.path_interval[1], max(4 * len(t), 2))
+    s_dense = np.linspace(0.0, prep.path.path_interval[1], max(4 * n_samples, 2))
     planned = ik.tool_frames(prep.path(s_dense), frames.wrist_to_tool, arm)[0]
     prog_len = chord_length(P[:, :3, 3])
     plan_len = chord_length(planned)
-    figures = {
+    return {
         "ik_s": jp.ik_s,
         "prepare_s": prep.prepare_s,
         "retime_wall_s": traj.timings.get("retime_s", float("nan")),
@@ -207,13 +230,12 @@ def plan_playback(program, frame=None, tool=None, mount=None, timing: str | None
         "timing": timing,
         "velocity_scale": velocity_scale,
     }
-    plan = PlaybackPlan(frames=frames, desired_poses=P, desired_marker_poses=marker, joint_path=jp,
-                        prepared=prep, trajectory=traj, limits=limits,
-                        recorded_duration_s=program.duration, figures=figures, approach=appr,
-                        desired_t=t)
+
+
+def _check_total_duration(plan: PlaybackPlan, velocity_scale: float, time_factor: float) -> None:
+    """PlaybackError if the approach and the program together take more than MAX_DURATION_S."""
     total = plan.approach_s + plan.duration
     if not total <= MAX_DURATION_S:  # e.g. velocity_scale 1e-9: it would simulate for decades
         raise PlaybackError(f"the plan takes {total:.3g} s (approach {plan.approach_s:.3g} s, program "
                             f"{plan.duration:.3g} s), more than a week ({MAX_DURATION_S:.0f} s): "
                             f"velocity_scale {velocity_scale:g}, time_factor {time_factor:g}")
-    return plan

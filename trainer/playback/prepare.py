@@ -402,6 +402,94 @@ def tool_deviation(path: PiecewisePath, s_all: np.ndarray, p_rec: np.ndarray, z_
     return best, best_ax
 
 
+#: the smoothing levels a moving piece is tried at, in order, until the tolerance at the tool is met
+_LEVELS = ("smoothed", "less smoothing", "interpolated")
+
+
+def _hold_runs(t: np.ndarray, p_rec: np.ndarray, z_rec: np.ndarray, tol_m: float, tol_axis_rad: float,
+               hold_min_s: float) -> list[tuple[int, int]]:
+    """The stationary runs (i, j) that become holds (:func:`find_holds`); a program that never
+    leaves its first sample's tolerance is one hold."""
+    runs = find_holds(t, p_rec, z_rec, tol_m, tol_axis_rad, hold_min_s)
+    if not runs and np.max(np.linalg.norm(p_rec - p_rec[0], axis=1)) <= 0.5 * tol_m and np.max(
+            np.arccos(np.clip(z_rec @ z_rec[0], -1, 1))) <= 0.5 * tol_axis_rad:
+        runs = [(0, len(t) - 1)]
+    return runs
+
+
+def _spans(runs: list[tuple[int, int]], n: int) -> list[tuple[str, int, int]]:
+    """The pieces (kind, i, j) of ``n`` samples: holds on their ``runs``, moving pieces between
+    (sharing the end samples)."""
+    spans = []
+    cur = 0
+    for i, j in runs:
+        if i > cur:
+            spans.append(("move", cur, i))
+        spans.append(("hold", i, j))
+        cur = j
+    if cur < n - 1:
+        spans.append(("move", cur, n - 1))
+    return spans
+
+
+def _build_piece(span: tuple[str, int, int], level: int, s_all: np.ndarray, theta: np.ndarray,
+                 hold_theta: dict, hold_end: dict, dup_tol: float, tol_rad: float, knot_spacing_s: float):
+    """One piece at smoothing ``level`` (index of _LEVELS): (path piece, its knots, kept sample indices).
+
+    A hold stands at ``hold_theta[i]``; a moving piece starts at rest where a hold ends at its
+    first sample (``hold_end``) and ends at rest where one starts at its last (``hold_theta``).
+    """
+    kind, i, j = span
+    if kind == "hold":
+        return _Hold(hold_theta[i]), np.array([s_all[i], s_all[j]]), np.array([i, j])
+    start = hold_end.get(i)   # the hold that ends at sample i, if any
+    end = hold_theta.get(j)   # the hold that starts at sample j, if any
+    seg = np.arange(i, j + 1)
+    kept = seg[remove_near_duplicates(theta[seg], dup_tol)]
+    ss, th = s_all[kept], theta[kept]
+    if level == 2 or len(kept) < 6:
+        spl = _interp(ss, th, start, end)
+    else:
+        spl = smooth(ss, th, tol_rad if level == 0 else tol_rad / 10, knot_spacing_s, start=start, end=end)
+    return spl, np.unique(spl.t), kept
+
+
+def _fit_within_tolerance(spans: list, build, s_all: np.ndarray, p_rec: np.ndarray, z_rec: np.ndarray,
+                          W: np.ndarray, arm: tr400.TR400Params, tol_m: float, tol_axis_rad: float):
+    """Every piece built (``build(k, level)``) at the most smoothing whose path keeps every sample
+    within the tolerance at the tool: the moving pieces holding a sample beyond it are rebuilt a
+    level less smoothed until none is, or none can be. Returns (built, levels, path, deviation m,
+    axis deviation rad, beyond the tolerance (N,) bool)."""
+    level = [0] * len(spans)
+    built = [build(k, 0) for k in range(len(spans))]
+    for _ in range(len(_LEVELS)):
+        path = PiecewisePath([s_all[spans[0][1]]] + [s_all[j] for _, _, j in spans], [b[0] for b in built])
+        dev, dev_ax = tool_deviation(path, s_all, p_rec, z_rec, W, arm)
+        bad = (dev > tol_m) | (dev_ax > tol_axis_rad)
+        if not bad.any():
+            break
+        redo = [k for k, (kind, i, j) in enumerate(spans) if kind == "move" and bad[i:j + 1].any()
+                and level[k] < 2]
+        if not redo:
+            break
+        for k in redo:
+            level[k] += 1
+            built[k] = build(k, level[k])
+    return built, level, path, dev, dev_ax, bad
+
+
+def _unfollowable(bad: np.ndarray, dev: np.ndarray, dev_ax: np.ndarray, tol_m: float,
+                  tol_axis_rad: float) -> PlaybackError:
+    """The error for samples (``bad``) beyond the tolerance at the tool even interpolated."""
+    from trainer.playback.joint_path import compress_ranges
+
+    idx = np.flatnonzero(bad)
+    return PlaybackError(
+        f"samples {compress_ranges(idx)} cannot be followed within the tolerance at the tool "
+        f"({tol_m * 1e3:.2g} mm, {tol_axis_rad * 1e3:.2g} mrad) even without smoothing: up to "
+        f"{dev.max() * 1e3:.3g} mm, {dev_ax.max() * 1e3:.3g} mrad (nothing has moved)")
+
+
 def prepare_path(t: np.ndarray, theta: np.ndarray, W: np.ndarray, arm: tr400.TR400Params,
                  tol_rad: float = 1e-4, dup_tol: float = 1e-5, knot_spacing_s: float = 0.25,
                  grid_factor: int = 3, grid_err: float = 1e-4, tol_m: float = 5e-4,
@@ -421,69 +509,18 @@ def prepare_path(t: np.ndarray, theta: np.ndarray, W: np.ndarray, arm: tr400.TR4
         raise PlaybackError("the program needs at least two samples with increasing times")
     t0 = float(t[0])
     s_all = t - t0
-    n = len(t)
     p_rec, _, _, z_rec, _ = ik.tool_frames(theta, W, arm)
-    runs = find_holds(t, p_rec, z_rec, tol_m, tol_axis_rad, hold_min_s)
-    # a program that never leaves its first sample's tolerance: one hold
-    if not runs and np.max(np.linalg.norm(p_rec - p_rec[0], axis=1)) <= 0.5 * tol_m and np.max(
-            np.arccos(np.clip(z_rec @ z_rec[0], -1, 1))) <= 0.5 * tol_axis_rad:
-        runs = [(0, n - 1)]
-
-    # pieces: (kind, i, j): holds on their runs, moving pieces between (sharing the end samples)
-    spans = []
-    cur = 0
-    for i, j in runs:
-        if i > cur:
-            spans.append(("move", cur, i))
-        spans.append(("hold", i, j))
-        cur = j
-    if cur < n - 1:
-        spans.append(("move", cur, n - 1))
+    spans = _spans(_hold_runs(t, p_rec, z_rec, tol_m, tol_axis_rad, hold_min_s), len(t))
     hold_theta = {i: theta[i:j + 1].mean(axis=0) for kind, i, j in spans if kind == "hold"}
     hold_end = {j: hold_theta[i] for kind, i, j in spans if kind == "hold"}
 
-    levels = ("smoothed", "less smoothing", "interpolated")
-    level = [0] * len(spans)
-    kept_all = []
+    def build(k, level):
+        return _build_piece(spans[k], level, s_all, theta, hold_theta, hold_end, dup_tol, tol_rad, knot_spacing_s)
 
-    def build(idx):
-        kind, i, j = spans[idx]
-        if kind == "hold":
-            return _Hold(hold_theta[i]), np.array([s_all[i], s_all[j]]), np.array([i, j])
-        start = hold_end.get(i)   # the hold that ends at sample i, if any
-        end = hold_theta.get(j)   # the hold that starts at sample j, if any
-        seg = np.arange(i, j + 1)
-        kept = seg[remove_near_duplicates(theta[seg], dup_tol)]
-        ss, th = s_all[kept], theta[kept]
-        lv = level[idx]
-        if lv == 2 or len(kept) < 6:
-            spl = _interp(ss, th, start, end)
-        else:
-            spl = smooth(ss, th, tol_rad if lv == 0 else tol_rad / 10, knot_spacing_s, start=start, end=end)
-        return spl, np.unique(spl.t), kept
-
-    built = [build(k) for k in range(len(spans))]
-    for _ in range(len(levels)):
-        path = PiecewisePath([s_all[spans[0][1]]] + [s_all[j] for _, _, j in spans], [b[0] for b in built])
-        dev, dev_ax = tool_deviation(path, s_all, p_rec, z_rec, W, arm)
-        bad = (dev > tol_m) | (dev_ax > tol_axis_rad)
-        if not bad.any():
-            break
-        redo = [k for k, (kind, i, j) in enumerate(spans) if kind == "move" and bad[i:j + 1].any()
-                and level[k] < 2]
-        if not redo:
-            break
-        for k in redo:
-            level[k] += 1
-            built[k] = build(k)
+    built, level, path, dev, dev_ax, bad = _fit_within_tolerance(spans, build, s_all, p_rec, z_rec, W, arm,
+                                                                 tol_m, tol_axis_rad)
     if bad.any():
-        from trainer.playback.joint_path import compress_ranges
-
-        idx = np.flatnonzero(bad)
-        raise PlaybackError(
-            f"samples {compress_ranges(idx)} cannot be followed within the tolerance at the tool "
-            f"({tol_m * 1e3:.2g} mm, {tol_axis_rad * 1e3:.2g} mrad) even without smoothing: up to "
-            f"{dev.max() * 1e3:.3g} mm, {dev_ax.max() * 1e3:.3g} mrad (nothing has moved)")
+        raise _unfollowable(bad, dev, dev_ax, tol_m, tol_axis_rad)
     kept = np.unique(np.concatenate([b[2] for b in built]))
     piece_knots = [b[1] for b in built]
     knots = np.unique(np.concatenate(piece_knots))
@@ -498,4 +535,4 @@ def prepare_path(t: np.ndarray, theta: np.ndarray, W: np.ndarray, arm: tr400.TR4
                         grid_factor=grid_factor, grid_err=grid_err,
                         prepare_s=time.perf_counter() - t_start, holds=holds, hold_points=hold_pts,
                         deviation_axis_rad=float(dev_ax.max()), tol_m=tol_m, tol_axis_rad=tol_axis_rad,
-                        smoothing=levels[max(moving_levels, default=0)], piece_knots=piece_knots)
+                        smoothing=_LEVELS[max(moving_levels, default=0)], piece_knots=piece_knots)
