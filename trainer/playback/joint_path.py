@@ -75,6 +75,34 @@ def _subset(pt: np.ndarray, zt: np.ndarray, stride: int, step_m: float) -> np.nd
     return np.flatnonzero(sel)
 
 
+def _solve_subset(sub: np.ndarray, pt: np.ndarray, zt: np.ndarray, sik: "ik.ScalarIK",
+                  guess0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """θ (len(sub), 5) and converged (len(sub),) bool at the samples ``sub`` of the tool points
+    ``pt`` and axes ``zt``, in order, each warm-started from the last solutions (extrapolated
+    linearly), the first from ``guess0``."""
+    sub_theta = np.empty((len(sub), 5))
+    sub_ok = np.zeros(len(sub), dtype=bool)
+    prev = list(guess0)
+    last = None  # (index, θ) of the solution before prev: linear extrapolation of the warm start
+    kprev = None
+    for j, k in enumerate(sub):
+        g = prev
+        if last is not None:
+            f = (k - kprev) / (kprev - last[0])
+            g = [a + f * (a - b) for a, b in zip(prev, last[1])]
+        th, ok, _ = sik.solve(g, tuple(pt[k]), tuple(zt[k]), tol=1e-7, max_iter=12 if j else 40)
+        if not ok and last is not None:  # extrapolation overshot: plain warm start
+            th, ok, _ = sik.solve(prev, tuple(pt[k]), tuple(zt[k]), tol=1e-7, max_iter=12)
+        sub_ok[j] = ok
+        if ok:
+            sub_theta[j] = th
+            last = (kprev, prev) if kprev is not None else None
+            prev, kprev = th, k
+        else:
+            last = None
+    return sub_theta, sub_ok
+
+
 def solve_joint_path(P: np.ndarray, W: np.ndarray, arm: tr400.TR400Params | None = None,
                      start=None, stride: int = 40, subset_step_m: float = 0.15, max_step: float = 0.1,
                      tol: float = 1e-10) -> JointPath:
@@ -99,27 +127,7 @@ def solve_joint_path(P: np.ndarray, W: np.ndarray, arm: tr400.TR400Params | None
 
     # 1. sequential warm-started pass over a subset
     sub = _subset(pt, zt, stride, subset_step_m)
-    sik = ik.ScalarIK(W, arm)
-    sub_theta = np.empty((len(sub), 5))
-    sub_ok = np.zeros(len(sub), dtype=bool)
-    prev = list(guess0)
-    last = None  # (index, θ) of the solution before prev: linear extrapolation of the warm start
-    kprev = None
-    for j, k in enumerate(sub):
-        g = prev
-        if last is not None:
-            f = (k - kprev) / (kprev - last[0])
-            g = [a + f * (a - b) for a, b in zip(prev, last[1])]
-        th, ok, _ = sik.solve(g, tuple(pt[k]), tuple(zt[k]), tol=1e-7, max_iter=12 if j else 40)
-        if not ok and last is not None:  # extrapolation overshot: plain warm start
-            th, ok, _ = sik.solve(prev, tuple(pt[k]), tuple(zt[k]), tol=1e-7, max_iter=12)
-        sub_ok[j] = ok
-        if ok:
-            sub_theta[j] = th
-            last = (kprev, prev) if kprev is not None else None
-            prev, kprev = th, k
-        else:
-            last = None
+    sub_theta, sub_ok = _solve_subset(sub, pt, zt, ik.ScalarIK(W, arm), guess0)
     # 2. interpolate the subset's solutions to every sample, polish all at once
     if sub_ok.any():
         good = sub[sub_ok]

@@ -353,10 +353,7 @@ def retime(prepared: PreparedPath, limits: LimitModel, timing: str = DEFAULT_TIM
         return np.minimum(base_cap(g, prepared, time_factor), SD_CAP * factor[0])
 
     if not prepared.moving:
-        dur = prepared.path.path_interval[1] / float(cap(np.zeros(1))[0])
-        traj = hold_trajectory(prepared.path, dur, timing)
-        traj.timings["retime_s"] = time.perf_counter() - t_start
-        return traj
+        return _standing(prepared, float(cap(np.zeros(1))[0]), timing, t_start)
     grid = prepared.gridpoints
     shrink = 1.0 - margin
     raw_total = 0.0
@@ -376,12 +373,8 @@ def retime(prepared: PreparedPath, limits: LimitModel, timing: str = DEFAULT_TIM
             grid = prepared.regrid(prepared.grid_factor * 2 ** refined, prepared.grid_err / 4 ** refined)
             continue
         t_check = time.perf_counter()
-        traj = JointTrajectory.from_speeds(prepared.path, grid, sd_vec, timing=timing,
-                                           smoothing_deviation_rad=prepared.deviation_rad,
-                                           smoothing_deviation_m=prepared.deviation_m)
-        vr_s, ar_s = step_ratios(traj, limits)
-        vr, ar = float(vr_s.max()), float(ar_s.max())
-        traj.velocity_ratio, traj.acceleration_ratio = vr, ar
+        traj, vr_s, ar_s = _checked(prepared, grid, sd_vec, limits, timing)
+        vr, ar = traj.velocity_ratio, traj.acceleration_ratio
         worst = max(vr, ar)
         if worst <= 1.0 + check_tol:
             traj.timings = {"toppra_s": raw, "toppra_total_s": raw_total,
@@ -389,10 +382,7 @@ def retime(prepared: PreparedPath, limits: LimitModel, timing: str = DEFAULT_TIM
                             "retime_s": time.perf_counter() - t_start,
                             "attempts": attempt, "gridpoints": int(len(grid)), "shrink": shrink,
                             "speed_cap_factor": factor[0]}
-            reported = cap(grid)
-            if timing == "process":  # only the gun-on stretches, at the recorded speed, can be slowed
-                reported = np.where(reported <= 1.0, reported, 0.0)
-            traj.slowed = slowed_stretches(traj, reported, prepared.t0, holds=getattr(prepared, "holds", ()))
+            traj.slowed = _slowed(traj, prepared, cap(grid), timing)
             return traj
         over = np.flatnonzero(np.maximum(vr_s, ar_s) > 1.0 + check_tol)
         why = (f"the timing found breaks a limit between gridpoints near s = "
@@ -400,8 +390,39 @@ def retime(prepared: PreparedPath, limits: LimitModel, timing: str = DEFAULT_TIM
         where = float(grid[over[0]])
         grid = refine_grid(grid, over)  # denser where the limit was broken
         shrink = shrink / worst * (1.0 - 1e-3)  # and tightened by what it broke by
+    raise _infeasible(prepared, where, why, max_attempts)
+
+
+def _standing(prepared: PreparedPath, sd: float, timing: str, t_start: float) -> JointTrajectory:
+    """The timing of a path that does not move (one hold): its length at path speed ``sd``."""
+    traj = hold_trajectory(prepared.path, prepared.path.path_interval[1] / sd, timing)
+    traj.timings["retime_s"] = time.perf_counter() - t_start
+    return traj
+
+
+def _checked(prepared: PreparedPath, grid: np.ndarray, sd_vec: np.ndarray, limits: LimitModel,
+             timing: str) -> tuple[JointTrajectory, np.ndarray, np.ndarray]:
+    """The trajectory of toppra's speeds ``sd_vec`` on ``grid``, its largest velocity and
+    acceleration ratios set; with the ratios of every grid step (:func:`step_ratios`)."""
+    traj = JointTrajectory.from_speeds(prepared.path, grid, sd_vec, timing=timing,
+                                       smoothing_deviation_rad=prepared.deviation_rad,
+                                       smoothing_deviation_m=prepared.deviation_m)
+    vr_s, ar_s = step_ratios(traj, limits)
+    traj.velocity_ratio, traj.acceleration_ratio = float(vr_s.max()), float(ar_s.max())
+    return traj, vr_s, ar_s
+
+
+def _slowed(traj: JointTrajectory, prepared: PreparedPath, cap: np.ndarray, timing: str) -> list[dict]:
+    """The stretches a limit slowed (:func:`slowed_stretches`) against the ṡ cap ``cap`` on the grid."""
+    if timing == "process":  # only the gun-on stretches, at the recorded speed, can be slowed
+        cap = np.where(cap <= 1.0, cap, 0.0)
+    return slowed_stretches(traj, cap, prepared.t0, holds=getattr(prepared, "holds", ()))
+
+
+def _infeasible(prepared: PreparedPath, where: float | None, why: str, attempts: int) -> RetimeInfeasible:
+    """The error after ``attempts`` toppra calls, the last of which failed at path position ``where`` (s)."""
     loc = ""
     if where is not None:
         loc = f" at path position s = {where:.3f} s (recorded time {prepared.t0 + where:.3f} s)"
-    raise RetimeInfeasible(f"no timing within the limits found{loc} after {max_attempts} toppra "
-                           f"attempts: {why}", where)
+    return RetimeInfeasible(f"no timing within the limits found{loc} after {attempts} toppra "
+                            f"attempts: {why}", where)
