@@ -67,21 +67,52 @@ def _check_outputs(args, scenarios, base_path) -> None:
 
 
 def run(args) -> int:
+    from trainer.studies.regress.suite import format_table, load_baseline, summary, update_baseline, write_junit
     from trainer.files.atomic import write_json
-    from trainer.errors import ConfigError
-    from trainer.files.motion_file import parse_program_bytes, save_program
-    from trainer.studies.regress import hooks
-    from trainer.studies.regress.backends import default_jobs, make_backend
-    from trainer.studies.regress.scenario import discover, select
-    from trainer.studies.regress.suite import format_table, load_baseline, run_suite, summary, update_baseline, write_junit
-
-    from trainer.studies.regress.runner import build_config
-
     from trainer.parameter_sets import overrides as set_overrides
 
     # --params: the set's overrides on every scenario (after the scenario's own "params"/"set")
     args.overrides = set_overrides(args.params) + list(args.overrides)
     suites = args.suites or [str(DEFAULT_SUITE)]
+    scenarios = _select(args, suites)
+    base_path = args.baseline or default_baseline(suites)
+    _check_outputs(args, scenarios, base_path)
+    if args.out_dir:
+        os.makedirs(args.out_dir, exist_ok=True)
+    baseline = load_baseline(base_path)
+    n = len(scenarios)
+    print(f"regress: {n} scenario{'s' if n != 1 else ''} from {', '.join(suites)}", flush=True)
+    result = _run_with_progress(args, scenarios, baseline)
+    print()
+    print(format_table(result))
+    if args.out_dir:
+        _save_reports(args.out_dir, result)
+    if args.gui_offscreen:
+        from trainer.studies.regress import hooks
+
+        pngs = hooks.gui_runner()(scenarios, args.out_dir, overrides=args.overrides, seed=args.seed,
+                                  reports={o.scenario.name: o.answer.get("report", {}) for o in result.outcomes})
+        print(f"gui-offscreen: {len(pngs)} PNG file(s) in {args.out_dir}")
+    if args.junit:
+        write_junit(args.junit, result)
+        print(f"JUnit XML written to {args.junit}")
+    if args.json:
+        write_json(args.json, summary(result))
+        print(f"JSON summary written to {args.json}")
+    if args.update_baseline:
+        names = update_baseline(base_path, result)
+        print(f"baseline {base_path} updated for {len(names)} scenario(s)")
+    return 0 if result.passed else 1
+
+
+def _select(args, suites: list[str]) -> list:
+    """The scenarios of ``suites`` that --tag/--only select; ConfigError for a --only naming none,
+    an empty selection, a bad --set (once, not in every run) or a --gui-offscreen that cannot run."""
+    from trainer.errors import ConfigError
+    from trainer.studies.regress import hooks
+    from trainer.studies.regress.runner import build_config
+    from trainer.studies.regress.scenario import discover, select
+
     scenarios = select(discover(suites), tags=args.tag, names=args.only)
     unknown = set(args.only) - {s.name for s in scenarios}
     if unknown:
@@ -97,17 +128,18 @@ def run(args) -> int:
         raise ConfigError("--gui-offscreen needs --out-dir DIR for the PNG files")
     if args.gui_offscreen and hooks.gui_runner() is None:
         raise ConfigError("--gui-offscreen needs the desktop application (ui/); run it as 'python main.py regress'")
-    base_path = args.baseline or default_baseline(suites)
-    _check_outputs(args, scenarios, base_path)
-    if args.out_dir:
-        os.makedirs(args.out_dir, exist_ok=True)
-    baseline = load_baseline(base_path)
+    return scenarios
+
+
+def _run_with_progress(args, scenarios: list, baseline):
+    """The suite run on --jobs/--scheduler, a line (or a progress bar's step) per finished scenario."""
+    from trainer.cli._progress import bar
+    from trainer.studies.regress.backends import default_jobs, make_backend
+    from trainer.studies.regress.suite import run_suite
+
     jobs = args.jobs if args.jobs is not None else default_jobs()
     n = len(scenarios)
-    print(f"regress: {n} scenario{'s' if n != 1 else ''} from {', '.join(suites)}", flush=True)
     done = [0]
-    from trainer.cli._progress import bar
-
     pbar = bar(n, "regress", args, unit="scenario")
 
     def progress(o):
@@ -120,30 +152,20 @@ def run(args) -> int:
 
     try:
         with make_backend(jobs, args.scheduler) as backend:
-            result = run_suite(scenarios, backend, overrides=args.overrides, seed=args.seed, baseline=baseline,
-                               on_done=progress, keep_programs=bool(args.out_dir))
+            return run_suite(scenarios, backend, overrides=args.overrides, seed=args.seed, baseline=baseline,
+                             on_done=progress, keep_programs=bool(args.out_dir))
     finally:
         pbar.close()
-    print()
-    print(format_table(result))
-    if args.out_dir:
-        for o in result.outcomes:
-            write_json(os.path.join(args.out_dir, f"{o.scenario.name}.report.json"), o.answer.get("report", {}))
-            text = o.answer.get("program_text")
-            if text:
-                save_program(parse_program_bytes(text.encode("utf-8"), o.scenario.name),
-                             os.path.join(args.out_dir, f"{o.scenario.name}.motion.json"))
-    if args.gui_offscreen:
-        pngs = hooks.gui_runner()(scenarios, args.out_dir, overrides=args.overrides, seed=args.seed,
-                                  reports={o.scenario.name: o.answer.get("report", {}) for o in result.outcomes})
-        print(f"gui-offscreen: {len(pngs)} PNG file(s) in {args.out_dir}")
-    if args.junit:
-        write_junit(args.junit, result)
-        print(f"JUnit XML written to {args.junit}")
-    if args.json:
-        write_json(args.json, summary(result))
-        print(f"JSON summary written to {args.json}")
-    if args.update_baseline:
-        names = update_baseline(base_path, result)
-        print(f"baseline {base_path} updated for {len(names)} scenario(s)")
-    return 0 if result.passed else 1
+
+
+def _save_reports(out_dir: str, result) -> None:
+    """Each scenario's report (and recorded program, if it kept one) into ``out_dir``."""
+    from trainer.files.atomic import write_json
+    from trainer.files.motion_file import parse_program_bytes, save_program
+
+    for o in result.outcomes:
+        write_json(os.path.join(out_dir, f"{o.scenario.name}.report.json"), o.answer.get("report", {}))
+        text = o.answer.get("program_text")
+        if text:
+            save_program(parse_program_bytes(text.encode("utf-8"), o.scenario.name),
+                         os.path.join(out_dir, f"{o.scenario.name}.motion.json"))

@@ -243,6 +243,46 @@ def _as_float(v):
     return f if math.isfinite(f) else None
 
 
+def _default_x(result: SweepResult, rows: list[dict]) -> str:
+    """The operator's path speed if the operator speed is swept, else the first numeric axis."""
+    if "operator.speed" in result.axes and any(r.get("operator_speed_mps") is not None for r in rows):
+        return "operator_speed_mps"
+    x = next((a for a in result.axes if all(_as_float(r.get(a)) is not None for r in rows)), None)
+    if x is None:
+        raise ConfigError("no numeric axis to plot against; give --plot-x")
+    return x
+
+
+def _draw_groups(ax, groups: dict, others: list[str], x: str, y: str, scale: float) -> set[float]:
+    """A line of ``y`` × ``scale`` over ``x`` per group (its key: the values of the ``others`` axes),
+    crosses where tracking was lost or the run stopped; returns every x drawn."""
+    xs_all: set[float] = set()
+    for key, rs in groups.items():  # in the order the axes' values were given
+        pts = sorted(((_as_float(r.get(x)), _as_float(r.get(y)), r) for r in rs), key=lambda p: (p[0] is None, p[0]))
+        pts = [p for p in pts if p[0] is not None and p[1] is not None]
+        if not pts:
+            continue
+        label = ", ".join(f"{a.split('.')[-1]} {v}" for a, v in zip(others, key)) or y
+        xs = [p[0] for p in pts]
+        xs_all.update(xs)
+        ys = [p[1] * scale for p in pts]
+        line, = ax.plot(xs, ys, "-o", ms=4, lw=1.3, label=label)
+        lost = [(p[0], p[1] * scale) for p in pts if p[2].get("tracking_lost") or p[2].get("stop_kind")]
+        if lost:
+            ax.plot(*zip(*lost), "x", ms=10, mew=2, color=line.get_color())
+    return xs_all
+
+
+def _log_ticks_at(ax, ticks: list[float]) -> None:
+    """A logarithmic x axis labelled at ``ticks`` only."""
+    from matplotlib.ticker import FixedLocator, NullLocator
+
+    ax.set_xscale("log")
+    ax.xaxis.set_major_locator(FixedLocator(ticks))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.set_xticklabels([f"{t:.3g}" for t in ticks])
+
+
 def plot_sweep(result: SweepResult, path: str, x: str | None = None, y: str | None = None,
                title: str | None = None) -> tuple[str, str]:
     """Summary plot: ``y`` over ``x``, one line per combination of the other axes. Runs that lost
@@ -260,12 +300,7 @@ def plot_sweep(result: SweepResult, path: str, x: str | None = None, y: str | No
     mode = result.base.get("mode", "record")
     y = y or DEFAULT_Y[mode]
     if x is None:
-        if "operator.speed" in result.axes and any(r.get("operator_speed_mps") is not None for r in rows):
-            x = "operator_speed_mps"
-        else:
-            x = next((a for a in result.axes if all(_as_float(r.get(a)) is not None for r in rows)), None)
-            if x is None:
-                raise ConfigError("no numeric axis to plot against; give --plot-x")
+        x = _default_x(result, rows)
     others = [a for a in result.axes if a != x and not (x == "operator_speed_mps" and a == "operator.speed")]
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
@@ -273,28 +308,9 @@ def plot_sweep(result: SweepResult, path: str, x: str | None = None, y: str | No
     fig, ax = plt.subplots(figsize=(8.5, 5.5))
     ymm = y.endswith("_m")
     scale = 1e3 if ymm else 1.0
-    xs_all: set[float] = set()
-    for key, rs in groups.items():  # in the order the axes' values were given
-        pts = sorted(((_as_float(r.get(x)), _as_float(r.get(y)), r) for r in rs), key=lambda p: (p[0] is None, p[0]))
-        pts = [p for p in pts if p[0] is not None and p[1] is not None]
-        if not pts:
-            continue
-        label = ", ".join(f"{a.split('.')[-1]} {v}" for a, v in zip(others, key)) or y
-        xs = [p[0] for p in pts]
-        xs_all.update(xs)
-        ys = [p[1] * scale for p in pts]
-        line, = ax.plot(xs, ys, "-o", ms=4, lw=1.3, label=label)
-        lost = [(p[0], p[1] * scale) for p in pts if p[2].get("tracking_lost") or p[2].get("stop_kind")]
-        if lost:
-            ax.plot(*zip(*lost), "x", ms=10, mew=2, color=line.get_color())
+    xs_all = _draw_groups(ax, groups, others, x, y, scale)
     if x == "operator_speed_mps" and xs_all and min(xs_all) > 0:
-        from matplotlib.ticker import FixedLocator, NullLocator
-
-        ax.set_xscale("log")
-        ticks = sorted(xs_all)
-        ax.xaxis.set_major_locator(FixedLocator(ticks))
-        ax.xaxis.set_minor_locator(NullLocator())
-        ax.set_xticklabels([f"{t:.3g}" for t in ticks])
+        _log_ticks_at(ax, sorted(xs_all))
     if mode == "record" and y == "max_radial_deviation_m":
         ax.set_yscale("log")
         ax.axhline(12.0, color="k", lw=0.8, ls="--")
