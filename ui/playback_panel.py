@@ -36,18 +36,15 @@ class PoseFields(QtWidgets.QWidget):
         self.fields = []
         axes = {"x": "x (lateral)", "y": "y (up)", "z": "z (along the reach)"}
         # one row per axis: the shift and the rotation side by side (fits the dock's width)
-        for i, name in enumerate(("x", "y", "z")):
-            s = _spin(-2000, 2000, 10, " mm")
-            s.setToolTip(f"shift along the base {axes[name]} axis, mm")
-            grid.addWidget(QtWidgets.QLabel(f"d{name}"), i, 0)
-            grid.addWidget(s, i, 1)
-            self.fields.append(s)
-        for i, name in enumerate(("x", "y", "z")):
-            s = _spin(-180, 180, 1, "°")
-            s.setToolTip(f"rotation about the base {axes[name]} axis, degrees (R = Rz·Ry·Rx)")
-            grid.addWidget(QtWidgets.QLabel(f"r{name}"), i, 2)
-            grid.addWidget(s, i, 3)
-            self.fields.append(s)
+        kinds = (("d", (-2000, 2000, 10, " mm"), "shift along the base {} axis, mm"),
+                 ("r", (-180, 180, 1, "°"), "rotation about the base {} axis, degrees (R = Rz·Ry·Rx)"))
+        for col, (prefix, spin, tip) in enumerate(kinds):
+            for i, name in enumerate(("x", "y", "z")):
+                s = _spin(*spin)
+                s.setToolTip(tip.format(axes[name]))
+                grid.addWidget(QtWidgets.QLabel(f"{prefix}{name}"), i, 2 * col)
+                grid.addWidget(s, i, 2 * col + 1)
+                self.fields.append(s)
         grid.setColumnStretch(1, 1)
         grid.setColumnStretch(3, 1)
 
@@ -77,6 +74,21 @@ class PlaybackPanel(QtWidgets.QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         lay = QtWidgets.QVBoxLayout(self)
+        lay.addLayout(self._program_row())
+        self._add_frame_and_tool(lay)
+        lay.addLayout(self._timing_form())
+        self._timing_changed(self.timing.currentText())
+        lay.addLayout(self._buttons())
+        self._add_messages(lay)
+        # the profiles' two plots are made when first shown or used (they cost the start-up
+        # a good share of the window's making, and sit on a tab that is not shown at first)
+        self._profiles = None
+        self._profiles_box = QtWidgets.QVBoxLayout()
+        self._profiles_box.setContentsMargins(0, 0, 0, 0)
+        lay.addLayout(self._profiles_box, 1)
+
+    def _program_row(self) -> QtWidgets.QHBoxLayout:
+        """The program Preview and Run use, and the Open… button."""
         row = QtWidgets.QHBoxLayout()
         row.addWidget(QtWidgets.QLabel("program"))
         self.program = QtWidgets.QLabel("—")
@@ -89,7 +101,10 @@ class PlaybackPanel(QtWidgets.QWidget):
         openb.setToolTip("Open a motion file or a CSV into the Programs list (Ctrl+O)")
         openb.clicked.connect(self.open_requested.emit)
         row.addWidget(openb)
-        lay.addLayout(row)
+        return row
+
+    def _add_frame_and_tool(self, lay: QtWidgets.QVBoxLayout) -> None:
+        """The frame change B and the tool F′ (as recorded, or six fields of its own)."""
         box = QtWidgets.QGroupBox("frame change B (work frame in the robot base)")
         QtWidgets.QVBoxLayout(box).addWidget(frame := PoseFields())
         self.frame = frame
@@ -105,6 +120,9 @@ class PlaybackPanel(QtWidgets.QWidget):
         self.tool_as_recorded.toggled.connect(lambda on: self.tool.setVisible(not on))
         tl.addWidget(self.tool)
         lay.addWidget(tbox)
+
+    def _timing_form(self) -> QtWidgets.QFormLayout:
+        """The timing mode (its help below it) and the velocity scale."""
         form = QtWidgets.QFormLayout()
         self.timing = QtWidgets.QComboBox()
         self.timing.addItem("default", None)  # plan_playback's own choice: process if sprayed, else recorded
@@ -123,8 +141,10 @@ class PlaybackPanel(QtWidgets.QWidget):
         self.vscale.setValue(1.0)
         self.vscale.setToolTip("fraction of the robot's velocity/acceleration limits the retiming may use")
         form.addRow("velocity scale", self.vscale)
-        lay.addLayout(form)
-        self._timing_changed(self.timing.currentText())
+        return form
+
+    def _buttons(self) -> QtWidgets.QHBoxLayout:
+        """Preview and Run playback."""
         btns = QtWidgets.QHBoxLayout()
         self.preview = QtWidgets.QPushButton("Preview")
         self.preview.setToolTip("Plan the playback with these settings and show the path and the velocity profiles")
@@ -135,7 +155,10 @@ class PlaybackPanel(QtWidgets.QWidget):
         self.run.clicked.connect(self.run_requested.emit)
         btns.addWidget(self.preview)
         btns.addWidget(self.run)
-        lay.addLayout(btns)
+        return btns
+
+    def _add_messages(self, lay: QtWidgets.QVBoxLayout) -> None:
+        """The plan's summary and, in red, the samples it cannot play."""
         self.summary = QtWidgets.QLabel("")
         self.summary.setWordWrap(True)
         lay.addWidget(self.summary)
@@ -147,12 +170,6 @@ class PlaybackPanel(QtWidgets.QWidget):
                                  "this frame and tool")
         self.problems.hide()
         lay.addWidget(self.problems)
-        # the profiles' two plots are made when first shown or used (they cost the start-up
-        # a good share of the window's making, and sit on a tab that is not shown at first)
-        self._profiles = None
-        self._profiles_box = QtWidgets.QVBoxLayout()
-        self._profiles_box.setContentsMargins(0, 0, 0, 0)
-        lay.addLayout(self._profiles_box, 1)
 
     @property
     def profiles(self) -> VelocityProfiles:

@@ -319,6 +319,26 @@ class RecordPanel(QtWidgets.QWidget):
         super().__init__(parent)
         form = self._form = QtWidgets.QFormLayout()
         form.setFieldGrowthPolicy(QtWidgets.QFormLayout.AllNonFixedFieldsGrow)
+        self._add_operator_rows(form)
+        self._add_model_rows(form)
+        self._make_start_controls()
+        self._make_pad_box()
+
+        lay = QtWidgets.QVBoxLayout(self)
+        lay.addLayout(form)
+        lay.addWidget(QtWidgets.QLabel("gains (editable; applied at start)"))
+        lay.addWidget(self.gains)
+        lay.addWidget(self.speed_warning)
+        lay.addWidget(self.start)
+        lay.addWidget(self.pad_box)
+        lay.addStretch(1)
+        self.operator.currentTextChanged.connect(self._operator_changed)
+        self.preset.currentTextChanged.connect(self.preset_changed.emit)
+        self.speed.valueChanged.connect(lambda *_: self._check_speed())
+        self._operator_changed(self.operator.currentText())
+
+    def _add_operator_rows(self, form: QtWidgets.QFormLayout) -> None:
+        """The operator's rows: its motion, the file it reads (shown for "from file…"), its speed."""
         self.operator = QtWidgets.QComboBox()
         self.operator.addItems(list(BUILTINS) + [INTERACTIVE, FROM_FILE])
         self.operator.setToolTip("How the operator moves the marker: a built-in stroke pattern, the pad "
@@ -344,6 +364,9 @@ class RecordPanel(QtWidgets.QWidget):
         self.speed.setSuffix(" ×")
         self.speed.setToolTip("The operator's speed as a factor of the pattern's own (zigzag: 1 × = 0.3 m/s)")
         form.addRow("operator speed", self.speed)
+
+    def _add_model_rows(self, form: QtWidgets.QFormLayout) -> None:
+        """The robot's rows: configuration, controller preset, parameter set, recording rate."""
         self.config = QtWidgets.QComboBox()
         self.config.addItems(["hand-operated", "assisted"])
         self.config.setToolTip("hand-operated: the sensor is on the robot and the operator moves the marker "
@@ -367,6 +390,9 @@ class RecordPanel(QtWidgets.QWidget):
         self.rate.setSuffix(" Hz")
         self.rate.setToolTip("Samples per second written to the program")
         form.addRow("recording rate", self.rate)
+
+    def _make_start_controls(self) -> None:
+        """The gains table, the warning of a speed the pattern cannot have, the start button."""
         self.gains = GainsTable()
         self.gains.setToolTip(GAINS_TIP)
         self.speed_warning = QtWidgets.QLabel()
@@ -378,6 +404,8 @@ class RecordPanel(QtWidgets.QWidget):
         self.start.clicked.connect(self._start)
         self.start.setToolTip("Start recording with these settings (Ctrl+R); while recording: stop (Esc)")
 
+    def _make_pad_box(self) -> None:
+        """The interactive operator's box: the pad, the trigger button, the two tilt sliders."""
         self.pad_box = QtWidgets.QGroupBox("Interactive operator")
         pb = QtWidgets.QVBoxLayout(self.pad_box)
         self.pad = OperatorPad()
@@ -402,19 +430,6 @@ class RecordPanel(QtWidgets.QWidget):
         pb.addLayout(tl)
         self.pad.moved.connect(lambda *a: self._emit_target())
         self.pad.trigger_changed.connect(lambda *a: self._emit_target())
-
-        lay = QtWidgets.QVBoxLayout(self)
-        lay.addLayout(form)
-        lay.addWidget(QtWidgets.QLabel("gains (editable; applied at start)"))
-        lay.addWidget(self.gains)
-        lay.addWidget(self.speed_warning)
-        lay.addWidget(self.start)
-        lay.addWidget(self.pad_box)
-        lay.addStretch(1)
-        self.operator.currentTextChanged.connect(self._operator_changed)
-        self.preset.currentTextChanged.connect(self.preset_changed.emit)
-        self.speed.valueChanged.connect(lambda *_: self._check_speed())
-        self._operator_changed(self.operator.currentText())
 
     def _operator_changed(self, text: str) -> None:
         self._form.setRowVisible(self.file_row, text == FROM_FILE)

@@ -142,11 +142,31 @@ def take(out_dir: str, record_s: float = 6.0, playback_fraction: float = 0.55, s
     os.makedirs(out_dir, exist_ok=True)
     out = {"view": win.view3d.kind}
     win.stall.reset()  # the first frames compile shaders and load the arm: not counted
+    _shoot_recording(app, win, out_dir, out, record_s)
+    _shoot_refused(app, win, out_dir, out)
+    _shoot_playback(app, win, out_dir, out, playback_fraction)
+    # 4. the analysis tab
+    win.centre_tabs.setCurrentWidget(win.analysis_tab)
+    _pump(app, 0.3)
+    win.analysis_tab.wait()
+    _pump(app, 0.3)
+    _shot(app, win, out_dir, "analysis", out)
+    win.centre_tabs.setCurrentIndex(0)
+    _pad_and_jog(app, win, out_dir, out)
+    _shoot_stop(app, win, out_dir, out)
+    out["messages"] = [f"{m.title}: {m.text}" for m in win.shown_messages]
+    win.model.stop()
+    win.model.discard_unsaved()
+    win.close()
+    return out
+
+
+def _shoot_recording(app, win, out_dir: str, out: dict, record_s: float) -> None:
+    """1. The zigzag recorded at maximum speed: grabbed at ``record_s`` simulated seconds (below
+    1280 px also the plots' tab) and finished, its coat on the panel."""
     top = win.speed.count() - 1
-    rp, pp = win.record_panel, win.playback_panel
-    # 1. recording
     win.speed.setCurrentIndex(top)  # max
-    rp.operator.setCurrentText("zigzag")
+    win.record_panel.operator.setCurrentText("zigzag")
     win.start_record()
     _run_until(app, win, record_s)
     win.speed.setCurrentIndex(3)  # 1 × real time: the status bar shows a real-time factor
@@ -165,14 +185,22 @@ def take(out_dir: str, record_s: float = 6.0, playback_fraction: float = 0.55, s
     _shot(app, win, out_dir, "coat_recorded", out)
     win.model.stop()
     _pump(app, 0.2)
-    # 2. a refused preview
+
+
+def _shoot_refused(app, win, out_dir: str, out: dict) -> None:
+    """2. A preview refused: the frame moved 1000 mm along z, the unreachable samples red."""
     win.tabs.setCurrentIndex(1)
-    pp.frame.set_values([0.0, 0.0, 1000.0, 0.0, 0.0, 0.0])
+    win.playback_panel.frame.set_values([0.0, 0.0, 1000.0, 0.0, 0.0, 0.0])
     if win.preview_playback():
         _wait_for(app, lambda: win._plan_future is None, 120.0)
         _shot(app, win, out_dir, "refused", out)
-    # 3. a playback in a changed frame
-    pp.frame.set_values([0.0, -100.0, 0.0, 0.0, 10.0, 0.0])
+
+
+def _shoot_playback(app, win, out_dir: str, out: dict, playback_fraction: float) -> None:
+    """3. A playback in a changed frame: grabbed at ``playback_fraction`` of it, then finished
+    (its coat, and the Coat tab's difference against the taught one)."""
+    top = win.speed.count() - 1
+    win.playback_panel.frame.set_values([0.0, -100.0, 0.0, 0.0, 10.0, 0.0])
     win.speed.setCurrentIndex(top)
     if win.preview_playback() and _wait_for(app, lambda: win._plan_future is None, 120.0) and win._plan is not None:
         dur = float(getattr(win._plan, "duration", 1.0))
@@ -196,27 +224,17 @@ def take(out_dir: str, record_s: float = 6.0, playback_fraction: float = 0.55, s
             ct.map.buttons["taught"].click()
             win.centre_tabs.setCurrentIndex(0)
         win.model.stop()
-    # 4. the analysis tab
-    win.centre_tabs.setCurrentWidget(win.analysis_tab)
-    _pump(app, 0.3)
-    win.analysis_tab.wait()
-    _pump(app, 0.3)
-    _shot(app, win, out_dir, "analysis", out)
-    win.centre_tabs.setCurrentIndex(0)
-    _pad_and_jog(app, win, out_dir, out)
-    # 5. a protective stop: preset 1 cannot follow the 0.3 m/s zigzag
+
+
+def _shoot_stop(app, win, out_dir: str, out: dict) -> None:
+    """5. A protective stop: preset 1 cannot follow the 0.3 m/s zigzag."""
     win.tabs.setCurrentIndex(0)
-    rp.preset.setCurrentText("1")
-    win.speed.setCurrentIndex(top)
+    win.record_panel.preset.setCurrentText("1")
+    win.speed.setCurrentIndex(win.speed.count() - 1)
     win.start_record()
     _wait_for(app, lambda: win.model.state not in ("running", "starting"), 120.0)
     _pump(app, 0.3)
     _shot(app, win, out_dir, "stop", out)
-    out["messages"] = [f"{m.title}: {m.text}" for m in win.shown_messages]
-    win.model.stop()
-    win.model.discard_unsaved()
-    win.close()
-    return out
 
 
 def _pad_and_jog(app, win, out_dir: str, out: dict) -> None:
