@@ -12,10 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
-import subprocess
-import sys
 import time
 
 
@@ -51,13 +48,12 @@ def measure(calls: int, repeat: int) -> dict:
 
 def _in_process(calls: int, repeat: int, env_jit: str | None) -> dict:
     """:func:`measure` in a fresh process (compiled or not is decided once per process)."""
-    env = dict(os.environ)
-    env.pop("TR400_JIT", None)
-    if env_jit is not None:
-        env["TR400_JIT"] = env_jit
+    from robot_models import _jit
+
     code = ("import json, sys; from benchmarks.sensor_chain import measure; "
             f"print(json.dumps(measure({int(calls)}, {int(repeat)})))")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    out = _jit.run_child(["-c", code], jit=env_jit)
+    out.check_returncode()
     return json.loads(out.stdout.splitlines()[-1])
 
 

@@ -87,4 +87,20 @@ def floats(container, start: int, stop: int) -> list:
     return part.tolist() if isinstance(part, np.ndarray) else part
 
 
-__all__ = ["ENABLED", "enabled", "jit", "vector", "operand", "table", "block", "floats"]
+def run_child(args: list[str], jit: str | None = None, cwd=None, timeout: float | None = None):
+    """``python args…`` in a fresh process, which takes the switch afresh: ``TR400_JIT`` removed
+    from this process's environment (``jit=None``: compiled where Numba is) or set to ``jit``
+    (``"0"``: interpreted). Returns the ``subprocess.CompletedProcess``, stdout and stderr
+    captured as text; ``timeout`` in s."""
+    import subprocess
+    import sys
+
+    env = dict(os.environ)
+    env.pop("TR400_JIT", None)
+    if jit is not None:
+        env["TR400_JIT"] = jit
+    return subprocess.run([sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+__all__ = ["ENABLED", "enabled", "jit", "vector", "operand", "table", "block", "floats", "run_child"]

@@ -9,6 +9,8 @@ import sys
 import numba  # noqa: F401  (declared dependency: a broken install fails, it does not skip)
 import pytest
 
+from robot_models import _jit
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 #: sha256 (first 16 hex digits) of the telemetry and recorded samples of a 1.5 s zigzag record
@@ -52,12 +54,7 @@ print(_jit.ENABLED, digest(r.telemetry.snapshot().data, r.program.position, r.pr
 
 
 def _probe(env_jit: str | None) -> list[str]:
-    env = dict(os.environ)
-    env.pop("TR400_JIT", None)
-    if env_jit is not None:
-        env["TR400_JIT"] = env_jit
-    out = subprocess.run([sys.executable, "-c", PROBE], cwd=ROOT, env=env, capture_output=True, text=True,
-                         timeout=300)
+    out = _jit.run_child(["-c", PROBE], jit=env_jit, cwd=ROOT, timeout=300)
     assert out.returncode == 0, out.stderr
     return out.stdout.split()
 
@@ -73,8 +70,7 @@ def test_jit_hands_back_the_function_itself_when_off():
             "assert not _jit.enabled() and _jit.jit(f) is f and _jit.vector([1, 2]) == [1.0, 2.0]\n"
             "from trainer.record import warmup\n"
             "assert warmup.warm_up_in_background() is None\nwarmup.warm_up()\n")
-    env = dict(os.environ, TR400_JIT="0")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    out = _jit.run_child(["-c", code], jit="0", cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr
 
 

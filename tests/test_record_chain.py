@@ -16,13 +16,11 @@ import hashlib
 import json
 import math
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from robot_models import tr400
+from robot_models import _jit, tr400
 from robot_models.errors import SensorRangeError
 from robot_models.sensor import DeviationSensor, SensorParams, deviation_transform
 
@@ -258,7 +256,6 @@ def _runs(out: dict) -> None:
 
 def probe() -> dict:
     """Everything the per-call sweeps, the recorder and the runs gave, as digests and counts."""
-    from robot_models import _jit
     from trainer.config import make_config
 
     out = {"compiled": _jit.enabled()}
@@ -276,12 +273,7 @@ def probe() -> dict:
 
 
 def _probe(env_jit: str | None) -> dict:
-    env = dict(os.environ)
-    env.pop("TR400_JIT", None)
-    if env_jit is not None:
-        env["TR400_JIT"] = env_jit
-    res = subprocess.run([sys.executable, os.path.abspath(__file__)], cwd=ROOT, env=env, capture_output=True,
-                         text=True, timeout=600)
+    res = _jit.run_child([os.path.abspath(__file__)], jit=env_jit, cwd=ROOT, timeout=600)
     assert res.returncode == 0, res.stderr
     return json.loads(res.stdout.splitlines()[-1])
 

@@ -4,13 +4,12 @@ and the engine's one-call path gives the run the models' calls one by one give."
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 
 import numba  # a declared dependency: a broken install fails here, it does not skip
 import numpy as np
 import pytest
 
+from robot_models import _jit
 from robot_models import hydraulics as hy
 from robot_models._jit import ENABLED
 from trainer.config import make_config
@@ -159,9 +158,7 @@ def test_the_models_import_and_step_without_numba(tmp_path):
             "assert type(b.state) is list\n"
             "assert hydraulics.servo_update.__module__ == 'robot_models.hydraulics' and not hasattr(hydraulics.servo_update, 'py_func')\n"
             "print(repr(t[1]))\n")
-    env = dict(os.environ)
-    env.pop("TR400_JIT", None)
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    out = _jit.run_child(["-c", code], cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr
     b = hy.ServoBank()
     assert repr(b.step_list([0.3] * 5, [0.1] * 5, [0.0] * 5, 1e-3)[1]) == out.stdout.strip()
