@@ -1,4 +1,6 @@
-"""The layering ui -> trainer -> robot_models holds (import-linter contracts in pyproject.toml)."""
+"""The layering ui -> trainer -> robot_models holds (import-linter contracts in pyproject.toml), and
+every function of the three reads in one screen."""
+import ast
 import os
 import shutil
 import subprocess
@@ -39,3 +41,39 @@ def test_no_import_cycle_at_module_level_or_inside_functions():
     cycles = [(m, path) for m in sorted(g.modules) for n in g.find_modules_directly_imported_by(m)
               if (path := g.find_shortest_chain(importer=n, imported=m)) is not None]
     assert not cycles, cycles[:3]
+
+
+#: lines from ``def`` to a function's last line that still read in one screen
+MAX_FUNCTION_LINES = 60
+
+
+def long_functions(root=ROOT, packages=("trainer", "ui", "robot_models"), limit: int = MAX_FUNCTION_LINES) -> list[str]:
+    """``path:line name (N lines)`` of every function (methods and nested ones too) under
+    ``root``/``packages`` longer than ``limit`` lines from ``def`` to its last line."""
+    found = []
+    for pkg in packages:
+        for path in sorted((root / pkg).rglob("*.py")):
+            tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+            for node in ast.walk(tree):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    lines = node.end_lineno - node.lineno + 1
+                    if lines > limit:
+                        found.append(f"{path.relative_to(root).as_posix()}:{node.lineno} {node.name} ({lines} lines)")
+    return found
+
+
+def test_every_function_reads_in_one_screen():
+    long = long_functions()
+    assert not long, (f"over {MAX_FUNCTION_LINES} lines (split them at the seams they have):\n"
+                      + "\n".join(long))
+
+
+def test_the_length_check_names_the_function_one_line_too_long(tmp_path):
+    def body(indent):
+        return "".join(f"{indent}x{i} = {i}\n" for i in range(MAX_FUNCTION_LINES - 1))
+
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "m.py").write_text(f"def fits():\n{body('    ')}\n\nclass C:\n    @property\n"
+                                           f"    def too_long(self):\n{body(' ' * 8)}        pass\n", encoding="utf-8")
+    n = MAX_FUNCTION_LINES
+    assert long_functions(tmp_path, ("pkg",)) == [f"pkg/m.py:{n + 5} too_long ({n + 1} lines)"]
