@@ -45,27 +45,51 @@ def test_no_import_cycle_at_module_level_or_inside_functions():
 
 #: lines from ``def`` to a function's last line that still read in one screen
 MAX_FUNCTION_LINES = 60
+#: "path qualified.name" → the most lines it may have until it is split: functions over the
+#: limit in files being reworked by someone else; an entry that is no longer needed fails
+LONG_FOR_NOW = {
+    "trainer/engine/session.py Session.__init__": 63,   # the loop-speed work (issue 18) has it
+}
 
 
-def long_functions(root=ROOT, packages=("trainer", "ui", "robot_models"), limit: int = MAX_FUNCTION_LINES) -> list[str]:
-    """``path:line name (N lines)`` of every function (methods and nested ones too) under
-    ``root``/``packages`` longer than ``limit`` lines from ``def`` to its last line."""
+def _functions(tree: ast.AST, prefix: str = ""):
+    """(qualified name, node) of every function in ``tree``, methods and nested ones too."""
+    for node in ast.iter_child_nodes(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield prefix + node.name, node
+            yield from _functions(node, f"{prefix}{node.name}.")
+        elif isinstance(node, ast.ClassDef):
+            yield from _functions(node, f"{prefix}{node.name}.")
+        else:
+            yield from _functions(node, prefix)
+
+
+def function_lengths(root=ROOT, packages=("trainer", "ui", "robot_models")) -> list[tuple[str, str, int, int]]:
+    """(path, qualified name, line of ``def``, lines from ``def`` to the last line) of every
+    function under ``root``/``packages``."""
     found = []
     for pkg in packages:
         for path in sorted((root / pkg).rglob("*.py")):
             tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-            for node in ast.walk(tree):
-                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                    lines = node.end_lineno - node.lineno + 1
-                    if lines > limit:
-                        found.append(f"{path.relative_to(root).as_posix()}:{node.lineno} {node.name} ({lines} lines)")
+            rel = path.relative_to(root).as_posix()
+            found += [(rel, name, node.lineno, node.end_lineno - node.lineno + 1) for name, node in _functions(tree)]
     return found
 
 
+def too_long(lengths: list, limit: int = MAX_FUNCTION_LINES, allowed: dict = LONG_FOR_NOW) -> list[str]:
+    """``path:line name (N lines)`` of every function over ``limit`` lines (or over its entry in ``allowed``)."""
+    return [f"{path}:{line} {name} ({n} lines)" for path, name, line, n in lengths
+            if n > allowed.get(f"{path} {name}", limit)]
+
+
 def test_every_function_reads_in_one_screen():
-    long = long_functions()
+    lengths = function_lengths()
+    long = too_long(lengths)
     assert not long, (f"over {MAX_FUNCTION_LINES} lines (split them at the seams they have):\n"
                       + "\n".join(long))
+    over = {f"{path} {name}" for path, name, _, n in lengths if n > MAX_FUNCTION_LINES}
+    stale = sorted(set(LONG_FOR_NOW) - over)
+    assert not stale, f"within {MAX_FUNCTION_LINES} lines now: delete them from LONG_FOR_NOW: {stale}"
 
 
 def test_the_length_check_names_the_function_one_line_too_long(tmp_path):
@@ -76,4 +100,4 @@ def test_the_length_check_names_the_function_one_line_too_long(tmp_path):
     (tmp_path / "pkg" / "m.py").write_text(f"def fits():\n{body('    ')}\n\nclass C:\n    @property\n"
                                            f"    def too_long(self):\n{body(' ' * 8)}        pass\n", encoding="utf-8")
     n = MAX_FUNCTION_LINES
-    assert long_functions(tmp_path, ("pkg",)) == [f"pkg/m.py:{n + 5} too_long ({n + 1} lines)"]
+    assert too_long(function_lengths(tmp_path, ("pkg",))) == [f"pkg/m.py:{n + 5} C.too_long ({n + 1} lines)"]
