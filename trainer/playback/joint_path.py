@@ -75,7 +75,7 @@ def _subset(pt: np.ndarray, zt: np.ndarray, stride: int, step_m: float) -> np.nd
     return np.flatnonzero(sel)
 
 
-def _solve_subset(sub: np.ndarray, pt: np.ndarray, zt: np.ndarray, sik: "ik.ScalarIK",
+def _solve_subset(sub: np.ndarray, pt: np.ndarray, zt: np.ndarray, sik: ik.ScalarIK,
                   guess0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """θ (len(sub), 5) and converged (len(sub),) bool at the samples ``sub`` of the tool points
     ``pt`` and axes ``zt``, in order, each warm-started from the last solutions (extrapolated
