@@ -47,9 +47,7 @@ def test_no_import_cycle_at_module_level_or_inside_functions():
 MAX_FUNCTION_LINES = 60
 #: "path qualified.name" → the most lines it may have until it is split: functions over the
 #: limit in files being reworked by someone else; an entry that is no longer needed fails
-LONG_FOR_NOW = {
-    "trainer/engine/session.py Session.__init__": 63,   # the loop-speed work (issue 18) has it
-}
+LONG_FOR_NOW: dict = {}
 
 
 def _functions(tree: ast.AST, prefix: str = ""):

@@ -82,10 +82,6 @@ class Session:
     def __init__(self, cfg: Config, reference: ReferenceSource, recorder: SampleRecorder | None = None,
                  start_theta=None, telemetry_capacity: int = 12000, safety: SafetyParams | None = None,
                  faults=(), true_marker=True, probes: tuple[Probe, ...] = ()):
-        from robot_models.hydraulics import ServoBank
-
-        from trainer.engine.control import ServoController
-
         self.cfg = cfg
         dt, Tc = cfg.sim.dt, cfg.sim.control_period
         n_sub = Tc / dt
@@ -97,19 +93,7 @@ class Session:
         self.reference = reference
         self.recorder = recorder
         self.faults = list(faults)
-        self.sim = ArmSim(cfg.arm, dt=dt, gravity=cfg.sim.gravity, spring_balance=cfg.sim.spring_balance)
-        if start_theta is None:
-            start_theta = self.initial_theta()
-        self.theta0 = np.asarray(start_theta, dtype=float)
-        self.sim.set_theta(self.theta0)
-        self.bank = ServoBank(cfg.hydraulics, ks=cfg.arm.ks)
-        self.bank.reset(self.theta0)
-        self.ctrl = ServoController.from_preset(cfg.control.preset, cfg.hydraulics, cfg.arm,
-                                                physics_dt=dt, control_period=Tc, params=cfg.control)
-        self.ctrl.reset(self.theta0)
-        self.supply_nominal = self.bank.supply_pressure
-        self.supervisor = Supervisor(safety or SafetyParams(), cfg.arm.theta_min, cfg.arm.theta_max,
-                                     self.bank.supply_pressure)
+        self._make_models(start_theta, safety)
         self.telemetry = Telemetry(telemetry_capacity)
         self.t = 0.0
         self.steps = 0
@@ -144,6 +128,28 @@ class Session:
         self._track_fixed = None
 
     # ---- set-up ----
+    def _make_models(self, start_theta, safety: SafetyParams | None) -> None:
+        """The simulation, servos, controller and supervision, the arm at ``start_theta`` (default
+        :meth:`initial_theta`)."""
+        from robot_models.hydraulics import ServoBank
+
+        from trainer.engine.control import ServoController
+
+        cfg = self.cfg
+        self.sim = ArmSim(cfg.arm, dt=self.dt, gravity=cfg.sim.gravity, spring_balance=cfg.sim.spring_balance)
+        if start_theta is None:
+            start_theta = self.initial_theta()
+        self.theta0 = np.asarray(start_theta, dtype=float)
+        self.sim.set_theta(self.theta0)
+        self.bank = ServoBank(cfg.hydraulics, ks=cfg.arm.ks)
+        self.bank.reset(self.theta0)
+        self.ctrl = ServoController.from_preset(cfg.control.preset, cfg.hydraulics, cfg.arm, physics_dt=self.dt,
+                                                control_period=cfg.sim.control_period, params=cfg.control)
+        self.ctrl.reset(self.theta0)
+        self.supply_nominal = self.bank.supply_pressure
+        self.supervisor = Supervisor(safety or SafetyParams(), cfg.arm.theta_min, cfg.arm.theta_max,
+                                     self.bank.supply_pressure)
+
     def initial_theta(self) -> np.ndarray:
         """θ with the sensor frame on the reference's first marker pose (IK, roll free)."""
         pose0 = self.reference.start_pose()
