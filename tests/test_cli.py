@@ -101,7 +101,9 @@ def test_gui_without_a_display_says_so_and_exits_1():
 
 
 @pytest.mark.parametrize("args, flag", [(["record", "--rate", "0"], "--rate"),
-                                        (["record", "--duration", "1", "--fault", "nosuch@1"], "--fault")])
+                                        (["record", "--duration", "1", "--fault", "nosuch@1"], "--fault"),
+                                        (["record", "--duration", "0.1", "--speed", "0"], "--speed"),
+                                        (["step", "--servo", "7"], "--servo")])
 def test_engine_errors_speak_the_engines_names_and_the_cli_says_its_flags(args, flag):
     from trainer.engine.faults import parse_fault
     from trainer.errors import ConfigError
@@ -123,3 +125,14 @@ def test_playback_takes_a_csv_as_another_tool_prints_it(tmp_path):
     assert "of program in" in res.stdout
     missing = run("playback", str(tmp_path / "typo.csv"))
     assert missing.returncode == 2 and "cannot read program" in missing.stderr
+
+
+def test_no_engine_error_is_written_in_flags():
+    """The engine raises in its own names (ConfigError.parameter); only trainer/cli speaks in flags."""
+    import re
+
+    engine = [p for p in (ROOT / "trainer").rglob("*.py") if "cli" not in p.relative_to(ROOT / "trainer").parts]
+    pattern = re.compile(r"""Error\(f?["']--""")
+    hits = [f"{p.relative_to(ROOT)}:{i}" for p in engine for i, line in enumerate(p.read_text().splitlines(), 1)
+            if pattern.search(line)]
+    assert len(engine) > 50 and not hits, hits

@@ -46,7 +46,7 @@ def test_bad_axes(fn, text):
 
 
 def test_range_needs_sample_and_bad_set_path_named(capsys):
-    with pytest.raises(ConfigError, match="needs --sample"):
+    with pytest.raises(ConfigError, match="needs a sample count"):
         points([parse_range("hydraulics.beta=5e8:1e9")])
     assert cli(["sweep", "--grid", "hydraulics.nope=1,2"]) == 2
     assert "sweep point sweep-0000: --set hydraulics.nope" in capsys.readouterr().err

@@ -119,8 +119,8 @@ def _parse_value(path: str, old, text: str):
             vals = [_parse_value(path, o, p) for o, p in zip(old, parts)]
             return type(old)(vals)
     except ValueError as exc:
-        raise ConfigError(f"--set {path}={text}: bad value ({exc})") from None
-    raise ConfigError(f"--set {path}: cannot set a value of type {type(old).__name__}")
+        raise ConfigError(f"set {path}={text}: bad value ({exc})", parameter="set") from None
+    raise ConfigError(f"set {path}: cannot set a value of type {type(old).__name__}", parameter="set")
 
 
 def _range_error(path: str, value, default):
@@ -157,22 +157,23 @@ def _range_error(path: str, value, default):
 def apply_override(cfg, assignment: str):
     """Apply one ``path=value`` to the dataclass tree ``cfg`` in place; returns ``cfg``."""
     if "=" not in assignment:
-        raise ConfigError(f"--set {assignment!r}: expected path=value, e.g. hydraulics.beta=5e8")
+        raise ConfigError(f"set {assignment!r}: expected path=value, e.g. hydraulics.beta=5e8", parameter="set")
     path, text = assignment.split("=", 1)
     path = path.strip()
     parts = path.split(".")
     obj = cfg
     for i, name in enumerate(parts):
         if not dataclasses.is_dataclass(obj):
-            raise ConfigError(f"--set {path}: {'.'.join(parts[:i])} is a value, not a section")
+            raise ConfigError(f"set {path}: {'.'.join(parts[:i])} is a value, not a section", parameter="set")
         names = [f.name for f in dataclasses.fields(obj)]
         if name not in names:
             where = ".".join(parts[:i]) or "the configuration"
-            raise ConfigError(f"--set {path}: no parameter {name!r} in {where} (known: {', '.join(names)})")
+            raise ConfigError(f"set {path}: no parameter {name!r} in {where} (known: {', '.join(names)})",
+                              parameter="set")
         if i == len(parts) - 1:
             old = getattr(obj, name)
             if dataclasses.is_dataclass(old):
-                raise ConfigError(f"--set {path}: is a section, name one of its fields")
+                raise ConfigError(f"set {path}: is a section, name one of its fields", parameter="set")
             new = _parse_value(path, old, text)
             setattr(obj, name, new)
             validate = getattr(obj, "validate", None)
@@ -185,7 +186,7 @@ def apply_override(cfg, assignment: str):
                 _cross_check(obj)
             except ValueError as exc:
                 setattr(obj, name, old)
-                raise ConfigError(f"--set {path}={text}: {exc}") from None
+                raise ConfigError(f"set {path}={text}: {exc}", parameter="set") from None
         else:
             obj = getattr(obj, name)
     return cfg

@@ -27,11 +27,16 @@ class ConfigError(TrainerError):
         self.parameter = parameter
 
     def named(self, names: dict) -> str:
-        """The message with :attr:`parameter` called by its name in ``names`` (unchanged if absent)."""
+        """The message with :attr:`parameter` called by its name in ``names`` where it starts the
+        message or the part after a context's "…: " (unchanged if absent)."""
         msg = str(self)
         p = self.parameter
-        if p and p in names and msg.startswith(p):
-            return names[p] + msg[len(p):]
+        if p and p in names:
+            if msg.startswith(p):
+                return names[p] + msg[len(p):]
+            k = msg.find(f": {p} ")
+            if k >= 0:
+                return msg[:k + 2] + names[p] + msg[k + 2 + len(p):]
         return msg
 
 

@@ -50,7 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 #: The engine's parameter names (ConfigError.parameter) as the commands' flags.
 FLAG_NAMES = {"mode": "--mode", "rate_hz": "--rate", "timing": "--timing", "velocity_scale": "--velocity-scale",
-              "fault": "--fault"}
+              "fault": "--fault", "time_factor": "--time-factor", "speed": "--speed", "servo": "--servo",
+              "duration": "--duration", "set": "--set", "grid": "--grid", "range": "--range", "sample": "--sample",
+              "jobs": "--jobs", "scheduler": "--scheduler", "params": "--params"}
 
 
 class Terminated(KeyboardInterrupt):

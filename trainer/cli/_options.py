@@ -78,12 +78,12 @@ def config_from_args(args):
         try:
             apply_override(cfg, f"control.preset={preset}")
         except ConfigError as exc:
-            raise ConfigError(str(exc).replace(f"--set control.preset={preset}", f"--preset {preset}")) from None
+            raise ConfigError(str(exc).replace(f"set control.preset={preset}", f"--preset {preset}", 1)) from None
     if getattr(args, "seed", None) is not None:  # validated as sim.seed is, the message naming the flag
         try:
             apply_override(cfg, f"sim.seed={int(args.seed)}")
         except ConfigError as exc:
-            raise ConfigError(str(exc).replace(f"--set sim.seed={int(args.seed)}", f"--seed {args.seed}")) from None
+            raise ConfigError(str(exc).replace(f"set sim.seed={int(args.seed)}", f"--seed {args.seed}", 1)) from None
     return cfg
 
 

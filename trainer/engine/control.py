@@ -85,7 +85,7 @@ def _design(hyd: HydraulicsParams, arm: TR400Params, feedback: bool) -> list[tup
         crit = servo_linear.critical_values(hyd, arm, feedback=feedback)
     except (ValueError, ArithmeticError) as exc:  # the loop has no -180° crossing: parameters out of range
         raise ConfigError(f"the servo controllers cannot be designed for these hydraulics/arm parameters "
-                          f"({exc}); check the --set values") from None
+                          f"({exc}); check the hydraulics and arm parameters") from None
     gt23, gv23 = servo_linear.feedback_gains(hyd)
     coefs = servo_linear.servo_design_coefficients(hyd, arm)
     out = []

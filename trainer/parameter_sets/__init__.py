@@ -25,14 +25,14 @@ def path_of(name: str) -> str:
 def load(name: str) -> dict:
     """The parameter set ``name`` as a dict (``overrides``: list of ``{"set", "justification"}``)."""
     if name not in NAMES:
-        raise ConfigError(f"--params {name}: unknown parameter set (known: {', '.join(NAMES)})")
+        raise ConfigError(f"params {name}: unknown parameter set (known: {', '.join(NAMES)})", parameter="params")
     try:
         with open(path_of(name), encoding="utf-8") as fh:
             data = json.load(fh)
     except (OSError, ValueError) as exc:
-        raise ConfigError(f"--params {name}: cannot read {path_of(name)}: {exc}") from None
+        raise ConfigError(f"params {name}: cannot read {path_of(name)}: {exc}", parameter="params") from None
     if not isinstance(data.get("overrides"), list):
-        raise ConfigError(f"--params {name}: {path_of(name)} has no 'overrides' list")
+        raise ConfigError(f"params {name}: {path_of(name)} has no 'overrides' list", parameter="params")
     return data
 
 

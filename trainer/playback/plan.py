@@ -181,7 +181,7 @@ def _check_arguments(program, timing: str | None, velocity_scale: float, time_fa
     if not 0 < velocity_scale <= 1:
         raise ConfigError(f"velocity_scale {velocity_scale}: expected a number in (0, 1]", parameter="velocity_scale")
     if timing == "scaled" and not time_factor > 0:
-        raise ConfigError(f"--time-factor {time_factor}: expected a positive number")
+        raise ConfigError(f"time_factor {time_factor}: expected a positive number", parameter="time_factor")
     return timing
 
 

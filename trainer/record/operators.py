@@ -334,7 +334,7 @@ class TimeScaled(OperatorMotion):
 
     def __init__(self, inner: OperatorMotion, factor: float):
         if not factor > 0:
-            raise ConfigError(f"--speed must be positive, got {factor}")
+            raise ConfigError(f"speed must be positive, got {factor}", parameter="speed")
         self.inner, self.factor = inner, float(factor)
         self.name = inner.name
         self.duration = inner.duration / self.factor

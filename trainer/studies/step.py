@@ -89,7 +89,7 @@ class StepRun:
         from trainer.config import apply_override
 
         if servo not in (1, 2, 3, 4, 5):
-            raise ConfigError(f"--servo must be 1..5, got {servo}")
+            raise ConfigError(f"servo must be 1..5, got {servo}", parameter="servo")
         if not (0 < abs(size) < 0.012):
             raise ConfigError(f"step size must be within the sensor's 12 mm radial range, got {size * 1e3:.1f} mm")
         self.cfg = copy.deepcopy(cfg)
@@ -185,7 +185,7 @@ def run_step(cfg: Config, servo: int = 3, size: float = 0.01, preset: str | None
              duration: float = 1.0) -> StepResult:
     """Run one step experiment and return its result (closes the simulation)."""
     if not duration > 0:
-        raise ConfigError(f"--duration must be positive, got {duration}")
+        raise ConfigError(f"duration must be positive, got {duration}", parameter="duration")
     run = StepRun(cfg, servo=servo, size=size, preset=preset)
     try:
         return run.run(duration)

@@ -55,7 +55,7 @@ class ProcessBackend:
 
     def __init__(self, jobs: int = 1):
         if jobs < 1:
-            raise ConfigError(f"--jobs must be at least 1, got {jobs}")
+            raise ConfigError(f"jobs must be at least 1, got {jobs}", parameter="jobs")
         self.jobs = int(jobs)
         self.name = f"process pool ({self.jobs} job{'s' if self.jobs > 1 else ''})"
         self._ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
@@ -79,9 +79,9 @@ class DaskBackend:
 
     def __init__(self, scheduler: str, jobs: int = 2):
         if scheduler != "local" and "://" not in scheduler:
-            raise ConfigError(f"--scheduler {scheduler!r}: expected tcp://host:port or 'local'")
+            raise ConfigError(f"scheduler {scheduler!r}: expected tcp://host:port or 'local'", parameter="scheduler")
         if jobs < 1:
-            raise ConfigError(f"--jobs must be at least 1, got {jobs}")
+            raise ConfigError(f"jobs must be at least 1, got {jobs}", parameter="jobs")
         self.scheduler = scheduler
         self.jobs = int(jobs)
         self.name = f"dask ({'LocalCluster, ' + str(self.jobs) + ' workers' if scheduler == 'local' else scheduler})"
@@ -94,7 +94,8 @@ class DaskBackend:
             import dask
             from distributed import Client, LocalCluster
         except ImportError as exc:  # pragma: no cover - dask is a dependency
-            raise ConfigError(f"--scheduler needs dask distributed: pip install 'dask[distributed]' ({exc})") from None
+            raise ConfigError(f"scheduler needs dask distributed: pip install 'dask[distributed]' ({exc})",
+                              parameter="scheduler") from None
         try:
             if self.scheduler == "local":
                 # Workers fork from a forkserver that has imported the engine once (fast start and
@@ -112,7 +113,7 @@ class DaskBackend:
                 self.client = Client(self.scheduler, timeout="10s")
         except OSError as exc:
             self.__exit__(None, None, None)
-            raise ConfigError(f"--scheduler {self.scheduler}: cannot connect ({exc})") from None
+            raise ConfigError(f"scheduler {self.scheduler}: cannot connect ({exc})", parameter="scheduler") from None
         return self
 
     def __exit__(self, *exc):

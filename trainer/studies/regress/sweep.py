@@ -61,7 +61,7 @@ def parse_grid(text: str) -> Axis:
     path, eq, vals = text.partition("=")
     values = [v.strip() for v in vals.split(",") if v.strip()]
     if not eq or not path.strip() or not values:
-        raise ConfigError(f"--grid {text!r}: expected PATH=V1,V2,... e.g. control.preset=1,fb-pi")
+        raise ConfigError(f"grid {text!r}: expected PATH=V1,V2,... e.g. control.preset=1,fb-pi", parameter="grid")
     return Axis(path.strip(), values=values)
 
 
@@ -70,14 +70,15 @@ def parse_range(text: str) -> Axis:
     path, eq, rng = text.partition("=")
     parts = rng.split(":")
     if not eq or not path.strip() or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] != "log"):
-        raise ConfigError(f"--range {text!r}: expected PATH=LO:HI or PATH=LO:HI:log, e.g. hydraulics.beta=5e8:1.4e9")
+        raise ConfigError(f"range {text!r}: expected PATH=LO:HI or PATH=LO:HI:log, e.g. hydraulics.beta=5e8:1.4e9",
+                          parameter="range")
     try:
         lo, hi = float(parts[0]), float(parts[1])
     except ValueError:
-        raise ConfigError(f"--range {text!r}: LO and HI must be numbers") from None
+        raise ConfigError(f"range {text!r}: LO and HI must be numbers", parameter="range") from None
     log = len(parts) == 3
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi) or (log and lo <= 0):
-        raise ConfigError(f"--range {text!r}: needs finite LO < HI (and LO > 0 for :log)")
+        raise ConfigError(f"range {text!r}: needs finite LO < HI (and LO > 0 for :log)", parameter="range")
     return Axis(path.strip(), lo=lo, hi=hi, log=log)
 
 
@@ -95,10 +96,11 @@ def points(axes: list[Axis], sample: int | None = None, seed: int = 0) -> list[d
     if sample is None:
         ranged = [a.path for a in axes if a.values is None]
         if ranged:
-            raise ConfigError(f"--range {ranged[0]} needs --sample N (a grid takes --grid values)")
+            raise ConfigError(f"range {ranged[0]} needs a sample count (a grid takes a list of values)",
+                              parameter="range")
         return [dict(zip(names, combo)) for combo in itertools.product(*[a.values for a in axes])]
     if sample < 1:
-        raise ConfigError(f"--sample must be at least 1, got {sample}")
+        raise ConfigError(f"sample must be at least 1, got {sample}", parameter="sample")
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(sample):
@@ -161,7 +163,7 @@ def check_specs(specs: list[dict], overrides=()) -> None:
         try:
             build_config(s, overrides)
         except ConfigError as exc:
-            raise ConfigError(f"sweep point {s['name']}: {exc}") from None
+            raise ConfigError(f"sweep point {s['name']}: {exc}", parameter=getattr(exc, "parameter", None)) from None
 
 
 @dataclass
