@@ -53,3 +53,19 @@ def test_set_column_rewrites_held_rows_and_skips_the_rest():
     snap = tel.snapshot()
     assert np.array_equal(snap["t"], [3, 4, 5, 6, 7])
     assert np.array_equal(snap["path_err"], [0, 40.0, 0, 0, 70.0])
+
+
+def test_rows_by_number_across_the_wrap_and_only_while_held():
+    tel = Telemetry(capacity=50)
+    for k in range(137):
+        tel.row[:] = 0
+        tel.row[col("t")] = k
+        tel.commit()
+    for start, stop in ((87, 137), (95, 105), (99, 101), (120, 120), (130, 137)):  # 100 is where the ring wraps
+        rows = tel.rows(start, stop)
+        assert np.array_equal(rows[:, col("t")], np.arange(start, stop))
+        rows[:] = -1  # a copy: the ring keeps its rows
+    assert np.array_equal(tel.snapshot()["t"], np.arange(87, 137))
+    for start, stop in ((86, 90), (130, 138), (120, 110)):
+        with pytest.raises(ValueError, match="not held"):
+            tel.rows(start, stop)

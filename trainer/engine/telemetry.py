@@ -93,6 +93,17 @@ class Telemetry:
     def total_rows(self) -> int:
         return self._n
 
+    def rows(self, start: int, stop: int) -> np.ndarray:
+        """A copy of the rows numbered ``start`` … ``stop`` − 1 (as :attr:`total_rows` counts
+        them), in time order; they must still be held."""
+        cap = self.capacity
+        if not max(0, self._n - cap) <= start <= stop <= self._n:
+            raise ValueError(f"rows {start}..{stop} are not held (rows {max(0, self._n - cap)}..{self._n})")
+        a, n = start % cap, stop - start
+        if a + n <= cap:
+            return self._buf[a:a + n].copy()
+        return np.concatenate([self._buf[a:], self._buf[:a + n - cap]])
+
     def snapshot(self, last: int | None = None) -> Snapshot:
         n = len(self)
         k = n if last is None else min(int(last), n)

@@ -118,8 +118,19 @@ class BlockMcapWriter:
         """Messages ``data[i]`` (a (n, w) ``uint8`` array: n messages of w bytes) at ``log_times``
         (n int ns), in this order, on ``channel_id``."""
         data = np.ascontiguousarray(data, dtype=np.uint8)
-        t = np.asarray(log_times, dtype=np.int64)
         n, w = data.shape
+
+        def copy(out, lo, hi):
+            out[...] = data[lo:hi]
+
+        self.add_encoded(channel_id, log_times, n, w, copy)
+
+    def add_encoded(self, channel_id: int, log_times, n: int, width: int, encode) -> None:
+        """n messages of ``width`` bytes at ``log_times`` (n int ns) on ``channel_id``, which
+        ``encode(out, lo, hi)`` writes straight into their records: ``out`` is the (hi − lo,
+        width) ``uint8`` view of the data of messages lo … hi − 1 (rows not contiguous)."""
+        t = np.asarray(log_times, dtype=np.int64)
+        w = int(width)
         if len(t) != n:
             raise ValueError(f"{n} messages but {len(t)} log times")
         if n == 0:
@@ -145,7 +156,7 @@ class BlockMcapWriter:
             rec["channel_id"] = channel_id
             rec["sequence"] = np.arange(seq0 + i, seq0 + i + k, dtype=np.int64) & 0xFFFFFFFF  # u32, wrapping
             rec["log_time"] = rec["publish_time"] = t[i:i + k]
-            rec["data"] = data[i:i + k]
+            encode(rec["data"], i, i + k)
             self._crc = zlib.crc32(raw, self._crc)
             self._index.setdefault(channel_id, []).append((t[i:i + k], at + size * np.arange(k, dtype=np.int64)))
             self._chunk_t.append((int(t[i:i + k].min()), int(t[i:i + k].max())))

@@ -157,11 +157,15 @@ def _quats(R: np.ndarray, valid: bool = False) -> np.ndarray:
     return Rotation.from_matrix(np.asarray(R, dtype=float)[..., :3, :3], assume_valid=valid).as_quat()
 
 
-def telemetry_cdr(rows: np.ndarray) -> np.ndarray:
+TELEMETRY_BYTES = 4 + 8 * len(TELEMETRY_FIELDS)  #: one /telemetry message
+
+
+def telemetry_cdr(rows: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """The /telemetry messages of telemetry rows (n, N_COLUMNS), CDR of TELEMETRY_FIELDS, as the
-    rows of an (n, 4 + 8·len(TELEMETRY_FIELDS)) ``uint8`` array."""
+    rows of an (n, TELEMETRY_BYTES) ``uint8`` array — ``out`` if given (rows need not be contiguous)."""
     rows = np.asarray(rows, dtype=float)
-    out = np.empty((len(rows), 4 + 8 * len(TELEMETRY_FIELDS)), dtype=np.uint8)
+    if out is None:
+        out = np.empty((len(rows), TELEMETRY_BYTES), dtype=np.uint8)
     out[:, :4] = np.frombuffer(_CDR_HEADER, dtype=np.uint8)
     values = out[:, 4:].view("<f8")  # the doubles, in place (unaligned in memory: numpy copes)
     n_col = rows.shape[1]
@@ -233,7 +237,12 @@ class McapFile:
 
     def telemetry(self, rows: np.ndarray) -> None:
         """``/telemetry``: one message per telemetry row."""
-        self._add_block("/telemetry", np.round(rows[:, 0] * 1e9).astype(np.int64), telemetry_cdr(rows))
+        def encode(out, lo, hi):  # straight into the records (no copy of the batch in between)
+            telemetry_cdr(rows[lo:hi], out)
+
+        self._w.add_encoded(self._channel_id("/telemetry"), np.round(rows[:, 0] * 1e9).astype(np.int64), len(rows),
+                            TELEMETRY_BYTES, encode)
+        self.counts["/telemetry"] += len(rows)
 
     def poses(self, topic, t, positions, quats) -> None:
         self.message(topic, t, pose_array(BASE_FRAME, _ns(t), positions, quats))
@@ -411,7 +420,7 @@ class McapRunLog:
         if n > 0:
             if behind > len(tel):  # cannot happen while the subscriber runs; a guard for direct use
                 raise RuntimeError("telemetry rows left the ring before they were written to the MCAP")
-            self._file.telemetry(tel.snapshot(last=behind).data[:n])
+            self._file.telemetry(tel.rows(self._encoded, upto))
             self._encoded = upto
 
     def _marker_rows(self) -> np.ndarray:
