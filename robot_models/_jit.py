@@ -13,6 +13,11 @@ deposition: numpy arrays, as array expressions), and decorated with :func:`jit`.
 otherwise :func:`jit` hands the function back as it is (the pattern of poliastro's
 ``core/_jit.py``). The decision is taken once, when this module is imported.
 
+A kernel over a grid of cells (the deposition) is written once as loops over its cells with
+:func:`cells`: compiled, the loops run cell by cell (what Numba vectorises); interpreted, each
+loop runs once with its whole run of cells as a slice, so that the same body runs as numpy
+array expressions over the block (:func:`column` orients a per-row array for that).
+
 State and parameter containers handed to those functions are numpy arrays when compiled and
 lists when interpreted (:func:`vector`, :func:`table`): plain Python indexes lists several
 times faster than arrays, and Numba takes arrays only. Compiled code is cached on disk
@@ -44,14 +49,45 @@ def enabled() -> bool:
     return ENABLED
 
 
-def jit(fn):
+def jit(fn=None, *, error_model: str = "python"):
     """``numba.njit(cache=True)`` on ``fn`` if :data:`ENABLED`, else ``fn`` itself (the same source
-    then runs as Python)."""
+    then runs as Python). ``@jit(error_model="numpy")`` for a kernel whose divisors cannot be zero:
+    Python's zero-division check in every division keeps LLVM from vectorising a loop."""
+    if fn is None:
+        return lambda f: jit(f, error_model=error_model)
     if not ENABLED:
         return fn
     import numba
 
-    return numba.njit(cache=True, nogil=True)(fn)
+    return numba.njit(cache=True, nogil=True, error_model=error_model)(fn)
+
+
+def cells(start, stop):
+    """The cells ``start`` … ``stop`` − 1 along one axis of a grid, for ``for i in cells(a, b)``
+    in a kernel written once: in Python one pass with ``i`` the slice of them all (the body then
+    works on the whole block as array expressions); compiled (:func:`jit`), each index in turn,
+    unsigned (no negative-index wrap-around in the loop, which keeps it vectorisable)."""
+    return (slice(int(start), int(stop)),)
+
+
+def column(values: np.ndarray) -> np.ndarray:
+    """Per-row values (n,) of a grid for a :func:`cells` kernel: in Python a column (n, 1), so
+    that ``values[i]`` broadcasts against a row's values; compiled, as they are (one row each)."""
+    return np.asarray(values).reshape(-1, 1)
+
+
+if ENABLED:
+    from numba.extending import overload
+
+    @overload(cells)
+    def _cells_compiled(start, stop):
+        def impl(start, stop):
+            return range(np.uint64(start), np.uint64(stop))
+        return impl
+
+    @overload(column)
+    def _column_compiled(values):
+        return lambda values: values
 
 
 def vector(values) -> "np.ndarray | list":
@@ -87,4 +123,4 @@ def floats(container, start: int, stop: int) -> list:
     return part.tolist() if isinstance(part, np.ndarray) else part
 
 
-__all__ = ["ENABLED", "enabled", "jit", "vector", "operand", "table", "block", "floats"]
+__all__ = ["ENABLED", "enabled", "jit", "cells", "column", "vector", "operand", "table", "block", "floats"]

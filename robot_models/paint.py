@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_models._jit import jit
+from robot_models._jit import cells, column, jit
 
 
 @dataclass
@@ -243,24 +243,39 @@ def _deposit(film, grid: PanelGrid, P, A, weight, params: PaintParams) -> None:
                   float(params.beta))
 
 
-@jit
+@jit(error_model="numpy")  # no zero division can occur (h ≥ 1 nm, tan2 > 0): let LLVM vectorise
 def deposit_boxes(film, cell, P, A, weight, i0, i1, j0, j1, tan2, gain, beta) -> None:
     """film (nv, nu) += Σ_k weight_k · f(P_k, A_k) over each pose's cell box [i0, i1) × [j0, j1).
 
     (P1) with R = h·tan α_max written in the cone angle: f_n = Q·η·β/(π tan²α_max h²)·x^(β−1),
     x = 1 − tan²α / tan²α_max; times o_w/h (P2). ``gain`` = Q·η·β/π (m³/s), ``tan2`` = tan²α_max.
 
-    One pose at a time, over its box as array expressions: Numba compiles them into loops
-    (:func:`robot_models._jit.jit`), numpy runs them as they are. h, the axial distance of a cell,
-    is floored at 1 nm so that a cell beside or behind the nozzle gives x < 0 (no film) without a
-    division by zero: x > 0 needs the cell within ≈ h of the nozzle, where o_w ≤ h makes the film 0.
+    One pose at a time, loops over its box's rows and cells (:func:`robot_models._jit.cells`):
+    Numba compiles them cell by cell, numpy runs each pose's box as one block of array
+    expressions; both evaluate the same expressions in the same order. h, the axial distance of
+    a cell, is floored at 1 nm so that a cell beside or behind the nozzle gives x < 0 (no film)
+    without a division by zero: x > 0 needs the cell within ≈ h of the nozzle, where o_w ≤ h
+    makes the film 0.
     """
     c1 = 1.0 + 1.0 / tan2
+    uc = (np.arange(film.shape[1]) + 0.5) * cell  # cell centres, u (m)
+    vc = column((np.arange(film.shape[0]) + 0.5) * cell)  # and v
     for k in range(P.shape[0]):
         ow = P[k, 2]
-        du = ((np.arange(j0[k], j1[k]) + 0.5) * cell - P[k, 0]).reshape(1, -1)
-        dv = ((np.arange(i0[k], i1[k]) + 0.5) * cell - P[k, 1]).reshape(-1, 1)
-        h = np.maximum(A[k, 0] * du + (A[k, 1] * dv - A[k, 2] * ow), 1e-9)  # (p − o)·a
-        x = np.maximum(c1 - (du * du + (dv * dv + ow * ow)) / (h * h * tan2), 0.0)  # 1 − tan²α/tan²α_max
-        shape = x if beta == 2.0 else (x > 0.0) * x ** (beta - 1.0)
-        film[i0[k]:i1[k], j0[k]:j1[k]] += shape * ((gain / tan2 * weight[k] * ow) / (h * h * h))  # (P1)·o_w/h (P2)
+        pu = P[k, 0]
+        pv = P[k, 1]
+        a0 = A[k, 0]
+        a1 = A[k, 1]
+        a2ow = A[k, 2] * ow
+        g = gain / tan2 * weight[k] * ow
+        for i in cells(i0[k], i1[k]):
+            dv = vc[i] - pv
+            b = a1 * dv - a2ow
+            q = dv * dv + ow * ow
+            for j in cells(j0[k], j1[k]):
+                du = uc[j] - pu
+                h = np.maximum(a0 * du + b, 1e-9)  # (p − o)·a
+                x = np.maximum(c1 - (du * du + q) / (h * h * tan2), 0.0)  # 1 − tan²α/tan²α_max
+                if beta != 2.0:
+                    x = (x > 0.0) * x ** (beta - 1.0)
+                film[i, j] += x * (g / (h * h * h))  # (P1)·o_w/h (P2)
