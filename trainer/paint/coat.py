@@ -138,10 +138,12 @@ def painted_area(reference: Coat, threshold: float | None = None) -> np.ndarray:
     return reference.film >= threshold
 
 
-def film_figures(c: Coat, reference: Coat | None = None) -> dict:
-    """The report figures of coat ``c`` over the painted area of ``reference`` (default ``c``)."""
+def film_figures(c: Coat, reference: Coat | None = None, threshold: float | None = None) -> dict:
+    """The report figures of coat ``c`` over the painted area of ``reference`` (default ``c``);
+    ``threshold``: the reference's :func:`painted_threshold`, if already known."""
     ref = c if reference is None else reference
-    threshold = painted_threshold(ref)  # one median of the reference (the painted area's and coverage's)
+    if threshold is None:  # one median of the reference (the painted area's and coverage's)
+        threshold = painted_threshold(ref)
     area = painted_area(ref, threshold)
     out = {"spray_on_s": c.spray_on_s, "spray_flow_m3_s": c.params.flow,
            "transfer_efficiency": c.params.efficiency, "deposited_volume_m3": c.volume_m3,
@@ -162,10 +164,11 @@ def film_figures(c: Coat, reference: Coat | None = None) -> dict:
     return out
 
 
-def film_difference(c: Coat, reference: Coat) -> dict:
+def film_difference(c: Coat, reference: Coat, threshold: float | None = None) -> dict:
     """Cell-by-cell difference of coat ``c`` to ``reference`` over the reference's painted area,
-    RMS and max |difference| relative to the reference's mean there."""
-    area = painted_area(reference)
+    RMS and max |difference| relative to the reference's mean there (``threshold``: the
+    reference's :func:`painted_threshold`, if already known)."""
+    area = painted_area(reference, threshold)
     if not area.any() or c.film.shape != reference.film.shape:
         return {"film_program_mean_m": None, "film_diff_rms_rel": None, "film_diff_max_rel": None}
     ref_mean = float(reference.film[area].mean())

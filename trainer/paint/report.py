@@ -15,8 +15,8 @@ import math
 import numpy as np
 
 from robot_models.paint import PaintParams
-from trainer.paint.coat import (film_difference, film_figures, operator_coat, program_coat,
-                                program_params)
+from trainer.paint.coat import (film_difference, film_figures, operator_coat, painted_threshold,
+                                program_coat, program_params)
 
 
 def gun_for(program, cfg_paint: PaintParams) -> PaintParams:
@@ -33,9 +33,10 @@ def record_film_report(program, operator, params: PaintParams) -> dict:
         return {}
     # the recorder read the operator's trigger at the sample times: the painter's trigger there
     painter = operator_coat(operator, program.t, params, spray=program.spray)
-    rep = film_figures(painter)
+    threshold = painted_threshold(painter)  # the painted area of both figures: one median
+    rep = film_figures(painter, threshold=threshold)
     rep["spray_assumed"] = bool(getattr(operator, "spray_assumed", False))
-    diff = film_difference(program_coat(program, params), painter)
+    diff = film_difference(program_coat(program, params), painter, threshold)
     rep["film_recording_diff_rms_rel"] = diff["film_diff_rms_rel"]
     rep["film_recording_diff_max_rel"] = diff["film_diff_max_rel"]
     return rep
@@ -77,9 +78,10 @@ def playback_film_report(program, executed, params: PaintParams) -> dict:
         return {}
     ref = program_coat(program, params)
     exe = program_coat(executed, params)
-    rep = film_figures(exe, ref)
+    threshold = painted_threshold(ref)
+    rep = film_figures(exe, ref, threshold)
     rep["spray_assumed"] = ref.spray_assumed
-    rep.update(film_difference(exe, ref))
+    rep.update(film_difference(exe, ref, threshold))
     return rep
 
 
