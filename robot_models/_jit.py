@@ -3,7 +3,7 @@
 Each per-step equation of ``robot_models/`` (the servo step of :mod:`robot_models.hydraulics`,
 the record chain of :mod:`robot_models.sensor`, the spray deposition of :mod:`robot_models.paint`)
 is written once, as a pure function over floats, tuples and flat float containers (the
-deposition: numpy arrays, as array expressions), and decorated with :func:`jit`. The function is compiled
+deposition: numpy arrays, looped over with :func:`cells`), and decorated with :func:`jit`. The function is compiled
 (``numba.njit(cache=True)``) when
 
 - Numba can be imported, and

@@ -96,3 +96,29 @@ def test_the_background_warm_up_compiles_in_its_own_process():
     p = warmup.warm_up_in_background()
     assert p is not None and p.pid != os.getpid()
     assert p.wait(timeout=300) == 0
+
+
+def test_a_cells_loop_runs_once_over_the_block_in_python_and_cell_by_cell_compiled():
+    """robot_models._jit.cells: one source, a block of array expressions in Python and a loop
+    over each cell when compiled; the same sums either way."""
+    import numpy as np
+
+    from robot_models import _jit
+
+    def weighted(a):
+        rows = _jit.column(np.arange(a.shape[0]) + 1.0)
+        out = np.zeros(a.shape)
+        for i in _jit.cells(1, a.shape[0]):
+            for j in _jit.cells(2, a.shape[1] - 1):
+                out[i, j] += rows[i] * a[i, j]
+        return out
+
+    a = np.arange(30.0).reshape(5, 6)
+    expected = np.zeros((5, 6))
+    expected[1:, 2:5] = (np.arange(1, 5) + 1.0)[:, None] * a[1:, 2:5]
+    assert list(_jit.cells(1, 4)) == [slice(1, 4)]
+    np.testing.assert_array_equal(weighted(a), expected)
+    if _jit.enabled():
+        import numba
+
+        np.testing.assert_array_equal(numba.njit(weighted)(a), expected)
