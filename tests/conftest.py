@@ -3,6 +3,12 @@ import tempfile
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# every property test draws the same examples on every run (the project seeds its random sources);
+# a test's own @settings keeps this unless it says otherwise
+settings.register_profile("seeded", derandomize=True, database=None)
+settings.load_profile("seeded")
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 # the window's layout memory and recent files (QSettings) go to a file of the test run, not the user's

@@ -134,7 +134,7 @@ def random_program(seed: int, stops: int, corners: int, dups: int):
     pos = [pts[0]]
     for a, b in zip(pts[:-1], pts[1:]):
         v = rng.uniform(0.1, 0.3)
-        n = max(2, int(np.linalg.norm(b - a) / v * rate))
+        n = max(30, int(np.linalg.norm(b - a) / v * rate))  # room for 3 stops 10 samples from the ends
         pos.extend(a + np.outer(np.arange(1, n + 1) / n, b - a))
     pos = np.array(pos)
     stop_at = np.sort(rng.choice(np.arange(10, len(pos) - 10), stops, replace=False))
