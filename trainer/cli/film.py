@@ -31,7 +31,7 @@ def run(args) -> int:
 
 def _run(args, report: dict) -> int:
     from trainer.files.motion_file import parse_operator_bytes, read_limited
-    from trainer.paint.coat import film_difference, film_figures, program_coat
+    from trainer.paint.coat import film_difference, film_figures, painted_threshold, program_coat
     from trainer.paint.report import film_line, gun_for
 
     cfg = config_from_args(args)
@@ -52,9 +52,10 @@ def _run(args, report: dict) -> int:
         B = frame_from_flag(args.frame) if args.frame is not None else None
         exe = program_coat(executed, params, work_frame=B)
         report["executed"] = args.executed
-        report.update(film_figures(exe, ref))
+        threshold = painted_threshold(ref)  # one median of the reference for both
+        report.update(film_figures(exe, ref, threshold))
         report["spray_assumed"] = ref.spray_assumed or exe.spray_assumed
-        report.update(film_difference(exe, ref))
+        report.update(film_difference(exe, ref, threshold))
         coats, titles = [ref, exe], ["program", f"executed ({os.path.basename(args.executed)})"]
     print(f"{args.program}: {ref.grid.shape[1]} x {ref.grid.shape[0]} cells of {params.cell * 1e3:g} mm")
     print(film_line(report))
