@@ -34,8 +34,9 @@ written to the file's temporary beside it (:class:`trainer.files.atomic.AtomicFi
 the run's end has only the last rows, the poses, the summary and the fsync left, and a long run
 is not held in memory; the file appears at its name, atomically, when the run is written. The
 sensor's and marker's poses are turned into quaternions and /tf messages at the end, when the
-program (the tool poses) is known. Chunks are not compressed by default: the telemetry's doubles shrink by under a tenth with lz4, and the
-compression cost more of the loop than writing the bytes (``benchmarks/mcap.py --compression``).
+program (the tool poses) is known. Chunks are not compressed by default: the telemetry's
+doubles shrink by under a tenth with lz4, and the compression cost more of the loop than
+writing the bytes (``benchmarks/mcap.py --compression``).
 (A writer process of its own was tried: on this shared 2-core machine its start-up and the
 lack of a free core made the run slower, not faster.)
 """
@@ -377,8 +378,8 @@ class McapRunLog:
     def _row_subscriber(self):
         """The telemetry subscriber, called with every row: at a recording instant it keeps the
         sample's index and time and the sensor's and marker's poses; every ``_BATCH_ROWS`` rows it
-        hands the rows that are final over to the file. A closure over what it needs, since it
-        runs every control period: what the loop pays for the MCAP is mostly this call."""
+        hands the rows that are final over to the file. A closure over what it needs: it runs
+        every control period, so between batches it does as little as it can."""
         rec, s = self._rec, self._session
         batch_due = self._encoded + _LAG_ROWS + _BATCH_ROWS - self._tel.total_rows  # rows until a batch
         # a sample moves the recorder's next recording time on (the session watches it the same way)
