@@ -73,7 +73,10 @@ class AtomicFile:
         if self.done:
             return
         self.done = True
-        self._fh.close()
+        try:
+            self._fh.close()
+        except OSError:
+            pass  # its buffered bytes could not be written: the file goes anyway
         try:
             os.unlink(self.tmp)
         except FileNotFoundError:
