@@ -21,8 +21,8 @@ from trainer.cli import main
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     path = tmp_path_factory.mktemp("mcap") / "run.mcap"
-    log = McapRunLog(path)
-    # a run long enough for the writer's in-loop batches (its lag and batch are 200 + 256 rows)
+    log = McapRunLog(path, batch_rows=256)
+    # a run long enough for the writer's in-loop batches (its lag and batch here are 200 + 256 rows)
     res = record_run(make_config(), make_operator("circle"), duration=3.0, observers=[log])
     with open(path, "rb") as fh:
         reader = make_reader(fh)
@@ -129,7 +129,8 @@ def test_playback_mcap_has_the_desired_and_executed_paths(tmp_path):
 
     plan = plan_playback(zigzag_program(duration=1.0))
     path = tmp_path / "pb.mcap"
-    res = playback_run(make_config(), plan, observers=[McapRunLog(path, program_path=plan.desired_poses)])
+    # batches of 32 rows: the writer encodes rows in the loop, 200 rows behind it (their path error comes later)
+    res = playback_run(make_config(), plan, observers=[McapRunLog(path, program_path=plan.desired_poses, batch_rows=32)])
     msgs = _read(path)
     ts = get_typestore(Stores.ROS2_HUMBLE)
     desired = ts.deserialize_cdr(msgs["/program/path"][0].data, "geometry_msgs/msg/PoseArray")

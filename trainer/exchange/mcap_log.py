@@ -71,8 +71,9 @@ WORLD_FRAME = "world"
 
 #: rows kept back from encoding: playback writes a row's path error a few recording periods late
 _LAG_ROWS = 200
-#: rows encoded per batch
-_BATCH_ROWS = 256
+#: rows encoded per batch: few, large batches cost the loop less than many small ones (each batch
+#: evicts the loop's own data from the caches, which the loop then pays to bring back)
+BATCH_ROWS = 1024
 #: a piece of the file this large (a chunk's records) is sent on to the disk at once
 _WRITEBACK_BYTES = 256 << 10
 
@@ -332,9 +333,11 @@ class McapRunLog:
 
     ``program_path``: (N, 4, 4) poses of the program's path in the base frame (playback: the
     desired tool path); for a record run the recorded program is written as the path instead.
+    ``batch_rows``: telemetry rows encoded per batch in the loop.
     """
 
-    def __init__(self, path, program_path: np.ndarray | None = None, name: str = "tr400", compression: str = "none"):
+    def __init__(self, path, program_path: np.ndarray | None = None, name: str = "tr400", compression: str = "none",
+                 batch_rows: int = BATCH_ROWS):
         self.path = str(path)
         self.name = name
         self._file = McapFile(compression, name)
@@ -344,6 +347,7 @@ class McapRunLog:
         self._tel = None
         self._rec = None
         self._encoded = 0     # telemetry rows handed to the file
+        self._batch_rows = int(batch_rows)
         # at each recording instant: the sample's index, t (s), the sensor's pose rows [R | p] (12
         # floats) and the marker's pose (4×4 float64 as bytes; NaN for no marker) — flat lists of
         # numbers and bytes, which cost the loop least to keep and the garbage collector nothing to walk
@@ -377,11 +381,12 @@ class McapRunLog:
 
     def _row_subscriber(self):
         """The telemetry subscriber, called with every row: at a recording instant it keeps the
-        sample's index and time and the sensor's and marker's poses; every ``_BATCH_ROWS`` rows it
+        sample's index and time and the sensor's and marker's poses; every ``batch_rows`` rows it
         hands the rows that are final over to the file. A closure over what it needs: it runs
         every control period, so between batches it does as little as it can."""
         rec, s = self._rec, self._session
-        batch_due = self._encoded + _LAG_ROWS + _BATCH_ROWS - self._tel.total_rows  # rows until a batch
+        batch_rows = self._batch_rows
+        batch_due = self._encoded + _LAG_ROWS + batch_rows - self._tel.total_rows  # rows until a batch
         # a sample moves the recorder's next recording time on (the session watches it the same way)
         next_t = None if rec is None else rec.next_t
         keep_k, keep_t, keep_S, keep_C = (self._pose_k.append, self._pose_t.append, self._pose_S.extend,
@@ -410,7 +415,7 @@ class McapRunLog:
                 w0 = clock()
                 self._flush(self._tel.total_rows - _LAG_ROWS)
                 self.write_wall_s += clock() - w0
-                batch_due = _BATCH_ROWS
+                batch_due = batch_rows
 
         return on_row
 
