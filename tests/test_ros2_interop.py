@@ -66,3 +66,16 @@ def test_import_of_the_joint_trajectory_and_bad_topics(exported, capsys):
     assert main(["import", str(d / "bag"), "--out", str(out)]) == 2  # exists
     assert main(["import", str(d / "p.motion.json"), "--out", str(d / "y.motion.json")]) == 2
     assert "not a readable ROS 2 bag" in capsys.readouterr().err
+
+
+def test_export_of_a_program_with_a_trigger_takes_playbacks_default_timing(tmp_path):
+    prog = zigzag_program(duration=2.0)
+    prog.spray = (np.arange(len(prog)) % 40 < 20).astype(float)  # the gun on and off along the path
+    src = tmp_path / "p.motion.json"
+    save_program(prog, src)
+    prog = load_program(src)
+    out = tmp_path / "j.csv"
+    assert main(["export", str(src), "--format", "csv-joints", "--out", str(out)]) == 0
+    plan = plan_playback(prog)  # as playback plans it: process timing for a program with a trigger
+    assert plan.figures["timing"] == "process"
+    assert out.read_text() == ros2.joints_csv(ros2.sample_plan(plan, prog.sample_rate_hz))

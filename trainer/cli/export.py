@@ -16,8 +16,9 @@ def register(sub) -> None:
     p.add_argument("program", help="the program (*.motion.json)")
     p.add_argument("--format", required=True, choices=FORMATS)
     p.add_argument("--out", required=True, metavar="PATH", help="output file (a folder for ros2-bag)")
-    p.add_argument("--timing", default=None, choices=["recorded", "optimal", "scaled"],
-                   help="as for playback (default: playback's, trainer.playback.retime.DEFAULT_TIMING)")
+    p.add_argument("--timing", default=None, choices=["process", "recorded", "optimal", "scaled"],
+                   help="as for playback (default as playback's: process for a program with a trigger, "
+                        "else recorded)")
     p.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity limits x K, K in (0, 1]")
     p.add_argument("--rate", type=float, default=None, help="trajectory points per second (default: the program's rate)")
     add_common(p, report=False)
@@ -49,13 +50,11 @@ def run(args) -> int:
         check_args_outputs(args, [("--out", args.out)], [("program", args.program)])
     if args.rate is not None and not args.rate > 0:
         raise ConfigError(f"--rate must be positive, got {args.rate}")
-    from trainer.playback.retime import DEFAULT_TIMING
-
     cfg = config_from_args(args)
     program = load_operator_file(args.program, "program")  # a motion file or a CSV
-    timing = args.timing or DEFAULT_TIMING
-    plan = plan_playback(program, timing=timing, velocity_scale=args.velocity_scale, arm=cfg.arm,
-                         hydraulics=cfg.hydraulics)
+    plan = plan_playback(program, timing=args.timing, velocity_scale=args.velocity_scale, arm=cfg.arm,
+                         hydraulics=cfg.hydraulics)  # None: the timing playback would take
+    timing = plan.figures["timing"]
     traj = ros2.sample_plan(plan, args.rate or program.sample_rate_hz)
     if args.format == "ros2-bag":
         ros2.write_bag(args.out, program, traj)
