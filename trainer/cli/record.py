@@ -49,7 +49,6 @@ def _run(args, report: dict, stop) -> int:
 
     cfg = config_from_args(args)
     check_duration(args.duration, cfg=cfg)
-    check_duration(args.duration)
     faults = [parse_fault(f) for f in args.fault]
     operator = make_operator(args.operator, args.speed)
     rate = args.rate if args.rate is not None else cfg.sim.record_rate_hz

@@ -21,7 +21,6 @@ def run(args) -> int:
     from trainer.files.outputs import Output
 
     check_args_outputs(args, [Output("--plot", args.plot, image=True)])
-    check_duration(args.duration)
     cfg = config_from_args(args)
     check_duration(args.duration, cfg=cfg)
     res = run_step(cfg, servo=args.servo, size=args.size_mm * 1e-3, preset=cfg.control.preset,
