@@ -30,12 +30,12 @@ def run(args) -> int:
 
 
 def _run(args, report: dict) -> int:
-    from trainer.files.motion_file import parse_operator_bytes, read_limited
+    from trainer.files.motion_file import load_operator_file
     from trainer.paint.coat import film_difference, film_figures, program_coat
     from trainer.paint.report import film_line, gun_for
 
     cfg = config_from_args(args)
-    program = parse_operator_bytes(read_limited(args.program, "program file"), args.program)
+    program = load_operator_file(args.program, "program file")
     params = gun_for(program, cfg.paint)
     ref = program_coat(program, params)
     if args.executed is None:
@@ -48,7 +48,7 @@ def _run(args, report: dict) -> int:
     else:
         from trainer.playback import frame_from_flag
 
-        executed = parse_operator_bytes(read_limited(args.executed, "executed program file"), args.executed)
+        executed = load_operator_file(args.executed, "executed program file")
         B = frame_from_flag(args.frame) if args.frame is not None else None
         exe = program_coat(executed, params, work_frame=B)
         report["executed"] = args.executed
