@@ -12,8 +12,8 @@ Qt-free; ``ui.coat_view`` and ``ui.coat3d`` only draw what this computes. All ma
   difference map in % of the taught coat's mean over its painted area;
 - :class:`RunCoat`: the coat of the running session, from its recorder's samples (the program
   being recorded, or the executed one being played) through a :class:`LiveCoat`;
-- :class:`CoatBook`: the coats per program, computed in a worker thread (a coat of a 25 s
-  program takes ~0.1 s; the first in a process loads the compiled kernel);
+- :class:`CoatBook`: the coats per program, computed in a worker thread (off the UI thread;
+  the first in a process loads the compiled kernel);
 - :func:`map_rgba`: a map as an RGBA texture through a colour lookup table.
 """
 from __future__ import annotations

@@ -7,7 +7,8 @@ from trainer.cli._options import add_common, add_preset, check_args_outputs, con
 from trainer.cli.mcap_info import add_mcap, mcap_observers
 
 
-#: samples a program needs to be played back: the retimed path is a cubic spline (order 4)
+#: samples a program needs to be played back: a start and an end (plan_playback resamples 2 or 3
+#: samples for its cubic spline; two play as a straight move)
 MIN_SAMPLES = 2
 
 
