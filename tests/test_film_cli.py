@@ -5,8 +5,11 @@ import numpy as np
 import pytest
 
 from trainer.cli import main
+from trainer.config import make_config
 from trainer.files.motion_file import export_csv, load_program, save_program
 from trainer.files.program import MotionProgram
+from trainer.paint.coat import film_figures, program_coat
+from trainer.paint.report import gun_for
 from trainer.playback.frames import frame_from_flag
 from trainer.record.operators import make_operator
 
@@ -22,13 +25,16 @@ def _zigzag(tmp_path, name="z.motion.json", rate=40.0):
 
 
 def test_film_measures_a_coat_and_draws_its_map(tmp_path, capsys):
-    path, _ = _zigzag(tmp_path)
+    path, prog = _zigzag(tmp_path)
     png, rep = tmp_path / "map.png", tmp_path / "f.json"
     assert main(["film", str(path), "--png", str(png), "--report", str(rep)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     r = json.loads(rep.read_text())
-    # twice the operator's speed: half of the ≈ 56 µm of the 0.3 m/s zigzag
-    assert r["film_mean_m"] == pytest.approx(2.8e-5, rel=0.15)
+    # the figures of the program's coat with its gun (the film model itself: tests/test_paint.py)
+    want = film_figures(program_coat(prog, gun_for(prog, make_config().paint)))
+    assert want["film_mean_m"] > 0
+    for k in ("film_mean_m", "film_std_m", "film_coverage", "spray_on_s", "deposited_volume_m3"):
+        assert r[k] == pytest.approx(want[k], rel=1e-12), k
     assert r["deposited_volume_m3"] == pytest.approx(r["spray_flow_m3_s"] * r["transfer_efficiency"] * r["spray_on_s"],
                                                      rel=0.02)
     assert "film: mean" in capsys.readouterr().out
