@@ -273,8 +273,8 @@ class JournalWriter:
             if self._width is not None:
                 raise MotionFileError(f"{self.path}: sample {n}: {len(row)} values, earlier samples had {self._width}")
             if len(row) not in _WIDTHS:
-                raise MotionFileError(f"{self.path}: sample {n}: expected 3 position, 4 quaternion and "
-                                      f"optionally {N_JOINTS} joint values, got {len(row)} values")
+                raise MotionFileError(f"{self.path}: sample {n}: expected 3 position, 4 quaternion, "
+                                      f"optionally {N_JOINTS} joint values and a spray, got {len(row)} values")
             self._width = len(row)
         if not row[0] > self._last_t:
             raise MotionFileError(f"{self.path}: sample {n}: time {row[0]!r} not after {self._last_t!r}")

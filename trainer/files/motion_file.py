@@ -494,9 +494,8 @@ def _program_from_json(obj, source) -> MotionProgram:
     if type(obj["version"]) is not int or obj["version"] not in VERSIONS:
         _fail(source, "version", f"expected 1 or 2, got {_describe(obj['version'])} (this program reads versions 1 and 2)")
     if obj["version"] == 1:
-        for key in ("process",):
-            if key in obj:
-                _fail(source, key, "unknown key in a version 1 file (the paint process is version 2)")
+        if "process" in obj:
+            _fail(source, "process", "unknown key in a version 1 file (the paint process is version 2)")
         if type(obj["samples"]) is dict and "spray" in obj["samples"]:
             _fail(source, "samples.spray", "unknown key in a version 1 file (the trigger is version 2)")
     if "robot" in obj and obj["robot"] != ROBOT:
@@ -732,8 +731,10 @@ def _parse_csv(data, source, mode, sample_rate_hz, base_frame, tool, sensor_moun
     quaternion[off] /= norm[off, None]
     if sample_rate_hz is None:
         sample_rate_hz = estimate_rate(t)
-    elif rate_problem(t, float(sample_rate_hz)):  # a rate given by the caller: the file written from it must load
-        _fail(source, "sample_rate_hz", rate_problem(t, float(sample_rate_hz)))
+    else:  # a rate given by the caller: the file written from it must load
+        problem = rate_problem(t, float(sample_rate_hz))
+        if problem:
+            _fail(source, "sample_rate_hz", problem)
     program = MotionProgram(t=t, position=position, quaternion=quaternion, mode=mode,
                             sample_rate_hz=sample_rate_hz,
                             base_frame=np.eye(4) if base_frame is None else np.asarray(base_frame, dtype=float),
