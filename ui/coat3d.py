@@ -43,10 +43,6 @@ class PanelCoatLayer:
         self.item.hide()
         view3d.view.addItem(self.item)
 
-    @property
-    def active(self) -> bool:
-        return self.item is not None
-
     def show(self, rgba: np.ndarray, cell_m: float, work_frame=None) -> None:
         """Show ``rgba`` (nv, nu, 4) uint8 — row = v, column = u — on the panel at W·P."""
         if self.item is None:

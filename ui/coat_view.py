@@ -211,7 +211,7 @@ class CoatTab(QtWidgets.QWidget):
         self._handed = None      # id of the session whose result went to the book
         self._shown = None       # key of what is drawn
         self.live_updates = 0    # live redraws (3D and map) this process
-        self.refresh_wall_s = self.refresh_wall_max_s = 0.0  # UI-thread time of the refreshes (s)
+        self.refresh_wall_max_s = 0.0  # the longest refresh on the UI thread (s)
         self.map.view_changed.connect(lambda _v: self.refresh(force=True))
         window.library.selected.connect(lambda _i: QtCore.QTimer.singleShot(0, self.refresh))
         self.timer = QtCore.QTimer(self)
@@ -239,9 +239,7 @@ class CoatTab(QtWidgets.QWidget):
         try:
             self._refresh(force)
         finally:
-            dt = time.perf_counter() - w0
-            self.refresh_wall_s += dt
-            self.refresh_wall_max_s = max(self.refresh_wall_max_s, dt)
+            self.refresh_wall_max_s = max(self.refresh_wall_max_s, time.perf_counter() - w0)
 
     def _refresh(self, force: bool) -> None:
         if self.layer.view3d is not self.win.view3d:  # the window took the OpenGL view in (lazy start)

@@ -106,7 +106,7 @@ def y_range_with_hysteresis(current, lo: float, hi: float, pad: float = 0.08, mi
 
     The range is kept while the data stays inside it and fills at least ``min_use`` of it;
     otherwise the data's span gets a margin ``pad`` (fraction of the span) each side. Changing
-    the range re-renders the axis, its tick labels and the grid (~3 ms of a dock's paint), so
+    the range re-renders the axis, its tick labels and the grid (much of a dock's paint), so
     a range that followed every refresh would cost that every frame. (The legends are outside
     the data: no band is kept free for them.)
     """
