@@ -1,5 +1,7 @@
 """ROS 2 interop: a program → bag → program round trip is exact, and the bag's JointTrajectory
 reads back by rosbags as the retimed plan's trajectory."""
+import shutil
+
 import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
@@ -79,3 +81,29 @@ def test_export_of_a_program_with_a_trigger_takes_playbacks_default_timing(tmp_p
     plan = plan_playback(prog)  # as playback plans it: process timing for a program with a trigger
     assert plan.figures["timing"] == "process"
     assert out.read_text() == ros2.joints_csv(ros2.sample_plan(plan, prog.sample_rate_hz))
+
+
+def test_export_to_a_bag_folder_replaces_only_a_bag_and_never_holds_its_input(exported, tmp_path, capsys):
+    d, _ = exported
+    src = d / "p.motion.json"
+    note = tmp_path / "notes.txt"
+    note.write_text("mine")
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "a.txt").write_text("mine")
+    cases = [([str(src), "--out", str(note)], "exists and is not a folder"),
+             ([str(src), "--out", str(d / "bag")], "exists; not overwritten (use --force"),
+             ([str(src), "--out", str(mine), "--force"], "not a ROS 2 bag; not replaced"),
+             ([str(src), "--out", str(d), "--force"], "not a ROS 2 bag; not replaced")]
+    for args, words in cases:
+        assert main(["export", *args, "--format", "ros2-bag"]) == 2
+        assert words in capsys.readouterr().err, args
+    assert note.read_text() == "mine" and (mine / "a.txt").read_text() == "mine" and src.exists()
+    bag = tmp_path / "bag"
+    shutil.copytree(d / "bag", bag)
+    shutil.copy(src, bag / "p.motion.json")  # a program kept in the bag it is exported over
+    assert main(["export", str(bag / "p.motion.json"), "--out", str(bag), "--format", "ros2-bag", "--force"]) == 2
+    assert "holds the input program" in capsys.readouterr().err and (bag / "p.motion.json").exists()
+    inside = d / "bag" / "p.motion.json"
+    assert main(["import", str(d / "bag"), "--out", str(inside)]) == 2
+    assert "inside the input bag" in capsys.readouterr().err and not inside.exists()

@@ -38,8 +38,6 @@ def run(args) -> int:
         from trainer.files.outputs import check_out_dir
 
         check_out_dir("--out", args.out, [("program", args.program)])
-        if os.path.exists(args.out) and not os.path.isdir(args.out):
-            raise ConfigError(f"--out {args.out}: a ROS 2 bag is a folder; this is a file")
         if os.path.isdir(args.out) and not args.force:
             raise ConfigError(f"--out {args.out}: exists; not overwritten (use --force, or name another folder)")
         if os.path.isdir(args.out) and not os.path.exists(os.path.join(args.out, "metadata.yaml")):
