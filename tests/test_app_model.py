@@ -332,14 +332,25 @@ def test_the_parameter_set_reaches_every_run(model):
     # Issue 21: --params in the GUI: the identified set's overrides are in the next run's config.
     from trainer.parameter_sets import overrides
 
+    from trainer.config import apply_override, clone
+
     printed = model.run.run_config()
     model.set_params("identified")
     ident = model.run.run_config(preset="5")
     changed = overrides("identified")
     assert changed, "the identified set overrides something"
-    assert ident.hydraulics.beta != printed.hydraulics.beta or ident.sim.dt != printed.sim.dt
+
+    def value(cfg, path):
+        for name in path.split("."):
+            cfg = getattr(cfg, name)
+        return cfg
+
+    for o in changed:  # each of the set's values is in the run's configuration, and differs from printed
+        path = o.split("=", 1)[0]
+        want = value(apply_override(clone(printed), o), path)
+        assert value(ident, path) == want != value(printed, path), o
     assert ident.control.preset == "5"
-    with pytest.raises(Exception):
+    with pytest.raises(ConfigError, match="unknown parameter set"):
         model.set_params("nope")
     assert model.run.params == "identified"
 

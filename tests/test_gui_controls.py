@@ -7,8 +7,6 @@ import sys
 import numpy as np
 import pytest
 
-pytest.importorskip("pytestqt")
-
 from PySide6 import QtCore  # noqa: E402
 
 from trainer.app.model import RunState  # noqa: E402

@@ -1,8 +1,6 @@
 """The window's layout from 1024×700 to 2560×1440, checked by widget geometry (offscreen)."""
 import pytest
 
-pytest.importorskip("pytestqt")
-
 from PySide6 import QtCore, QtWidgets  # noqa: E402
 
 from trainer.app.model import AppModel  # noqa: E402

@@ -2,8 +2,6 @@
 import numpy as np
 import pytest
 
-pytest.importorskip("pytestqt")
-
 
 
 pytestmark = pytest.mark.gui
