@@ -36,27 +36,26 @@ VALID_CSV = ("t,x,y,z,qx,qy,qz,qw\n" + "".join(
     for t, p, q in zip(_program().t, _program().position.tolist(), _program().quaternion.tolist()))).encode()
 
 
-def check_json(data: bytes):
-    """Parse as a motion file: a valid program or a MotionFileError with a real message."""
+def _check(parse, data: bytes, source: str):
+    """``parse`` the bytes: a valid program, or None after a MotionFileError with a real message."""
     try:
-        program = mf.parse_program_bytes(data, "fuzz.motion.json")
+        program = parse(data, source)
     except MotionFileError as exc:
         msg = str(exc)
-        assert msg.startswith("fuzz.motion.json: ") and "internal error" not in msg, msg
+        assert msg.startswith(f"{source}: ") and "internal error" not in msg, msg
         return None
     mf.validate_program(program)
     return program
+
+
+def check_json(data: bytes):
+    """Parse as a motion file."""
+    return _check(mf.parse_program_bytes, data, "fuzz.motion.json")
 
 
 def check_csv(data: bytes):
-    try:
-        program = mf.parse_csv_bytes(data, "fuzz.csv")
-    except MotionFileError as exc:
-        msg = str(exc)
-        assert msg.startswith("fuzz.csv: ") and "internal error" not in msg, msg
-        return None
-    mf.validate_program(program)
-    return program
+    """Parse as a CSV."""
+    return _check(mf.parse_csv_bytes, data, "fuzz.csv")
 
 
 INTERESTING = list(b'[]{}",:.-+eE0129 \n\\tfnuNI') + [0, 0xFF, 0xC3, 0xE2, 0x80]
