@@ -1,7 +1,7 @@
 """``python main.py`` (no arguments): the desktop application.
 
-``run()`` makes the QApplication and the :class:`ui.main_window.MainWindow` and runs the event
-loop. An exception that escapes a slot is shown as a dialog that says what to do (never a
+``run()`` makes the QApplication, shows the robot in a start-up window and then the
+:class:`ui.main_window.MainWindow` in its place (:mod:`ui.startup`), and runs the event loop. An exception that escapes a slot is shown as a dialog that says what to do (never a
 traceback in the window); the traceback goes to stderr for the developer.
 """
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """The main window: 3D view with its safety banner, cross-section, live plots, the control dock
-(record, playback, the program library), menus, shortcuts and the analysis tab.
+(record, playback, jog, the program library), menus, shortcuts and the analysis and coat tabs.
 
 The window is a view of :class:`trainer.app.model.AppModel`: buttons, menus and shortcuts call
 the model's commands; it draws from the model's read-only :class:`trainer.app.view.RunView`.
