@@ -21,6 +21,7 @@ import pyqtgraph as pg
 from PySide6 import QtCore, QtWidgets
 
 from trainer.app.coats import Comparison, CoatBook, RunCoat, map_rgba, nice_ceiling
+from trainer.errors import ConfigError
 
 from .coat3d import PanelCoatLayer
 
@@ -228,10 +229,11 @@ class CoatTab(QtWidgets.QWidget):
         self.book.shutdown()
 
     # ---- drawing ----
-    def _selected_program(self):
+    def _selected(self):
+        """The entry selected in the Programs list, or None."""
         try:
-            return self.model.library.current().program
-        except Exception:
+            return self.model.library.current()
+        except ConfigError:  # none selected
             return None
 
     def refresh(self, force: bool = False) -> None:
@@ -306,7 +308,8 @@ class CoatTab(QtWidgets.QWidget):
         self.live_updates += 1
 
     def _draw_selected(self, force: bool) -> None:
-        program = self._selected_program()
+        entry = self._selected()
+        program = None if entry is None else entry.program
         if program is None:
             if self._shown != "none" or force:
                 self.layer.hide()
@@ -337,10 +340,7 @@ class CoatTab(QtWidgets.QWidget):
         cell = comp.taught.grid.cell
         top = max(float(comp.taught.film.max()), 0.0 if comp.played is None else float(comp.played.film.max()))
         top = nice_ceiling(max(top * 1e6, 1e-3)) * 1e-6
-        try:
-            name = self.model.library.current().name
-        except Exception:
-            name = "the program"
+        name = entry.name
         base = np.asarray(program.base_frame, dtype=float)
         if view == "difference":
             pct, lim = comp.difference_pct(), comp.difference_limit()
