@@ -248,3 +248,22 @@ def test_the_jog_panel_moves_the_idle_robot_within_its_limits_and_waits_during_r
     qtbot.mouseClick(jp.home, QtCore.Qt.LeftButton)
     assert m.run.robot_theta == list(arm.home)
     assert [s.value() for s in jp.spins] == pytest.approx([math.degrees(v) for v in arm.home], abs=0.06)
+
+
+def test_a_jog_after_the_preview_makes_run_plan_again_from_the_jogged_pose(window, qtbot, tmp_path):
+    m = window.model
+    _program_file(tmp_path / "a.motion.json", n_s=0.5)
+    window.open_program(str(tmp_path / "a.motion.json"))
+    assert window.preview_playback()
+    qtbot.waitUntil(lambda: window._plan is not None or bool(window.shown_messages), timeout=60000)
+    previewed = window._plan
+    assert previewed is not None, [x.text for x in window.shown_messages]
+    np.testing.assert_allclose(previewed.approach.sample(0.0)[0], m.jog.theta, atol=1e-9)  # from home
+    window.jog_joint(0, 0.3)
+    m.set_rate(math.inf)
+    assert window.run_playback()  # the preview's start is not where the robot is now: planned again
+    qtbot.waitUntil(lambda: m.mode == "playback" and m.state == RunState.FINISHED
+                    or bool(window.shown_messages), timeout=90000)
+    assert not window.shown_messages, [x.text for x in window.shown_messages]
+    assert m.run.plan is not previewed
+    np.testing.assert_allclose(m.run.plan.approach.sample(0.0)[0][0], 0.3, atol=1e-9)

@@ -713,7 +713,7 @@ class MainWindow(QtWidgets.QMainWindow):
             prog = self._selected_program()
             kw = self.playback_panel.plan_kwargs()
             self._plan = None
-            self._plan_key = (id(prog), repr(kw), repr(self.model.run.robot_theta))  # the approach starts there
+            self._plan_key = self._plan_key_of(prog, kw)
             self._plan_future = self.model.request_plan(prog, with_view=True, **kw)
             self._run_after_plan = run_after
             self.playback_panel.summary.setText("planning…")
@@ -768,12 +768,17 @@ class MainWindow(QtWidgets.QMainWindow):
         self._ghost = view.tool_path
         self.view3d.set_ghost(self._ghost)
 
+    def _plan_key_of(self, prog, kw: dict) -> tuple:
+        """What a plan was made from: the program, the panel's keywords and where the robot is
+        (the approach starts there)."""
+        return (id(prog), repr(kw), repr(self.model.run.robot_theta))
+
     def _current_plan_key(self):
         try:
             prog = self._selected_program()
         except Exception:
             return None
-        return (id(prog), repr(self.playback_panel.plan_kwargs()), repr(self.model.run.robot_theta))
+        return self._plan_key_of(prog, self.playback_panel.plan_kwargs())
 
     def _run_stop_clicked(self) -> bool:
         """The Run playback button: run, or stop the run that goes."""
