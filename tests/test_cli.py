@@ -29,11 +29,13 @@ def test_help_lists_every_subcommand_module():
     assert res.returncode == 0
     modules = [m.name for m in pkgutil.iter_modules(cli.__path__) if not m.name.startswith("_")]
     assert len(modules) > 5
+    # the subcommands' rows of the listing (a name at the start of its row; not a word of any help)
+    listed = {ln.split()[0] for ln in res.stdout.splitlines() if ln.startswith("    ") and ln[4] != " "}
     missing = []
     for m in modules:  # the command each module registers (its name may differ from the module's)
         scratch = argparse.ArgumentParser().add_subparsers()
         importlib.import_module(f"trainer.cli.{m}").register(scratch)
-        missing += [f"{m}: {name}" for name in scratch.choices if name not in res.stdout]
+        missing += [f"{m}: {name}" for name in scratch.choices if name not in listed]
         assert scratch.choices, f"{m} registers no command"
     assert not missing, f"subcommands missing from --help: {missing}"
 
