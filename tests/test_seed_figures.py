@@ -30,6 +30,11 @@ def test_figures_refuse_a_file_and_existing_pictures(tmp_path, capsys):
     assert main(["reproduce", "--figures", str(tmp_path / "figs")]) == 2
     assert (tmp_path / "figs" / seed_figures.FIGURE_FILES[0]).read_bytes() == b"mine"
     assert "exists" in capsys.readouterr().err
+    # as every output folder (trainer.files.outputs): a name, in a folder that exists
+    assert main(["reproduce", "--figures", ""]) == 2
+    assert "empty folder name" in capsys.readouterr().err
+    assert main(["reproduce", "--figures", str(tmp_path / "no" / "figs")]) == 2
+    assert "does not exist" in capsys.readouterr().err and not (tmp_path / "no").exists()
 
 
 @pytest.mark.slow

@@ -20,14 +20,13 @@ def register(sub) -> None:
 def run(args) -> int:
     import os
 
-    from trainer.errors import ConfigError
+    from trainer.files.outputs import check_out_dir
     from trainer.studies.fidelity import all_rows
     from trainer.studies.seed_figures import FIGURE_FILES
 
     outputs = [("--fidelity", args.fidelity)]
-    if args.figures:
-        if os.path.exists(args.figures) and not os.path.isdir(args.figures):
-            raise ConfigError(f"--figures {args.figures}: is a file, name a folder")
+    if args.figures is not None:
+        check_out_dir("--figures", args.figures)  # a folder (write_all makes a new one)
         if os.path.isdir(args.figures):
             outputs += [("--figures", os.path.join(args.figures, f)) for f in FIGURE_FILES]
     check_args_outputs(args, outputs)
