@@ -81,6 +81,12 @@ def test_export_of_a_program_with_a_trigger_takes_playbacks_default_timing(tmp_p
     plan = plan_playback(prog)  # as playback plans it: process timing for a program with a trigger
     assert plan.figures["timing"] == "process"
     assert out.read_text() == ros2.joints_csv(ros2.sample_plan(plan, prog.sample_rate_hz))
+    slow = tmp_path / "slow.csv"  # --timing scaled takes its --time-factor, as playback does
+    assert main(["export", str(src), "--format", "csv-joints", "--timing", "scaled", "--time-factor", "2",
+                 "--out", str(slow)]) == 0
+    plan = plan_playback(prog, timing="scaled", time_factor=2.0)
+    assert plan.duration > 1.9 * prog.duration
+    assert slow.read_text() == ros2.joints_csv(ros2.sample_plan(plan, prog.sample_rate_hz))
 
 
 def test_export_to_a_bag_folder_replaces_only_a_bag_and_never_holds_its_input(exported, tmp_path, capsys):

@@ -20,6 +20,8 @@ def register(sub) -> None:
                    help="as for playback (default as playback's: process for a program with a trigger, "
                         "else recorded)")
     p.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity limits x K, K in (0, 1]")
+    p.add_argument("--time-factor", type=float, default=1.0,
+                   help="for --timing scaled: recorded times x this factor (2 = half speed)")
     p.add_argument("--rate", type=float, default=None, help="trajectory points per second (default: the program's rate)")
     add_common(p, report=False)
     p.set_defaults(func=run)
@@ -50,8 +52,9 @@ def run(args) -> int:
         raise ConfigError(f"--rate must be positive, got {args.rate}")
     cfg = config_from_args(args)
     program = load_operator_file(args.program, "program")  # a motion file or a CSV
-    plan = plan_playback(program, timing=args.timing, velocity_scale=args.velocity_scale, arm=cfg.arm,
-                         hydraulics=cfg.hydraulics)  # None: the timing playback would take
+    plan = plan_playback(program, timing=args.timing, velocity_scale=args.velocity_scale,
+                         time_factor=args.time_factor, arm=cfg.arm,
+                         hydraulics=cfg.hydraulics)  # timing None: the one playback would take
     timing = plan.figures["timing"]
     traj = ros2.sample_plan(plan, args.rate or program.sample_rate_hz)
     if args.format == "ros2-bag":
