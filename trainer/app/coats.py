@@ -160,7 +160,7 @@ class RunCoat:
         t, H, spray = rec.samples_from(self.samples)
         self.samples = n
         if self.plan is not None:
-            keep = t >= float(getattr(self.plan, "approach_s", 0.0) or 0.0) - 1e-9
+            keep = t >= self.plan.approach_s - 1e-9
             t, H = t[keep], H[keep]
             if not len(t):
                 return False
