@@ -81,6 +81,17 @@ def test_film_of_a_csv_without_trigger_says_the_gun_was_assumed_on(tmp_path, cap
     assert "assumed on" in capsys.readouterr().out
 
 
+def test_film_refuses_a_frame_without_an_executed_program_and_a_bad_frame(tmp_path, capsys):
+    path, _ = _zigzag(tmp_path)
+    assert main(["film", str(path), "--frame", "0.05,0,0,0,0,5"]) == 2
+    assert "--frame: only with --executed" in capsys.readouterr().err
+    # the flags are checked before any file is read or coat computed
+    assert main(["film", str(tmp_path / "not_yet.motion.json"), "--frame", "0.05,0,0,0,0,5"]) == 2
+    assert "--frame: only with --executed" in capsys.readouterr().err
+    assert main(["film", str(path), "--executed", str(path), "--frame", "0.05,0,0"]) == 2
+    assert "--frame" in capsys.readouterr().err
+
+
 def test_film_names_a_missing_file(tmp_path, capsys):
     assert main(["film", str(tmp_path / "nope.motion.json")]) == 2
     assert "nope.motion.json" in capsys.readouterr().err

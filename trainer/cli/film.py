@@ -34,22 +34,24 @@ def _run(args, report: dict) -> int:
     from trainer.paint.coat import film_difference, film_figures, program_coat
     from trainer.paint.report import film_line, gun_for
 
+    B = None
+    if args.frame is not None:  # before any work: a bad or misplaced --frame is refused at once
+        if args.executed is None:
+            from trainer.errors import ConfigError
+
+            raise ConfigError("--frame: only with --executed (it says where the panel was for the executed run)")
+        from trainer.playback import frame_from_flag
+
+        B = frame_from_flag(args.frame)
     cfg = config_from_args(args)
     program = load_operator_file(args.program, "program file")
     params = gun_for(program, cfg.paint)
     ref = program_coat(program, params)
     if args.executed is None:
-        if args.frame is not None:
-            from trainer.errors import ConfigError
-
-            raise ConfigError("--frame: only with --executed (it says where the panel was for the executed run)")
         report.update(film_figures(ref))
         coats, titles = [ref], [f"coat of {os.path.basename(args.program)}"]
     else:
-        from trainer.playback import frame_from_flag
-
         executed = load_operator_file(args.executed, "executed program file")
-        B = frame_from_flag(args.frame) if args.frame is not None else None
         exe = program_coat(executed, params, work_frame=B)
         report["executed"] = args.executed
         report.update(film_figures(exe, ref))
