@@ -31,7 +31,7 @@ def run(args) -> int:
 
 def _run(args, report: dict) -> int:
     from trainer.files.motion_file import load_operator_file
-    from trainer.paint.coat import film_difference, film_figures, program_coat
+    from trainer.paint.coat import film_difference, film_figures, painted_threshold, program_coat
     from trainer.paint.report import film_line, gun_for
 
     B = None
@@ -54,9 +54,10 @@ def _run(args, report: dict) -> int:
         executed = load_operator_file(args.executed, "executed program file")
         exe = program_coat(executed, params, work_frame=B)
         report["executed"] = args.executed
-        report.update(film_figures(exe, ref))
+        threshold = painted_threshold(ref)  # one median of the reference for both
+        report.update(film_figures(exe, ref, threshold))
         report["spray_assumed"] = ref.spray_assumed or exe.spray_assumed
-        report.update(film_difference(exe, ref))
+        report.update(film_difference(exe, ref, threshold))
         coats, titles = [ref, exe], ["program", f"executed ({os.path.basename(args.executed)})"]
     print(f"{args.program}: {ref.grid.shape[1]} x {ref.grid.shape[0]} cells of {params.cell * 1e3:g} mm")
     print(film_line(report))
