@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from trainer.paint.coat import Coat, LiveCoat, film_difference, film_figures, painted_area, program_coat
+from trainer.paint.coat import (Coat, LiveCoat, film_difference, film_figures, painted_area, painted_threshold,
+                                program_coat)
 from trainer.paint.report import executed_spray, give_trigger, gun_for
 
 #: share of the colour scale below which a film fades into the bare panel's colour (3D texture)
@@ -70,8 +71,9 @@ class Comparison:
         """The played coat over the taught coat's painted area, with the difference RMS/max."""
         if self.played is None:
             return None
-        out = film_figures(self.played, self.taught)
-        out.update(film_difference(self.played, self.taught))
+        threshold = painted_threshold(self.taught)  # one median of the taught coat for both
+        out = film_figures(self.played, self.taught, threshold)
+        out.update(film_difference(self.played, self.taught, threshold))
         return out
 
     def difference_pct(self) -> np.ndarray | None:
