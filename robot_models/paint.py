@@ -106,8 +106,8 @@ class PanelGrid:
 def film_rate(grid: PanelGrid, nozzle, axis, params: PaintParams) -> np.ndarray:
     """Film rate (m/s) on every cell of ``grid`` for one gun pose at full flow, (P1) with (P2).
 
-    ``nozzle`` (3,) m and ``axis`` (3,) unit, in the panel frame. For tests and the GUI; the
-    integration along a motion is :func:`coat`.
+    ``nozzle`` (3,) m and ``axis`` (3,) unit, in the panel frame: the footprint of one pose (the
+    tests check the model's shape with it); the integration along a motion is :func:`coat`.
     """
     out = np.zeros(grid.shape)
     _deposit(out, grid, np.asarray(nozzle, float)[None], np.asarray(axis, float)[None], np.ones(1), params)

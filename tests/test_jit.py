@@ -69,7 +69,7 @@ def test_jit_hands_back_the_function_itself_when_off():
             "def f(x):\n    return 2.0 * x\n"
             "assert not _jit.enabled() and _jit.jit(f) is f and _jit.vector([1, 2]) == [1.0, 2.0]\n"
             "from trainer.record import warmup\n"
-            "assert warmup.warm_up_in_background() is None\nwarmup.warm_up()\n")
+            "warmup.warm_up()\n")
     out = _jit.run_child(["-c", code], jit="0", cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr
 
@@ -81,17 +81,6 @@ def test_the_switch_does_not_import_the_record_run():
             "assert not bad, bad\n")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-
-
-def test_the_background_warm_up_compiles_in_its_own_process():
-    from robot_models import _jit
-    from trainer.record import warmup
-
-    if not _jit.enabled():
-        pytest.skip("compiled kernels are off here (TR400_JIT=0)")
-    p = warmup.warm_up_in_background()
-    assert p is not None and p.pid != os.getpid()
-    assert p.wait(timeout=300) == 0
 
 
 def test_a_cells_loop_runs_once_over_the_block_in_python_and_cell_by_cell_compiled():

@@ -361,19 +361,15 @@ def test_journal_with_header_only(tmp_path):
     JournalWriter(tmp_path / "a.motion.json", {}).close(final=False)  # it does not block a new recording
 
 
-def test_append_is_cheap(tmp_path):
-    """Measured: append ~3-4 µs, plus ~3 µs per sample at flush time (2-core dev machine, idle)."""
+def test_five_thousand_appends_are_all_recovered(tmp_path):
+    """A journal of many samples (its cost in a run: ``python -m benchmarks.loop``, line (d))."""
     w = JournalWriter(tmp_path / "a.motion.json", {})
     t, pos, q = expected_samples(5000)
     joints = np.zeros(5)
-    t0 = time.process_time()  # CPU time: robust to a machine busy with other tests
     for k in range(5000):
         w.append(t[k], pos[k], q[k], joints)
     w.flush()
-    per = (time.process_time() - t0) / 5000
     w.close(final=False)
-    print(f"journal: {per * 1e6:.1f} µs per sample (append + flush)")
-    assert per < 50e-6  # 80 Hz at 40x real time is 3200 samples/s: < 16 % of a core even at this bound
     assert len(recover_journal(w.path)) == 5000
 
 

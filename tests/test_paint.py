@@ -150,7 +150,10 @@ def _program_of(op, rate=80.0, duration=None):
 
 
 def test_zigzag_coat_mass_balance_and_painted_area_figures():
-    op = make_operator("zigzag")
+    from trainer.record.operators import Zigzag
+
+    speed, height, strokes = 0.3, 0.6, 7
+    op = Zigzag(speed_mps=speed, height=height, strokes=strokes)
     prog = _program_of(op)
     p = PaintParams()
     c = program_coat(prog, p)
@@ -158,8 +161,9 @@ def test_zigzag_coat_mass_balance_and_painted_area_figures():
     assert fig["deposited_volume_m3"] == pytest.approx(p.flow * p.efficiency * fig["spray_on_s"], rel=0.02)
     assert fig["spray_on_s"] < 0.95 * op.duration  # off in the turns
     assert 0 < fig["film_min_m"] < fig["film_mean_m"] < fig["film_max_m"]
-    # ≈ Q·η / (v · stroke spacing): 3.33e-6·0.5 / (0.3·0.1) = 56 µm
-    assert fig["film_mean_m"] == pytest.approx(5.6e-5, rel=0.15)
+    # the film of overlapping strokes: Q·η / (v · stroke spacing); the painted area (cells ≥ 50 % of
+    # the median) takes in the ramps at its edges, 4–5 % thinner
+    assert fig["film_mean_m"] == pytest.approx(p.flow * p.efficiency / (speed * height / (strokes - 1)), rel=0.06)
     assert fig["spray_assumed"] is False
 
 

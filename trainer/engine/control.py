@@ -303,7 +303,7 @@ class ServoController:
     def __init__(self, gains: list[ServoGains], hydraulics_params: HydraulicsParams, name: str = "custom",
                  physics_dt: float = 1e-3, control_period: float = 5e-3, params: ControlParams | None = None):
         self.name = name
-        self.gains = gains
+        self._gains = list(gains)
         self.hyd = hydraulics_params
         self.params = params or ControlParams(preset=name if name in PRESET_NAMES else "fb-pi")
         self.dt = float(physics_dt)
@@ -333,11 +333,16 @@ class ServoController:
         return cls(preset_gains(str(name), hyd, arm), hyd, name=str(name), physics_dt=physics_dt,
                    control_period=control_period, params=params)
 
+    @property
+    def gains(self) -> tuple:
+        """The five servos' gains (frozen :class:`ServoGains`); :meth:`set_gains` replaces one."""
+        return tuple(self._gains)
+
     def set_gains(self, j: int, gains: ServoGains) -> None:
         """Replace servo ``j``'s gains (0-based); they act from the next :meth:`set_error`."""
-        if not 0 <= int(j) < len(self.gains):
-            raise ConfigError(f"servo {int(j) + 1}: there are {len(self.gains)} servos")
-        self.gains[int(j)] = gains
+        if not 0 <= int(j) < len(self._gains):
+            raise ConfigError(f"servo {int(j) + 1}: there are {len(self._gains)} servos")
+        self._gains[int(j)] = gains
         self._plan()
 
     # ---- state ----
@@ -350,8 +355,7 @@ class ServoController:
         """The plans (:attr:`inner_plan`, :attr:`positional_plan`) from the current gains, rebuilt
         when a gain is replaced (gains are frozen: :meth:`set_gains` swaps them in), so a new gain
         takes effect at the next :meth:`set_error`."""
-        gains = self.gains
-        self._planned = list(gains)
+        gains = self._gains
         rows, pos = [], []
         for j, g in enumerate(gains):
             fb, table = g.kind == "fb", g.kind == "table"
@@ -374,24 +378,15 @@ class ServoController:
               1.0 if g.kind == "fb" else 0.0, g.g_v, g.g_tau, 1.0 if g.kind == "table" and j < 3 else 0.0, g.ct]
              for j, g in enumerate(gains)])
 
-    def _replan_if_changed(self) -> None:
-        """:meth:`_plan` again if a gain was swapped in by assignment to :attr:`gains`."""
-        planned, gains = self._planned, self.gains
-        if (gains[0] is not planned[0] or gains[1] is not planned[1] or gains[2] is not planned[2]
-                or gains[3] is not planned[3] or gains[4] is not planned[4]):
-            self._plan()
-
     def plans(self) -> tuple:
-        """(:attr:`feedforward_plan`, :attr:`positional_plan`) for the gains now (rebuilt if a gain
-        was swapped in by assignment), for a caller that runs :func:`valve_feedforward` and
-        :func:`positional_update` itself (:func:`trainer.engine.period.tracking_period`)."""
-        self._replan_if_changed()
+        """(:attr:`feedforward_plan`, :attr:`positional_plan`) for the gains now, for a caller that
+        runs :func:`valve_feedforward` and :func:`positional_update` itself
+        (:func:`trainer.engine.period.tracking_period`)."""
         return self.feedforward_plan, self.positional_plan
 
     def set_error(self, e, u_ff=None) -> None:
         """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)
         (:func:`positional_update`)."""
-        self._replan_if_changed()
         positional_update(_jit.operand(e), _ZERO5 if u_ff is None else _jit.operand(u_ff), self.state,
                           self.positional_plan, self.T, self.params.anti_windup)
 
@@ -433,7 +428,6 @@ class ServoController:
         (the torque the reference motion needs, e.g. M(θ)·θ̈_ref; default 0).
         (:func:`valve_feedforward` with :attr:`feedforward_plan`.)
         """
-        self._replan_if_changed()
         out = np.empty(5)
         valve_feedforward(_jit.operand(theta), _jit.operand(dtheta_ref),
                           _ZERO5 if tau_ref is None else _jit.operand(tau_ref),

@@ -8,7 +8,4 @@ from __future__ import annotations
 
 from robot_models._jit import enabled, jit
 
-#: ``jit`` under the name the engine's modules used before (one helper, two names)
-njit = jit
-
-__all__ = ["enabled", "jit", "njit"]
+__all__ = ["enabled", "jit"]

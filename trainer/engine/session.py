@@ -92,7 +92,8 @@ class Session:
         self.rng = np.random.default_rng(cfg.sim.seed)
         self.reference = reference
         self.recorder = recorder
-        self.faults = list(faults)
+        self._faults, self._probes = (), ()
+        self.faults = faults
         self._make_models(start_theta, safety)
         self.telemetry = Telemetry(telemetry_capacity)
         self.t = 0.0
@@ -102,8 +103,7 @@ class Session:
         self.true_marker = true_marker
         self._th, self._dth = self.sim.read_state_lists()  # lists of floats (rad, rad/s)
         self._sensor_rows = None  # cache of true_sensor_rows() for this physics state
-        #: callables ``probe(session)`` run after every physics step (e.g. the step experiment's 1 ms data)
-        self.probes = list(probes)
+        self.probes = probes
         self._u = [0.0] * 5
         # the controller's command; _u is what the spools do (faults may differ); None (both): the
         # controller's last commands, in its state (ServoController.last_command)
@@ -114,9 +114,6 @@ class Session:
         self._stats = _Stats()
         # the telemetry values a reference may not give every period: the last ones given
         self._tel_pd, self._tel_rad, self._tel_marker = [0.0] * 12, 0.0, [0.0] * 3
-        #: whether the period's physics steps go through the hooks of faults and probes
-        #: (per-model calls) or through :func:`trainer.engine.servo_step.servo_step` (one call)
-        self._hooked = bool(self.faults or self.probes)
         #: what _physics takes from the bank, controller and sim each period, while they keep their
         #: state containers (the sim's spring balance and PyBullet handles are fixed for a session)
         self._fixed = None
@@ -128,6 +125,29 @@ class Session:
         self._track_fixed = None
 
     # ---- set-up ----
+    @property
+    def faults(self) -> tuple:
+        """The injected faults (:mod:`trainer.engine.faults`); set a new sequence to change them."""
+        return self._faults
+
+    @faults.setter
+    def faults(self, faults) -> None:
+        self._faults = tuple(faults)
+        #: whether the period's physics steps go through the hooks of faults and probes
+        #: (per-model calls) or through :func:`trainer.engine.servo_step.servo_step` (one call)
+        self._hooked = bool(self._faults or self._probes)
+
+    @property
+    def probes(self) -> tuple:
+        """Callables ``probe(session)`` run after every physics step (e.g. the step experiment's
+        1 ms data); set a new sequence to change them."""
+        return self._probes
+
+    @probes.setter
+    def probes(self, probes) -> None:
+        self._probes = tuple(probes)
+        self._hooked = bool(self._faults or self._probes)
+
     def _make_models(self, start_theta, safety: SafetyParams | None) -> None:
         """The simulation, servos, controller and supervision, the arm at ``start_theta`` (default
         :meth:`initial_theta`)."""
@@ -239,8 +259,7 @@ class Session:
         """Advance one control period. Returns False once stopped."""
         if self.stop is not None:
             return False
-        if (self._joint_targets and self._u is None and not (self._hooked or self.faults or self.probes)
-                and self.supervisor.idle
+        if (self._joint_targets and self._u is None and not self._hooked and self.supervisor.idle
                 and not self.bank.supply_pressure < 0.5 * self.supply_nominal):
             targets = self.reference.joint_targets(self.context, self.t)
             if targets is not None and self._tracking_period(targets):
@@ -277,7 +296,7 @@ class Session:
         self._e = e
         self.ctrl.set_error(e, u_ff)
         self._telemetry_row()
-        if self._hooked or self.faults or self.probes:
+        if self._hooked:
             self._physics_hooked(self.n_sub)
         else:
             self._physics()

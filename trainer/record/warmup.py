@@ -7,8 +7,6 @@ of setting up, not of a run and its real-time factor. A no-op when compiled code
 """
 from __future__ import annotations
 
-import os
-
 from robot_models._jit import enabled
 
 from trainer.config import make_config
@@ -29,22 +27,3 @@ def warm_up() -> None:
         s.run(0.02)
     finally:
         s.close()
-
-
-def warm_up_in_background():
-    """Start :func:`warm_up` in a separate, quiet process and return it (``subprocess.Popen``), or
-    None when compiled code is off. On a machine whose disk cache is cold the first compile
-    takes seconds; done at the application's start, in its own process, it neither holds the
-    window's interpreter nor delays the first run (which then loads the cache)."""
-    if not enabled():
-        return None
-    import subprocess
-    import sys
-
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    try:
-        return subprocess.Popen([sys.executable, "-c", "from trainer.record.warmup import warm_up; warm_up()"],
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                cwd=root)
-    except OSError:  # no way to start a process: the first run compiles in-process instead
-        return None
