@@ -12,8 +12,8 @@ Qt-free; ``ui.coat_view`` and ``ui.coat3d`` only draw what this computes. All ma
   difference map in % of the taught coat's mean over its painted area;
 - :class:`RunCoat`: the coat of the running session, from its recorder's samples (the program
   being recorded, or the executed one being played) through a :class:`LiveCoat`;
-- :class:`CoatBook`: the coats per program, computed in a worker thread (a coat of a 25 s
-  program takes ~0.1 s; the first in a process loads the compiled kernel);
+- :class:`CoatBook`: the coats per program, computed in a worker thread (off the UI thread;
+  the first in a process loads the compiled kernel);
 - :func:`map_rgba`: a map as an RGBA texture through a colour lookup table.
 """
 from __future__ import annotations
@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from trainer.paint.coat import Coat, LiveCoat, film_difference, film_figures, painted_area, program_coat
+from trainer.paint.coat import (Coat, LiveCoat, film_difference, film_figures, painted_area, painted_threshold,
+                                program_coat)
 from trainer.paint.report import executed_spray, give_trigger, gun_for
 
 #: share of the colour scale below which a film fades into the bare panel's colour (3D texture)
@@ -70,8 +71,9 @@ class Comparison:
         """The played coat over the taught coat's painted area, with the difference RMS/max."""
         if self.played is None:
             return None
-        out = film_figures(self.played, self.taught)
-        out.update(film_difference(self.played, self.taught))
+        threshold = painted_threshold(self.taught)  # one median of the taught coat for both
+        out = film_figures(self.played, self.taught, threshold)
+        out.update(film_difference(self.played, self.taught, threshold))
         return out
 
     def difference_pct(self) -> np.ndarray | None:
@@ -160,7 +162,7 @@ class RunCoat:
         t, H, spray = rec.samples_from(self.samples)
         self.samples = n
         if self.plan is not None:
-            keep = t >= float(getattr(self.plan, "approach_s", 0.0) or 0.0) - 1e-9
+            keep = t >= self.plan.approach_s - 1e-9
             t, H = t[keep], H[keep]
             if not len(t):
                 return False

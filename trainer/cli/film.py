@@ -30,26 +30,28 @@ def run(args) -> int:
 
 
 def _run(args, report: dict) -> int:
-    from trainer.files.motion_file import parse_operator_bytes, read_limited
+    from trainer.files.motion_file import load_operator_file
     from trainer.paint.coat import film_difference, film_figures, painted_threshold, program_coat
     from trainer.paint.report import film_line, gun_for
 
-    cfg = config_from_args(args)
-    program = parse_operator_bytes(read_limited(args.program, "program file"), args.program)
-    params = gun_for(program, cfg.paint)
-    ref = program_coat(program, params)
-    if args.executed is None:
-        if args.frame is not None:
+    B = None
+    if args.frame is not None:  # before any work: a bad or misplaced --frame is refused at once
+        if args.executed is None:
             from trainer.errors import ConfigError
 
             raise ConfigError("--frame: only with --executed (it says where the panel was for the executed run)")
+        from trainer.playback import frame_from_flag
+
+        B = frame_from_flag(args.frame)
+    cfg = config_from_args(args)
+    program = load_operator_file(args.program, "program file")
+    params = gun_for(program, cfg.paint)
+    ref = program_coat(program, params)
+    if args.executed is None:
         report.update(film_figures(ref))
         coats, titles = [ref], [f"coat of {os.path.basename(args.program)}"]
     else:
-        from trainer.playback import frame_from_flag
-
-        executed = parse_operator_bytes(read_limited(args.executed, "executed program file"), args.executed)
-        B = frame_from_flag(args.frame) if args.frame is not None else None
+        executed = load_operator_file(args.executed, "executed program file")
         exe = program_coat(executed, params, work_frame=B)
         report["executed"] = args.executed
         threshold = painted_threshold(ref)  # one median of the reference for both
