@@ -1,6 +1,6 @@
 """Cost of writing a record run as MCAP (``record --mcap``) against the same loop without it.
 
-    python -m benchmarks.mcap [--seconds 16] [--chunk 0.25] [--repeat 2] [--compression none]
+    python -m benchmarks.mcap [--seconds 16] [--chunk 0.25] [--repeat 2] [--compression none] [--batch-rows 1024]
 
 Two record sessions on the zigzag run in this one process, interleaved ``--chunk`` simulated
 seconds at a time: one plain, one with :class:`trainer.exchange.mcap_log.McapRunLog` subscribed to
@@ -26,13 +26,14 @@ import time
 from benchmarks.loop import FullLoop
 
 
-def measure(seconds: float, chunk: float, repeat: int, compression: str = "none") -> dict:
-    from trainer.exchange.mcap_log import McapRunLog
+def measure(seconds: float, chunk: float, repeat: int, compression: str = "none", batch_rows: int | None = None) -> dict:
+    from trainer.exchange.mcap_log import BATCH_ROWS, McapRunLog
 
     out = {k: [] for k in ("ratio", "ratio_cpu", "finish", "finish_cpu", "self_timed", "plain_us", "mcap_us")}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(repeat):
-            log = McapRunLog(os.path.join(tmp, f"run{r}.mcap"), compression=compression)
+            log = McapRunLog(os.path.join(tmp, f"run{r}.mcap"), compression=compression,
+                             batch_rows=batch_rows or BATCH_ROWS)
             plain, logged = FullLoop(), FullLoop()
             log.attach(logged.s)
             sums = {"plain": [0.0, 0.0], "mcap": [0.0, 0.0]}  # wall, CPU: µs per simulated ms, summed
@@ -71,17 +72,24 @@ def main(argv=None) -> int:
     ap.add_argument("--chunk", type=float, default=0.25)
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--compression", default="none", choices=["none", "lz4", "zstd"])
+    ap.add_argument("--batch-rows", type=int, default=None, help="telemetry rows per batch (default: the writer's)")
     args = ap.parse_args(argv)
     if not (0 < args.chunk <= args.seconds <= 20) or args.repeat < 1:
         ap.error("need 0 < --chunk <= --seconds <= 20 and --repeat >= 1")
-    m = measure(args.seconds, args.chunk, args.repeat, args.compression)
+    if args.batch_rows is not None and args.batch_rows < 1:
+        ap.error("--batch-rows must be at least 1")
+    from trainer.exchange.mcap_log import BATCH_ROWS
+
+    batch_rows = args.batch_rows or BATCH_ROWS
+    m = measure(args.seconds, args.chunk, args.repeat, args.compression, batch_rows)
     sp = m["spread"]
 
     def pct(key, offset=0.0):
         lo, hi = sp[key]
         return f"{100 * (m[key] - offset):+6.2f} % (runs {100 * (lo - offset):+.2f} … {100 * (hi - offset):+.2f})"
 
-    print(f"MCAP chunk compression: {args.compression}; {args.seconds:g} s simulated, {args.repeat} repeat(s), "
+    print(f"MCAP chunk compression: {args.compression}, batches of {batch_rows} rows; "
+          f"{args.seconds:g} s simulated, {args.repeat} repeat(s), "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(f"record loop, plain      : {m['plain_us']:7.1f} us per simulated ms (median chunk)")
     print(f"record loop, with MCAP  : {m['mcap_us']:7.1f} us per simulated ms (median chunk)")
