@@ -4,12 +4,18 @@ import pytest
 from trainer.engine.telemetry import COLUMNS, Telemetry, col
 
 
-def test_ring_buffer_keeps_the_last_rows_in_order_and_stays_bounded():
+def _wrapped_ring() -> Telemetry:
+    """137 rows (t = row number) through a ring of 50: rows 87 … 136 held, row 100 at its start."""
     tel = Telemetry(capacity=50)
     for k in range(137):
         tel.row[:] = 0
         tel.row[col("t")] = k
         tel.commit()
+    return tel
+
+
+def test_ring_buffer_keeps_the_last_rows_in_order_and_stays_bounded():
+    tel = _wrapped_ring()
     snap = tel.snapshot()
     assert len(snap.data) == 50 and snap.total_rows == 137
     assert np.array_equal(snap["t"], np.arange(87, 137))
@@ -56,11 +62,7 @@ def test_set_column_rewrites_held_rows_and_skips_the_rest():
 
 
 def test_rows_by_number_across_the_wrap_and_only_while_held():
-    tel = Telemetry(capacity=50)
-    for k in range(137):
-        tel.row[:] = 0
-        tel.row[col("t")] = k
-        tel.commit()
+    tel = _wrapped_ring()
     for start, stop in ((87, 137), (95, 105), (99, 101), (120, 120), (130, 137)):  # 100 is where the ring wraps
         rows = tel.rows(start, stop)
         assert np.array_equal(rows[:, col("t")], np.arange(start, stop))
