@@ -131,7 +131,7 @@ class RunControl:
         thread; the state is ``starting`` until :meth:`tick` picks it up.
         """
         from trainer.record.operators import OperatorMotion, make_operator
-        from trainer.record.run import build_record_session
+        from trainer.record.run import build_record_session, journal_header
 
         self._end_session()
         op = operator if isinstance(operator, OperatorMotion) else make_operator(str(operator), speed)
@@ -140,10 +140,7 @@ class RunControl:
         rec = self.recovery
 
         def build():
-            journal = rec.open_journal({"mode": mode, "sample_rate_hz": rate,
-                                        "sensor_mount": _sensor_mount(cfg).tolist(),
-                                        "operator": getattr(op, "name", "motion"),
-                                        "process": cfg.paint.process() if getattr(op, "spray", None) else None})
+            journal = rec.open_journal(journal_header(cfg, op, mode, rate, getattr(op, "name", "motion")))
             try:
                 session = build_record_session(cfg, op, mode=mode, rate_hz=rate_hz, journal=journal)
                 if gains:
@@ -378,9 +375,3 @@ def _warmed(build):
     if session.stop is None and (duration is None or session.t < duration):
         session.control_step()
     return session, mode, duration
-
-
-def _sensor_mount(cfg: Config):
-    from robot_models import tr400
-
-    return tr400.sensor_mount(cfg.arm)

@@ -57,13 +57,9 @@ def _run(args, report: dict, stop) -> int:
     journal = None
     if args.out:
         from trainer.files.journal import JournalWriter
+        from trainer.record.run import journal_header
 
-        from robot_models.tr400 import sensor_mount
-
-        journal = JournalWriter(args.out, header={
-            "mode": args.mode, "sample_rate_hz": rate, "sensor_mount": sensor_mount(cfg.arm).tolist(),
-            "operator": args.operator, "preset": cfg.control.preset,
-            "process": cfg.paint.process() if getattr(operator, "spray", None) else None})
+        journal = JournalWriter(args.out, header=journal_header(cfg, operator, args.mode, rate, args.operator))
     try:
         res = record_run(cfg, operator, duration=args.duration, mode=args.mode, rate_hz=args.rate,
                          journal=journal, faults=faults, stop=stop, observers=observers)

@@ -22,6 +22,15 @@ from trainer.record.tracking import SensorTracking
 from trainer.engine.session import RunResult, Session
 
 
+def journal_header(cfg: Config, operator, mode: str, rate_hz: float, name: str) -> dict:
+    """The crash journal's header for a recording of ``operator`` (named ``name``): what
+    ``recover`` needs to rebuild the program (mode, rate in Hz, the sensor mount, the preset, and
+    the gun's process when the operator sprays)."""
+    return {"mode": mode, "sample_rate_hz": rate_hz, "sensor_mount": tr400.sensor_mount(cfg.arm).tolist(),
+            "operator": name, "preset": cfg.control.preset,
+            "process": cfg.paint.process() if getattr(operator, "spray", None) else None}
+
+
 def make_sensor(cfg: Config, rng):
     from robot_models.sensor import DeviationSensor
 
