@@ -284,9 +284,13 @@ def test_a_period_in_one_call_is_the_period_call_by_call(played, safety):
 
     plan, _ = played
     params = SafetyParams(max_joint_speed=0.4) if safety else None
-    runs = []
+    runs, seen = [], []
     for one_call in (True, False):
         s = _session(plan, one_call, params)
+        # what a telemetry subscriber (the MCAP log) sees with each row: the sensor frame, the tool
+        seen.append([])
+        s.telemetry.subscribers.append(lambda row, s=s, out=seen[-1]: out.append(
+            (*s.true_sensor_rows(), s.reference.C.tolist())))
         try:
             res = s.run(s.reference.duration)
         finally:
@@ -294,6 +298,7 @@ def test_a_period_in_one_call_is_the_period_call_by_call(played, safety):
         assert (s._track_fixed is not None) == one_call  # the one-call period was (not) taken
         runs.append(res)
     a, b = runs
+    assert len(seen[0]) > 50 and seen[0] == seen[1]
     assert np.array_equal(a.telemetry.snapshot().data, b.telemetry.snapshot().data)
     assert np.array_equal(a.program.position, b.program.position)
     assert a.report == b.report | {"wall_time_s": a.report["wall_time_s"], "real_time_factor": a.report["real_time_factor"]}

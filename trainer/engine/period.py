@@ -62,7 +62,7 @@ def tool_pose(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, W, C):
 
 @jit
 def tracking_period(t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, S, K, SP,
-                    FP, CS, PP, T, anti_windup, a2, a3, D, B, W, C, E, UFF, row,
+                    FP, CS, PP, T, anti_windup, a2, a3, D, B, W, C, R, E, UFF, row,
                     step, NZ, noisy, IP, dt, g2, g3):
     """The control period at ``t`` s of the rigid state θ = (t1…t5) rad, θ̇ = (w1…w5) rad/s
     following row ``i`` of θ_ref ``TH``, θ̇_ref ``DTH`` (rad/s), τ_ref ``TAU`` (N m) (B × 5 each).
@@ -70,8 +70,9 @@ def tracking_period(t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, 
     ``S``, ``K``: the bank's state and constants; ``SP``: the supervision's constants (layout
     ``SP_*``); ``FP``, ``CS``, ``PP``: the controller's feed-forward plan, state and positional
     plan, ``T`` its period (s); ``a2``, ``a3``, ``D``, ``B``: the arm (m); ``W``: the tool offset
-    in the sensor frame (top three rows); out: ``C`` (4×4) the tool pose, ``E`` (5) the errors
-    (rad), ``UFF`` (5) the feed-forward, ``row`` the telemetry row. ``step``: also take the
+    in the sensor frame (top three rows); out: ``C`` (4×4) the tool pose, ``R`` (12) the sensor
+    frame's rows [R | p] (m) before the step, ``E`` (5) the errors (rad), ``UFF`` (5) the
+    feed-forward, ``row`` the telemetry row. ``step``: also take the
     period's physics step of the servos (:func:`servo_step` with ``NZ``, ``noisy``, ``IP``,
     ``dt``, ``g2``, ``g3``). Returns (status, lowest and highest chamber pressure (Pa), the five
     URDF joint torques (N m, 0 without ``step``)); status 0: done; 1: a check or e needs the
@@ -95,6 +96,8 @@ def tracking_period(t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, 
     defl = S[S_TAU + ELASTIC_SERVO] * K[ELASTIC_SERVO][K_IKS]  # link 3's τ3/ks (7.29)
     r = tr400.pose_elements(t1, t2, t3, t4 + -defl, t5, a2, a3, D, B)
     tool_pose(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], W, C)
+    for j in range(12):
+        R[j] = r[j]
     positional_update(E, UFF, CS, PP, T, anti_windup)
     row[_T] = t
     lo = hi = S[S_P1]

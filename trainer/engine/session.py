@@ -314,8 +314,8 @@ class Session:
             arm = self.cfg.arm
             fx = self._track_fixed = (_jit.vector(self.supervisor.constants()), ctrl.T, ctrl.params.anti_windup,
                                       arm.a2, arm.a3, arm.D, arm.B, _jit.vector([0.0] * 5),
-                                      _jit.vector([0.0] * 5), self.sim.balance_constants())
-        SP, T, anti_windup, a2, a3, D, B, E, UFF, (g2, g3) = fx
+                                      _jit.vector([0.0] * 5), _jit.vector([0.0] * 12), self.sim.balance_constants())
+        SP, T, anti_windup, a2, a3, D, B, E, UFF, R, (g2, g3) = fx
         FP, PP = ctrl.plans()
         rec = self.recorder
         step = self.n_sub == 1 and (rec is None or self.steps * dt < rec.next_t - 1e-9)
@@ -325,10 +325,14 @@ class Session:
         tel = self.telemetry
         status, lo, hi, f1, f2, f3, f4, f5 = tracking_period(
             self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, bank.state, bank.step_constants(dt),
-            SP, FP, ctrl.state, PP, T, anti_windup, a2, a3, D, B, W, C, E, UFF, tel.row,
+            SP, FP, ctrl.state, PP, T, anti_windup, a2, a3, D, B, W, C, R, E, UFF, tel.row,
             step, NZ, bank.noisy, ctrl.inner_plan, dt, g2, g3)
         if status:
             return False
+        # the sensor frame before the servos' step: what the general path holds while the row is
+        # committed (its subscribers ask for it)
+        rows = _jit.floats(R, 0, 12)
+        self._sensor_rows = (rows[0:4], rows[4:8], rows[8:12])
         self._e = E
         self._stats.pressure_range(lo, hi)
         ref = self.reference
