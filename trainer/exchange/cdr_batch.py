@@ -13,6 +13,13 @@ import struct
 import numpy as np
 
 HEADER = b"\x00\x01\x00\x00"  # CDR_LE
+#: the frame_id of the robot's base frame in every exported message (ROS 2 bag, MCAP)
+BASE_FRAME = "tr400_base"
+
+
+def ns(t: float) -> int:
+    """``t`` s as whole nanoseconds (the messages' stamps and log times)."""
+    return int(round(float(t) * 1e9))
 
 
 def _align(off: int, n: int) -> int:

@@ -50,7 +50,7 @@ import weakref
 import numpy as np
 
 from trainer.engine.telemetry import COLUMNS, cols
-from trainer.exchange.cdr_batch import HEADER as _CDR_HEADER, pose_array, tf_messages
+from trainer.exchange.cdr_batch import BASE_FRAME, HEADER as _CDR_HEADER, ns as _ns, pose_array, tf_messages
 
 try:  # orjson is a dependency; the standard library does the same, slower
     import orjson
@@ -66,7 +66,6 @@ except ImportError:  # pragma: no cover
 
         return json.dumps(obj, separators=(",", ":"), default=json_default).encode()
 
-BASE_FRAME = "tr400_base"
 WORLD_FRAME = "world"
 
 #: rows kept back from encoding: playback writes a row's path error a few recording periods late
@@ -139,10 +138,6 @@ def _msgdef(name: str) -> str:
 
 LOG_INFO, LOG_ERROR = 2, 4
 _NO_MARKER = np.full((4, 4), np.nan).tobytes()
-
-
-def _ns(t: float) -> int:
-    return int(round(t * 1e9))
 
 
 def _stamp(t: float) -> dict:

@@ -21,9 +21,10 @@ from __future__ import annotations
 import numpy as np
 
 from trainer.errors import ExchangeFileError
+from trainer.exchange.cdr_batch import BASE_FRAME, ns as _ns
 
 JOINT_NAMES = ("joint1", "joint2", "joint3", "joint4", "joint5")
-FRAME_ID = "tr400_base"
+FRAME_ID = BASE_FRAME
 TRAJECTORY_TOPIC = "/tr400/joint_trajectory"
 POSES_TOPIC = "/tr400/tool_poses"
 PLANNED_POSES_TOPIC = "/tr400/planned_tool_poses"
@@ -31,10 +32,6 @@ TIMES_TOPIC = "/tr400/sample_times"
 TIMES_TYPE = "std_msgs/msg/Float64MultiArray"
 JT_TYPE = "trajectory_msgs/msg/JointTrajectory"
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"
-
-
-def _ns(t: float) -> int:
-    return int(round(float(t) * 1e9))
 
 
 def sample_plan(plan, rate_hz: float) -> dict:
