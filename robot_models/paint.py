@@ -43,6 +43,12 @@ import numpy as np
 from robot_models._jit import cells, column, jit
 
 
+#: the gun parameters a motion file's ``process`` object carries: its key (SI) and the
+#: :class:`PaintParams` field it holds
+PROCESS_FIELDS = (("flow_m3_s", "flow"), ("transfer_efficiency", "efficiency"),
+                  ("footprint_radius_m", "footprint_radius"), ("standoff_m", "standoff"), ("beta", "beta"))
+
+
 @dataclass
 class PaintParams:
     """Gun and film-grid parameters. The dissertation gives none: every value is an assumption
@@ -73,8 +79,16 @@ class PaintParams:
 
     def process(self) -> dict:
         """The gun parameters as the ``process`` object of a motion file (SI keys)."""
-        return {"gun": "beta-footprint", "flow_m3_s": self.flow, "transfer_efficiency": self.efficiency,
-                "footprint_radius_m": self.footprint_radius, "standoff_m": self.standoff, "beta": self.beta}
+        return {"gun": "beta-footprint", **{key: getattr(self, name) for key, name in PROCESS_FIELDS}}
+
+    @classmethod
+    def from_process(cls, process: dict | None) -> "PaintParams":
+        """The defaults with the gun parameters a motion file's ``process`` object gives."""
+        p = cls()
+        for key, name in PROCESS_FIELDS:
+            if process and key in process:
+                setattr(p, name, float(process[key]))
+        return p
 
 
 @dataclass(frozen=True)

@@ -90,3 +90,10 @@ def test_csv_without_spray_has_no_trigger_and_a_bad_spray_names_its_line(tmp_pat
     (tmp_path / "c.csv").write_text("t,x,y,z,qx,qy,qz,qw,spray\n0,0,0,0,0,0,0,1,x\n")
     with pytest.raises(MotionFileError, match=r"line 2 \(sample 0\): column spray: not a number"):
         mf.import_csv(tmp_path / "c.csv")
+
+
+def test_the_file_checks_every_gun_parameter_the_paint_model_reads():
+    from robot_models.paint import PROCESS_FIELDS
+    from trainer.files import motion_file
+
+    assert motion_file._PROCESS_NUMBERS == tuple(key for key, _ in PROCESS_FIELDS)

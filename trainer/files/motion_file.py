@@ -374,6 +374,7 @@ def _check_spray(spray, n, source, field="samples.spray"):
         _fail(source, field, f"expected a flow fraction in [0, 1], got {spray[i]!r}", i)
 
 
+# robot_models.paint.PROCESS_FIELDS's keys (not imported: reading a file loads no compiled code)
 _PROCESS_NUMBERS = ("flow_m3_s", "transfer_efficiency", "footprint_radius_m", "standoff_m", "beta")
 
 

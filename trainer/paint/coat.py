@@ -94,13 +94,7 @@ def program_params(program, params: PaintParams | None) -> PaintParams:
     """The gun to paint with: ``params`` if given, else the program's ``process``, else defaults."""
     if params is not None:
         return params
-    proc = program.process or {}
-    p = PaintParams()
-    for key, name in (("flow_m3_s", "flow"), ("transfer_efficiency", "efficiency"),
-                      ("footprint_radius_m", "footprint_radius"), ("standoff_m", "standoff"), ("beta", "beta")):
-        if key in proc:
-            setattr(p, name, float(proc[key]))
-    return p
+    return PaintParams.from_process(program.process)
 
 
 def program_coat(program, params: PaintParams | None = None, work_frame=None) -> Coat:
