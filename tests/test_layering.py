@@ -45,9 +45,6 @@ def test_no_import_cycle_at_module_level_or_inside_functions():
 
 #: lines from ``def`` to a function's last line that still read in one screen
 MAX_FUNCTION_LINES = 60
-#: "path qualified.name" → the most lines it may have until it is split: functions over the
-#: limit in files being reworked by someone else; an entry that is no longer needed fails
-LONG_FOR_NOW: dict = {}
 
 
 def _functions(tree: ast.AST, prefix: str = ""):
@@ -74,20 +71,15 @@ def function_lengths(root=ROOT, packages=("trainer", "ui", "robot_models")) -> l
     return found
 
 
-def too_long(lengths: list, limit: int = MAX_FUNCTION_LINES, allowed: dict = LONG_FOR_NOW) -> list[str]:
-    """``path:line name (N lines)`` of every function over ``limit`` lines (or over its entry in ``allowed``)."""
-    return [f"{path}:{line} {name} ({n} lines)" for path, name, line, n in lengths
-            if n > allowed.get(f"{path} {name}", limit)]
+def too_long(lengths: list, limit: int = MAX_FUNCTION_LINES) -> list[str]:
+    """``path:line name (N lines)`` of every function over ``limit`` lines."""
+    return [f"{path}:{line} {name} ({n} lines)" for path, name, line, n in lengths if n > limit]
 
 
 def test_every_function_reads_in_one_screen():
-    lengths = function_lengths()
-    long = too_long(lengths)
+    long = too_long(function_lengths())
     assert not long, (f"over {MAX_FUNCTION_LINES} lines (split them at the seams they have):\n"
                       + "\n".join(long))
-    over = {f"{path} {name}" for path, name, _, n in lengths if n > MAX_FUNCTION_LINES}
-    stale = sorted(set(LONG_FOR_NOW) - over)
-    assert not stale, f"within {MAX_FUNCTION_LINES} lines now: delete them from LONG_FOR_NOW: {stale}"
 
 
 def test_the_length_check_names_the_function_one_line_too_long(tmp_path):
