@@ -106,11 +106,5 @@ class Telemetry:
 
     def snapshot(self, last: int | None = None) -> Snapshot:
         n = len(self)
-        k = n if last is None else min(int(last), n)
-        end = self._n % self.capacity
-        if self._n <= self.capacity:
-            data = self._buf[max(0, end - k):end] if end else self._buf[max(0, self._n - k):self._n]
-        else:
-            idx = (np.arange(self._n - k, self._n)) % self.capacity
-            data = self._buf[idx]
-        return Snapshot(np.array(data, copy=True), self._n)
+        k = n if last is None else max(0, min(int(last), n))
+        return Snapshot(self.rows(self._n - k, self._n), self._n)
