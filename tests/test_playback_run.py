@@ -260,33 +260,20 @@ def test_missing_program_exits_2():
     assert res.returncode == 2 and "no/such/file" in res.stderr and "Traceback" not in res.stderr
 
 
-def _session(plan, one_call: bool, safety=None):
-    """build_playback_session's session, taking its periods in one call or call by call."""
-    from robot_models import tr400
-    from trainer.engine.session import Session
-    from trainer.playback.run import TrajectoryTracking, playback_config
-    from trainer.record.recorder import Recorder
-
-    cfg = playback_config(make_config())
-    ref = TrajectoryTracking(plan)
-    ref.gives_joint_targets = one_call
-    E = plan.frames.wrist_to_tool @ tr400.invert_pose(plan.frames.F_rec)
-    rec = Recorder("assisted", cfg.sim.record_rate_hz, cfg.arm, tr400.sensor_mount(cfg.arm), E=E)
-    return Session(cfg, ref, rec, start_theta=ref.start_theta, true_marker=False, safety=safety)
-
-
 @pytest.mark.parametrize("safety", [None, "slow"], ids=["whole run", "stopped by the supervision"])
-def test_a_period_in_one_call_is_the_period_call_by_call(played, safety):
+def test_a_period_in_one_call_is_the_period_call_by_call(played, safety, monkeypatch):
     """Playback's periods go through one compiled call (engine/period.py); the numbers, the
     executed samples, the figures and a protective stop of the supervision (here: the joints
     may not move faster than 0.4 rad/s) are those of the period taken call by call."""
     from trainer.engine.safety import SafetyParams
+    from trainer.playback.run import TrajectoryTracking, build_playback_session
 
     plan, _ = played
     params = SafetyParams(max_joint_speed=0.4) if safety else None
     runs, seen = [], []
     for one_call in (True, False):
-        s = _session(plan, one_call, params)
+        monkeypatch.setattr(TrajectoryTracking, "gives_joint_targets", one_call)
+        s = build_playback_session(make_config(), plan, safety=params)
         # what a telemetry subscriber (the MCAP log) sees with each row: the sensor frame, the tool
         seen.append([])
         s.telemetry.subscribers.append(lambda row, s=s, out=seen[-1]: out.append(

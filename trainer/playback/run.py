@@ -376,14 +376,16 @@ def playback_config(cfg: Config) -> Config:
     return out
 
 
-def build_playback_session(cfg: Config, plan, rate_hz: float | None = None, faults=()) -> Session:
+def build_playback_session(cfg: Config, plan, rate_hz: float | None = None, faults=(), safety=None) -> Session:
+    """The playback session of ``plan`` (``safety``: the supervision's thresholds, default
+    :class:`trainer.engine.safety.SafetyParams`)."""
     cfg = playback_config(cfg)
     ref = TrajectoryTracking(plan)
     rate = rate_hz or cfg.sim.record_rate_hz
     # The executed program: the tool fixed to the robot, C = T·E with E = M'·F'·F_rec⁻¹ (4.1).
     E = plan.frames.wrist_to_tool @ tr400.invert_pose(plan.frames.F_rec)
     recorder = Recorder("assisted", rate, cfg.arm, tr400.sensor_mount(cfg.arm), E=E)
-    return Session(cfg, ref, recorder, start_theta=ref.start_theta, faults=faults, true_marker=False)
+    return Session(cfg, ref, recorder, start_theta=ref.start_theta, faults=faults, true_marker=False, safety=safety)
 
 
 def playback_run(cfg: Config, plan, faults=(), rate_hz: float | None = None,
