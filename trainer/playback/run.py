@@ -96,12 +96,15 @@ def verdict(report: dict, tol: Tolerances | None = None) -> tuple[bool, list[str
 @jit
 def tool_tips(TH, a2, a3, D, B, W, out):
     """The tool tip (m, base frame) for each row θ of ``TH`` (N, 5) into ``out`` (N, 3): the
-    sensor frame's pose (:func:`robot_models.tr400.pose_elements`, (A1.20)) applied to the tip
-    ``W`` (3, m, in the sensor frame); ``a2``, ``a3``, ``D``, ``B``: the arm's lengths (m)."""
+    sensor frame's pose (:func:`robot_models.tr400.pose_elements`, (A1.20)) times the tool
+    offset ``W`` (top three rows; :func:`trainer.engine.period.tool_pose`); ``a2``, ``a3``,
+    ``D``, ``B``: the arm's lengths (m)."""
+    C = np.empty((4, 4))
     for k in range(TH.shape[0]):
         r = tr400.pose_elements(TH[k, 0], TH[k, 1], TH[k, 2], TH[k, 3], TH[k, 4], a2, a3, D, B)
+        tool_pose(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], W, C)
         for i in range(3):
-            out[k, i] = r[4 * i] * W[0] + r[4 * i + 1] * W[1] + r[4 * i + 2] * W[2] + r[4 * i + 3]
+            out[k, i] = C[i, 3]
 
 
 class TrajectoryTracking(ReferenceSource):
@@ -130,7 +133,6 @@ class TrajectoryTracking(ReferenceSource):
         self.path_error = 0.0
         self._W_offset = plan.frames.sensor_offset  # sensor frame of tr400.sensor_pose → tool tip
         self._W = _jit.table(np.asarray(self._W_offset, dtype=float)[:3])
-        self._W_tip = _jit.vector(np.asarray(self._W_offset, dtype=float)[:3, 3])  # the tool tip in the sensor frame, m
         P = plan.desired_poses
         self._pts, self._axes = _densify(P[:, :3, 3], P[:, :3, 2])
         self._tree = cKDTree(self._pts)
@@ -230,7 +232,7 @@ class TrajectoryTracking(ReferenceSource):
             hold |= (s >= a) & (s <= b)
         active = tp >= 0
         tips = np.empty((len(tt), 3))
-        tool_tips(np.ascontiguousarray(th, dtype=float), arm.a2, arm.a3, arm.D, arm.B, self._W_tip, tips)
+        tool_tips(np.ascontiguousarray(th, dtype=float), arm.a2, arm.a3, arm.D, arm.B, self._W, tips)
         return th, dth, tau, prog, hold, active, tips
 
     #: executed tool points measured against the desired path in one vectorised query (a k-d
