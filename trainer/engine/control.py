@@ -378,12 +378,6 @@ class ServoController:
               1.0 if g.kind == "fb" else 0.0, g.g_v, g.g_tau, 1.0 if g.kind == "table" and j < 3 else 0.0, g.ct]
              for j, g in enumerate(gains)])
 
-    def plans(self) -> tuple:
-        """(:attr:`feedforward_plan`, :attr:`positional_plan`) for the gains now, for a caller that
-        runs :func:`valve_feedforward` and :func:`positional_update` itself
-        (:func:`trainer.engine.period.tracking_period`)."""
-        return self.feedforward_plan, self.positional_plan
-
     def set_error(self, e, u_ff=None) -> None:
         """New positional sample: joint errors ``e`` (5,) rad; optional valve feedforward (5,)
         (:func:`positional_update`)."""

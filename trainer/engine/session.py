@@ -316,7 +316,7 @@ class Session:
                                       arm.a2, arm.a3, arm.D, arm.B, _jit.vector([0.0] * 5),
                                       _jit.vector([0.0] * 5), _jit.vector([0.0] * 12), self.sim.balance_constants())
         SP, T, anti_windup, a2, a3, D, B, E, UFF, R, (g2, g3) = fx
-        FP, PP = ctrl.plans()
+        FP, PP = ctrl.feedforward_plan, ctrl.positional_plan  # rebuilt when a gain is set
         rec = self.recorder
         step = self.n_sub == 1 and (rec is None or self.steps * dt < rec.next_t - 1e-9)
         NZ = bank.noise_rows(self.rng)[0] if step else bank.noise_block()[0]
