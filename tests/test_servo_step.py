@@ -162,3 +162,42 @@ def test_the_models_import_and_step_without_numba(tmp_path):
     assert out.returncode == 0, out.stderr
     b = hy.ServoBank()
     assert repr(b.step_list([0.3] * 5, [0.1] * 5, [0.0] * 5, 1e-3)[1]) == out.stdout.strip()
+
+
+@pytest.mark.parametrize("slow", [False, True], ids=["whole run", "stopped by the supervision"])
+def test_the_period_after_the_sensor_chain_in_one_call_is_the_period_call_by_call(slow, monkeypatch):
+    """A record period's rest after the sensor chain (checks, positional loop, telemetry row, first
+    servo step) goes through one compiled call (engine/period.py ``control_tail``); the numbers,
+    what a telemetry subscriber sees, the samples, the figures and a protective stop of the
+    supervision (here: the joints may not move faster than 0.2 rad/s) are those of the period
+    taken call by call."""
+    from trainer.engine.safety import SafetyParams, Supervisor
+    from trainer.engine.session import Session
+
+    runs, seen = [], []
+    for one_call in (True, False):
+        if not one_call:
+            monkeypatch.setattr(Session, "_control_tail", lambda self, e, u_ff: False)
+        s = _session(make_config(["sim.seed=5"]))
+        if slow:
+            arm = s.cfg.arm
+            s.supervisor = Supervisor(SafetyParams(max_joint_speed=0.2), arm.theta_min, arm.theta_max,
+                                      s.bank.supply_pressure)
+        seen.append([])
+        s.telemetry.subscribers.append(lambda row, s=s, out=seen[-1]: out.append(
+            (*s.true_sensor_rows(), s.reference.C.tolist(), row.tolist())))
+        try:
+            res = s.run(1.5)
+        finally:
+            s.close()
+        assert (s._tail_fixed is not None) == one_call  # the one-call rest was (not) taken
+        runs.append(res)
+    a, b = runs
+    assert len(seen[0]) > (50 if slow else 250) and seen[0] == seen[1]
+    assert np.array_equal(a.telemetry.snapshot().data, b.telemetry.snapshot().data)
+    assert np.array_equal(a.program.position, b.program.position)
+    clock = ("wall_time_s", "real_time_factor")
+    assert {k: v for k, v in a.report.items() if k not in clock} == {k: v for k, v in b.report.items() if k not in clock}
+    assert (a.stop is not None) == slow
+    if slow:
+        assert a.stop.kind == b.stop.kind == "non-finite" and a.stop.reason == b.stop.reason

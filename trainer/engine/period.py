@@ -61,6 +61,66 @@ def tool_pose(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, W, C):
 
 
 @jit
+def state_passes(th, dth, S, SP):
+    """Whether the supervision's conditions all pass on the rigid state θ ``th`` (rad), θ̇ ``dth``
+    (rad/s) and the bank's state ``S`` (joint range and rate, chamber pressures, pressure
+    readings: :class:`trainer.engine.safety.Supervisor`, constants ``SP`` in the layout ``SP_*``)."""
+    vmax = SP[SP_VMAX]
+    for j in range(5):
+        if not (SP[SP_LO + j] <= th[j] <= SP[SP_HI + j] and -vmax <= dth[j] <= vmax):
+            return False
+    nonfinite, at_limit, bad = state_flags(S, SP[SP_MARGIN], SP[SP_PS], SP[SP_PLO], SP[SP_PHI])
+    return not (nonfinite or at_limit or bad >= 0)
+
+
+@jit
+def period_row(t, th, dth, E, CS, S, row):
+    """The period's telemetry columns t, e, θ, θ̇, the ten chamber pressures and u (the commands
+    the spools follow, in the controller's state ``CS``) into ``row``; returns the lowest and
+    highest chamber pressure (Pa)."""
+    row[_T] = t
+    lo = hi = S[S_P1]
+    for j in range(5):
+        row[_E + j] = E[j]
+        row[_TH + j] = th[j]
+        row[_DTH + j] = dth[j]
+        row[_U + j] = CS[C_OUT + j]
+    for j in range(10):
+        p = S[S_P1 + j]
+        row[_P + j] = p
+        lo = min(lo, p)
+        hi = max(hi, p)
+    return lo, hi
+
+
+@jit
+def control_tail(t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, e1, e2, e3, e4, e5, S, K, SP, CS, PP, T,
+                 anti_windup, E, UFF, row, step, NZ, noisy, IP, dt, g2, g3):
+    """The rest of a control period whose joint errors e = (e1…e5) rad (and valve feed-forward
+    ``UFF``) a reference gave (record: the sensor chain): the supervision's conditions
+    (:func:`state_passes`), the positional loop (:func:`positional_update`), the telemetry
+    columns of :func:`period_row` and, with ``step``, the period's first physics step of the
+    servos (:func:`servo_step`). Arguments as :func:`tracking_period`'s; ``E`` (5) receives e.
+    Returns (status, lowest and highest chamber pressure (Pa), the five URDF joint torques (N m,
+    0 without ``step``)); status 1: a check or e needs the general path (nothing was changed)."""
+    th = (t1, t2, t3, t4, t5)
+    dth = (w1, w2, w3, w4, w5)
+    if not state_passes(th, dth, S, SP):
+        return 1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    E[0], E[1], E[2], E[3], E[4] = e1, e2, e3, e4, e5
+    for j in range(5):
+        if not math.isfinite(E[j]):
+            return 1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    positional_update(E, UFF, CS, PP, T, anti_windup)
+    lo, hi = period_row(t, th, dth, E, CS, S, row)
+    if not step:
+        return 0, lo, hi, 0.0, 0.0, 0.0, 0.0, 0.0
+    f1, f2, f3, f4, f5 = servo_step(t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, True, S, K, NZ, noisy, CS, IP,
+                                    dt, g2, g3)
+    return 0, lo, hi, f1, f2, f3, f4, f5
+
+
+@jit
 def tracking_period(t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, S, K, SP,
                     FP, CS, PP, T, anti_windup, a2, a3, D, B, W, C, R, E, UFF, row,
                     step, NZ, noisy, IP, dt, g2, g3):
@@ -80,12 +140,7 @@ def tracking_period(t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, 
     """
     th = (t1, t2, t3, t4, t5)
     dth = (w1, w2, w3, w4, w5)
-    vmax = SP[SP_VMAX]
-    for j in range(5):
-        if not (SP[SP_LO + j] <= th[j] <= SP[SP_HI + j] and -vmax <= dth[j] <= vmax):
-            return 1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    nonfinite, at_limit, bad = state_flags(S, SP[SP_MARGIN], SP[SP_PS], SP[SP_PLO], SP[SP_PHI])
-    if nonfinite or at_limit or bad >= 0:
+    if not state_passes(th, dth, S, SP):
         return 1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     m = sensed_angles(th, S, K)
     for j in range(5):
@@ -99,18 +154,7 @@ def tracking_period(t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, 
     for j in range(12):
         R[j] = r[j]
     positional_update(E, UFF, CS, PP, T, anti_windup)
-    row[_T] = t
-    lo = hi = S[S_P1]
-    for j in range(5):
-        row[_E + j] = E[j]
-        row[_TH + j] = th[j]
-        row[_DTH + j] = dth[j]
-        row[_U + j] = CS[C_OUT + j]
-    for j in range(10):
-        p = S[S_P1 + j]
-        row[_P + j] = p
-        lo = min(lo, p)
-        hi = max(hi, p)
+    lo, hi = period_row(t, th, dth, E, CS, S, row)
     for j in range(3):
         row[_MARKER + j] = C[j, 3]
         row[_TOOL + j] = r[4 * j + 3]
@@ -121,4 +165,4 @@ def tracking_period(t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, 
     return 0, lo, hi, f1, f2, f3, f4, f5
 
 
-__all__ = ["tool_pose", "tracking_period", "N_SP"]
+__all__ = ["tool_pose", "state_passes", "period_row", "control_tail", "tracking_period", "N_SP"]

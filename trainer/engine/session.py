@@ -28,8 +28,10 @@ under a time budget (:meth:`Session.tick`, for the GUI).
 """
 from __future__ import annotations
 
+import gc
 import math
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,11 +46,11 @@ from trainer.engine.control import C_OUT
 from trainer.engine.safety import SafetyParams, StopEvent, Supervisor
 from trainer.engine.loop import InvalidMeasurement, LoopContext, Probe, ReferenceSource, SampleRecorder
 from trainer.engine.sim import JOINT_INDICES, ArmSim, pb
-from trainer.engine.period import tracking_period
+from trainer.engine.period import control_tail, tracking_period
 from trainer.engine.servo_step import servo_step
 from trainer.engine.telemetry import COLUMNS, Telemetry, col
 
-_PATH_ERR = col("path_err")
+_PATH_ERR, _RAD, _PD, _MARKER = col("path_err"), col("radial_dev"), col("p1"), col("marker_x")
 
 # The telemetry row is written in COLUMNS order (Session._telemetry_row).
 assert COLUMNS[1:13] == [f"p{i}" for i in range(1, 7)] + [f"d{i}" for i in range(1, 7)]
@@ -57,6 +59,26 @@ assert COLUMNS[13:] == (["e1", "e2", "e3", "e4", "e5"] + [f"theta{i}" for i in r
                         + [f"pb{i}" for i in range(1, 6)] + [f"u{i}" for i in range(1, 6)]
                         + ["marker_x", "marker_y", "marker_z", "tool_x", "tool_y", "tool_z", "path_err",
                            "radial_dev"])
+
+
+@contextmanager
+def collector_paused():
+    """The cyclic garbage collector off while the loop runs (:meth:`Session.run`, :meth:`Session.tick`),
+    on again after, if it was. A period makes no reference cycles of its own — reference counting
+    frees what it allocates — but its allocations trigger the collector's passes over the young
+    objects, a few per cent of the loop's time; paused, the pass falls between runs and GUI ticks.
+    A long run collects the young generation every :data:`COLLECT_EVERY` periods meanwhile."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+#: periods between the young-generation collections of a long :meth:`Session.run`
+COLLECT_EVERY = 4096
 
 
 @dataclass
@@ -103,6 +125,8 @@ class Session:
         self.true_marker = true_marker
         self._th, self._dth = self.sim.read_state_lists()  # lists of floats (rad, rad/s)
         self._sensor_rows = None  # cache of true_sensor_rows() for this physics state
+        self._rows_in = None      # ... or the compiled period's scratch holding them (12 floats)
+        self._pb_calls = None     # the PyBullet handles and calls of the one-step period
         self.probes = probes
         self._u = [0.0] * 5
         # the controller's command; _u is what the spools do (faults may differ); None (both): the
@@ -122,7 +146,7 @@ class Session:
         #: whether a period may go through :meth:`_tracking_period` (a joint-space reference, no
         #: hooks); the constants it takes, built at its first period
         self._joint_targets = reference.gives_joint_targets
-        self._track_fixed = None
+        self._track_fixed = self._tail_fixed = None  # ... and those of :meth:`_control_tail`
 
     # ---- set-up ----
     @property
@@ -204,6 +228,9 @@ class Session:
         """:meth:`true_sensor_pose` as three rows [R | p] of floats, computed once per physics
         state (the record chain, the telemetry and playback all ask for it each period)."""
         rows = self._sensor_rows
+        if rows is None and self._rows_in is not None:  # left by the period's compiled call
+            r = _jit.floats(self._rows_in, 0, 12)
+            rows = self._sensor_rows = (r[0:4], r[4:8], r[8:12])
         if rows is None:
             th = list(self._th)
             th[3] += -self.bank.link3_deflection()
@@ -212,7 +239,7 @@ class Session:
 
     def known_sensor_rows(self) -> tuple | None:
         """:meth:`true_sensor_rows` if already computed for this physics state, else None."""
-        return self._sensor_rows
+        return self._sensor_rows if self._rows_in is None else self.true_sensor_rows()
 
     def share_sensor_rows(self, rows: tuple) -> None:
         """Rows of :meth:`true_sensor_pose` for this physics state, computed by a reference (the
@@ -259,8 +286,10 @@ class Session:
         """Advance one control period. Returns False once stopped."""
         if self.stop is not None:
             return False
-        if (self._joint_targets and self._u is None and not self._hooked and self.supervisor.idle
-                and not self.bank.supply_pressure < 0.5 * self.supply_nominal):
+        # a period with nothing being timed, injected or probed may go through one compiled call
+        fused = (self._u is None and not self._hooked and self.supervisor.idle
+                 and not self.bank.supply_pressure < 0.5 * self.supply_nominal)
+        if fused and self._joint_targets:
             targets = self.reference.joint_targets(self.context, self.t)
             if targets is not None and self._tracking_period(targets):
                 return True
@@ -275,6 +304,8 @@ class Session:
             return self._protective_stop(StopEvent(t, str(exc), "singularity"))
         except InvalidMeasurement as exc:
             return self._protective_stop(StopEvent(t, str(exc), "sensor"))
+        if fused and self._readings_in_state and self._p_meas is None and self._control_tail(e, u_ff):
+            return True
         if not all(map(math.isfinite, e)):
             return self._protective_stop(StopEvent(t, "non-finite joint error", "non-finite"))
         if self._p_meas is None and self._readings_in_state:  # the bank's state holds the readings
@@ -311,14 +342,10 @@ class Session:
         bank, ctrl, dt = self.bank, self.ctrl, self.dt
         fx = self._track_fixed
         if fx is None:
-            arm = self.cfg.arm
-            fx = self._track_fixed = (_jit.vector(self.supervisor.constants()), ctrl.T, ctrl.params.anti_windup,
-                                      arm.a2, arm.a3, arm.D, arm.B, _jit.vector([0.0] * 5),
-                                      _jit.vector([0.0] * 5), _jit.vector([0.0] * 12), self.sim.balance_constants())
-        SP, T, anti_windup, a2, a3, D, B, E, UFF, R, (g2, g3) = fx
+            fx = self._track_fixed = self._fused_constants()
+        SP, T, anti_windup, a2, a3, D, B, E, UFF, R, (g2, g3) = fx[:11]
         FP, PP = ctrl.feedforward_plan, ctrl.positional_plan  # rebuilt when a gain is set
-        rec = self.recorder
-        step = self.n_sub == 1 and (rec is None or self.steps * dt < rec.next_t - 1e-9)
+        step = self._first_step_free()
         NZ = bank.noise_rows(self.rng)[0] if step else bank.noise_block()[0]
         t1, t2, t3, t4, t5 = self._th
         w1, w2, w3, w4, w5 = self._dth
@@ -330,14 +357,89 @@ class Session:
         if status:
             return False
         # the sensor frame before the servos' step: what the general path holds while the row is
-        # committed (its subscribers ask for it)
-        rows = _jit.floats(R, 0, 12)
-        self._sensor_rows = (rows[0:4], rows[4:8], rows[8:12])
+        # committed (its subscribers may ask for it); turned into rows only if asked
+        self._sensor_rows, self._rows_in = None, R
         self._e = E
         self._stats.pressure_range(lo, hi)
         ref = self.reference
         ref.took_targets(self.context)
         tel.row[_PATH_ERR] = ref.path_error
+        tel.commit()
+        if step and self.n_sub == 1:
+            self._stepped((f1, f2, f3, f4, f5))
+        else:
+            self._physics((f1, f2, f3, f4, f5) if step else None)
+        return True
+
+    def _stepped(self, forces) -> None:
+        """The physics step of a one-step period whose servos' step was taken already (their URDF
+        joint torques ``forces``): :meth:`_physics`'s three PyBullet calls and the state after."""
+        sim = self.sim
+        calls = self._pb_calls
+        if calls is None:
+            calls = self._pb_calls = (sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL,
+                                      pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates)
+        robot, client, ji, torque_mode, set_torques, pb_step, get_states = calls
+        set_torques(robot, ji, torque_mode, forces=forces, physicsClientId=client)
+        pb_step(physicsClientId=client)
+        dt = self.dt
+        sim.time += dt
+        (t1, w1, _, _), (t2, w2, _, _), (q3, w3, _, _), (t4, w4, _, _), (t5, w5, _, _) = get_states(
+            robot, ji, physicsClientId=client)
+        steps = self.steps + 1
+        self.steps, self.t = steps, steps * dt
+        self._th, self._dth = [t1, t2, t2 + q3, t4, t5], [w1, w2, w2 + w3, w4, w5]  # θ3 = q2 + q3
+        self._sensor_rows = self._rows_in = None
+        self._p_meas, self._readings_in_state = None, True
+        self._u_cmd = self._u = None
+
+    def _fused_constants(self) -> tuple:
+        """What the compiled periods take that is fixed for a session: the supervision's constants,
+        the positional loop's period and anti-windup, the arm (m), scratch for e, the feed-forward
+        and the sensor frame's rows, the spring balance, and a zero feed-forward."""
+        arm, ctrl, v = self.cfg.arm, self.ctrl, _jit.vector
+        return (v(self.supervisor.constants()), ctrl.T, ctrl.params.anti_windup, arm.a2, arm.a3, arm.D, arm.B,
+                v([0.0] * 5), v([0.0] * 5), v([0.0] * 12), self.sim.balance_constants(), v([0.0] * 5))
+
+    def _first_step_free(self) -> bool:
+        """Whether no recorded sample falls at the period's first physics step (the step may then
+        be taken in the period's compiled call; a sample's step takes its readings first)."""
+        rec = self.recorder
+        return rec is None or self.steps * self.dt < rec.next_t - 1e-9
+
+    def _control_tail(self, e, u_ff) -> bool:
+        """The period after the reference's errors ``e`` (and feed-forward ``u_ff`` or None) in one
+        call, :func:`~trainer.engine.period.control_tail`: the checks, the positional loop, the
+        telemetry row and the first physics step of the servos when no sample falls at it. False,
+        with nothing done, when a check or e needs the general path of :meth:`control_step`."""
+        bank, ctrl, dt = self.bank, self.ctrl, self.dt
+        fx = self._tail_fixed
+        if fx is None:
+            fx = self._tail_fixed = self._fused_constants()
+        SP, T, anti_windup, E, ZERO, (g2, g3) = fx[0], fx[1], fx[2], fx[7], fx[11], fx[10]
+        step = self._first_step_free()
+        NZ = bank.noise_rows(self.rng)[0] if step else bank.noise_block()[0]
+        t1, t2, t3, t4, t5 = self._th
+        w1, w2, w3, w4, w5 = self._dth
+        if type(e) is not list:  # (e.g. S·e, an array): as floats, as the controller takes them
+            e = [float(v) for v in e]
+        e1, e2, e3, e4, e5 = e
+        tel = self.telemetry
+        status, lo, hi, f1, f2, f3, f4, f5 = control_tail(
+            self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, e1, e2, e3, e4, e5, bank.state, bank.step_constants(dt),
+            SP, ctrl.state, ctrl.positional_plan, T, anti_windup, E, ZERO if u_ff is None else _jit.operand(u_ff),
+            tel.row, step, NZ, bank.noisy, ctrl.inner_plan, dt, g2, g3)
+        if status:
+            return False
+        self._e = e
+        self._stats.pressure_range(lo, hi)
+        pd, marker, rad = self._reading_columns()
+        S0, S1, S2 = self.true_sensor_rows()
+        row = tel.row
+        row[_PD:_PD + 12] = pd
+        row[_MARKER:_MARKER + 6] = [*marker, S0[3], S1[3], S2[3]]
+        row[_PATH_ERR] = self.reference.path_error
+        row[_RAD] = rad
         tel.commit()
         self._physics((f1, f2, f3, f4, f5) if step else None)
         return True
@@ -381,7 +483,7 @@ class Session:
             self.steps = steps
             self.t = steps * dt
             self._th, self._dth = sim.read_state_lists()
-            self._sensor_rows = None
+            self._sensor_rows = self._rows_in = None
             for probe in probes:
                 probe(self)
 
@@ -393,9 +495,10 @@ class Session:
         :func:`~trainer.engine.period.tracking_period`, for a step where no sample falls)."""
         rec, sim, rng, dt, bank, ctrl = self.recorder, self.sim, self.rng, self.dt, self.bank, self.ctrl
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
-        if first is None:  # (else the period is that one step)
+        if first is None or self.n_sub > 1:  # (else the period is that one step)
             K, noisy = bank.step_constants(dt), bank.noisy
-            NZ, left = bank.noise_rows(rng)  # rows left in the pressure-noise block
+            # rows left in the pressure-noise block (after the first step's readings, if it was taken)
+            NZ, left = bank.noise_rows(rng) if first is None else bank.noise_block()
         fixed = self._fixed
         if fixed is None or fixed[0] is not bank.state or fixed[1] is not ctrl.state or fixed[2] is not ctrl.inner_plan:
             fixed = self._fixed = (bank.state, ctrl.state, ctrl.inner_plan, *sim.balance_constants(),
@@ -413,7 +516,7 @@ class Session:
                 if steps * dt >= next_rec:
                     self.steps, self.t = steps, steps * dt
                     self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
-                    self._sensor_rows = None
+                    self._sensor_rows = self._rows_in = None
                     bank.read_pressures(rng)  # this step's readings, into bank.state
                     self._p_meas, self._readings_in_state = None, True
                     NZ, left = bank.noise_block()
@@ -435,7 +538,7 @@ class Session:
         self._u_cmd = self._u = None  # the controller's last commands, in ctrl.state (last_command())
         self.steps, self.t = steps, steps * dt
         self._th, self._dth = [t1, t2, t3, t4, t5], [w1, w2, w3, w4, w5]
-        self._sensor_rows = None
+        self._sensor_rows = self._rows_in = None
 
     def _record_sample(self) -> None:
         ref = self.reference
@@ -456,13 +559,27 @@ class Session:
         and written with one assignment. Values a reference does not provide (no sensor in
         playback, no marker yet) keep the previous row's."""
         tel = self.telemetry
+        pd, marker, rad = self._reading_columns()
+        P = _jit.floats(self.bank.state, S_P1, S_P1 + 10)  # p1 ×5, p2 ×5: the columns pa1…pb5
+        self._stats.pressure_range(min(P), max(P))
+        u = self._u
+        if u is None:
+            u = _jit.floats(self.ctrl.state, C_OUT, C_OUT + 5)
+        S0, S1, S2 = self.true_sensor_rows()
+        tel.row[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P, *u, *marker,
+                      S0[3], S1[3], S2[3], self.reference.path_error, rad]
+        tel.commit()
+
+    def _reading_columns(self) -> tuple[list, list, float]:
+        """The telemetry's sensor columns (p and ᴹd, 12 floats), the marker's position (3 floats, m)
+        and the radial deviation (m) of this period; the deviation's running figures taken. A value
+        the reference does not give (no sensor in playback, no marker yet) is the last one given."""
         ref = self.reference
-        stats = self._stats
         reading = ref.sensor_reading()
         if reading is not None:
             p, d = reading
             rad = max(math.hypot(p[0], p[1]), math.hypot(p[2], p[3]))
-            stats.deviation(rad, abs(p[4]))
+            self._stats.deviation(rad, abs(p[4]))
             self._tel_pd = pd = [*p, *d]
             self._tel_rad = rad
         else:
@@ -472,15 +589,7 @@ class Session:
             self._tel_marker = marker = C[:3, 3].tolist()
         else:
             marker = self._tel_marker
-        P = _jit.floats(self.bank.state, S_P1, S_P1 + 10)  # p1 ×5, p2 ×5: the columns pa1…pb5
-        stats.pressure_range(min(P), max(P))
-        u = self._u
-        if u is None:
-            u = _jit.floats(self.ctrl.state, C_OUT, C_OUT + 5)
-        S0, S1, S2 = self.true_sensor_rows()
-        tel.row[:] = [self.t, *pd, *self._e, *self._th, *self._dth, *P, *u, *marker,
-                      S0[3], S1[3], S2[3], ref.path_error, rad]
-        tel.commit()
+        return pd, marker, rad
 
     def _protective_stop(self, ev: StopEvent) -> bool:
         """Valves closed, robot held for a short while; the reason and time are kept."""
@@ -492,7 +601,7 @@ class Session:
             self.sim.apply_torques(tau, self._th)
             self.sim.step()
             self._th, self._dth = self.sim.read_state_lists()
-            self._sensor_rows = None
+            self._sensor_rows = self._rows_in = None
         self._u = zero
         return False
 
@@ -504,8 +613,13 @@ class Session:
             raise ConfigError("the run needs a positive, finite duration")
         end_steps = int(round(duration / self.dt))
         w0 = time.perf_counter()
-        while self.steps < end_steps and self.control_step():
-            pass
+        with collector_paused():
+            n = 0
+            while self.steps < end_steps and self.control_step():
+                n += 1
+                if n == COLLECT_EVERY:  # whatever cycles the periods' hooks may have left
+                    gc.collect(0)
+                    n = 0
         self.wall_time += time.perf_counter() - w0
         return self.result()
 
@@ -525,11 +639,12 @@ class Session:
         slack = 0.5 * self.n_sub * self.dt
         if end_time is not None and target >= end_time:
             slack = 0.5 * self.dt
-        while self.t + slack < target and self.stop is None:
-            if not self.control_step():
-                break
-            if time.perf_counter() - w0 > budget_s:
-                break
+        with collector_paused():
+            while self.t + slack < target and self.stop is None:
+                if not self.control_step():
+                    break
+                if time.perf_counter() - w0 > budget_s:
+                    break
         self.wall_time += time.perf_counter() - w0
         return self.t - t_start
 
