@@ -123,6 +123,21 @@ def floats(container, start: int, stop: int) -> list:
     return part.tolist() if isinstance(part, np.ndarray) else part
 
 
+def direct(fn, *args):
+    """``fn`` (a :func:`jit` function) bound to the argument types of ``args``: the compiled entry
+    point for them (``Dispatcher.compile``), which a call reaches without the dispatcher's per-call
+    resolution of twenty-odd argument types (about a quarter of a small kernel's call, taken every
+    physics step). Later calls must pass arguments of the same types — floats or ints where
+    ``args`` has them, float64 C-contiguous arrays of the same dimensions (what :func:`vector`,
+    :func:`table` and :func:`block` make): the entry point converts them without checking. Not
+    compiled: ``fn`` itself."""
+    if not ENABLED:
+        return fn
+    from numba import typeof
+
+    return fn.compile(tuple(typeof(a) for a in args))
+
+
 def run_child(args: list[str], jit: str | None = None, cwd=None, timeout: float | None = None):
     """``python args…`` in a fresh process, which takes the switch afresh: ``TR400_JIT`` removed
     from this process's environment (``jit=None``: compiled where Numba is) or set to ``jit``
@@ -140,4 +155,4 @@ def run_child(args: list[str], jit: str | None = None, cwd=None, timeout: float 
 
 
 __all__ = ["ENABLED", "enabled", "jit", "cells", "column", "vector", "operand", "table", "block", "floats",
-           "run_child"]
+           "direct", "run_child"]

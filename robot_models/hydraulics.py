@@ -637,6 +637,12 @@ class ServoBank:
         out[ELASTIC_SERVO] += self.link3_deflection()
         return out
 
+    def actuator_angle_list(self, theta) -> list:
+        """:meth:`actuator_angles` as a list of 5 floats (rad)."""
+        out = list(theta)
+        out[ELASTIC_SERVO] += self.link3_deflection()
+        return out
+
     def _valve(self, j: int, dt: float):
         key = (j, dt)
         if key not in self._valve_cache:

@@ -74,6 +74,27 @@ def test_jit_hands_back_the_function_itself_when_off():
     assert out.returncode == 0, out.stderr
 
 
+def test_a_bound_call_is_the_compiled_function_for_its_argument_types_and_the_function_when_off():
+    """robot_models._jit.direct: compiled, the entry point for the example arguments' types — the
+    dispatcher's own answers, and a call with other types is refused, not misread; off, the
+    function itself."""
+    code = ("import numpy as np\n"
+            "from robot_models import _jit\n"
+            "from trainer.engine.safety import implausible_reading as f\n"
+            "R = _jit.vector([1.0, 2.0, 3.0, 9.0, 1.0, 2.0, 0.0])\n"
+            "g = _jit.direct(f, R, 0, 0.0, 5.0)\n"
+            "if _jit.enabled():\n"
+            "    assert g is not f and [g(R, o, 0.0, 5.0) for o in (0, 1)] == [f(R, o, 0.0, 5.0) for o in (0, 1)] == [3, 2]\n"
+            "    try:\n        g('x', 0, 0.0, 5.0)\n    except TypeError:\n        pass\n"
+            "    else:\n        raise AssertionError('a string taken for an array')\n"
+            "else:\n"
+            "    assert g is f\n"
+            "print('ok')\n")
+    for env in (None, "0"):
+        out = _jit.run_child(["-c", code], jit=env, cwd=ROOT, timeout=120)
+        assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr
+
+
 def test_the_switch_does_not_import_the_record_run():
     """trainer.engine.jit is the engine's on/off switch: importing it loads no record-run wiring."""
     code = ("import sys; import trainer.engine.jit\n"

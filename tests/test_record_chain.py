@@ -143,7 +143,7 @@ def _call(session, ref, C, th, cached: bool, what: str, dig: _Digest) -> str:
     """One call of ``ref`` at the given state; its result (or exception) and state into ``dig``."""
     ref.operator.C = C
     session._th = list(th)
-    session._sensor_rows = None
+    session._sensor_rows = session._rows_in = None  # a new state: no sensor frame known for it
     if cached:            # the session has the sensor frame of this state already
         session.true_sensor_rows()
     theta = session.measured_theta()

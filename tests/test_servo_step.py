@@ -165,18 +165,21 @@ def test_the_models_import_and_step_without_numba(tmp_path):
 
 
 @pytest.mark.parametrize("slow", [False, True], ids=["whole run", "stopped by the supervision"])
-def test_the_period_after_the_sensor_chain_in_one_call_is_the_period_call_by_call(slow, monkeypatch):
-    """A record period's rest after the sensor chain (checks, positional loop, telemetry row, first
-    servo step) goes through one compiled call (engine/period.py ``control_tail``); the numbers,
-    what a telemetry subscriber sees, the samples, the figures and a protective stop of the
-    supervision (here: the joints may not move faster than 0.2 rad/s) are those of the period
-    taken call by call."""
+def test_a_record_period_in_one_call_is_the_period_call_by_call(slow, monkeypatch):
+    """A record period goes through one compiled call (record_chain.record_period: the sensor
+    chain and engine/period.py's control_tail), or, where the reference gives no such kernel, its
+    rest after the chain does (control_tail); the numbers, what a telemetry subscriber sees, the
+    samples, the figures and a protective stop of the supervision (here: the joints may not move
+    faster than 0.2 rad/s) are those of the period taken call by call."""
     from trainer.engine.safety import SafetyParams, Supervisor
     from trainer.engine.session import Session
+    from trainer.record.tracking import SensorTracking
 
     runs, seen = [], []
-    for one_call in (True, False):
-        if not one_call:
+    for path in ("one call", "rest in one call", "call by call"):
+        if path != "one call":
+            monkeypatch.setattr(SensorTracking, "sensing_kernel", lambda self, ctx, t: None)
+        if path == "call by call":
             monkeypatch.setattr(Session, "_control_tail", lambda self, e, u_ff: False)
         s = _session(make_config(["sim.seed=5"]))
         if slow:
@@ -185,19 +188,22 @@ def test_the_period_after_the_sensor_chain_in_one_call_is_the_period_call_by_cal
                                       s.bank.supply_pressure)
         seen.append([])
         s.telemetry.subscribers.append(lambda row, s=s, out=seen[-1]: out.append(
-            (*s.true_sensor_rows(), s.reference.C.tolist(), row.tolist())))
+            (*s.true_sensor_rows(), s.reference.C.tolist(), row.tolist(), s.reference.last_p, s.reference.last_y)))
         try:
             res = s.run(1.5)
         finally:
             s.close()
-        assert (s._tail_fixed is not None) == one_call  # the one-call rest was (not) taken
-        runs.append(res)
-    a, b = runs
-    assert len(seen[0]) > (50 if slow else 250) and seen[0] == seen[1]
-    assert np.array_equal(a.telemetry.snapshot().data, b.telemetry.snapshot().data)
-    assert np.array_equal(a.program.position, b.program.position)
+        assert (s._sensed_call is not None) == (path == "one call")  # the one-call period was (not) taken
+        assert (s._tail_fixed is not None) == (path != "call by call")
+        runs.append((res, s.reference.last_d))
+    (a, da), *others = runs
     clock = ("wall_time_s", "real_time_factor")
-    assert {k: v for k, v in a.report.items() if k not in clock} == {k: v for k, v in b.report.items() if k not in clock}
-    assert (a.stop is not None) == slow
-    if slow:
-        assert a.stop.kind == b.stop.kind == "non-finite" and a.stop.reason == b.stop.reason
+    for k, (b, db) in enumerate(others, 1):
+        assert len(seen[0]) > (50 if slow else 250) and seen[0] == seen[k]
+        assert np.array_equal(a.telemetry.snapshot().data, b.telemetry.snapshot().data)
+        assert np.array_equal(a.program.position, b.program.position) and da == db
+        assert ({k: v for k, v in a.report.items() if k not in clock}
+                == {k: v for k, v in b.report.items() if k not in clock})
+        assert (a.stop is not None) == slow
+        if slow:
+            assert a.stop.kind == b.stop.kind == "non-finite" and a.stop.reason == b.stop.reason

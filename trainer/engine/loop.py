@@ -32,6 +32,8 @@ class LoopContext:
     - ``true_sensor_rows()`` / ``true_sensor_pose()``: where the sensor housing truly is (three
       rows [R | p] of floats / 4×4); ``known_sensor_rows()``: those rows if already computed for
       this physics state, else None; ``share_sensor_rows(rows)``: rows a source computed itself;
+      ``share_sensor_frame(R)``: the same as one flat container of 12 floats [R | p] row by row (the
+      source's own array, read only if asked, before the state changes);
     - ``link3_deflection()``: link 3's quasi-static deflection τ3/ks (rad, (7.29));
     - ``set_marker_pose(C)``: put the tool-marker body at C (4×4 or its three top rows);
     - ``feedforward(theta, dtheta_ref, tau_ref)``: the controller's valve feed-forward (5,);
@@ -40,7 +42,7 @@ class LoopContext:
     """
 
     __slots__ = ("arm", "dt", "n_sub", "telemetry", "joint_state", "true_sensor_rows", "true_sensor_pose",
-                 "known_sensor_rows", "share_sensor_rows", "link3_deflection", "set_marker_pose",
+                 "known_sensor_rows", "share_sensor_rows", "share_sensor_frame", "link3_deflection", "set_marker_pose",
                  "feedforward", "_session")
 
     def __init__(self, session):
@@ -51,6 +53,7 @@ class LoopContext:
         self.true_sensor_pose = session.true_sensor_pose
         self.known_sensor_rows = session.known_sensor_rows
         self.share_sensor_rows = session.share_sensor_rows
+        self.share_sensor_frame = session.share_sensor_frame
         self.link3_deflection = session.bank.link3_deflection
         self.set_marker_pose = session.sim.set_marker_pose
         self.feedforward = session.ctrl.feedforward
@@ -112,6 +115,22 @@ class ReferenceSource(ABC):
         no sensor reading. None: take this period through :meth:`error`. After the period the
         loop calls :meth:`took_targets`."""
         return None
+
+    def sensing_kernel(self, ctx: LoopContext, t: float) -> tuple | None:
+        """A sensing source's period at ``t`` in one compiled call: (``kernel``, ``args``), the marker
+        put at its pose. ``kernel(args, *rest)`` is the source's chain composed with
+        :func:`trainer.engine.period.control_tail`, ``rest`` the latter's arguments but the errors
+        (as :func:`trainer.record.record_chain.record_period`): the chain puts e (rad) into ``E``
+        and the source's telemetry columns (its reading p and ᴹd, the marker's and the tool's
+        position) into ``row``; it returns (the chain's status, control_tail's status, the lowest
+        and highest chamber pressure, the five joint torques, p1…p5). Then the loop calls
+        :meth:`sensed`. None: take this period through :meth:`error`."""
+        return None
+
+    def sensed(self, ctx: LoopContext, status: int) -> None:
+        """After the loop ran :meth:`sensing_kernel`'s chain with ``status`` (its errors e are in the
+        loop's hands): a non-zero status raises what :meth:`error` raises there."""
+        raise NotImplementedError("a source whose sensing_kernel gives a chain says what it sensed")
 
     def took_targets(self, ctx: LoopContext) -> None:
         """The loop ran the period on the last :meth:`joint_targets`: their C holds the tool pose

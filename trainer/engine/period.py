@@ -1,4 +1,4 @@
-"""One control period of a joint-space reference (playback) as one call: the models' functions composed.
+"""One control period as one call: the models' functions composed.
 
 A reference that gives joint targets (:meth:`trainer.engine.loop.ReferenceSource.joint_targets`)
 has nothing of its own to compute between the sensors and the servos, so the session runs its
@@ -13,6 +13,10 @@ taken call by call (``Session.control_step``'s general path):
    :func:`trainer.engine.safety.state_flags`);
 5. the positional loop (:func:`positional_update`) and the telemetry row;
 6. optionally the period's one physics step of the servos (:func:`servo_step`).
+
+A reference that computes its errors itself (record: the sensor chain) has the rest of its
+period — steps 4 to 6 on its errors — in :func:`control_tail`; a sensing reference composes its
+compiled chain with it into one call (:func:`trainer.record.record_chain.record_period`).
 
 Nothing is changed unless every check passes and e is finite: otherwise the call returns a
 non-zero status and the session takes the period the general way, which finds the same

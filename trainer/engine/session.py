@@ -18,10 +18,15 @@ ratio is an error):
    C = T·E (4.1) — sampled at the first physics step at or after each sample time.
 5. **telemetry**: one ring-buffer row per control period.
 
-A joint-space reference (playback: :meth:`ReferenceSource.joint_targets`) has its periods
-taken in one compiled call of the same functions, :func:`trainer.engine.period.tracking_period`
-(steps 1–3 and 5 and the period's physics step of the servos); a period whose checks find
-anything goes the general way, call by call, which stops the robot with its message.
+A period with nothing being timed, injected or probed goes through one compiled call of the same
+functions (steps 1–3 and 5 and the period's first physics step of the servos): a joint-space
+reference's (playback: :meth:`ReferenceSource.joint_targets`) through
+:func:`trainer.engine.period.tracking_period`, a sensing reference's (record:
+:meth:`ReferenceSource.sensing_kernel`) through its chain composed with
+:func:`trainer.engine.period.control_tail`, any other's rest after its errors through
+``control_tail``. A period whose checks find anything goes the general way, call by call, which
+stops the robot with its message. The cyclic garbage collector is paused while the loop runs
+(:func:`collector_paused`).
 
 The loop runs flat out (headless, :meth:`Session.run`) or paced to wall-clock time × a factor
 under a time budget (:meth:`Session.tick`, for the GUI).
@@ -147,6 +152,8 @@ class Session:
         #: hooks); the constants it takes, built at its first period
         self._joint_targets = reference.gives_joint_targets
         self._track_fixed = self._tail_fixed = None  # ... and those of :meth:`_control_tail`
+        #: the compiled periods bound to their argument types (:func:`robot_models._jit.direct`)
+        self._period_call = self._period_TH = self._tail_call = self._sensed_call = self._sensed_kernel = None
 
     # ---- set-up ----
     @property
@@ -241,6 +248,11 @@ class Session:
         """:meth:`true_sensor_rows` if already computed for this physics state, else None."""
         return self._sensor_rows if self._rows_in is None else self.true_sensor_rows()
 
+    def share_sensor_frame(self, R) -> None:
+        """:meth:`share_sensor_rows` as one flat container of the 12 floats [R | p] row by row (a
+        reference's own array): turned into rows only if asked before the state changes."""
+        self._sensor_rows, self._rows_in = None, R
+
     def share_sensor_rows(self, rows: tuple) -> None:
         """Rows of :meth:`true_sensor_pose` for this physics state, computed by a reference (the
         record chain's kernel computes them anyway): kept for the telemetry and the sample."""
@@ -263,7 +275,8 @@ class Session:
 
         q3 = τ3/ks with τ3 = D·(p1 − p2) from the pressure sensors (7.29); the chord angle is
         θ3 − q3 and the tip turns by −q3 (A2.14), folded into θ4 as in :meth:`true_sensor_pose`.
-        ``measured``: :meth:`measured_theta` if already taken (not changed).
+        ``measured``: :meth:`measured_theta` if already taken, or its angles as a list (not
+        changed; the answer is of its kind).
         """
         th = self.measured_theta() if measured is None else measured.copy()
         inv_ks = self.bank.inv_ks[2]
@@ -297,14 +310,14 @@ class Session:
         for f in self.faults:
             f.before_control(self, t)
         try:
-            e, u_ff = self.reference.error(self.context, t, self.measured_theta())
+            e, u_ff = self._errors(t, fused and self._readings_in_state and self._p_meas is None)
         except SensorRangeError as exc:
             return self._protective_stop(StopEvent(t, f"marker left the sensor range: {exc}", "sensor-range"))
         except SingularityError as exc:
             return self._protective_stop(StopEvent(t, str(exc), "singularity"))
         except InvalidMeasurement as exc:
             return self._protective_stop(StopEvent(t, str(exc), "sensor"))
-        if fused and self._readings_in_state and self._p_meas is None and self._control_tail(e, u_ff):
+        if e is None:  # the period went through one compiled call
             return True
         if not all(map(math.isfinite, e)):
             return self._protective_stop(StopEvent(t, "non-finite joint error", "non-finite"))
@@ -333,6 +346,61 @@ class Session:
             self._physics()
         return True
 
+    def _errors(self, t: float, fused: bool) -> tuple:
+        """The reference's (e, u_ff) at ``t`` (:meth:`ReferenceSource.error`), or (None, None) when the
+        period went through one compiled call (``fused``: it may): the reference's sensing chain
+        and the rest (:meth:`_sensed_period`), or the rest after its errors (:meth:`_control_tail`).
+        Raises what the reference raises."""
+        ref = self.reference
+        if fused:
+            kernel = ref.sensing_kernel(self.context, t)
+            if kernel is not None:
+                e = self._sensed_period(*kernel)
+                return (None, None) if e is None else (e, None)
+        e, u_ff = ref.error(self.context, t, self.measured_theta())
+        if fused and self._control_tail(e, u_ff):
+            return None, None
+        return e, u_ff
+
+    def _sensed_period(self, kernel, cargs) -> list | None:
+        """The period of a sensing reference in one call (``kernel``, ``cargs``:
+        :meth:`ReferenceSource.sensing_kernel`'s answer): None when done, else
+        the errors e (5 floats, rad) for the general path, which a check needs; raises what the
+        reference raises for a failed chain."""
+        bank, ctrl, dt = self.bank, self.ctrl, self.dt
+        fx = self._tail_fixed
+        if fx is None:
+            fx = self._tail_fixed = self._fused_constants()
+        SP, T, anti_windup, E, ZERO, (g2, g3) = fx[0], fx[1], fx[2], fx[7], fx[11], fx[10]
+        step = self._first_step_free()
+        NZ = bank.noise_rows(self.rng)[0] if step else bank.noise_block()[0]
+        t1, t2, t3, t4, t5 = self._th
+        w1, w2, w3, w4, w5 = self._dth
+        tel = self.telemetry
+        args = (cargs, self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, bank.state, bank.step_constants(dt), SP,
+                ctrl.state, ctrl.positional_plan, T, anti_windup, E, ZERO, tel.row, step, NZ, bank.noisy,
+                ctrl.inner_plan, dt, g2, g3)
+        if kernel is not self._sensed_kernel:  # bound to the argument types (robot_models._jit.direct)
+            self._sensed_call, self._sensed_kernel = _jit.direct(kernel, *args), kernel
+        st, status, lo, hi, f1, f2, f3, f4, f5, q0, q1, q2, q3, q4 = self._sensed_call(*args)
+        ref = self.reference
+        ref.sensed(self.context, st)
+        if status:
+            return _jit.floats(E, 0, 5)
+        self._e = E
+        stats = self._stats
+        stats.pressure_range(lo, hi)
+        rad = max(math.hypot(q0, q1), math.hypot(q2, q3))  # (Python's hypot: the general path's numbers)
+        stats.deviation(rad, abs(q4))
+        self._tel_pd = self._tel_marker = None  # the reading and the marker are in the scratch row
+        self._tel_rad = rad
+        row = tel.row
+        row[_PATH_ERR] = ref.path_error
+        row[_RAD] = rad
+        tel.commit()
+        self._physics((f1, f2, f3, f4, f5) if step else None)
+        return None
+
     def _tracking_period(self, targets) -> bool:
         """The period of a joint-space reference in one call, :func:`~trainer.engine.period.tracking_period`
         (``targets``: :meth:`ReferenceSource.joint_targets`'s answer), with the period's physics step
@@ -350,10 +418,12 @@ class Session:
         t1, t2, t3, t4, t5 = self._th
         w1, w2, w3, w4, w5 = self._dth
         tel = self.telemetry
-        status, lo, hi, f1, f2, f3, f4, f5 = tracking_period(
-            self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, bank.state, bank.step_constants(dt),
-            SP, FP, ctrl.state, PP, T, anti_windup, a2, a3, D, B, W, C, R, E, UFF, tel.row,
-            step, NZ, bank.noisy, ctrl.inner_plan, dt, g2, g3)
+        args = (self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, TH, DTH, TAU, i, bank.state, bank.step_constants(dt),
+                SP, FP, ctrl.state, PP, T, anti_windup, a2, a3, D, B, W, C, R, E, UFF, tel.row,
+                step, NZ, bank.noisy, ctrl.inner_plan, dt, g2, g3)
+        if TH is not self._period_TH:  # a new block of targets: the call bound to its arrays' types
+            self._period_call, self._period_TH = _jit.direct(tracking_period, *args), TH
+        status, lo, hi, f1, f2, f3, f4, f5 = self._period_call(*args)
         if status:
             return False
         # the sensor frame before the servos' step: what the general path holds while the row is
@@ -425,10 +495,14 @@ class Session:
             e = [float(v) for v in e]
         e1, e2, e3, e4, e5 = e
         tel = self.telemetry
-        status, lo, hi, f1, f2, f3, f4, f5 = control_tail(
-            self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, e1, e2, e3, e4, e5, bank.state, bank.step_constants(dt),
-            SP, ctrl.state, ctrl.positional_plan, T, anti_windup, E, ZERO if u_ff is None else _jit.operand(u_ff),
-            tel.row, step, NZ, bank.noisy, ctrl.inner_plan, dt, g2, g3)
+        args = (self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, e1, e2, e3, e4, e5, bank.state, bank.step_constants(dt),
+                SP, ctrl.state, ctrl.positional_plan, T, anti_windup, E, ZERO if u_ff is None else _jit.operand(u_ff),
+                tel.row, step, NZ, bank.noisy, ctrl.inner_plan, dt, g2, g3)
+        # bound to the argument types (robot_models._jit.direct), unless a reference's own feed-forward
+        call = self._tail_call if u_ff is None else control_tail
+        if call is None:
+            call = self._tail_call = _jit.direct(control_tail, *args)
+        status, lo, hi, f1, f2, f3, f4, f5 = call(*args)
         if status:
             return False
         self._e = e
@@ -495,18 +569,21 @@ class Session:
         :func:`~trainer.engine.period.tracking_period`, for a step where no sample falls)."""
         rec, sim, rng, dt, bank, ctrl = self.recorder, self.sim, self.rng, self.dt, self.bank, self.ctrl
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
-        if first is None or self.n_sub > 1:  # (else the period is that one step)
-            K, noisy = bank.step_constants(dt), bank.noisy
-            # rows left in the pressure-noise block (after the first step's readings, if it was taken)
-            NZ, left = bank.noise_rows(rng) if first is None else bank.noise_block()
-        fixed = self._fixed
-        if fixed is None or fixed[0] is not bank.state or fixed[1] is not ctrl.state or fixed[2] is not ctrl.inner_plan:
-            fixed = self._fixed = (bank.state, ctrl.state, ctrl.inner_plan, *sim.balance_constants(),
-                                   servo_step, sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL,
-                                   pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates)
-        S, CS, IP, g2, g3, step, robot, client, ji, torque_mode, set_torques, pb_step, get_states = fixed
+        K, noisy = bank.step_constants(dt), bank.noisy
+        # rows left in the pressure-noise block (after the first step's readings, if it was taken)
+        NZ, left = bank.noise_rows(rng) if first is None else bank.noise_block()
         t1, t2, t3, t4, t5 = self._th
         w1, w2, w3, w4, w5 = self._dth
+        fixed = self._fixed
+        if fixed is None or fixed[0] is not bank.state or fixed[1] is not ctrl.state or fixed[2] is not ctrl.inner_plan:
+            g2, g3 = sim.balance_constants()
+            S, CS, IP = bank.state, ctrl.state, ctrl.inner_plan
+            # the step bound to its argument types (robot_models._jit.direct): it is called every 1 ms
+            step = _jit.direct(servo_step, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, True, S, K, NZ, noisy, CS, IP,
+                               dt, g2, g3)
+            fixed = self._fixed = (S, CS, IP, g2, g3, step, sim.robot, sim.client, JOINT_INDICES, pb.TORQUE_CONTROL,
+                                   pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointStates)
+        S, CS, IP, g2, g3, step, robot, client, ji, torque_mode, set_torques, pb_step, get_states = fixed
         steps = self.steps
         for _ in range(self.n_sub):
             if first is not None:  # the servos' step taken already
@@ -551,7 +628,7 @@ class Session:
         except (SensorRangeError, InvalidMeasurement):
             return  # the supervision stops the robot at the next control period
         C_true = ref.C if self.true_marker else None
-        joints = self.measured_theta()
+        joints = self.bank.actuator_angle_list(self._th)  # measured_theta's angles, as floats
         self.recorder.add(self.t, self.recording_theta(joints), D, C_true, joints=joints)
 
     def _telemetry_row(self) -> None:
@@ -584,11 +661,15 @@ class Session:
             self._tel_rad = rad
         else:
             pd, rad = self._tel_pd, self._tel_rad
+            if pd is None:  # the last reading, left in the scratch row by a one-call period
+                pd = self.telemetry.row[_PD:_PD + 12].tolist()
         C = ref.C
         if C is not None:
             self._tel_marker = marker = C[:3, 3].tolist()
         else:
             marker = self._tel_marker
+            if marker is None:
+                marker = self.telemetry.row[_MARKER:_MARKER + 3].tolist()
         return pd, marker, rad
 
     def _protective_stop(self, ev: StopEvent) -> bool:

@@ -269,12 +269,13 @@ class ArmSim:
         """
         if self.marker is None:
             raise RuntimeError("this simulation has no marker body")
-        self._marker_rows = (C.tolist() if isinstance(C, np.ndarray) else C)[:3]
+        self._marker_rows = C  # (as given: a caller hands a pose it no longer changes)
 
     def _push_marker(self) -> None:
-        rows, self._marker_rows = self._marker_rows, None
-        if rows is None:
+        C, self._marker_rows = self._marker_rows, None
+        if C is None:
             return
+        rows = (C.tolist() if isinstance(C, np.ndarray) else C)[:3]
         # pose_base_to_world on plain floats: BASE_TO_WORLD only permutes the rows
         # (world x, y, z = base z, x, y), so the numbers are the same
         r0, r1, r2 = rows

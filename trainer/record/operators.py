@@ -116,9 +116,7 @@ class _PlanarPath(OperatorMotion):
         f = (s - sl[i]) / (sl[i + 1] - sl[i]) if sl[i + 1] > sl[i] else 0.0
         a, b = self._pt_list[i], self._pt_list[i + 1]
         H = self._H.copy()
-        H[0, 3] = a[0] + f * (b[0] - a[0])
-        H[1, 3] = a[1] + f * (b[1] - a[1])
-        H[2, 3] = a[2] + f * (b[2] - a[2])
+        H[:3, 3] = (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2]))
         return H
 
     def poses(self, t) -> np.ndarray:

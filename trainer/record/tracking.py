@@ -45,9 +45,8 @@ class SensorTracking(ReferenceSource):
         self.recording_iterations = recording_iterations
         self.S = None if S is None else np.asarray(S, dtype=float)
         self._sm = sensor_mod
-        self.last_y = None
-        self.last_p = np.zeros(6)
-        self.last_d = np.zeros(6)
+        self._last_y, self._last_p, self._last_d = None, np.zeros(6), np.zeros(6)
+        self._in_W = False  # whether last_p, last_y, last_d are still only in the work array (sensed)
         self.C = None
         if sensor._inverse is None:
             sensor._inverse = SensorInverse(sensor)
@@ -55,8 +54,57 @@ class SensorTracking(ReferenceSource):
         self._m_rec = sensor._inverse.method(*parse_method(recording_method, recording_iterations))
         self._arm = self._a = None
         self._W = rc.work_array()
+        self._WS = self._W[rc.W_S]  # the sensor frame's row, handed to the loop (share_sensor_frame)
         self._Wl = self._W
         self._D = _jit.block(np.zeros((4, 4)))
+
+    # ---- the last reading (lists of floats; after a one-call period read from the work array when asked) ----
+    @property
+    def last_p(self):
+        """The true internal deviation p (6 floats) of the last measurement."""
+        if self._in_W:
+            self._settle()
+        return self._last_p
+
+    @last_p.setter
+    def last_p(self, value) -> None:
+        self._last_p = value
+
+    @property
+    def last_y(self):
+        """The measurements y (5 or 6 floats) of the last period, as the sensor (and the faults) gave them."""
+        if self._in_W:
+            self._settle()
+        return self._last_y
+
+    @last_y.setter
+    def last_y(self, value) -> None:
+        self._last_y = value
+
+    @property
+    def last_d(self):
+        """The deviation vector ᴹd (3.2) (6 floats) of the last period's tracking."""
+        if self._in_W:
+            self._settle()
+        return self._last_d
+
+    @last_d.setter
+    def last_d(self, value) -> None:
+        self._last_d = value
+
+    def _settle(self, failed: int = pk.OK) -> None:
+        """The reading left in the work array by a chain that ended OK (:meth:`sensed`,
+        :meth:`measured_deviation`) as the lists ``last_p``, ``last_y``, ``last_d``: when asked,
+        or when a chain run on it since (status ``failed``) did not end OK. A chain writes p and
+        ᴹd only where they become the last ones, and y also where it is not finite: the y before
+        it, kept in the row's spare columns (``W[W_Y][6:12]``, :func:`rc.sensed_error`), is then
+        the last one."""
+        self._in_W = False
+        Wl = self._W.tolist() if _jit.ENABLED else self._W
+        self._last_p, self._last_d = Wl[rc.W_P][:6], Wl[rc.W_D][:6]
+        y = Wl[rc.W_Y]
+        n = self.sensor.n_outputs
+        self._last_y = y[6:6 + n] if failed == pk.NON_FINITE else y[:n]
 
     @property
     def compiled(self) -> bool:
@@ -86,15 +134,22 @@ class SensorTracking(ReferenceSource):
         return C
 
     # ---- the chain ----
-    def _front(self, session, C, chain, method=None, extra=None):
+    def _front(self, session, C, chain, method=None, extra=None, lazy=False):
         """Run ``chain`` on the session's state with the marker at C: :func:`rc.measure_front`, or a
         whole chain with its inversion ``method`` and its ``extra`` argument (θ or the ᴹD output).
         Returns the status, with the sensor's noise and the session's sensor frame kept as the
-        models keep them (a new noise block drawn when due, the used row taken)."""
+        models keep them (a new noise block drawn when due, the used row taken). ``lazy``: on OK,
+        the reading stays in the work array until asked for (:meth:`_settle`)."""
+        W = self._W
+        lazy_before = self._in_W
+        if lazy_before:
+            if lazy:  # the last good y kept (_settle)
+                W[rc.W_Y][6:12] = W[rc.W_Y][0:6]
+            else:
+                self._settle()
         arm = session.arm
         if arm is not self._arm:
             self._a, self._arm = rc.arm_constants(arm), arm
-        W = self._W
         rows = session.known_sensor_rows()
         if rows is not None:
             r0, r1, r2 = rows
@@ -112,6 +167,15 @@ class SensorTracking(ReferenceSource):
         if st == pk.NEED_NOISE:
             nz, k = sensor.draw_noise()
             st = chain(*head, *state, nz, k, *tail)
+        if lazy and st == pk.OK:
+            if k >= 0:
+                sensor.take_noise_row()
+            if rows is None:
+                session.share_sensor_frame(self._WS)
+            self._in_W = True
+            return st
+        if self._in_W:
+            self._settle(st)
         self._Wl = Wl = W.tolist() if _jit.ENABLED else W     # the rows as lists of floats, read once
         if rows is None:
             S = Wl[rc.W_S]
@@ -140,6 +204,61 @@ class SensorTracking(ReferenceSource):
         if st == pk.JOINT:    # joint_error_list raises, naming the singularity
             tr400.joint_error_list(theta, _jit.floats(W[rc.W_D], 0, 6), session.arm)
         raise RuntimeError(f"record chain: status {st} not raised")   # not reached: every status has its error
+
+    def sensing_kernel(self, session, t: float):
+        """The period in one call as the loop takes it (:func:`rc.record_period` and its chain's
+        arguments), the marker put at C(t); None with faults injected or a coordination
+        matrix S (those periods go through :meth:`error`)."""
+        if session.faulted or self.S is not None:
+            return None
+        arm = session.arm
+        if arm is not self._arm:
+            self._a, self._arm = rc.arm_constants(arm), arm
+        # (as the chain's call is bound to a float64 C-contiguous 4×4 pose: robot_models._jit.direct)
+        self.C = C = np.ascontiguousarray(self.marker_pose(t), dtype=float)
+        session.set_marker_pose(C)
+        W = self._W
+        rows = session.known_sensor_rows()
+        if rows is not None:
+            r0, r1, r2 = rows
+            W[rc.W_S][:] = [*r0, *r1, *r2]
+        sensor = self.sensor
+        nz, k = sensor.noise_row()
+        if k < 0 and sensor.noise_std > 0:  # a new noise block is due (drawn here, not on the chain's word)
+            nz, k = sensor.draw_noise()
+        self._k = k
+        self._have_rows = rows is not None
+        return rc.record_period, (self._a, sensor.packed, self._m_track, C if _jit.ENABLED else C.tolist(),
+                                 rows is not None, nz, k, W)
+
+    def sensed(self, session, status: int) -> None:
+        """After the loop ran :meth:`sensing_kernel`'s chain with ``status``: the noise row taken and
+        the sensor frame shared with the loop; a failed status raises the models' exception, as
+        :meth:`error` does."""
+        W, k = self._W, self._k
+        if status != pk.OK:
+            if self._in_W:
+                self._settle(status)
+            Wl = W.tolist() if _jit.ENABLED else W
+            if not self._have_rows:
+                S = Wl[rc.W_S]
+                session.share_sensor_rows((S[0:4], S[4:8], S[8:12]))
+            if status != pk.TILT:
+                self._last_p = Wl[rc.W_P][:6]
+                if status != pk.RANGE and k >= 0:
+                    self.sensor.take_noise_row()
+            if status in (pk.IMPLAUSIBLE, pk.JOINT):
+                self._last_y = Wl[rc.W_Y][:self.sensor.n_outputs]
+            if status == pk.JOINT:
+                self._last_d = Wl[rc.W_D][:6]
+            th = list(session.joint_state()[0])
+            th[2] += session.link3_deflection()  # the joint sensors' angles (7.40), for the message
+            self._raise(session, status, np.array(th))
+        if k >= 0:
+            self.sensor.take_noise_row()
+        if not self._have_rows:
+            session.share_sensor_frame(self._WS)
+        self._in_W = True
 
     def measure(self, session, t: float) -> list:
         """Move the marker to C(t); return the measurements y (raises SensorRangeError).
@@ -202,10 +321,9 @@ class SensorTracking(ReferenceSource):
             self._measure_at(session, t, C)
             rc.deviation_into(self.sensor.packed, self._m_rec, W[rc.W_Y], W[rc.W_PHAT], D)
         else:
-            st = self._front(session, C, rc.recording_chain, self._m_rec, D)
+            st = self._front(session, C, rc.recording_chain, self._m_rec, D, lazy=True)
             if st != pk.OK:
                 self._raise(session, st)
-            self.last_y = self._Wl[rc.W_Y][:self.sensor.n_outputs]
         return np.array(D)
 
     @property
