@@ -32,7 +32,6 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from robot_models import _jit, tr400
 from robot_models._jit import jit
@@ -47,6 +46,7 @@ from trainer.engine.loop import LoopContext, ReferenceSource
 from trainer.engine.period import tool_pose
 from trainer.engine.session import RunResult, Session
 from trainer.engine.telemetry import col
+from trainer.playback.nearest import PointGrid
 
 _PATH_ERR_COL = col("path_err")
 
@@ -135,7 +135,7 @@ class TrajectoryTracking(ReferenceSource):
         self._W = _jit.table(np.asarray(self._W_offset, dtype=float)[:3])
         P = plan.desired_poses
         self._pts, self._axes = _densify(P[:, :3, 3], P[:, :3, 2])
-        self._tree = cKDTree(self._pts)
+        self._grid = PointGrid(self._pts)
         # running figures (a long playback keeps no per-sample lists): the layout A_* of path_figures
         self._fig = np.zeros(N_A)
         self._pending = []  # (telemetry row, the reference's arrays, their row); tool poses in _pend_C
@@ -259,7 +259,7 @@ class TrajectoryTracking(ReferenceSource):
             return
         Cs = self._pend_C[:len(pend)]
         X = np.ascontiguousarray(Cs[:, :3, 3])
-        D, I = self._tree.query(X)
+        D, I = self._grid.query(X)
         # the program's point, hold and the reference's tip of each pending row, run by run of one block
         prog, hold, ref = [], [], []
         start = 0
