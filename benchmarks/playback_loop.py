@@ -32,7 +32,7 @@ class PlaybackLoop:
         plan = plan_playback(rec.program, frame=frame_from_flag("0.1,0.05,-0.1,0,10,0"), arm=cfg.arm,
                              hydraulics=cfg.hydraulics)
         self.s = build_playback_session(cfg, plan)
-        self.s.run(0.1)  # warm-up (caches, compiled code)
+        self.s.run(0.3)  # warm-up (caches, compiled code; the first batches of path points measured)
 
     def run(self, sim_seconds: float) -> tuple[float, float]:
         """(wall, CPU) µs per simulated ms over ``sim_seconds``."""

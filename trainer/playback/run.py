@@ -138,8 +138,12 @@ class TrajectoryTracking(ReferenceSource):
         self._grid = PointGrid(self._pts)
         # running figures (a long playback keeps no per-sample lists): the layout A_* of path_figures
         self._fig = np.zeros(N_A)
-        self._pending = []  # (telemetry row, the reference's arrays, their row); tool poses in _pend_C
-        self._pend_C = np.empty((self.PATH_BATCH, 4, 4))  # the pending tool poses, slot by slot
+        # the pending points, slot by slot: the tool poses, their telemetry rows and their rows of the
+        # reference's arrays; the runs of slots from one block of those arrays: (first slot, arrays)
+        self._pend_C = np.empty((self.PATH_BATCH, 4, 4))
+        self._pend_views = list(self._pend_C)  # (each slot's 4×4 view, taken once)
+        self._pend_row, self._pend_i = np.empty(self.PATH_BATCH, np.int64), np.empty(self.PATH_BATCH, np.int64)
+        self._n_pend, self._runs = 0, []
         self._tel = None
         self._block = None  # (k0, t (B,), θ_ref (B,5), θ̇_ref (B,5), τ_ref (B,5), (program point, …)) from k0·Tc on
 
@@ -153,18 +157,23 @@ class TrajectoryTracking(ReferenceSource):
             return None
         blk, i = found
         self._along = (blk[5], i)
-        return blk[2], blk[3], blk[4], i, self._W, self._pend_C[len(self._pending)]
+        return blk[2], blk[3], blk[4], i, self._W, self._pend_views[self._n_pend]
 
     def took_targets(self, ctx: LoopContext) -> None:
         """This period's tool pose (in the pending slot) joins the batch measured by :meth:`_flush_path`."""
-        self.C = C = self._pend_C[len(self._pending)]
-        self._tel = ctx.telemetry
+        n = self._n_pend
+        self.C = self._pend_views[n]
+        self._tel = tel = ctx.telemetry
         src, i = self._along
         if not src[2][i]:  # the approach: not part of the program's figures
             return
         # this period's telemetry row is the next one committed
-        self._pending.append((ctx.telemetry.total_rows, src, i))
-        if len(self._pending) >= self.PATH_BATCH:
+        self._pend_row[n], self._pend_i[n] = tel.total_rows, i
+        runs = self._runs
+        if not runs or runs[-1][1] is not src:
+            runs.append((n, src))
+        self._n_pend = n = n + 1
+        if n >= self.PATH_BATCH:
             self._flush_path()
 
     def error(self, ctx: LoopContext, t: float, theta: np.ndarray):
@@ -209,8 +218,9 @@ class TrajectoryTracking(ReferenceSource):
                 return None
             tt = (np.arange(k, k + self.BLOCK) * n_sub) * dt
             th, dth, tau, *along = self._reference_at(tt, ctx.arm)
-            # one tuple of the measurement's arrays per block: the batch measures runs of one block together
-            blk = self._block = (k, tt, th, dth, tau, tuple(along))
+            # one tuple of the measurement's arrays per block: the batch measures runs of one block
+            # together; the times as floats (compared each period)
+            blk = self._block = (k, tt.tolist(), th, dth, tau, tuple(along))
         return blk, k - blk[0]
 
     def _reference_at(self, tt: np.ndarray, arm):
@@ -248,33 +258,31 @@ class TrajectoryTracking(ReferenceSource):
         """
         (a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23) = ctx.true_sensor_rows()
         tool_pose(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, self._W,
-                  self._pend_C[len(self._pending)])
+                  self._pend_views[self._n_pend])
         self.took_targets(ctx)
 
     def _flush_path(self) -> None:
         """Measure the pending points: running figures (:func:`path_figures`), ``path_error``
         (the latest), the telemetry's path error column."""
-        pend, self._pending = self._pending, []
-        if not pend:
+        n, runs = self._n_pend, self._runs
+        if not n:
             return
-        Cs = self._pend_C[:len(pend)]
+        self._n_pend, self._runs = 0, []
+        Cs = self._pend_C[:n]
         X = np.ascontiguousarray(Cs[:, :3, 3])
         D, I = self._grid.query(X)
-        # the program's point, hold and the reference's tip of each pending row, run by run of one block
+        # the program's point, hold and the reference's tip of each pending slot, run by run of one block
         prog, hold, ref = [], [], []
-        start = 0
-        for k in range(1, len(pend) + 1):
-            if k == len(pend) or pend[k][1] is not pend[start][1]:
-                src, idx = pend[start][1], [p[2] for p in pend[start:k]]
-                prog.append(src[0][idx])
-                hold.append(src[1][idx])
-                ref.append(src[3][idx])
-                start = k
+        for k, (a, src) in enumerate(runs):
+            idx = self._pend_i[a:runs[k + 1][0] if k + 1 < len(runs) else n]
+            prog.append(src[0][idx])
+            hold.append(src[1][idx])
+            ref.append(src[3][idx])
         path_figures(np.asarray(D, dtype=float), np.asarray(I, dtype=np.int64), X,
                      np.ascontiguousarray(Cs[:, :3, 2]), np.concatenate(ref), np.concatenate(prog),
                      np.concatenate(hold).astype(float), self._axes, self._fig)
         tel = self._tel
-        rows = np.fromiter((p[0] for p in pend), dtype=np.int64, count=len(pend))
+        rows = self._pend_row[:n]
         keep = rows < tel.total_rows
         self.path_error = float(D[-1])  # the row being written now (the last pending) takes it directly
         tel.set_column(rows[keep], _PATH_ERR_COL, D[keep])
