@@ -45,7 +45,7 @@ from trainer.engine.telemetry import INDEX
 #: the arm's constants (:func:`arm_constants`): m, (A1.3), (A1.20)
 ARM_A2, ARM_A3, ARM_D, ARM_B = 0, 1, 2, 3
 
-# the telemetry columns :func:`sensed_error` writes: p1…p6, d1…d6, the marker's and the tool's position
+# the telemetry columns :func:`record_period` writes: p1…p6, d1…d6, the marker's and the tool's position
 _PD, _MARKER, _TOOL = INDEX["p1"], INDEX["marker_x"], INDEX["tool_x"]
 assert INDEX["d1"] == _PD + 6 and INDEX["tool_x"] == _MARKER + 3
 
@@ -60,8 +60,9 @@ def arm_constants(arm: tr400.TR400Params):
 
 def work_array():
     """The (6, 12) work array of the chains: rows W_P (p, 6), W_Y (y, 5 or 6; the y before it in
-    columns 6–11, :func:`sensed_error`), W_PHAT (p̂, 6),
-    W_D (ᴹd, 6), W_E (e, 5), W_S (sensor rows, 12); as :func:`robot_models._jit.block`."""
+    columns 6–11, :func:`record_period`), W_PHAT (p̂, 6), W_D (ᴹd, 6), W_E (e, 5; the joint
+    sensors' angles in columns 5–9, :func:`record_period`), W_S (sensor rows, 12); as
+    :func:`robot_models._jit.block`."""
     return _jit.block(np.zeros((6, 12)))
 
 
@@ -156,20 +157,29 @@ def tracking_chain(a, c, m, C, t1, t2, t3, t4, t5, defl, have_rows, nz, k, theta
 
 
 @jit
-def sensed_error(args, t1, t2, t3, t4, t5, defl, E, row):
-    """:func:`tracking_chain` for :func:`record_period`: ``args`` = (a, c, m, C, have_rows, nz, k,
-    W) as :func:`tracking_chain` takes them, the joint sensors' angles θ with θ3 + δ (7.40) for
-    the rigid θ = (t1…t5) rad and link 3's deflection ``defl`` = δ; on OK e into ``E`` (5) and
-    the telemetry columns p, ᴹd (12), the marker's and the sensor frame's positions (3 + 3, m)
-    into ``row``. Returns (status, p1…p5)."""
+def record_period(args, t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, K, SP, CS, PP, T, anti_windup, E, UFF, row,
+                  step, NZ, noisy, IP, dt, g2, g3):
+    """A record period in one call, as the session loop takes a sensing reference's period
+    (``ReferenceSource.sensing_kernel``): :func:`tracking_chain` (``args`` = (a, c, m, C,
+    have_rows, nz, k, W) as it takes them) at the rigid state θ = (t1…t5) rad with link 3's
+    deflection δ = τ3/ks (7.29) from the bank's state and the joint sensors' angles θ with
+    θ3 + δ (7.40); on OK e into ``E`` (5), the telemetry columns p, ᴹd (12), the marker's and
+    the sensor frame's positions (3 + 3, m) into ``row``, then
+    :func:`trainer.engine.period.control_tail` on e (the other arguments are control_tail's).
+    Returns (the chain's status, control_tail's status, lowest and highest chamber pressure
+    (Pa), the five URDF joint torques (N m), p1…p5 of the reading); a failed chain: nothing else
+    has run; control_tail's status 1: e is in ``E``, the rest needs the loop's general path."""
     a, c, m, C, have_rows, nz, k, W = args
+    defl = S[S_TAU + ELASTIC_SERVO] * K[ELASTIC_SERVO][K_IKS]
     y = W[W_Y]
     for j in range(6):  # the last y, should this one not be finite (SensorTracking._settle)
         y[6 + j] = y[j]
-    st = tracking_chain(a, c, m, C, t1, t2, t3, t4, t5, defl, have_rows, nz, k, (t1, t2, t3 + defl, t4, t5), W)
+    th = W[W_E][5:10]  # the joint sensors' angles (as an array: the general path's tracking_chain)
+    th[0], th[1], th[2], th[3], th[4] = t1, t2, t3 + defl, t4, t5
+    st = tracking_chain(a, c, m, C, t1, t2, t3, t4, t5, defl, have_rows, nz, k, th, W)
     if st != OK:
-        return st, 0.0, 0.0, 0.0, 0.0, 0.0
-    e, p, d, S = W[W_E], W[W_P], W[W_D], W[W_S]
+        return st, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    e, p, d, R = W[W_E], W[W_P], W[W_D], W[W_S]
     for j in range(5):
         E[j] = e[j]
     for j in range(6):
@@ -177,29 +187,11 @@ def sensed_error(args, t1, t2, t3, t4, t5, defl, E, row):
         row[_PD + 6 + j] = d[j]
     for j in range(3):
         row[_MARKER + j] = C[j][3]
-        row[_TOOL + j] = S[4 * j + 3]
-    return OK, p[0], p[1], p[2], p[3], p[4]
-
-
-@jit
-def record_period(args, t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, S, K, SP, CS, PP, T, anti_windup, E, UFF, row,
-                  step, NZ, noisy, IP, dt, g2, g3):
-    """A record period in one call, as the session loop takes a sensing reference's period
-    (``ReferenceSource.sensing_kernel``): :func:`sensed_error` (``args``) at the rigid state
-    θ = (t1…t5) rad with link 3's deflection δ = τ3/ks (7.29) from the bank's state, then, if it
-    is OK, :func:`trainer.engine.period.control_tail` on its errors (the other arguments are
-    control_tail's). Returns (the chain's status, control_tail's status, lowest and highest
-    chamber pressure (Pa), the five URDF joint torques (N m), p1…p5 of the reading); a failed
-    chain: nothing else has run; control_tail's status 1: e is in ``E``, the rest needs the
-    loop's general path."""
-    defl = S[S_TAU + ELASTIC_SERVO] * K[ELASTIC_SERVO][K_IKS]
-    st, q0, q1, q2, q3, q4 = sensed_error(args, t1, t2, t3, t4, t5, defl, E, row)
-    if st != OK:
-        return st, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, q0, q1, q2, q3, q4
+        row[_TOOL + j] = R[4 * j + 3]
     status, lo, hi, f1, f2, f3, f4, f5 = control_tail(t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, E[0], E[1], E[2],
                                                       E[3], E[4], S, K, SP, CS, PP, T, anti_windup, E, UFF, row,
                                                       step, NZ, noisy, IP, dt, g2, g3)
-    return OK, status, lo, hi, f1, f2, f3, f4, f5, q0, q1, q2, q3, q4
+    return OK, status, lo, hi, f1, f2, f3, f4, f5, p[0], p[1], p[2], p[3], p[4]
 
 
 @jit

@@ -97,7 +97,7 @@ class SensorTracking(ReferenceSource):
         :meth:`measured_deviation`) as the lists ``last_p``, ``last_y``, ``last_d``: when asked,
         or when a chain run on it since (status ``failed``) did not end OK. A chain writes p and
         ᴹd only where they become the last ones, and y also where it is not finite: the y before
-        it, kept in the row's spare columns (``W[W_Y][6:12]``, :func:`rc.sensed_error`), is then
+        it, kept in the row's spare columns (``W[W_Y][6:12]``, :func:`rc.record_period`), is then
         the last one."""
         self._in_W = False
         Wl = self._W.tolist() if _jit.ENABLED else self._W
