@@ -49,17 +49,20 @@ def enabled() -> bool:
     return ENABLED
 
 
-def jit(fn=None, *, error_model: str = "python"):
+def jit(fn=None, *, error_model: str = "python", inline: str = "never"):
     """``numba.njit(cache=True)`` on ``fn`` if :data:`ENABLED`, else ``fn`` itself (the same source
     then runs as Python). ``@jit(error_model="numpy")`` for a kernel whose divisors cannot be zero:
-    Python's zero-division check in every division keeps LLVM from vectorising a loop."""
+    Python's zero-division check in every division keeps LLVM from vectorising a loop.
+    ``@jit(inline="always")`` for a small piece of the compiled periods, called only from compiled
+    code: its source is typed into each caller, not compiled on its own (each compiled function
+    costs a fixed part of a cold start's compile time)."""
     if fn is None:
-        return lambda f: jit(f, error_model=error_model)
+        return lambda f: jit(f, error_model=error_model, inline=inline)
     if not ENABLED:
         return fn
     import numba
 
-    return numba.njit(cache=True, nogil=True, error_model=error_model)(fn)
+    return numba.njit(cache=True, nogil=True, error_model=error_model, inline=inline)(fn)
 
 
 def cells(start, stop):

@@ -64,7 +64,7 @@ def tool_pose(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, W, C):
     C[3, 3] = 1.0
 
 
-@jit
+@jit(inline="always")
 def state_passes(th, dth, S, SP):
     """Whether the supervision's conditions all pass on the rigid state θ ``th`` (rad), θ̇ ``dth``
     (rad/s) and the bank's state ``S`` (joint range and rate, chamber pressures, pressure
@@ -77,7 +77,7 @@ def state_passes(th, dth, S, SP):
     return not (nonfinite or at_limit or bad >= 0)
 
 
-@jit
+@jit(inline="always")
 def period_row(t, th, dth, E, CS, S, row):
     """The period's telemetry columns t, e, θ, θ̇, the ten chamber pressures and u (the commands
     the spools follow, in the controller's state ``CS``) into ``row``; returns the lowest and

@@ -22,6 +22,18 @@ CELLS_ALONG = 40
 
 
 @jit
+def _gap(x, c, r, n, lo, h):
+    """How far an unsearched cell can be along one axis: from ``x`` to the faces of the searched
+    block of cells c − r … c + r that lie inside the grid's n cells (inf: none does)."""
+    g = math.inf
+    if c - r > 0:
+        g = x - (lo + (c - r) * h)
+    if c + r < n - 1:
+        g = min(g, lo + (c + r + 1) * h - x)
+    return g
+
+
+@jit
 def nearest_points(P, lo, h, dims, order, starts, X, D, I):
     """For each row of ``X`` (n, 3; m) the nearest row of ``P`` (N, 3): its distance into ``D``
     (m) and its index into ``I``. ``lo`` (3), ``h``: the grid's corner and cell size (m),
@@ -30,32 +42,27 @@ def nearest_points(P, lo, h, dims, order, starts, X, D, I):
     n0, n1, n2 = dims[0], dims[1], dims[2]
     for q in range(len(X)):
         xq = X[q]
-        x = (xq[0], xq[1], xq[2])
-        c0 = min(max(int(math.floor((x[0] - lo[0]) / h)), 0), n0 - 1)
-        c1 = min(max(int(math.floor((x[1] - lo[1]) / h)), 0), n1 - 1)
-        c2 = min(max(int(math.floor((x[2] - lo[2]) / h)), 0), n2 - 1)
+        x0, x1, x2 = xq[0], xq[1], xq[2]
+        c0 = min(max(int(math.floor((x0 - lo[0]) / h)), 0), n0 - 1)
+        c1 = min(max(int(math.floor((x1 - lo[1]) / h)), 0), n1 - 1)
+        c2 = min(max(int(math.floor((x2 - lo[2]) / h)), 0), n2 - 1)
         best, bi, r = math.inf, -1, 0
         while True:
             for a in range(max(c0 - r, 0), min(c0 + r, n0 - 1) + 1):
                 for b in range(max(c1 - r, 0), min(c1 + r, n1 - 1) + 1):
                     for c in range(max(c2 - r, 0), min(c2 + r, n2 - 1) + 1):
-                        if max(abs(a - c0), abs(b - c1), abs(c - c2)) != r:
-                            continue  # (searched in an earlier ring)
+                        if abs(a - c0) != r and abs(b - c1) != r and abs(c - c2) != r:
+                            continue  # (inside ring r: searched in an earlier ring)
                         cell = (a * n1 + b) * n2 + c
                         for m in range(starts[cell], starts[cell + 1]):
                             j = order[m]
                             pj = P[j]
-                            d0, d1, d2 = x[0] - pj[0], x[1] - pj[1], x[2] - pj[2]
+                            d0, d1, d2 = x0 - pj[0], x1 - pj[1], x2 - pj[2]
                             s = d0 * d0 + d1 * d1 + d2 * d2
                             if s < best or (s == best and j < bi):
                                 best, bi = s, j
-            # the nearest an unsearched cell can be: the searched block's faces inside the grid
-            g = math.inf
-            for k, ck, nk in ((0, c0, n0), (1, c1, n1), (2, c2, n2)):
-                if ck - r > 0:
-                    g = min(g, x[k] - (lo[k] + (ck - r) * h))
-                if ck + r < nk - 1:
-                    g = min(g, lo[k] + (ck + r + 1) * h - x[k])
+            # the nearest an unsearched cell can be
+            g = min(_gap(x0, c0, r, n0, lo[0], h), _gap(x1, c1, r, n1, lo[1], h), _gap(x2, c2, r, n2, lo[2], h))
             if g == math.inf or best < g * g:
                 break
             r += 1
