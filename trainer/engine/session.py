@@ -141,8 +141,6 @@ class Session:
         self._p_meas = None  # the pressure readings of the last step, unless they are in bank.state:
         self._readings_in_state = False  # ... (bank.readings(): the state's, not a fault's)
         self._stats = _Stats()
-        # the telemetry values a reference may not give every period: the last ones given
-        self._tel_pd, self._tel_rad, self._tel_marker = [0.0] * 12, 0.0, [0.0] * 3
         #: what _physics takes from the bank, controller and sim each period, while they keep their
         #: state containers (the sim's spring balance and PyBullet handles are fixed for a session)
         self._fixed = None
@@ -392,8 +390,6 @@ class Session:
         stats.pressure_range(lo, hi)
         rad = max(math.hypot(q0, q1), math.hypot(q2, q3))  # (Python's hypot: the general path's numbers)
         stats.deviation(rad, abs(q4))
-        self._tel_pd = self._tel_marker = None  # the reading and the marker are in the scratch row
-        self._tel_rad = rad
         row = tel.row
         row[_PATH_ERR] = ref.path_error
         row[_RAD] = rad
@@ -650,26 +646,19 @@ class Session:
     def _reading_columns(self) -> tuple[list, list, float]:
         """The telemetry's sensor columns (p and ᴹd, 12 floats), the marker's position (3 floats, m)
         and the radial deviation (m) of this period; the deviation's running figures taken. A value
-        the reference does not give (no sensor in playback, no marker yet) is the last one given."""
-        ref = self.reference
+        the reference does not give (no sensor in playback, no marker yet) is the last one given:
+        the scratch row's, which keeps the last committed row's values."""
+        ref, row = self.reference, self.telemetry.row
         reading = ref.sensor_reading()
         if reading is not None:
             p, d = reading
             rad = max(math.hypot(p[0], p[1]), math.hypot(p[2], p[3]))
             self._stats.deviation(rad, abs(p[4]))
-            self._tel_pd = pd = [*p, *d]
-            self._tel_rad = rad
+            pd = [*p, *d]
         else:
-            pd, rad = self._tel_pd, self._tel_rad
-            if pd is None:  # the last reading, left in the scratch row by a one-call period
-                pd = self.telemetry.row[_PD:_PD + 12].tolist()
+            pd, rad = row[_PD:_PD + 12].tolist(), float(row[_RAD])
         C = ref.C
-        if C is not None:
-            self._tel_marker = marker = C[:3, 3].tolist()
-        else:
-            marker = self._tel_marker
-            if marker is None:
-                marker = self.telemetry.row[_MARKER:_MARKER + 3].tolist()
+        marker = C[:3, 3].tolist() if C is not None else row[_MARKER:_MARKER + 3].tolist()
         return pd, marker, rad
 
     def _protective_stop(self, ev: StopEvent) -> bool:
