@@ -38,6 +38,7 @@ import math
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -64,6 +65,23 @@ assert COLUMNS[13:] == (["e1", "e2", "e3", "e4", "e5"] + [f"theta{i}" for i in r
                         + [f"pb{i}" for i in range(1, 6)] + [f"u{i}" for i in range(1, 6)]
                         + ["marker_x", "marker_y", "marker_z", "tool_x", "tool_y", "tool_z", "path_err",
                            "radial_dev"])
+
+
+class _Fixed(NamedTuple):
+    """What the compiled periods take that is fixed for a session (:meth:`Session._fused_constants`)."""
+
+    SP: object            # the supervision's constants (layout period.SP_*)
+    T: float              # s, the positional loop's period
+    anti_windup: bool
+    a2: float             # m, the arm (A1.3)
+    a3: float
+    D: float
+    B: float
+    E: object             # scratch: the errors e (5, rad)
+    UFF: object           # scratch: the valve feed-forward (5)
+    R: object             # scratch: the sensor frame's rows (12)
+    balance: tuple        # the spring balance (ArmSim.balance_constants)
+    ZERO: object          # a zero feed-forward (5)
 
 
 @contextmanager
@@ -365,36 +383,20 @@ class Session:
         :meth:`ReferenceSource.sensing_kernel`'s answer): None when done, else
         the errors e (5 floats, rad) for the general path, which a check needs; raises what the
         reference raises for a failed chain."""
-        bank, ctrl, dt = self.bank, self.ctrl, self.dt
-        fx = self._tail_fixed
-        if fx is None:
-            fx = self._tail_fixed = self._fused_constants()
-        SP, T, anti_windup, E, ZERO, (g2, g3) = fx[0], fx[1], fx[2], fx[7], fx[11], fx[10]
-        step = self._first_step_free()
-        NZ = bank.noise_rows(self.rng)[0] if step else bank.noise_block()[0]
-        t1, t2, t3, t4, t5 = self._th
-        w1, w2, w3, w4, w5 = self._dth
-        tel = self.telemetry
-        args = (cargs, self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, bank.state, bank.step_constants(dt), SP,
-                ctrl.state, ctrl.positional_plan, T, anti_windup, E, ZERO, tel.row, step, NZ, bank.noisy,
-                ctrl.inner_plan, dt, g2, g3)
+        head, tail, step = self._tail_arguments(None)
+        args = (cargs, *head, *tail)
         if kernel is not self._sensed_kernel:  # bound to the argument types (robot_models._jit.direct)
             self._sensed_call, self._sensed_kernel = _jit.direct(kernel, *args), kernel
         st, status, lo, hi, f1, f2, f3, f4, f5, q0, q1, q2, q3, q4 = self._sensed_call(*args)
-        ref = self.reference
-        ref.sensed(self.context, st)
+        self.reference.sensed(self.context, st)
+        E = self._tail_fixed.E
         if status:
             return _jit.floats(E, 0, 5)
         self._e = E
-        stats = self._stats
-        stats.pressure_range(lo, hi)
         rad = max(math.hypot(q0, q1), math.hypot(q2, q3))  # (Python's hypot: the general path's numbers)
-        stats.deviation(rad, abs(q4))
-        row = tel.row
-        row[_PATH_ERR] = ref.path_error
-        row[_RAD] = rad
-        tel.commit()
-        self._physics((f1, f2, f3, f4, f5) if step else None)
+        self._stats.deviation(rad, abs(q4))
+        self.telemetry.row[_RAD] = rad
+        self._period_done(lo, hi, (f1, f2, f3, f4, f5) if step else None)
         return None
 
     def _tracking_period(self, targets) -> bool:
@@ -426,15 +428,8 @@ class Session:
         # committed (its subscribers may ask for it); turned into rows only if asked
         self._sensor_rows, self._rows_in = None, R
         self._e = E
-        self._stats.pressure_range(lo, hi)
-        ref = self.reference
-        ref.took_targets(self.context)
-        tel.row[_PATH_ERR] = ref.path_error
-        tel.commit()
-        if step and self.n_sub == 1:
-            self._stepped((f1, f2, f3, f4, f5))
-        else:
-            self._physics((f1, f2, f3, f4, f5) if step else None)
+        self.reference.took_targets(self.context)
+        self._period_done(lo, hi, (f1, f2, f3, f4, f5) if step else None)
         return True
 
     def _stepped(self, forces) -> None:
@@ -459,13 +454,40 @@ class Session:
         self._p_meas, self._readings_in_state = None, True
         self._u_cmd = self._u = None
 
-    def _fused_constants(self) -> tuple:
+    def _fused_constants(self) -> _Fixed:
         """What the compiled periods take that is fixed for a session: the supervision's constants,
         the positional loop's period and anti-windup, the arm (m), scratch for e, the feed-forward
         and the sensor frame's rows, the spring balance, and a zero feed-forward."""
         arm, ctrl, v = self.cfg.arm, self.ctrl, _jit.vector
-        return (v(self.supervisor.constants()), ctrl.T, ctrl.params.anti_windup, arm.a2, arm.a3, arm.D, arm.B,
-                v([0.0] * 5), v([0.0] * 5), v([0.0] * 12), self.sim.balance_constants(), v([0.0] * 5))
+        return _Fixed(v(self.supervisor.constants()), ctrl.T, ctrl.params.anti_windup, arm.a2, arm.a3, arm.D, arm.B,
+                      v([0.0] * 5), v([0.0] * 5), v([0.0] * 12), self.sim.balance_constants(), v([0.0] * 5))
+
+    def _tail_arguments(self, uff) -> tuple:
+        """:func:`~trainer.engine.period.control_tail`'s arguments around the errors — (t, θ (5) rad,
+        θ̇ (5) rad/s) and (the bank's and controller's state and constants, …, the spring balance)
+        with the valve feed-forward ``uff`` (None: none) — and whether the period's first physics
+        step is taken in the call (no sample falls at it)."""
+        bank, ctrl, dt = self.bank, self.ctrl, self.dt
+        fx = self._tail_fixed
+        if fx is None:
+            fx = self._tail_fixed = self._fused_constants()
+        step = self._first_step_free()
+        NZ = bank.noise_rows(self.rng)[0] if step else bank.noise_block()[0]
+        head = (self.t, *self._th, *self._dth)
+        tail = (bank.state, bank.step_constants(dt), fx.SP, ctrl.state, ctrl.positional_plan, fx.T, fx.anti_windup,
+                fx.E, fx.ZERO if uff is None else _jit.operand(uff), self.telemetry.row, step, NZ, bank.noisy,
+                ctrl.inner_plan, dt, *fx.balance)
+        return head, tail, step
+
+    def _period_done(self, lo: float, hi: float, forces) -> None:
+        """After a one-call period: the pressure figures (lowest, highest chamber pressure, Pa), the
+        reference's path error into the scratch row, the row committed, the period's physics steps
+        (``forces``: the first step's torques if the call took that step, else None)."""
+        self._stats.pressure_range(lo, hi)
+        tel = self.telemetry
+        tel.row[_PATH_ERR] = self.reference.path_error
+        tel.commit()
+        self._physics(forces)
 
     def _first_step_free(self) -> bool:
         """Whether no recorded sample falls at the period's first physics step (the step may then
@@ -478,22 +500,10 @@ class Session:
         call, :func:`~trainer.engine.period.control_tail`: the checks, the positional loop, the
         telemetry row and the first physics step of the servos when no sample falls at it. False,
         with nothing done, when a check or e needs the general path of :meth:`control_step`."""
-        bank, ctrl, dt = self.bank, self.ctrl, self.dt
-        fx = self._tail_fixed
-        if fx is None:
-            fx = self._tail_fixed = self._fused_constants()
-        SP, T, anti_windup, E, ZERO, (g2, g3) = fx[0], fx[1], fx[2], fx[7], fx[11], fx[10]
-        step = self._first_step_free()
-        NZ = bank.noise_rows(self.rng)[0] if step else bank.noise_block()[0]
-        t1, t2, t3, t4, t5 = self._th
-        w1, w2, w3, w4, w5 = self._dth
         if type(e) is not list:  # (e.g. S·e, an array): as floats, as the controller takes them
             e = [float(v) for v in e]
-        e1, e2, e3, e4, e5 = e
-        tel = self.telemetry
-        args = (self.t, t1, t2, t3, t4, t5, w1, w2, w3, w4, w5, e1, e2, e3, e4, e5, bank.state, bank.step_constants(dt),
-                SP, ctrl.state, ctrl.positional_plan, T, anti_windup, E, ZERO if u_ff is None else _jit.operand(u_ff),
-                tel.row, step, NZ, bank.noisy, ctrl.inner_plan, dt, g2, g3)
+        head, tail, step = self._tail_arguments(u_ff)
+        args = (*head, *e, *tail)
         # bound to the argument types (robot_models._jit.direct), unless a reference's own feed-forward
         call = self._tail_call if u_ff is None else control_tail
         if call is None:
@@ -502,16 +512,13 @@ class Session:
         if status:
             return False
         self._e = e
-        self._stats.pressure_range(lo, hi)
         pd, marker, rad = self._reading_columns()
         S0, S1, S2 = self.true_sensor_rows()
-        row = tel.row
+        row = self.telemetry.row
         row[_PD:_PD + 12] = pd
         row[_MARKER:_MARKER + 6] = [*marker, S0[3], S1[3], S2[3]]
-        row[_PATH_ERR] = self.reference.path_error
         row[_RAD] = rad
-        tel.commit()
-        self._physics((f1, f2, f3, f4, f5) if step else None)
+        self._period_done(lo, hi, (f1, f2, f3, f4, f5) if step else None)
         return True
 
     def _physics_hooked(self, n_steps: int) -> None:
@@ -561,8 +568,11 @@ class Session:
         """The period's physics steps, one :func:`~trainer.engine.servo_step.servo_step` call and
         the three PyBullet calls each. At a step where a sample is recorded, the bank takes that
         step's pressure readings first (the step then uses them) and the sample is taken.
-        ``first``: the first step's torques, if the servos' step was taken already (by
-        :func:`~trainer.engine.period.tracking_period`, for a step where no sample falls)."""
+        ``first``: the first step's torques, if the servos' step was taken already (by a one-call
+        period, for a step where no sample falls); a one-step period is then :meth:`_stepped`."""
+        if first is not None and self.n_sub == 1:  # the period is that one step
+            self._stepped(first)
+            return
         rec, sim, rng, dt, bank, ctrl = self.recorder, self.sim, self.rng, self.dt, self.bank, self.ctrl
         next_rec = rec.next_t - 1e-9 if rec is not None else math.inf
         K, noisy = bank.step_constants(dt), bank.noisy
