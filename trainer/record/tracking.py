@@ -22,6 +22,24 @@ from trainer.record import record_chain as rc
 from trainer.engine.loop import InvalidMeasurement, ReferenceSource  # noqa: F401 (InvalidMeasurement: re-exported)
 
 
+class _Reading:
+    """An attribute of :class:`SensorTracking`'s last reading: a list of floats, kept in ``_<name>``,
+    turned into a list from the chain's work array when asked after a one-call period (``_settle``)."""
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.slot = "_" + name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        if obj._in_W:
+            obj._settle()
+        return getattr(obj, self.slot)
+
+    def __set__(self, obj, value) -> None:
+        setattr(obj, self.slot, value)
+
+
 class SensorTracking(ReferenceSource):
     """Record-mode reference: the robot tracks the operator's marker through the sensor.
 
@@ -58,39 +76,10 @@ class SensorTracking(ReferenceSource):
         self._Wl = self._W
         self._D = _jit.block(np.zeros((4, 4)))
 
-    # ---- the last reading (lists of floats; after a one-call period read from the work array when asked) ----
-    @property
-    def last_p(self):
-        """The true internal deviation p (6 floats) of the last measurement."""
-        if self._in_W:
-            self._settle()
-        return self._last_p
-
-    @last_p.setter
-    def last_p(self, value) -> None:
-        self._last_p = value
-
-    @property
-    def last_y(self):
-        """The measurements y (5 or 6 floats) of the last period, as the sensor (and the faults) gave them."""
-        if self._in_W:
-            self._settle()
-        return self._last_y
-
-    @last_y.setter
-    def last_y(self, value) -> None:
-        self._last_y = value
-
-    @property
-    def last_d(self):
-        """The deviation vector ᴹd (3.2) (6 floats) of the last period's tracking."""
-        if self._in_W:
-            self._settle()
-        return self._last_d
-
-    @last_d.setter
-    def last_d(self, value) -> None:
-        self._last_d = value
+    #: the last reading, lists of floats — ``last_p``: the true internal deviation p (6) of the last
+    #: measurement; ``last_y``: the measurements y (5 or 6) as the sensor (and the faults) gave them;
+    #: ``last_d``: the deviation vector ᴹd (3.2) (6) of the last tracking
+    last_p, last_y, last_d = _Reading(), _Reading(), _Reading()
 
     def _settle(self, failed: int = pk.OK) -> None:
         """The reading left in the work array by a chain that ended OK (:meth:`sensed`,
@@ -141,20 +130,12 @@ class SensorTracking(ReferenceSource):
         models keep them (a new noise block drawn when due, the used row taken). ``lazy``: on OK,
         the reading stays in the work array until asked for (:meth:`_settle`)."""
         W = self._W
-        lazy_before = self._in_W
-        if lazy_before:
+        if self._in_W:
             if lazy:  # the last good y kept (_settle)
                 W[rc.W_Y][6:12] = W[rc.W_Y][0:6]
             else:
                 self._settle()
-        arm = session.arm
-        if arm is not self._arm:
-            self._a, self._arm = rc.arm_constants(arm), arm
-        rows = session.known_sensor_rows()
-        if rows is not None:
-            r0, r1, r2 = rows
-            W[rc.W_S][:] = [*r0, *r1, *r2]
-        session.set_marker_pose(C)
+        rows = self._prepare(session, C)
         Cx = C if _jit.ENABLED else C.tolist()
         th = session.joint_state()[0]
         defl = session.link3_deflection()
@@ -167,24 +148,55 @@ class SensorTracking(ReferenceSource):
         if st == pk.NEED_NOISE:
             nz, k = sensor.draw_noise()
             st = chain(*head, *state, nz, k, *tail)
+        self._after_chain(session, st, k, rows is not None, lazy)
+        return st
+
+    def _prepare(self, session, C):
+        """Before a chain: the arm's constants, the session's sensor frame into the work array if it
+        is known (returned; None if not), the marker put at C."""
+        arm = session.arm
+        if arm is not self._arm:
+            self._a, self._arm = rc.arm_constants(arm), arm
+        rows = session.known_sensor_rows()
+        if rows is not None:
+            r0, r1, r2 = rows
+            self._W[rc.W_S][:] = [*r0, *r1, *r2]
+        session.set_marker_pose(C)
+        return rows
+
+    def _after_chain(self, session, st: int, k: int, had_rows: bool, lazy: bool) -> None:
+        """After a chain with status ``st`` on noise row ``k``: the row taken where the models take it,
+        the sensor frame shared with the loop (unless it ``had_rows``), ``last_p`` as the models keep
+        it; ``lazy``: on OK the reading stays in the work array (:meth:`_settle`); else its rows as
+        lists of floats, ``_Wl``."""
+        sensor = self.sensor
         if lazy and st == pk.OK:
             if k >= 0:
                 sensor.take_noise_row()
-            if rows is None:
+            if not had_rows:
                 session.share_sensor_frame(self._WS)
             self._in_W = True
-            return st
+            return
         if self._in_W:
             self._settle(st)
+        W = self._W
         self._Wl = Wl = W.tolist() if _jit.ENABLED else W     # the rows as lists of floats, read once
-        if rows is None:
+        if not had_rows:
             S = Wl[rc.W_S]
             session.share_sensor_rows((S[0:4], S[4:8], S[8:12]))
         if st != pk.TILT:
-            self.last_p = Wl[rc.W_P][:6]
+            self._last_p = Wl[rc.W_P][:6]
             if st != pk.RANGE and k >= 0:
                 sensor.take_noise_row()
-        return st
+
+    def _keep_tracking(self, st: int, with_y: bool = True) -> None:
+        """``last_y`` (``with_y``) and ``last_d`` after the tracking chain ended with ``st`` (from ``_Wl``):
+        y where it was measured and inverted, ᴹd where it was formed."""
+        Wl = self._Wl
+        if with_y and st in (pk.OK, pk.IMPLAUSIBLE, pk.JOINT):
+            self._last_y = Wl[rc.W_Y][:self.sensor.n_outputs]
+        if st == pk.JOINT or st == pk.OK:
+            self._last_d = Wl[rc.W_D][:6]
 
     def _raise(self, session, st: int, theta=None) -> None:
         """The exception of a failed chain, with the models' own message."""
@@ -211,18 +223,10 @@ class SensorTracking(ReferenceSource):
         matrix S (those periods go through :meth:`error`)."""
         if session.faulted or self.S is not None:
             return None
-        arm = session.arm
-        if arm is not self._arm:
-            self._a, self._arm = rc.arm_constants(arm), arm
         # (as the chain's call is bound to a float64 C-contiguous 4×4 pose: robot_models._jit.direct)
         self.C = C = np.ascontiguousarray(self.marker_pose(t), dtype=float)
-        session.set_marker_pose(C)
-        W = self._W
-        rows = session.known_sensor_rows()
-        if rows is not None:
-            r0, r1, r2 = rows
-            W[rc.W_S][:] = [*r0, *r1, *r2]
-        sensor = self.sensor
+        rows = self._prepare(session, C)
+        W, sensor = self._W, self.sensor
         nz, k = sensor.noise_row()
         if k < 0 and sensor.noise_std > 0:  # a new noise block is due (drawn here, not on the chain's word)
             nz, k = sensor.draw_noise()
@@ -235,30 +239,12 @@ class SensorTracking(ReferenceSource):
         """After the loop ran :meth:`sensing_kernel`'s chain with ``status``: the noise row taken and
         the sensor frame shared with the loop; a failed status raises the models' exception, as
         :meth:`error` does."""
-        W, k = self._W, self._k
+        self._after_chain(session, status, self._k, self._have_rows, lazy=True)
         if status != pk.OK:
-            if self._in_W:
-                self._settle(status)
-            Wl = W.tolist() if _jit.ENABLED else W
-            if not self._have_rows:
-                S = Wl[rc.W_S]
-                session.share_sensor_rows((S[0:4], S[4:8], S[8:12]))
-            if status != pk.TILT:
-                self._last_p = Wl[rc.W_P][:6]
-                if status != pk.RANGE and k >= 0:
-                    self.sensor.take_noise_row()
-            if status in (pk.IMPLAUSIBLE, pk.JOINT):
-                self._last_y = Wl[rc.W_Y][:self.sensor.n_outputs]
-            if status == pk.JOINT:
-                self._last_d = Wl[rc.W_D][:6]
+            self._keep_tracking(status)
             th = list(session.joint_state()[0])
             th[2] += session.link3_deflection()  # the joint sensors' angles (7.40), for the message
             self._raise(session, status, np.array(th))
-        if k >= 0:
-            self.sensor.take_noise_row()
-        if not self._have_rows:
-            session.share_sensor_frame(self._WS)
-        self._in_W = True
 
     def measure(self, session, t: float) -> list:
         """Move the marker to C(t); return the measurements y (raises SensorRangeError).
@@ -297,17 +283,14 @@ class SensorTracking(ReferenceSource):
         if session.faulted:
             self._measure_at(session, t, C)
             st = rc.tracking_back(self._a, self.sensor.packed, self._m_track, th, W)
-            Wl = W.tolist() if _jit.ENABLED else W
+            self._Wl = W.tolist() if _jit.ENABLED else W
+            self._keep_tracking(st, with_y=False)  # (y: the faulted one, _measure_at)
         else:
             st = self._front(session, C, rc.tracking_chain, self._m_track, th)
-            Wl = self._Wl
-            if st in (pk.OK, pk.IMPLAUSIBLE, pk.JOINT):
-                self.last_y = Wl[rc.W_Y][:self.sensor.n_outputs]
-        if st == pk.JOINT or st == pk.OK:
-            self.last_d = Wl[rc.W_D][:6]
+            self._keep_tracking(st)
         if st != pk.OK:
             self._raise(session, st, theta)
-        e = Wl[rc.W_E][:5]
+        e = self._Wl[rc.W_E][:5]
         if self.S is not None:
             e = self.S @ np.array(e)
         return e, None
