@@ -633,13 +633,11 @@ class ServoBank:
 
     def actuator_angles(self, theta) -> np.ndarray:
         """Lever/actuator angles (what joint-angle sensors read, (7.40)): θ with θ3 + τ3/ks. rad."""
-        out = np.array(theta, dtype=float)
-        out[ELASTIC_SERVO] += self.link3_deflection()
-        return out
+        return np.array(self.actuator_angle_list(theta), dtype=float)
 
     def actuator_angle_list(self, theta) -> list:
         """:meth:`actuator_angles` as a list of 5 floats (rad)."""
-        out = list(theta)
+        out = [float(v) for v in theta]
         out[ELASTIC_SERVO] += self.link3_deflection()
         return out
 

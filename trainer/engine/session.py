@@ -471,12 +471,13 @@ class Session:
         fx = self._tail_fixed
         if fx is None:
             fx = self._tail_fixed = self._fused_constants()
+        SP, T, anti_windup, _, _, _, _, E, _, _, (g2, g3), ZERO = fx  # (unpacked at once: read every period)
         step = self._first_step_free()
         NZ = bank.noise_rows(self.rng)[0] if step else bank.noise_block()[0]
         head = (self.t, *self._th, *self._dth)
-        tail = (bank.state, bank.step_constants(dt), fx.SP, ctrl.state, ctrl.positional_plan, fx.T, fx.anti_windup,
-                fx.E, fx.ZERO if uff is None else _jit.operand(uff), self.telemetry.row, step, NZ, bank.noisy,
-                ctrl.inner_plan, dt, *fx.balance)
+        tail = (bank.state, bank.step_constants(dt), SP, ctrl.state, ctrl.positional_plan, T, anti_windup, E,
+                ZERO if uff is None else _jit.operand(uff), self.telemetry.row, step, NZ, bank.noisy, ctrl.inner_plan,
+                dt, g2, g3)
         return head, tail, step
 
     def _period_done(self, lo: float, hi: float, forces) -> None:
